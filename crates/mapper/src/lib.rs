@@ -1,0 +1,2 @@
+//! cornerbot-mapper (being written).
+#![warn(missing_docs)]

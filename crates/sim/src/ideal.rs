@@ -1,0 +1,1 @@
+//! Idealised traversal simulator (being written).

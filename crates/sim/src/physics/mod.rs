@@ -1,0 +1,1 @@
+//! rapier2d physics back end (being written).

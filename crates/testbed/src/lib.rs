@@ -1,0 +1,2 @@
+//! cornerbot-testbed (being written).
+#![warn(missing_docs)]

@@ -1,0 +1,2 @@
+//! cornerbot-world (being written).
+#![warn(missing_docs)]
