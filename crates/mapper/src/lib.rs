@@ -1,2 +1,50 @@
-//! cornerbot-mapper (being written).
+//! `mapper` — topological mapping with evidential loop closing, after K. R. Beevers and
+//! W. H. Huang, "Loop Closing in Topological Maps", ICRA 2005 (the specification; equation and
+//! section numbers in comments refer to `loop-closing-in-topological-maps.md`, the readings of
+//! ambiguous details to `algorithm-notes.md`).
+//!
+//! A [`Mapper`] is fed one [`hal::CornerEvent`] per corner. It keeps the topological map (corners
+//! and the measured paths between them) with a first-order pose estimate of every vertex relative
+//! to the start vertex v_0, makes a loop-closing hypothesis H_k ≡ "v_k = v_0" when v_0 falls in the
+//! α-confidence region of v_k, weighs every later path-length measurement as Dempster-Shafer
+//! evidence for and against the hypotheses, and accepts one when its belief exceeds β.
+//!
+//! Modules, by concept:
+//! - [`dempster`] — the Dempster-Shafer engine (masses over 2^Θ, Dempster's rule, eq. 5 expansion,
+//!   conditioning, merge).
+//! - [`params`] — every setting, with defaults and validation.
+//! - [`odometry`] — the error model and first-order pose/covariance propagation (U_{v_i,v_0}).
+//! - [`map`] — vertices, edges, the folded loop once closed.
+//! - [`hypothesis`] — the region test R^α and eq. 6's initial support (Sec. III-A/B).
+//! - [`disc`] — the probability content of an offset disc under a 2-D Gaussian (eq. 6's integral).
+//! - [`evidence`] — L_i, z² (eq. 7), Φ (eq. 8), Φ_0 and normalisation (Sec. III-C).
+//! - [`bpa`] — Algorithm 1 (COMPUTE-BPA).
+//! - [`decision`] — acceptance (Sec. III-D) and nth-lap detection (Sec. V-B).
+//! - [`similarity`] — self-similarity entropies (Sec. V-A).
+//! - [`event`] — the event stream.
+//! - [`mapper`] — the state machine tying them together.
 #![warn(missing_docs)]
+
+pub mod bpa;
+pub mod decision;
+pub mod dempster;
+pub mod disc;
+pub mod event;
+pub mod evidence;
+pub mod hypothesis;
+pub mod map;
+pub mod mapper;
+pub mod odometry;
+pub mod params;
+pub mod similarity;
+
+pub use dempster::{DsError, Mass, Set, MAX_FRAME};
+pub use event::{
+    BeliefCause, EvidenceTest, HypothesisBelief, MapperEvent, RejectReason, SetMass,
+};
+pub use hypothesis::{Fate, HypothesisId, HypothesisRecord, HypothesisState};
+pub use map::{Edge, LoopClosure, LoopEdge, TopoMap, Vertex, VertexId};
+pub use mapper::{Acceptance, Mapper, ObserveError};
+pub use odometry::{OdometryModel, PoseEstimate};
+pub use params::{ChiSquareDof, EtaWeighting, MapperParams, NthLapParams, ParamError};
+pub use similarity::SelfSimilarity;

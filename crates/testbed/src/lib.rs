@@ -1,2 +1,63 @@
-//! cornerbot-testbed (being written).
+//! `testbed` — the glue of cornerbot: scenario files and runs, scoring against ground truth,
+//! sweeps and comparisons. The command-line program is a thin layer over this crate; everything it
+//! prints is a typed, serialisable value produced here.
+//!
+//! - [`ideal_run`]: one run of the paper's simulated experiment (idealised traversal → mapper).
+//! - [`sweep`]: the Fig. 3 experiment — worlds × σ% × runs × variants, in parallel, deterministic.
+//! - [`report`]: the Fig. 3 table (markdown) and CSV.
+//! - [`trace`]: one run with every mapper event (JSON lines) and its belief chart.
 #![warn(missing_docs)]
+
+pub mod ideal_run;
+pub mod outcome;
+pub mod plot;
+pub mod report;
+pub mod scenario;
+pub mod seed;
+pub mod sweep;
+pub mod trace;
+pub mod variant;
+pub mod world_files;
+
+use std::path::PathBuf;
+
+pub use outcome::{Outcome, OutcomeCounts};
+pub use mapper::MapperParams;
+pub use variant::Variant;
+
+/// Errors of the testbed.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum TestbedError {
+    /// A world file is malformed or invalid.
+    #[error(transparent)]
+    World(#[from] world::WorldError),
+    /// Mapper parameters are invalid.
+    #[error("mapper parameters: {0}")]
+    Params(mapper::ParamError),
+    /// A sweep was asked to do nothing.
+    #[error("nothing to sweep: {0}")]
+    EmptySweep(&'static str),
+    /// A σ% that is negative or not a number.
+    #[error("σ% must be a non-negative number, got {0}")]
+    BadSigma(f64),
+    /// A folder given as worlds holds no `.ron` file.
+    #[error("{}: no .ron world files in this folder", .0.display())]
+    NoWorlds(PathBuf),
+    /// Neither a file nor a bundled world name.
+    #[error("{}: no such file, and no bundled world of that name in {}", .name.display(), .bundled.display())]
+    WorldNotFound {
+        /// What was asked for.
+        name: PathBuf,
+        /// Where bundled worlds were looked for.
+        bundled: PathBuf,
+    },
+    /// Reading or writing a file failed.
+    #[error("{}: {source}", .path.display())]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The cause.
+        source: std::io::Error,
+    },
+}

@@ -1,1 +1,27 @@
-fn main() {}
+//! `cornerbot` — the command-line program: parse, run, map the error chain to an exit code.
+//! All the work is in the `testbed` crate; this binary only presents it.
+
+mod cli;
+mod progress;
+mod sweep;
+mod trace;
+
+use clap::Parser;
+
+fn main() -> std::process::ExitCode {
+    let cli = cli::Cli::parse();
+    let result = match cli.command {
+        cli::Command::Sweep(args) => sweep::run(args),
+        cli::Command::Trace(args) => trace::run(args),
+    };
+    match result {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(err) => {
+            eprintln!("cornerbot: error: {err}");
+            for cause in err.chain().skip(1) {
+                eprintln!("  caused by: {cause}");
+            }
+            std::process::ExitCode::FAILURE
+        }
+    }
+}

@@ -1,0 +1,311 @@
+//! Byte transports under [`BoardRobot`](crate::BoardRobot): a trait, the serial port
+//! implementation, and an in-memory pipe for tests and in-process virtual boards.
+//!
+//! A [`Connector`] opens a [`Transport`]; the robot calls it again to reconnect after the port
+//! disappeared, so a connector names a *place* (a device path, a hub), not an open handle.
+
+use std::collections::VecDeque;
+use std::io;
+use std::sync::{Arc, Condvar, Mutex};
+use std::time::Duration;
+
+/// A failure of the byte link itself.
+#[derive(Debug, thiserror::Error)]
+pub enum TransportError {
+    /// The port is gone or closed by the other side (unplugged adapter, closed pty, …).
+    #[error("{what}: disconnected: {reason}")]
+    Disconnected {
+        /// Which port.
+        what: String,
+        /// What the OS said.
+        reason: String,
+    },
+    /// The port could not be opened.
+    #[error("{what}: cannot open: {reason}")]
+    Open {
+        /// Which port.
+        what: String,
+        /// What the OS said.
+        reason: String,
+    },
+}
+
+/// A bidirectional byte stream to the board.
+pub trait Transport: Send {
+    /// Wait at most `timeout` for bytes and read some into `buf`. `Ok(0)` means none arrived in
+    /// time; the link is still up.
+    fn read(&mut self, buf: &mut [u8], timeout: Duration) -> Result<usize, TransportError>;
+    /// Write all of `bytes`.
+    fn write_all(&mut self, bytes: &[u8]) -> Result<(), TransportError>;
+}
+
+/// Opens (and re-opens) a transport.
+pub trait Connector: Send {
+    /// The transport this connector opens.
+    type Transport: Transport;
+    /// Open the link. Called once at start and again after every disconnect.
+    fn connect(&mut self) -> Result<Self::Transport, TransportError>;
+    /// Human-readable name of the place, for errors (`/dev/ttyUSB0`).
+    fn describe(&self) -> String;
+}
+
+impl<T: Transport + ?Sized> Transport for Box<T> {
+    fn read(&mut self, buf: &mut [u8], timeout: Duration) -> Result<usize, TransportError> {
+        (**self).read(buf, timeout)
+    }
+    fn write_all(&mut self, bytes: &[u8]) -> Result<(), TransportError> {
+        (**self).write_all(bytes)
+    }
+}
+
+/// A serial device (or pseudo-terminal) by path, 8N1, no flow control.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct SerialConnector {
+    /// Device path, e.g. `/dev/ttyUSB0` or a pty slave such as `/dev/pts/3`.
+    pub path: String,
+    /// Baud rate (the reference firmware uses 115200).
+    pub baud: u32,
+}
+
+impl SerialConnector {
+    /// Connector for `path` at `baud`.
+    pub fn new(path: impl Into<String>, baud: u32) -> Self {
+        SerialConnector {
+            path: path.into(),
+            baud,
+        }
+    }
+}
+
+/// An open serial port.
+pub struct SerialTransport {
+    port: Box<dyn serialport::SerialPort>,
+    what: String,
+}
+
+impl std::fmt::Debug for SerialTransport {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("SerialTransport")
+            .field("what", &self.what)
+            .finish()
+    }
+}
+
+impl Connector for SerialConnector {
+    type Transport = SerialTransport;
+    fn connect(&mut self) -> Result<SerialTransport, TransportError> {
+        let port = serialport::new(&self.path, self.baud)
+            .data_bits(serialport::DataBits::Eight)
+            .parity(serialport::Parity::None)
+            .stop_bits(serialport::StopBits::One)
+            .flow_control(serialport::FlowControl::None)
+            .timeout(Duration::from_millis(10))
+            .open()
+            .map_err(|e| TransportError::Open {
+                what: self.path.clone(),
+                reason: e.to_string(),
+            })?;
+        Ok(SerialTransport {
+            port,
+            what: self.path.clone(),
+        })
+    }
+    fn describe(&self) -> String {
+        self.path.clone()
+    }
+}
+
+impl SerialTransport {
+    fn gone(&self, e: impl std::fmt::Display) -> TransportError {
+        TransportError::Disconnected {
+            what: self.what.clone(),
+            reason: e.to_string(),
+        }
+    }
+}
+
+impl Transport for SerialTransport {
+    fn read(&mut self, buf: &mut [u8], timeout: Duration) -> Result<usize, TransportError> {
+        // serialport rejects a zero timeout on some platforms; a microsecond is "poll".
+        let timeout = timeout.max(Duration::from_micros(1));
+        self.port.set_timeout(timeout).map_err(|e| self.gone(e))?;
+        match self.port.read(buf) {
+            // poll() said readable but there was nothing: end of file, the other side closed.
+            Ok(0) => Err(self.gone("end of file")),
+            Ok(n) => Ok(n),
+            Err(e) if e.kind() == io::ErrorKind::TimedOut => Ok(0),
+            Err(e) if e.kind() == io::ErrorKind::Interrupted => Ok(0),
+            Err(e) if e.kind() == io::ErrorKind::WouldBlock => Ok(0),
+            Err(e) => Err(self.gone(e)),
+        }
+    }
+    fn write_all(&mut self, bytes: &[u8]) -> Result<(), TransportError> {
+        self.port.set_timeout(Duration::from_millis(200)).map_err(|e| self.gone(e))?;
+        io::Write::write_all(&mut self.port, bytes).map_err(|e| self.gone(e))?;
+        io::Write::flush(&mut self.port).map_err(|e| self.gone(e))
+    }
+}
+
+/// One direction of an in-memory pipe.
+#[derive(Debug, Default)]
+struct Channel {
+    bytes: VecDeque<u8>,
+    closed: bool,
+}
+
+#[derive(Debug, Default)]
+struct Shared {
+    chan: Mutex<Channel>,
+    ready: Condvar,
+}
+
+/// One end of an in-memory byte pipe (see [`memory_pipe`]). Dropping or [`close`](Self::close)-ing
+/// either end disconnects both.
+#[derive(Debug)]
+pub struct MemoryTransport {
+    rx: Arc<Shared>,
+    tx: Arc<Shared>,
+}
+
+/// A connected pair of in-memory transports: what one writes, the other reads.
+pub fn memory_pipe() -> (MemoryTransport, MemoryTransport) {
+    let a = Arc::new(Shared::default());
+    let b = Arc::new(Shared::default());
+    (
+        MemoryTransport {
+            rx: a.clone(),
+            tx: b.clone(),
+        },
+        MemoryTransport { rx: b, tx: a },
+    )
+}
+
+fn lock(s: &Shared) -> std::sync::MutexGuard<'_, Channel> {
+    // A poisoned lock only means another thread panicked mid-push; the bytes are still usable.
+    s.chan.lock().unwrap_or_else(|p| p.into_inner())
+}
+
+impl MemoryTransport {
+    /// Disconnect both directions.
+    pub fn close(&self) {
+        for s in [&self.rx, &self.tx] {
+            lock(s).closed = true;
+            s.ready.notify_all();
+        }
+    }
+
+    /// Whether the pipe was closed by either end.
+    pub fn is_closed(&self) -> bool {
+        lock(&self.rx).closed
+    }
+}
+
+impl Drop for MemoryTransport {
+    fn drop(&mut self) {
+        self.close();
+    }
+}
+
+fn memory_gone() -> TransportError {
+    TransportError::Disconnected {
+        what: "memory pipe".into(),
+        reason: "closed".into(),
+    }
+}
+
+impl Transport for MemoryTransport {
+    fn read(&mut self, buf: &mut [u8], timeout: Duration) -> Result<usize, TransportError> {
+        let mut ch = lock(&self.rx);
+        if ch.bytes.is_empty() && !ch.closed {
+            ch = self
+                .rx
+                .ready
+                .wait_timeout_while(ch, timeout, |c| c.bytes.is_empty() && !c.closed)
+                .unwrap_or_else(|p| p.into_inner())
+                .0;
+        }
+        if ch.bytes.is_empty() {
+            return if ch.closed { Err(memory_gone()) } else { Ok(0) };
+        }
+        let n = buf.len().min(ch.bytes.len());
+        for (dst, src) in buf.iter_mut().zip(ch.bytes.drain(..n)) {
+            *dst = src;
+        }
+        Ok(n)
+    }
+    fn write_all(&mut self, bytes: &[u8]) -> Result<(), TransportError> {
+        let mut ch = lock(&self.tx);
+        if ch.closed {
+            return Err(memory_gone());
+        }
+        ch.bytes.extend(bytes);
+        self.tx.ready.notify_all();
+        Ok(())
+    }
+}
+
+/// A place where a board end can plug in a fresh in-memory link, and a [`Connector`] that takes the
+/// host end. Lets tests unplug and replug a board without a pseudo-terminal.
+#[derive(Clone, Debug, Default)]
+pub struct MemoryHub {
+    slot: Arc<Mutex<Option<MemoryTransport>>>,
+}
+
+impl MemoryHub {
+    /// An empty hub (connecting fails until a board plugs in).
+    pub fn new() -> Self {
+        Self::default()
+    }
+    /// Create a new link; the host end waits in the hub, the board end is returned.
+    pub fn plug(&self) -> MemoryTransport {
+        let (host, board) = memory_pipe();
+        *self.slot.lock().unwrap_or_else(|p| p.into_inner()) = Some(host);
+        board
+    }
+}
+
+impl Connector for MemoryHub {
+    type Transport = MemoryTransport;
+    fn connect(&mut self) -> Result<MemoryTransport, TransportError> {
+        self.slot
+            .lock()
+            .unwrap_or_else(|p| p.into_inner())
+            .take()
+            .ok_or_else(|| TransportError::Open {
+                what: "memory hub".into(),
+                reason: "no board plugged in".into(),
+            })
+    }
+    fn describe(&self) -> String {
+        "memory hub".into()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn memory_pipe_carries_bytes_and_reports_close() {
+        let (mut a, mut b) = memory_pipe();
+        a.write_all(&[1, 2, 3]).unwrap();
+        let mut buf = [0u8; 8];
+        assert_eq!(b.read(&mut buf, Duration::from_millis(10)).unwrap(), 3);
+        assert_eq!(&buf[..3], &[1, 2, 3]);
+        assert_eq!(b.read(&mut buf, Duration::from_millis(1)).unwrap(), 0);
+        drop(a);
+        assert!(matches!(
+            b.read(&mut buf, Duration::from_millis(1)),
+            Err(TransportError::Disconnected { .. })
+        ));
+    }
+
+    #[test]
+    fn hub_hands_out_each_plugged_link_once() {
+        let mut hub = MemoryHub::new();
+        assert!(hub.connect().is_err());
+        let _board = hub.plug();
+        assert!(hub.connect().is_ok());
+        assert!(hub.connect().is_err());
+    }
+}

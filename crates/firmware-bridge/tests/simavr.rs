@@ -1,0 +1,424 @@
+//! End-to-end: the reference firmware (built with avr-gcc for the ATmega64) runs on simavr's
+//! atmega128 core inside `firmware/sim/harness.c`, and `BoardRobot` talks to it over a
+//! pseudo-terminal. Voltages, encoder pulses and PWM duty are injected and read by the harness.
+//!
+//! Needs `gcc-avr avr-libc simavr libsimavr-dev make gcc`. Without them the tests print a skip
+//! message and pass — unless `CI` is set, where missing tools fail the run.
+
+use std::io::{BufRead, BufReader, Write};
+use std::path::{Path, PathBuf};
+use std::process::{Child, ChildStdin, ChildStdout, Command, Stdio};
+use std::sync::OnceLock;
+use std::time::{Duration, Instant};
+
+use cornerbot_firmware_bridge::codec::{frame_bytes, Deframer};
+use cornerbot_firmware_bridge::message::{
+    HelloReason, Message, MotorMsg, FLAG_WATCHDOG_STOP, PROTOCOL_VERSION,
+};
+use cornerbot_firmware_bridge::transport::{SerialConnector, SerialTransport};
+use cornerbot_firmware_bridge::{BoardConfig, BoardRobot, Connector, Transport};
+use hal::{MotorCommand, Robot, SensorFrame};
+
+const TOOLS: &str = "gcc-avr avr-libc simavr libsimavr-dev make gcc";
+
+fn in_ci() -> bool {
+    std::env::var("CI").is_ok_and(|v| !v.is_empty() && v != "0" && v != "false")
+}
+
+fn have(cmd: &str, arg: &str) -> bool {
+    Command::new(cmd)
+        .arg(arg)
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .status()
+        .is_ok_and(|s| s.success())
+}
+
+/// Build firmware and harness once per test binary; `None` means "skip" (tools absent, not CI).
+fn built() -> Option<&'static (PathBuf, PathBuf)> {
+    static BUILT: OnceLock<Option<(PathBuf, PathBuf)>> = OnceLock::new();
+    BUILT
+        .get_or_init(|| {
+            let tools = have("avr-gcc", "--version")
+                && have("make", "--version")
+                && have("cc", "--version")
+                && Path::new("/usr/include/simavr/sim_avr.h").exists();
+            if !tools {
+                assert!(
+                    !in_ci(),
+                    "CI is set but the AVR toolchain or simavr is missing: apt-get install -y {TOOLS}"
+                );
+                eprintln!("SKIPPED: avr-gcc/simavr not found (apt-get install -y {TOOLS})");
+                return None;
+            }
+            let firmware = Path::new(env!("CARGO_MANIFEST_DIR")).join("firmware");
+            let build = Path::new(env!("CARGO_TARGET_TMPDIR")).join("firmware-build");
+            let out = Command::new("make")
+                .arg("-C")
+                .arg(&firmware)
+                .arg(format!("BUILD={}", build.display()))
+                .args(["all", "harness", "check"])
+                .output()
+                .expect("run make");
+            assert!(
+                out.status.success(),
+                "firmware build failed:\n{}\n{}",
+                String::from_utf8_lossy(&out.stdout),
+                String::from_utf8_lossy(&out.stderr)
+            );
+            Some((build.join("harness"), build.join("cornerbot.elf")))
+        })
+        .as_ref()
+}
+
+/// A running harness.
+struct Harness {
+    child: Child,
+    stdin: ChildStdin,
+    stdout: BufReader<ChildStdout>,
+    pty: String,
+}
+
+/// The harness's `get` reply.
+#[derive(Debug, Default)]
+struct State {
+    t_us: u64,
+    pwm: [i64; 2],
+    enc: [i64; 2],
+    pending: [i64; 2],
+    last_cmd_us: u64,
+    last_cmd_seq: u64,
+    stop_us: u64,
+}
+
+impl Harness {
+    fn spawn(paths: &(PathBuf, PathBuf)) -> Harness {
+        let mut child = Command::new(&paths.0)
+            .arg(&paths.1)
+            .stdin(Stdio::piped())
+            .stdout(Stdio::piped())
+            .stderr(Stdio::null())
+            .spawn()
+            .expect("spawn harness");
+        let stdin = child.stdin.take().unwrap();
+        let stdout = BufReader::new(child.stdout.take().unwrap());
+        let mut h = Harness {
+            child,
+            stdin,
+            stdout,
+            pty: String::new(),
+        };
+        let line = h.reply();
+        h.pty = line
+            .strip_prefix("@pty ")
+            .unwrap_or_else(|| panic!("harness said {line:?}"))
+            .to_string();
+        h
+    }
+
+    fn reply(&mut self) -> String {
+        loop {
+            let mut line = String::new();
+            let n = self.stdout.read_line(&mut line).expect("read harness");
+            assert!(n > 0, "harness exited");
+            if line.starts_with('@') {
+                return line.trim_end().to_string();
+            }
+        }
+    }
+
+    fn cmd(&mut self, c: &str) -> String {
+        writeln!(self.stdin, "{c}").expect("write harness");
+        self.stdin.flush().unwrap();
+        let r = self.reply();
+        assert!(!r.starts_with("@error"), "{c}: {r}");
+        r
+    }
+
+    /// Simulated time of the reply to a command (`@ok t_us=..`).
+    fn cmd_time(&mut self, c: &str) -> u64 {
+        let r = self.cmd(c);
+        r.split("t_us=").nth(1).unwrap().parse().unwrap()
+    }
+
+    fn state(&mut self) -> State {
+        let r = self.cmd("get");
+        let mut s = State::default();
+        let pair = |v: &str| -> [i64; 2] {
+            let mut it = v.split(',').map(|x| x.parse::<i64>().unwrap());
+            [it.next().unwrap(), it.next().unwrap()]
+        };
+        for kv in r.split_whitespace().skip(1) {
+            let (k, v) = kv.split_once('=').unwrap();
+            match k {
+                "t_us" => s.t_us = v.parse().unwrap(),
+                "pwm" => s.pwm = pair(v),
+                "enc" => s.enc = pair(v),
+                "pending" => s.pending = pair(v),
+                "last_cmd_us" => s.last_cmd_us = v.parse().unwrap(),
+                "last_cmd_seq" => s.last_cmd_seq = v.parse().unwrap(),
+                "stop_us" => s.stop_us = v.parse().unwrap(),
+                _ => {}
+            }
+        }
+        s
+    }
+
+    fn robot(&self) -> BoardRobot<SerialConnector> {
+        BoardRobot::open_serial(&self.pty, 115_200, BoardConfig::default()).expect("handshake")
+    }
+}
+
+impl Drop for Harness {
+    fn drop(&mut self) {
+        let _ = writeln!(self.stdin, "quit");
+        let _ = self.stdin.flush();
+        let deadline = Instant::now() + Duration::from_secs(2);
+        while Instant::now() < deadline {
+            if let Ok(Some(_)) = self.child.try_wait() {
+                return;
+            }
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+/// Next frames until one satisfies `pred` (at most `limit` frames).
+fn frame_where(
+    robot: &mut BoardRobot<SerialConnector>,
+    limit: usize,
+    mut pred: impl FnMut(&SensorFrame) -> bool,
+) -> SensorFrame {
+    for _ in 0..limit {
+        let f = robot.next_frame().expect("frame");
+        if pred(&f) {
+            return f;
+        }
+    }
+    panic!("no matching frame within {limit} frames");
+}
+
+#[test]
+fn handshake_reports_capabilities_and_frames_arrive_every_20_ms() {
+    let Some(paths) = built() else { return };
+    let h = Harness::spawn(paths);
+    let mut robot = h.robot();
+    let hello = *robot.hello().unwrap();
+    assert_eq!(hello.version, PROTOCOL_VERSION);
+    assert_eq!(hello.reason, HelloReason::Accepted);
+    assert_eq!(hello.caps.num_rangers, 5);
+    assert_eq!(hello.caps.num_encoders, 2);
+    assert_eq!(hello.caps.counts_per_rev, 256);
+    assert_eq!(hello.caps.adc_ref_mv, 5000);
+    assert_eq!(hello.caps.frame_period_ms, 20);
+    assert_eq!(hello.caps.command_timeout_ms, 200);
+
+    let frames: Vec<_> = (0..60).map(|_| robot.next_frame().unwrap()).collect();
+    for w in frames.windows(2) {
+        assert_eq!(w[1].seq, w[0].seq.wrapping_add(1), "sequence gap");
+        let dt = w[1].board_time_us - w[0].board_time_us;
+        assert!((19_000..=21_000).contains(&dt), "frame interval {dt} us");
+    }
+    let s = robot.stats();
+    assert_eq!(s.crc_rejected, 0);
+    assert_eq!(s.seq_gaps, 0);
+    // A status message arrives every second.
+    frame_where(&mut robot, 100, |_| true);
+    assert!(robot.board_status().is_some());
+}
+
+#[test]
+fn adc_counts_match_injected_voltages_within_one_lsb() {
+    let Some(paths) = built() else { return };
+    let mut h = Harness::spawn(paths);
+    let mut robot = h.robot();
+    // GP2D12 at 10, 20, 40, 80 cm, and a near-full-scale value.
+    let sets: [[u32; 5]; 2] = [[2450, 1380, 760, 420, 4900], [0, 5, 2500, 3333, 1000]];
+    for mv in sets {
+        let mut t = 0;
+        for (ch, v) in mv.iter().enumerate() {
+            t = h.cmd_time(&format!("adc {ch} {v}"));
+        }
+        // Every channel is converted every 5 ms: frames 10 ms after the last change are fresh.
+        let f = frame_where(&mut robot, 50, |f| f.board_time_us > t + 10_000);
+        for ch in 0..5 {
+            // The ATmega64 datasheet: ADC = Vin · 1024 / Vref.
+            let ideal = f64::from(mv[ch]) * 1024.0 / 5000.0;
+            let got = f64::from(f.ranges[ch]);
+            assert!(
+                (got - ideal).abs() <= 1.0,
+                "channel {ch}: {} mV gave {got}, ideal {ideal:.2}",
+                mv[ch]
+            );
+        }
+    }
+}
+
+#[test]
+fn encoder_counts_match_injected_pulses() {
+    let Some(paths) = built() else { return };
+    let mut h = Harness::spawn(paths);
+    let mut robot = h.robot();
+    let base = robot.next_frame().unwrap().encoders;
+    h.cmd("enc 0 1000 20000");
+    h.cmd("enc 1 -777 15000");
+    let mut done = h.state();
+    for _ in 0..100 {
+        if done.pending == [0, 0] {
+            break;
+        }
+        robot.next_frame().unwrap();
+        done = h.state();
+    }
+    assert_eq!(done.pending, [0, 0], "pulses still pending");
+    assert_eq!(done.enc, [1000, -777]);
+    let t = done.t_us;
+    let f = frame_where(&mut robot, 50, |f| f.board_time_us > t + 1_000);
+    assert_eq!(
+        [f.encoders[0] - base[0], f.encoders[1] - base[1]],
+        [1000, -777]
+    );
+    // Back and forth at a high rate (50 kHz edges) stays exact.
+    h.cmd("enc 0 -2500 50000");
+    h.cmd("enc 0 2500 50000");
+    h.cmd("enc 1 4096 50000");
+    for _ in 0..200 {
+        robot.next_frame().unwrap();
+        if h.state().pending == [0, 0] {
+            break;
+        }
+    }
+    let t = h.state().t_us;
+    let f = frame_where(&mut robot, 50, |f| f.board_time_us > t + 1_000);
+    assert_eq!(
+        [f.encoders[0] - base[0], f.encoders[1] - base[1]],
+        [1000, -777 + 4096]
+    );
+}
+
+#[test]
+fn motor_command_sets_pwm_and_watchdog_stops_within_200_ms() {
+    let Some(paths) = built() else { return };
+    let mut h = Harness::spawn(paths);
+    let mut robot = h.robot();
+    robot.next_frame().unwrap();
+    assert_eq!(h.state().pwm, [0, 0]);
+
+    // Command every frame for ~300 ms: the duty follows, the watchdog stays quiet.
+    for seq in 1..=15u32 {
+        robot
+            .apply(&MotorCommand {
+                seq,
+                wheels: [0.5, -0.25],
+            })
+            .unwrap();
+        robot.next_frame().unwrap();
+    }
+    frame_where(&mut robot, 20, |_| true);
+    assert_eq!(robot.applied_cmd_seq(), 15);
+    let s = h.state();
+    assert_eq!(s.pwm, [500, -250], "PWM duty permille (sign = direction pin)");
+    assert_eq!(s.last_cmd_seq, 15);
+
+    // Stop commanding (heartbeats continue): the board must stop the motors by itself.
+    let mut stopped = None;
+    for _ in 0..30 {
+        let f = robot.next_frame().unwrap();
+        if robot.last_flags() & FLAG_WATCHDOG_STOP != 0 {
+            stopped = Some(f);
+            break;
+        }
+    }
+    let f = stopped.expect("watchdog flag never set");
+    let s = h.state();
+    assert_eq!(s.pwm, [0, 0]);
+    let gap_us = s.stop_us - s.last_cmd_us;
+    eprintln!("last command delivered at {} us, motors off at {} us: {gap_us} us", s.last_cmd_us, s.stop_us);
+    assert!(
+        (190_000..=200_100).contains(&gap_us),
+        "motors stopped {gap_us} us after the last command (must be <= 200 ms, simulated)"
+    );
+    assert!(f.board_time_us >= s.stop_us);
+    // Wait for the next status: it counts the trip.
+    let t = f.board_time_us;
+    frame_where(&mut robot, 100, |g| g.board_time_us > t + 1_100_000);
+    assert!(robot.board_status().unwrap().watchdog_stops >= 1);
+
+    // An explicit Stop also works immediately.
+    robot
+        .apply(&MotorCommand {
+            seq: 16,
+            wheels: [1.0, 1.0],
+        })
+        .unwrap();
+    frame_where(&mut robot, 20, |_| true);
+    frame_where(&mut robot, 20, |_| true);
+    assert_eq!(h.state().pwm, [1000, 1000]);
+    robot.stop().unwrap();
+    frame_where(&mut robot, 20, |_| true);
+    frame_where(&mut robot, 20, |_| true);
+    assert_eq!(h.state().pwm, [0, 0]);
+}
+
+/// Raw protocol against the firmware: version rejection and the board's own CRC counter.
+#[test]
+fn firmware_rejects_other_versions_and_counts_corrupted_host_frames() {
+    let Some(paths) = built() else { return };
+    let h = Harness::spawn(paths);
+    let mut link: SerialTransport = SerialConnector::new(&h.pty, 115_200).connect().unwrap();
+    let mut deframer = Deframer::new();
+    let mut read_until = |link: &mut SerialTransport, pred: &dyn Fn(&Message) -> bool| {
+        let deadline = Instant::now() + Duration::from_secs(3);
+        let mut buf = [0u8; 256];
+        while Instant::now() < deadline {
+            let n = link.read(&mut buf, Duration::from_millis(20)).unwrap();
+            let mut found = None;
+            deframer.push_all(&buf[..n], |r| {
+                if let Ok(m) = r {
+                    if found.is_none() && pred(&m) {
+                        found = Some(m);
+                    }
+                }
+            });
+            if let Some(m) = found {
+                return m;
+            }
+        }
+        panic!("no matching message from the firmware");
+    };
+    let mut v2 = vec![0u8];
+    v2.extend(frame_bytes(&Message::Connect { version: 2 }));
+    link.write_all(&v2).unwrap();
+    let m = read_until(&mut link, &|m| {
+        matches!(m, Message::Hello(h) if h.reason == HelloReason::VersionRejected)
+    });
+    assert!(matches!(m, Message::Hello(h) if h.version == PROTOCOL_VERSION));
+
+    // Open a session, then send three corrupted motor commands and one good one.
+    link.write_all(&frame_bytes(&Message::Connect { version: 1 }))
+        .unwrap();
+    read_until(&mut link, &|m| {
+        matches!(m, Message::Hello(h) if h.reason == HelloReason::Accepted)
+    });
+    let good = frame_bytes(&Message::Motor(MotorMsg {
+        seq: 7,
+        wheels_permille: [100, 100],
+    }));
+    // Flip one bit in data bytes (type, seq, a CRC byte), never producing a delimiter.
+    for i in [1usize, 2, good.len() - 2] {
+        let mut bad = good.clone();
+        bad[i] ^= 0x10;
+        assert_ne!(bad[i], 0);
+        link.write_all(&bad).unwrap();
+    }
+    link.write_all(&good).unwrap();
+    link.write_all(&frame_bytes(&Message::StatusRequest)).unwrap();
+    let m = read_until(&mut link, &|m| matches!(m, Message::Status(s) if s.commands_received >= 1));
+    let Message::Status(s) = m else { unreachable!() };
+    assert_eq!(s.crc_errors, 3, "{s:?}");
+    assert_eq!(s.commands_received, 1);
+    assert_eq!(s.malformed, 0);
+    assert_eq!(s.last_error, 4, "last error is the CRC one: {s:?}");
+}

@@ -1,0 +1,130 @@
+//! `inspect`: what a log holds — duration, channels with counts and rates, metadata,
+//! attachments, and damage — as one serialisable struct with a human-readable `Display`.
+
+use std::fmt;
+use std::path::Path;
+
+use serde::Serialize;
+
+use crate::metadata::MetadataRecord;
+use crate::reader::{ChannelInfo, Damage, LogReader, ReadError};
+
+/// An attached file, without its contents.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize)]
+pub struct AttachmentInfo {
+    /// File name.
+    pub name: String,
+    /// Media type.
+    pub media_type: String,
+    /// Size, bytes.
+    pub bytes: u64,
+}
+
+/// Summary of a log, for `cornerbot inspect` (JSON via serde, text via `Display`).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct LogSummary {
+    /// The file.
+    pub path: String,
+    /// Its size, bytes.
+    pub file_bytes: u64,
+    /// MCAP header library (the writer).
+    pub library: String,
+    /// No damage anywhere.
+    pub complete: bool,
+    /// Every message the writer wrote was read (true also when only the summary is damaged).
+    pub data_complete: bool,
+    /// Where reading stopped, if it did.
+    pub damage: Option<Damage>,
+    /// Log time of the first message, nanoseconds.
+    pub start_time_ns: Option<u64>,
+    /// Log time of the last message, nanoseconds.
+    pub end_time_ns: Option<u64>,
+    /// From the first message to the last, seconds.
+    pub duration_s: f64,
+    /// Messages read.
+    pub message_count: u64,
+    /// Whole chunks read.
+    pub chunk_count: u32,
+    /// Channels, by id.
+    pub channels: Vec<ChannelInfo>,
+    /// Metadata records, in file order.
+    pub metadata: Vec<MetadataRecord>,
+    /// Attachments, in file order.
+    pub attachments: Vec<AttachmentInfo>,
+}
+
+/// Summarise the log at `path`, damaged or not; `Err` only if it cannot be read as MCAP at all.
+pub fn summarize(path: impl AsRef<Path>) -> Result<LogSummary, ReadError> {
+    Ok(LogReader::open_partial(path)?.log.summary())
+}
+
+impl LogReader {
+    /// This log's summary.
+    pub fn summary(&self) -> LogSummary {
+        LogSummary {
+            path: self.path().display().to_string(),
+            file_bytes: self.file_len(),
+            library: self.library().to_owned(),
+            complete: self.damage().is_none(),
+            data_complete: self.is_data_complete(),
+            damage: self.damage().cloned(),
+            start_time_ns: self.start_time_ns(),
+            end_time_ns: self.end_time_ns(),
+            duration_s: self.duration_ns() as f64 * 1e-9,
+            message_count: self.message_count(),
+            chunk_count: self.chunk_count(),
+            channels: self.channels(),
+            metadata: self.metadata().to_vec(),
+            attachments: self
+                .attachments()
+                .into_iter()
+                .map(|a| AttachmentInfo {
+                    name: a.name,
+                    media_type: a.media_type,
+                    bytes: a.data.len() as u64,
+                })
+                .collect(),
+        }
+    }
+}
+
+/// Long metadata values (scenario text) are cut to this many characters in the text view.
+const SHOWN_VALUE_CHARS: usize = 60;
+
+impl fmt::Display for LogSummary {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        writeln!(f, "file:      {} ({} bytes, written by {})", self.path, self.file_bytes, self.library)?;
+        match &self.damage {
+            None => writeln!(f, "status:    complete")?,
+            Some(d) if self.data_complete => writeln!(f, "status:    all messages read; summary damaged at {d}")?,
+            Some(d) => writeln!(f, "status:    DAMAGED at {d} (run `cornerbot recover`)")?,
+        }
+        writeln!(
+            f,
+            "duration:  {:.3} s ({} messages in {} chunks)",
+            self.duration_s, self.message_count, self.chunk_count
+        )?;
+        writeln!(f, "channels:")?;
+        for c in &self.channels {
+            let rate = c.rate_hz.map_or_else(|| "-".to_owned(), |r| format!("{r:.2} Hz"));
+            writeln!(
+                f,
+                "  {:<24} {:<26} {:>8} msgs  {:>10}",
+                c.topic, c.schema_name, c.message_count, rate
+            )?;
+        }
+        for m in &self.metadata {
+            writeln!(f, "metadata {}:", m.name)?;
+            for (k, v) in &m.entries {
+                let one_line = v.replace('\n', " ");
+                let shown: String = one_line.chars().take(SHOWN_VALUE_CHARS).collect();
+                let more = if one_line.chars().count() > SHOWN_VALUE_CHARS { "…" } else { "" };
+                writeln!(f, "  {k} = {shown}{more}")?;
+            }
+        }
+        for a in &self.attachments {
+            writeln!(f, "attachment: {} ({}, {} bytes)", a.name, a.media_type, a.bytes)?;
+        }
+        Ok(())
+    }
+}

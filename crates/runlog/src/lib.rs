@@ -1,0 +1,41 @@
+//! `runlog` — every cornerbot run, simulated, replayed or on the board, recorded to an MCAP file
+//! that Foxglove opens without configuration, and read back well enough to run the robot's
+//! software again on the same data.
+//!
+//! - [`recorder`]: [`Recorder`] writes the project channels (raw sensor frames, motor commands,
+//!   corner events, mapper events — bit-exact JSON) and Foxglove views of them (transforms, poses,
+//!   single-beam laser scans, scene entities, log lines), chunked and flushed every second of log
+//!   time so a killed process loses at most the last second.
+//! - [`reader`]: [`LogReader`] checks a log record by record (framing, CRCs, indexes) and gives
+//!   typed iterators in log-time order; damage is a [`ReadError`] naming the byte offset, after
+//!   whatever was readable.
+//! - [`replay`]: [`ReplayRobot`] is a `hal::Robot` that yields a log's frames.
+//! - [`recover`](mod@recover): rebuilds a valid, indexed file from the complete chunks of a
+//!   truncated one.
+//! - [`inspect`]: a serialisable summary of a log (duration, channels, rates, metadata).
+//!
+//! The file layout — every channel, schema and metadata key — is documented in `FORMAT.md`.
+#![warn(missing_docs)]
+
+pub mod foxglove;
+pub mod geometry;
+pub mod inspect;
+pub mod metadata;
+pub mod reader;
+pub mod recorder;
+pub mod recover;
+pub mod replay;
+pub mod scene;
+pub mod schema;
+pub mod topic;
+
+mod records;
+
+pub use geometry::{Point2, Pose2, Segment, SensorMount};
+pub use inspect::{summarize, LogSummary};
+pub use metadata::{FileAttachment, MetadataRecord, RunMetadata};
+pub use reader::{ChannelInfo, Damage, LogReader, PartialLog, Problem, RawMessage, ReadError, Stamped};
+pub use recorder::{ChunkPolicy, RecordError, Recorder, RecorderConfig};
+pub use recover::{recover, RecoverError, RecoverReport};
+pub use replay::{CommandDivergence, ReplayError, ReplayRobot};
+pub use schema::JsonSchema;

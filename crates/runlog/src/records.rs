@@ -1,0 +1,843 @@
+//! A strict, panic-free walk over the records of an MCAP file held in memory.
+//!
+//! The reader and `recover` both start here. Every record is framed, parsed field by field and
+//! checked (chunk, attachment, data-section and summary CRCs; statistics against what was read),
+//! and the walk stops at the first problem, reporting its byte offset. What came before is kept:
+//! whole chunks only, so a damaged chunk contributes nothing. Written against the MCAP
+//! specification (mcap.dev/spec) rather than the `mcap` crate's readers so that offsets are
+//! exact and no input can make it panic.
+
+use std::collections::BTreeMap;
+use std::ops::Range;
+
+use serde::Serialize;
+
+use crate::metadata::MetadataRecord;
+
+/// Where a log is damaged and how.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, thiserror::Error)]
+#[error("byte {offset}: {problem}")]
+pub struct Damage {
+    /// Byte offset in the file of the record (or field) where reading stopped.
+    pub offset: u64,
+    /// What is wrong there.
+    pub problem: Problem,
+}
+
+/// What is wrong with a damaged log.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, thiserror::Error)]
+#[non_exhaustive]
+pub enum Problem {
+    /// The file does not start with the MCAP magic bytes.
+    #[error("not an MCAP file (bad leading magic bytes)")]
+    NotMcap,
+    /// The file ends inside a record: it was cut short (e.g. the writer was killed).
+    #[error("file ends inside a {record} record: {needed} bytes needed, {available} left")]
+    Truncated {
+        /// Kind of record.
+        record: &'static str,
+        /// Bytes the record needs from this offset.
+        needed: u64,
+        /// Bytes left in the file.
+        available: u64,
+    },
+    /// The file ends between records before the end of the data section: the writer did not
+    /// finish (killed, or crashed before `finish`).
+    #[error("file ends before the data end record: the writer did not finish")]
+    Unfinished,
+    /// A record's contents do not parse or contradict the rest of the file.
+    #[error("bad {record} record: {reason}")]
+    Malformed {
+        /// Kind of record.
+        record: &'static str,
+        /// What is wrong.
+        reason: String,
+    },
+    /// A stored checksum does not match the bytes.
+    #[error("{what} CRC mismatch: stored {stored:08x}, computed {computed:08x}")]
+    BadCrc {
+        /// What the checksum covers.
+        what: &'static str,
+        /// Checksum in the file.
+        stored: u32,
+        /// Checksum of the bytes read.
+        computed: u32,
+    },
+    /// Valid MCAP this reader does not handle (e.g. compressed chunks).
+    #[error("unsupported: {0}")]
+    Unsupported(String),
+}
+
+pub(crate) const MAGIC: &[u8; 8] = b"\x89MCAP0\r\n";
+
+mod op {
+    pub const HEADER: u8 = 0x01;
+    pub const FOOTER: u8 = 0x02;
+    pub const SCHEMA: u8 = 0x03;
+    pub const CHANNEL: u8 = 0x04;
+    pub const MESSAGE: u8 = 0x05;
+    pub const CHUNK: u8 = 0x06;
+    pub const MESSAGE_INDEX: u8 = 0x07;
+    pub const CHUNK_INDEX: u8 = 0x08;
+    pub const ATTACHMENT: u8 = 0x09;
+    pub const ATTACHMENT_INDEX: u8 = 0x0A;
+    pub const STATISTICS: u8 = 0x0B;
+    pub const METADATA: u8 = 0x0C;
+    pub const METADATA_INDEX: u8 = 0x0D;
+    pub const SUMMARY_OFFSET: u8 = 0x0E;
+    pub const DATA_END: u8 = 0x0F;
+}
+
+fn record_name(opcode: u8) -> &'static str {
+    match opcode {
+        op::HEADER => "header",
+        op::FOOTER => "footer",
+        op::SCHEMA => "schema",
+        op::CHANNEL => "channel",
+        op::MESSAGE => "message",
+        op::CHUNK => "chunk",
+        op::MESSAGE_INDEX => "message index",
+        op::CHUNK_INDEX => "chunk index",
+        op::ATTACHMENT => "attachment",
+        op::ATTACHMENT_INDEX => "attachment index",
+        op::STATISTICS => "statistics",
+        op::METADATA => "metadata",
+        op::METADATA_INDEX => "metadata index",
+        op::SUMMARY_OFFSET => "summary offset",
+        op::DATA_END => "data end",
+        _ => "unknown",
+    }
+}
+
+/// A schema record.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub(crate) struct SchemaDef {
+    pub name: String,
+    pub encoding: String,
+    pub data: Vec<u8>,
+}
+
+/// A channel record.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub(crate) struct ChannelDef {
+    pub schema_id: u16,
+    pub topic: String,
+    pub message_encoding: String,
+    pub metadata: BTreeMap<String, String>,
+}
+
+/// A message: header fields and where its payload lies in the file.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub(crate) struct MessageRef {
+    pub channel_id: u16,
+    pub sequence: u32,
+    pub log_time: u64,
+    pub publish_time: u64,
+    /// File offset of the message record.
+    pub offset: u64,
+    /// Payload bytes in the file.
+    pub data: Range<usize>,
+    /// Index of the chunk holding it (`None`: outside any chunk).
+    pub chunk: Option<u32>,
+}
+
+/// An attachment record.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub(crate) struct AttachmentRef {
+    pub offset: u64,
+    pub log_time: u64,
+    pub create_time: u64,
+    pub name: String,
+    pub media_type: String,
+    pub data: Range<usize>,
+}
+
+/// The header record.
+#[derive(Clone, Debug, PartialEq, Eq, Default)]
+pub(crate) struct Header {
+    pub profile: String,
+    pub library: String,
+}
+
+/// Everything readable in a file, and where reading stopped if it did.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct Scan {
+    pub len: u64,
+    pub header: Header,
+    pub schemas: BTreeMap<u16, SchemaDef>,
+    pub channels: BTreeMap<u16, ChannelDef>,
+    /// In file order.
+    pub messages: Vec<MessageRef>,
+    pub metadata: Vec<MetadataRecord>,
+    pub attachments: Vec<AttachmentRef>,
+    /// Number of whole chunks read.
+    pub chunks: u32,
+    /// The data end record was reached (and its CRC matched): no message was lost.
+    pub data_complete: bool,
+    /// End of the last data-section record accepted.
+    pub good_end: u64,
+    pub damage: Option<Damage>,
+}
+
+/// Reads little-endian fields of one record body.
+struct Fields<'a> {
+    body: &'a [u8],
+    pos: usize,
+    record: &'static str,
+}
+
+impl<'a> Fields<'a> {
+    fn new(body: &'a [u8], record: &'static str) -> Self {
+        Self {
+            body,
+            pos: 0,
+            record,
+        }
+    }
+
+    fn bad(&self, reason: impl Into<String>) -> Problem {
+        Problem::Malformed {
+            record: self.record,
+            reason: reason.into(),
+        }
+    }
+
+    fn take(&mut self, n: usize, field: &str) -> Result<&'a [u8], Problem> {
+        let end = self
+            .pos
+            .checked_add(n)
+            .filter(|&e| e <= self.body.len())
+            .ok_or_else(|| self.bad(format!("field `{field}` runs past the end of the record")))?;
+        let s = &self.body[self.pos..end];
+        self.pos = end;
+        Ok(s)
+    }
+
+    fn u16(&mut self, field: &str) -> Result<u16, Problem> {
+        let b = self.take(2, field)?;
+        Ok(u16::from_le_bytes([b[0], b[1]]))
+    }
+
+    fn u32(&mut self, field: &str) -> Result<u32, Problem> {
+        let b = self.take(4, field)?;
+        Ok(u32::from_le_bytes([b[0], b[1], b[2], b[3]]))
+    }
+
+    fn u64(&mut self, field: &str) -> Result<u64, Problem> {
+        let b = self.take(8, field)?;
+        let mut a = [0u8; 8];
+        a.copy_from_slice(b);
+        Ok(u64::from_le_bytes(a))
+    }
+
+    fn len_u32(&mut self, field: &str) -> Result<usize, Problem> {
+        Ok(self.u32(field)? as usize)
+    }
+
+    fn len_u64(&mut self, field: &str) -> Result<usize, Problem> {
+        let n = self.u64(field)?;
+        usize::try_from(n).map_err(|_| self.bad(format!("field `{field}` is too long ({n})")))
+    }
+
+    fn string(&mut self, field: &str) -> Result<String, Problem> {
+        let n = self.len_u32(field)?;
+        let b = self.take(n, field)?;
+        std::str::from_utf8(b)
+            .map(str::to_owned)
+            .map_err(|_| self.bad(format!("field `{field}` is not UTF-8")))
+    }
+
+    /// A `Map<string, string>`: byte length, then key/value pairs.
+    fn string_map(&mut self, field: &str) -> Result<BTreeMap<String, String>, Problem> {
+        let n = self.len_u32(field)?;
+        let body = self.take(n, field)?;
+        let mut inner = Fields::new(body, self.record);
+        let mut map = BTreeMap::new();
+        while inner.pos < body.len() {
+            let k = inner.string(field)?;
+            let v = inner.string(field)?;
+            if map.insert(k, v).is_some() {
+                return Err(self.bad(format!("field `{field}` repeats a key")));
+            }
+        }
+        Ok(map)
+    }
+
+    /// Byte range (within the body) of the next `n` bytes.
+    fn range(&mut self, n: usize, field: &str) -> Result<Range<usize>, Problem> {
+        let start = self.pos;
+        self.take(n, field)?;
+        Ok(start..self.pos)
+    }
+
+    fn end(&self) -> Result<(), Problem> {
+        if self.pos == self.body.len() {
+            Ok(())
+        } else {
+            Err(self.bad(format!(
+                "{} unexpected bytes at the end of the record",
+                self.body.len() - self.pos
+            )))
+        }
+    }
+}
+
+/// One framed record: opcode, body range (in `bytes`), and the offset just past it.
+struct Frame {
+    opcode: u8,
+    body: Range<usize>,
+}
+
+/// Frame the record at `pos` of `bytes` (which ends at `limit`).
+fn frame(bytes: &[u8], pos: usize, limit: usize) -> Result<Frame, Problem> {
+    let available = (limit - pos) as u64;
+    if available < 9 {
+        let record = bytes.get(pos).map_or("unknown", |&o| record_name(o));
+        return Err(Problem::Truncated {
+            record,
+            needed: 9,
+            available,
+        });
+    }
+    let opcode = bytes[pos];
+    let mut len = [0u8; 8];
+    len.copy_from_slice(&bytes[pos + 1..pos + 9]);
+    let len = u64::from_le_bytes(len);
+    let needed = len.saturating_add(9);
+    if needed > available {
+        return Err(Problem::Truncated {
+            record: record_name(opcode),
+            needed,
+            available,
+        });
+    }
+    let start = pos + 9;
+    Ok(Frame {
+        opcode,
+        body: start..start + len as usize,
+    })
+}
+
+/// Definitions and messages of one chunk, committed only when the whole chunk is good.
+#[derive(Default)]
+struct Staged {
+    schemas: BTreeMap<u16, SchemaDef>,
+    channels: BTreeMap<u16, ChannelDef>,
+    messages: Vec<MessageRef>,
+}
+
+struct Walker<'a> {
+    bytes: &'a [u8],
+    out: Scan,
+}
+
+impl Walker<'_> {
+    fn schema(&self, staged: &Staged, id: u16) -> bool {
+        self.out.schemas.contains_key(&id) || staged.schemas.contains_key(&id)
+    }
+
+    fn define_schema(&self, staged: &mut Staged, body: &[u8]) -> Result<(), Problem> {
+        let mut f = Fields::new(body, "schema");
+        let id = f.u16("id")?;
+        let name = f.string("name")?;
+        let encoding = f.string("encoding")?;
+        let n = f.len_u32("data")?;
+        let data = f.take(n, "data")?.to_vec();
+        f.end()?;
+        if id == 0 {
+            return Err(f.bad("schema id 0 is reserved"));
+        }
+        let def = SchemaDef {
+            name,
+            encoding,
+            data,
+        };
+        match self.out.schemas.get(&id).or(staged.schemas.get(&id)) {
+            Some(old) if *old != def => Err(f.bad(format!("schema {id} redefined differently"))),
+            Some(_) => Ok(()),
+            None => {
+                staged.schemas.insert(id, def);
+                Ok(())
+            }
+        }
+    }
+
+    fn define_channel(&self, staged: &mut Staged, body: &[u8]) -> Result<(), Problem> {
+        let mut f = Fields::new(body, "channel");
+        let id = f.u16("id")?;
+        let schema_id = f.u16("schema_id")?;
+        let topic = f.string("topic")?;
+        let message_encoding = f.string("message_encoding")?;
+        let metadata = f.string_map("metadata")?;
+        f.end()?;
+        if schema_id != 0 && !self.schema(staged, schema_id) {
+            return Err(f.bad(format!("channel {id} ({topic}) names unknown schema {schema_id}")));
+        }
+        let def = ChannelDef {
+            schema_id,
+            topic,
+            message_encoding,
+            metadata,
+        };
+        match self.out.channels.get(&id).or(staged.channels.get(&id)) {
+            Some(old) if *old != def => Err(f.bad(format!("channel {id} redefined differently"))),
+            Some(_) => Ok(()),
+            None => {
+                staged.channels.insert(id, def);
+                Ok(())
+            }
+        }
+    }
+
+    fn message(
+        &self,
+        staged: &mut Staged,
+        body: Range<usize>,
+        offset: u64,
+        chunk: Option<u32>,
+    ) -> Result<(), Problem> {
+        let mut f = Fields::new(&self.bytes[body.clone()], "message");
+        let channel_id = f.u16("channel_id")?;
+        let sequence = f.u32("sequence")?;
+        let log_time = f.u64("log_time")?;
+        let publish_time = f.u64("publish_time")?;
+        if !self.out.channels.contains_key(&channel_id) && !staged.channels.contains_key(&channel_id)
+        {
+            return Err(f.bad(format!("message on unknown channel {channel_id}")));
+        }
+        staged.messages.push(MessageRef {
+            channel_id,
+            sequence,
+            log_time,
+            publish_time,
+            offset,
+            data: body.start + f.pos..body.end,
+            chunk,
+        });
+        Ok(())
+    }
+
+    fn commit(&mut self, staged: Staged) {
+        self.out.schemas.extend(staged.schemas);
+        self.out.channels.extend(staged.channels);
+        self.out.messages.extend(staged.messages);
+    }
+
+    /// Parse a chunk record and its contents; returns the staged contents.
+    fn chunk(&self, pos: usize, body: Range<usize>) -> Result<Staged, Damage> {
+        let at = |problem| Damage {
+            offset: pos as u64,
+            problem,
+        };
+        let mut f = Fields::new(&self.bytes[body.clone()], "chunk");
+        let start_time = f.u64("message_start_time").map_err(at)?;
+        let end_time = f.u64("message_end_time").map_err(at)?;
+        let uncompressed_size = f.u64("uncompressed_size").map_err(at)?;
+        let crc = f.u32("uncompressed_crc").map_err(at)?;
+        let compression = f.string("compression").map_err(at)?;
+        let n = f.len_u64("records").map_err(at)?;
+        let records = f.range(n, "records").map_err(at)?;
+        f.end().map_err(at)?;
+        if !compression.is_empty() {
+            return Err(at(Problem::Unsupported(format!(
+                "chunk compressed with `{compression}`; this reader reads uncompressed chunks \
+                 (as the cornerbot recorder writes)"
+            ))));
+        }
+        if uncompressed_size != n as u64 {
+            return Err(at(f.bad(format!(
+                "uncompressed_size {uncompressed_size} differs from the {n} bytes of records"
+            ))));
+        }
+        let records = body.start + records.start..body.start + records.end;
+        if crc != 0 {
+            let computed = crc32fast::hash(&self.bytes[records.clone()]);
+            if computed != crc {
+                return Err(at(Problem::BadCrc {
+                    what: "chunk",
+                    stored: crc,
+                    computed,
+                }));
+            }
+        }
+        let chunk = Some(self.out.chunks);
+        let mut staged = Staged::default();
+        let mut p = records.start;
+        while p < records.end {
+            let inner_at = |problem| Damage {
+                offset: p as u64,
+                problem,
+            };
+            let fr = frame(self.bytes, p, records.end).map_err(|problem| match problem {
+                // Inside a chunk the length was already checked, so running out is corruption.
+                Problem::Truncated { record, .. } => Problem::Malformed {
+                    record,
+                    reason: "runs past the end of its chunk".into(),
+                },
+                other => other,
+            });
+            let fr = fr.map_err(inner_at)?;
+            let b = &self.bytes[fr.body.clone()];
+            let r = match fr.opcode {
+                op::SCHEMA => self.define_schema(&mut staged, b),
+                op::CHANNEL => self.define_channel(&mut staged, b),
+                op::MESSAGE => self.message(&mut staged, fr.body.clone(), p as u64, chunk),
+                o if o >= 0x80 => Ok(()),
+                o => Err(Problem::Malformed {
+                    record: record_name(o),
+                    reason: format!("opcode {o:#04x} is not allowed inside a chunk"),
+                }),
+            };
+            r.map_err(inner_at)?;
+            p = fr.body.end;
+        }
+        if let Some(m) = staged
+            .messages
+            .iter()
+            .find(|m| m.log_time < start_time || m.log_time > end_time)
+        {
+            return Err(Damage {
+                offset: m.offset,
+                problem: Problem::Malformed {
+                    record: "message",
+                    reason: format!(
+                        "log time {} outside its chunk's range {start_time}..={end_time}",
+                        m.log_time
+                    ),
+                },
+            });
+        }
+        Ok(staged)
+    }
+
+    fn metadata(&mut self, pos: usize, body: &[u8]) -> Result<(), Problem> {
+        let mut f = Fields::new(body, "metadata");
+        let name = f.string("name")?;
+        let entries = f.string_map("metadata")?;
+        f.end()?;
+        self.out.metadata.push(MetadataRecord {
+            name,
+            entries,
+            offset: pos as u64,
+        });
+        Ok(())
+    }
+
+    fn attachment(&mut self, pos: usize, body: Range<usize>) -> Result<(), Problem> {
+        let b = &self.bytes[body.clone()];
+        let mut f = Fields::new(b, "attachment");
+        let log_time = f.u64("log_time")?;
+        let create_time = f.u64("create_time")?;
+        let name = f.string("name")?;
+        let media_type = f.string("media_type")?;
+        let n = f.len_u64("data")?;
+        let data = f.range(n, "data")?;
+        let crc_at = f.pos;
+        let crc = f.u32("crc")?;
+        f.end()?;
+        if crc != 0 {
+            let computed = crc32fast::hash(&b[..crc_at]);
+            if computed != crc {
+                return Err(Problem::BadCrc {
+                    what: "attachment",
+                    stored: crc,
+                    computed,
+                });
+            }
+        }
+        self.out.attachments.push(AttachmentRef {
+            offset: pos as u64,
+            log_time,
+            create_time,
+            name,
+            media_type,
+            data: body.start + data.start..body.start + data.end,
+        });
+        Ok(())
+    }
+
+    /// The data section: from after the leading magic to the data end record.
+    /// Returns the offset just past the data end record.
+    fn data_section(&mut self) -> Result<usize, Damage> {
+        let len = self.bytes.len();
+        let mut pos = MAGIC.len();
+        let mut first = true;
+        loop {
+            let at = |problem| Damage {
+                offset: pos as u64,
+                problem,
+            };
+            if pos == len {
+                return Err(at(Problem::Unfinished));
+            }
+            let fr = frame(self.bytes, pos, len).map_err(at)?;
+            let body = &self.bytes[fr.body.clone()];
+            if first && fr.opcode != op::HEADER {
+                return Err(at(Problem::Malformed {
+                    record: record_name(fr.opcode),
+                    reason: "the first record must be the header".into(),
+                }));
+            }
+            match fr.opcode {
+                op::HEADER if first => {
+                    let mut f = Fields::new(body, "header");
+                    let profile = f.string("profile").map_err(at)?;
+                    let library = f.string("library").map_err(at)?;
+                    f.end().map_err(at)?;
+                    self.out.header = Header { profile, library };
+                }
+                op::SCHEMA | op::CHANNEL | op::MESSAGE => {
+                    let mut staged = Staged::default();
+                    match fr.opcode {
+                        op::SCHEMA => self.define_schema(&mut staged, body),
+                        op::CHANNEL => self.define_channel(&mut staged, body),
+                        _ => self.message(&mut staged, fr.body.clone(), pos as u64, None),
+                    }
+                    .map_err(at)?;
+                    self.commit(staged);
+                }
+                op::CHUNK => {
+                    let staged = self.chunk(pos, fr.body.clone())?;
+                    self.commit(staged);
+                    self.out.chunks += 1;
+                }
+                op::MESSAGE_INDEX => {
+                    let mut f = Fields::new(body, "message index");
+                    f.u16("channel_id").map_err(at)?;
+                    let n = f.len_u32("records").map_err(at)?;
+                    f.take(n, "records").map_err(at)?;
+                    f.end().map_err(at)?;
+                    if n % 16 != 0 {
+                        return Err(at(f.bad("records are not (u64, u64) pairs")));
+                    }
+                }
+                op::ATTACHMENT => self.attachment(pos, fr.body.clone()).map_err(at)?,
+                op::METADATA => self.metadata(pos, body).map_err(at)?,
+                op::DATA_END => {
+                    let mut f = Fields::new(body, "data end");
+                    let crc = f.u32("data_section_crc").map_err(at)?;
+                    f.end().map_err(at)?;
+                    if crc != 0 {
+                        let computed = crc32fast::hash(&self.bytes[..pos]);
+                        if computed != crc {
+                            return Err(at(Problem::BadCrc {
+                                what: "data section",
+                                stored: crc,
+                                computed,
+                            }));
+                        }
+                    }
+                    self.out.good_end = fr.body.end as u64;
+                    return Ok(fr.body.end);
+                }
+                o if o >= 0x80 => {}
+                o => {
+                    return Err(at(Problem::Malformed {
+                        record: record_name(o),
+                        reason: format!("opcode {o:#04x} is not allowed in the data section"),
+                    }))
+                }
+            }
+            first = false;
+            pos = fr.body.end;
+            self.out.good_end = pos as u64;
+        }
+    }
+
+    /// The summary section, footer and trailing magic, starting at `start`.
+    fn summary_section(&mut self, start: usize) -> Result<(), Damage> {
+        let len = self.bytes.len();
+        let mut pos = start;
+        loop {
+            let at = |problem| Damage {
+                offset: pos as u64,
+                problem,
+            };
+            if pos == len {
+                return Err(at(Problem::Truncated {
+                    record: "footer",
+                    needed: 29,
+                    available: 0,
+                }));
+            }
+            let fr = frame(self.bytes, pos, len).map_err(at)?;
+            let body = &self.bytes[fr.body.clone()];
+            match fr.opcode {
+                op::FOOTER => {
+                    let mut f = Fields::new(body, "footer");
+                    let summary_start = f.u64("summary_start").map_err(at)?;
+                    let summary_offset_start = f.u64("summary_offset_start").map_err(at)?;
+                    let crc_at = fr.body.start + f.pos;
+                    let crc = f.u32("summary_crc").map_err(at)?;
+                    f.end().map_err(at)?;
+                    let expected_start = if pos == start { 0 } else { start as u64 };
+                    if summary_start != expected_start {
+                        return Err(at(f.bad(format!(
+                            "summary_start is {summary_start}, the summary starts at {expected_start}"
+                        ))));
+                    }
+                    if summary_offset_start != 0
+                        && !(start as u64..=pos as u64).contains(&summary_offset_start)
+                    {
+                        return Err(at(f.bad(format!(
+                            "summary_offset_start {summary_offset_start} is outside the summary"
+                        ))));
+                    }
+                    if crc != 0 {
+                        let computed = crc32fast::hash(&self.bytes[start..crc_at]);
+                        if computed != crc {
+                            return Err(at(Problem::BadCrc {
+                                what: "summary section",
+                                stored: crc,
+                                computed,
+                            }));
+                        }
+                    }
+                    let tail = &self.bytes[fr.body.end..];
+                    let magic_at = Damage {
+                        offset: fr.body.end as u64,
+                        problem: Problem::NotMcap,
+                    };
+                    return if tail.len() < MAGIC.len() && MAGIC.starts_with(tail) {
+                        Err(Damage {
+                            problem: Problem::Truncated {
+                                record: "end magic",
+                                needed: MAGIC.len() as u64,
+                                available: tail.len() as u64,
+                            },
+                            ..magic_at
+                        })
+                    } else if !tail.starts_with(MAGIC) {
+                        Err(Damage {
+                            problem: Problem::Malformed {
+                                record: "end magic",
+                                reason: "the file does not end with the MCAP magic bytes".into(),
+                            },
+                            ..magic_at
+                        })
+                    } else if tail.len() > MAGIC.len() {
+                        Err(Damage {
+                            offset: (fr.body.end + MAGIC.len()) as u64,
+                            problem: Problem::Malformed {
+                                record: "end magic",
+                                reason: format!(
+                                    "{} bytes after the end magic",
+                                    tail.len() - MAGIC.len()
+                                ),
+                            },
+                        })
+                    } else {
+                        Ok(())
+                    };
+                }
+                op::STATISTICS => self.statistics(body).map_err(at)?,
+                op::SCHEMA
+                | op::CHANNEL
+                | op::CHUNK_INDEX
+                | op::ATTACHMENT_INDEX
+                | op::METADATA_INDEX
+                | op::SUMMARY_OFFSET => {}
+                o if o >= 0x80 => {}
+                o => {
+                    return Err(at(Problem::Malformed {
+                        record: record_name(o),
+                        reason: format!("opcode {o:#04x} is not allowed in the summary section"),
+                    }))
+                }
+            }
+            pos = fr.body.end;
+        }
+    }
+
+    /// Check the statistics record against what the data section held.
+    fn statistics(&self, body: &[u8]) -> Result<(), Problem> {
+        let mut f = Fields::new(body, "statistics");
+        let message_count = f.u64("message_count")?;
+        let schema_count = f.u16("schema_count")?;
+        let channel_count = f.u32("channel_count")?;
+        let attachment_count = f.u32("attachment_count")?;
+        let metadata_count = f.u32("metadata_count")?;
+        let chunk_count = f.u32("chunk_count")?;
+        f.u64("message_start_time")?;
+        f.u64("message_end_time")?;
+        let n = f.len_u32("channel_message_counts")?;
+        let counts = f.take(n, "channel_message_counts")?;
+        f.end()?;
+        if n % 10 != 0 {
+            return Err(f.bad("channel_message_counts are not (u16, u64) pairs"));
+        }
+        let o = &self.out;
+        let checks = [
+            ("messages", message_count, o.messages.len() as u64),
+            ("schemas", schema_count.into(), o.schemas.len() as u64),
+            ("channels", channel_count.into(), o.channels.len() as u64),
+            ("attachments", attachment_count.into(), o.attachments.len() as u64),
+            ("metadata records", metadata_count.into(), o.metadata.len() as u64),
+            ("chunks", chunk_count.into(), o.chunks.into()),
+        ];
+        for (what, said, found) in checks {
+            if said != found {
+                return Err(f.bad(format!(
+                    "says {said} {what}, the data section holds {found}"
+                )));
+            }
+        }
+        let mut found: BTreeMap<u16, u64> = BTreeMap::new();
+        for m in &o.messages {
+            *found.entry(m.channel_id).or_default() += 1;
+        }
+        for pair in counts.chunks_exact(10) {
+            let id = u16::from_le_bytes([pair[0], pair[1]]);
+            let mut c = [0u8; 8];
+            c.copy_from_slice(&pair[2..]);
+            let said = u64::from_le_bytes(c);
+            let got = found.remove(&id).unwrap_or(0);
+            if said != got {
+                return Err(f.bad(format!(
+                    "says {said} messages on channel {id}, the data section holds {got}"
+                )));
+            }
+        }
+        if let Some((id, got)) = found.into_iter().find(|&(_, c)| c > 0) {
+            return Err(f.bad(format!(
+                "omits channel {id}, which holds {got} messages"
+            )));
+        }
+        Ok(())
+    }
+}
+
+/// Walk `bytes` as an MCAP file.
+pub(crate) fn scan(bytes: &[u8]) -> Scan {
+    let mut w = Walker {
+        bytes,
+        out: Scan {
+            len: bytes.len() as u64,
+            ..Scan::default()
+        },
+    };
+    if !bytes.starts_with(MAGIC) {
+        let problem = if bytes.len() < MAGIC.len() && MAGIC.starts_with(bytes) {
+            Problem::Truncated {
+                record: "leading magic",
+                needed: MAGIC.len() as u64,
+                available: bytes.len() as u64,
+            }
+        } else {
+            Problem::NotMcap
+        };
+        w.out.damage = Some(Damage { offset: 0, problem });
+        return w.out;
+    }
+    w.out.good_end = MAGIC.len() as u64;
+    match w.data_section() {
+        Ok(summary_start) => {
+            w.out.data_complete = true;
+            if let Err(d) = w.summary_section(summary_start) {
+                w.out.damage = Some(d);
+            }
+        }
+        Err(d) => w.out.damage = Some(d),
+    }
+    w.out
+}

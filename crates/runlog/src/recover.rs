@@ -1,0 +1,221 @@
+//! Recovery: a valid, indexed MCAP file rebuilt from whatever is whole in a damaged one.
+//!
+//! A run killed mid-write leaves a file without its summary, usually ending inside a chunk.
+//! [`recover`] keeps every definition, metadata record, attachment and message that the strict
+//! walk accepted — every complete chunk before the first damage, chunk boundaries preserved —
+//! writes them to a new file with a fresh summary, and reports what was lost. The new file also
+//! carries a `cornerbot.recovery` metadata record saying what was done.
+
+use std::collections::BTreeMap;
+use std::io::Cursor;
+use std::path::{Path, PathBuf};
+
+use mcap::records::MessageHeader;
+use serde::Serialize;
+
+use crate::records::{scan, Damage, Problem};
+use crate::recorder::write_options;
+
+/// Name of the metadata record `recover` adds.
+pub const RECOVERY_RECORD: &str = "cornerbot.recovery";
+
+/// What [`recover`] kept and lost.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize)]
+pub struct RecoverReport {
+    /// Messages written to the output.
+    pub messages_recovered: u64,
+    /// Whole chunks of the input whose messages were kept.
+    pub chunks_recovered: u32,
+    /// Bytes of the input's data section after the last readable record: the part of the run
+    /// that is lost. 0 when the data section is whole (a damaged summary is simply rebuilt).
+    pub bytes_lost: u64,
+    /// Log time of the last message kept, nanoseconds.
+    pub last_log_time: Option<u64>,
+    /// Size of the input, bytes.
+    pub input_bytes: u64,
+    /// Size of the output, bytes.
+    pub output_bytes: u64,
+    /// Where and why reading the input stopped; `None` if it was undamaged.
+    pub damage: Option<Damage>,
+}
+
+/// Why recovery failed.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum RecoverError {
+    /// A file could not be read or written.
+    #[error("{}: {source}", path.display())]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// What the operating system said.
+        source: std::io::Error,
+    },
+    /// The input is not an MCAP file: nothing to recover.
+    #[error("{}: {damage}", path.display())]
+    NotMcap {
+        /// The input.
+        path: PathBuf,
+        /// What is wrong at its start.
+        damage: Damage,
+    },
+    /// Writing the output failed.
+    #[error("{}: writing MCAP: {source}", path.display())]
+    Write {
+        /// The output.
+        path: PathBuf,
+        /// The writer's error.
+        source: mcap::McapError,
+    },
+}
+
+/// Rebuild `output` from the readable part of `input` (they may be the same path: the input is
+/// read whole first and the output written to a temporary file, then renamed into place).
+pub fn recover(
+    input: impl AsRef<Path>,
+    output: impl AsRef<Path>,
+) -> Result<RecoverReport, RecoverError> {
+    let (input, output) = (input.as_ref(), output.as_ref());
+    let bytes = std::fs::read(input).map_err(|source| RecoverError::Io {
+        path: input.to_owned(),
+        source,
+    })?;
+    let (out, report) = recover_bytes(&bytes).map_err(|e| match e {
+        RecoverError::NotMcap { damage, .. } => RecoverError::NotMcap {
+            path: input.to_owned(),
+            damage,
+        },
+        RecoverError::Write { source, .. } => RecoverError::Write {
+            path: output.to_owned(),
+            source,
+        },
+        other => other,
+    })?;
+    let mut tmp = output.as_os_str().to_owned();
+    tmp.push(".recovering");
+    let tmp = PathBuf::from(tmp);
+    let io = |source| RecoverError::Io {
+        path: output.to_owned(),
+        source,
+    };
+    std::fs::write(&tmp, &out).map_err(io)?;
+    std::fs::rename(&tmp, output).map_err(io)?;
+    Ok(report)
+}
+
+/// [`recover`] in memory: the rebuilt file and the report.
+pub fn recover_bytes(input: &[u8]) -> Result<(Vec<u8>, RecoverReport), RecoverError> {
+    let scan = scan(input);
+    if let Some(d) = &scan.damage {
+        if d.offset == 0
+            && matches!(
+                d.problem,
+                Problem::NotMcap
+                    | Problem::Truncated {
+                        record: "leading magic",
+                        ..
+                    }
+            )
+        {
+            return Err(RecoverError::NotMcap {
+                path: PathBuf::new(),
+                damage: d.clone(),
+            });
+        }
+    }
+    let write_err = |source| RecoverError::Write {
+        path: PathBuf::new(),
+        source,
+    };
+    let bytes_lost = if scan.data_complete {
+        0
+    } else {
+        scan.len - scan.good_end
+    };
+    let last_log_time = scan.messages.iter().map(|m| m.log_time).max();
+    let library = if scan.header.library.is_empty() {
+        crate::recorder::LIBRARY
+    } else {
+        &scan.header.library
+    };
+    let mut w = write_options(library, None)
+        .profile(scan.header.profile.as_str())
+        .create(Cursor::new(Vec::new()))
+        .map_err(write_err)?;
+    for (&id, s) in &scan.schemas {
+        w.add_schema_with_id(id, &s.name, &s.encoding, &s.data)
+            .map_err(write_err)?;
+    }
+    for (&id, c) in &scan.channels {
+        w.add_channel_with_id(id, c.schema_id, &c.topic, &c.message_encoding, &c.metadata)
+            .map_err(write_err)?;
+    }
+    w.flush().map_err(write_err)?;
+    for m in &scan.metadata {
+        let record = mcap::records::Metadata {
+            name: m.name.clone(),
+            metadata: m.entries.clone(),
+        };
+        w.write_metadata(&record).map_err(write_err)?;
+    }
+    for a in &scan.attachments {
+        let attachment = mcap::Attachment {
+            log_time: a.log_time,
+            create_time: a.create_time,
+            name: a.name.clone(),
+            media_type: a.media_type.clone(),
+            data: std::borrow::Cow::Borrowed(&input[a.data.clone()]),
+        };
+        w.attach(&attachment).map_err(write_err)?;
+    }
+    let recovery: BTreeMap<String, String> = [
+        ("input_bytes", scan.len.to_string()),
+        ("bytes_lost", bytes_lost.to_string()),
+        ("messages_recovered", scan.messages.len().to_string()),
+        ("chunks_recovered", scan.chunks.to_string()),
+        (
+            "damage",
+            scan.damage
+                .as_ref()
+                .map_or_else(|| "none".to_owned(), |d| d.to_string()),
+        ),
+    ]
+    .into_iter()
+    .map(|(k, v)| (k.to_owned(), v))
+    .collect();
+    w.write_metadata(&mcap::records::Metadata {
+        name: RECOVERY_RECORD.to_owned(),
+        metadata: recovery,
+    })
+    .map_err(write_err)?;
+    w.flush().map_err(write_err)?;
+
+    // Keep the input's chunk boundaries: finish a chunk wherever the input's chunk changes.
+    let mut chunk = None;
+    for m in &scan.messages {
+        if m.chunk != chunk {
+            w.flush().map_err(write_err)?;
+            chunk = m.chunk;
+        }
+        let header = MessageHeader {
+            channel_id: m.channel_id,
+            sequence: m.sequence,
+            log_time: m.log_time,
+            publish_time: m.publish_time,
+        };
+        w.write_to_known_channel(&header, &input[m.data.clone()])
+            .map_err(write_err)?;
+    }
+    w.finish().map_err(write_err)?;
+    let out = w.into_inner().into_inner();
+    let report = RecoverReport {
+        messages_recovered: scan.messages.len() as u64,
+        chunks_recovered: scan.chunks,
+        bytes_lost,
+        last_log_time,
+        input_bytes: scan.len,
+        output_bytes: out.len() as u64,
+        damage: scan.damage,
+    };
+    Ok((out, report))
+}

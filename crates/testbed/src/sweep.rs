@@ -1,0 +1,296 @@
+//! The paper's Fig. 3 experiment as a sweep: worlds × σ% × runs (× variants), run in parallel with
+//! rayon. Each run's seed depends only on (sweep seed, world name, σ%, run number) — see
+//! [`crate::seed`] — and results are gathered in job order, so the table is identical whatever the
+//! number of threads.
+
+use std::path::PathBuf;
+
+use mapper::{MapperParams, OdometryModel};
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use sim::ideal::IdealNoise;
+use world::Circuit;
+
+use crate::ideal_run::{run_ideal, IdealRun, RunLimits};
+use crate::seed::run_seed;
+use crate::{OutcomeCounts, TestbedError, Variant};
+
+/// A world taking part in a sweep.
+#[derive(Clone, Debug)]
+pub struct SweepWorld {
+    /// The world's name (from its file); also part of every run seed.
+    pub name: String,
+    /// Where it was loaded from, for the record.
+    pub source: Option<PathBuf>,
+    /// The ground-truth circumnavigation that is traversed.
+    pub circuit: Circuit,
+}
+
+/// What to sweep.
+#[derive(Clone, Debug)]
+pub struct SweepConfig {
+    /// The worlds, in table order.
+    pub worlds: Vec<SweepWorld>,
+    /// Odometry error levels σ%, in percent of the measured length (Fig. 3 rows).
+    pub sigmas: Vec<f64>,
+    /// Runs per cell.
+    pub runs: u32,
+    /// Sweep seed.
+    pub seed: u64,
+    /// Mapper variants to run side by side (every variant sees the same noise).
+    pub variants: Vec<Variant>,
+    /// Mapper parameters other than the variant and the error model (which follows σ%).
+    pub base_params: MapperParams,
+    /// When a run gives up.
+    pub limits: RunLimits,
+}
+
+impl SweepConfig {
+    /// Total number of runs.
+    #[must_use]
+    pub fn total_runs(&self) -> u64 {
+        self.worlds.len() as u64
+            * self.sigmas.len() as u64
+            * u64::from(self.runs)
+            * self.variants.len() as u64
+    }
+
+    /// The mapper parameters of one cell: the mapper knows the robot's error model (the paper's
+    /// assumption, Sec. I-B), so its odometry model is the simulated σ%.
+    #[must_use]
+    pub fn params_for(&self, variant: Variant, sigma_percent: f64) -> MapperParams {
+        let mut p = variant.apply(self.base_params.clone());
+        p.odometry = OdometryModel::paper(sigma_percent);
+        p
+    }
+}
+
+/// One Fig. 3 cell: a world at one σ% under one variant.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Cell {
+    /// Variant name.
+    pub variant: Variant,
+    /// World name.
+    pub world: String,
+    /// σ% of the cell.
+    pub sigma_percent: f64,
+    /// Outcome counts.
+    pub counts: OutcomeCounts,
+    /// Mean number of measurements (corner events) until the run ended.
+    pub mean_steps: f64,
+    /// Mean number of measurements until acceptance, over runs that accepted a hypothesis.
+    pub mean_steps_to_accept: Option<f64>,
+    /// Mean number of hypotheses made per run.
+    pub mean_hypotheses: f64,
+    /// Mean self-similarity (total entropy, bits) of what was seen when runs ended.
+    pub mean_entropy_bits: f64,
+}
+
+/// Totals over a group of cells (one world, one variant, or everything).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Total {
+    /// Variant name.
+    pub variant: Variant,
+    /// World name, or `None` for the whole variant.
+    pub world: Option<String>,
+    /// Outcome counts.
+    pub counts: OutcomeCounts,
+    /// Percentage of runs closed correctly.
+    pub percent_correct: f64,
+    /// 95 % Wilson interval of the percentage correct.
+    pub percent_correct_ci95: (f64, f64),
+    /// Percentage of runs that accepted an incorrect hypothesis (false alarms).
+    pub percent_false_alarm: f64,
+    /// 95 % Wilson interval of the false-alarm percentage.
+    pub percent_false_alarm_ci95: (f64, f64),
+    /// Mean self-similarity (total entropy, bits) of what was seen when runs ended.
+    pub mean_entropy_bits: f64,
+}
+
+/// Everything a sweep produced.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SweepResult {
+    /// Sweep seed.
+    pub seed: u64,
+    /// Runs per cell.
+    pub runs: u32,
+    /// σ% rows.
+    pub sigmas: Vec<f64>,
+    /// World names, in column order.
+    pub worlds: Vec<String>,
+    /// Variants, in order.
+    pub variants: Vec<Variant>,
+    /// Lap limit after which an undecided run ends.
+    pub max_laps: u32,
+    /// The mapper parameters of the first variant at the first σ% (the rest differ only in the
+    /// variant and σ%).
+    pub params: MapperParams,
+    /// Every cell, ordered variant → world → σ%.
+    pub cells: Vec<Cell>,
+    /// Totals per variant and world.
+    pub world_totals: Vec<Total>,
+    /// Totals per variant.
+    pub variant_totals: Vec<Total>,
+}
+
+struct Job {
+    variant: usize,
+    world: usize,
+    sigma: usize,
+    run: u32,
+}
+
+/// Run a sweep. `progress` is called once per finished run, from worker threads.
+pub fn run_sweep(
+    config: &SweepConfig,
+    progress: &(dyn Fn() + Sync),
+) -> Result<SweepResult, TestbedError> {
+    if config.worlds.is_empty() {
+        return Err(TestbedError::EmptySweep("no worlds"));
+    }
+    if config.sigmas.is_empty() {
+        return Err(TestbedError::EmptySweep("no σ% values"));
+    }
+    if config.variants.is_empty() {
+        return Err(TestbedError::EmptySweep("no variants"));
+    }
+    if let Some(s) = config.sigmas.iter().find(|s| !(s.is_finite() && **s >= 0.0)) {
+        return Err(TestbedError::BadSigma(*s));
+    }
+    // Validate every parameter set once, before any work.
+    for &v in &config.variants {
+        for &s in &config.sigmas {
+            config
+                .params_for(v, s)
+                .validate()
+                .map_err(TestbedError::Params)?;
+        }
+    }
+
+    let mut jobs = Vec::with_capacity(config.total_runs() as usize);
+    for variant in 0..config.variants.len() {
+        for world in 0..config.worlds.len() {
+            for sigma in 0..config.sigmas.len() {
+                for run in 0..config.runs {
+                    jobs.push(Job {
+                        variant,
+                        world,
+                        sigma,
+                        run,
+                    });
+                }
+            }
+        }
+    }
+
+    let results: Vec<IdealRun> = jobs
+        .par_iter()
+        .map(|job| {
+            let world = &config.worlds[job.world];
+            let sigma = config.sigmas[job.sigma];
+            let params = config.params_for(config.variants[job.variant], sigma);
+            let seed = run_seed(
+                config.seed,
+                &world.name,
+                (sigma * 100.0).round() as u64,
+                u64::from(job.run),
+            );
+            let r = run_ideal(
+                &world.circuit,
+                IdealNoise::paper(sigma),
+                &params,
+                seed,
+                config.limits,
+                |_| {},
+            );
+            progress();
+            r
+        })
+        .collect::<Result<_, _>>()?;
+
+    Ok(aggregate(config, &jobs, &results))
+}
+
+fn aggregate(config: &SweepConfig, jobs: &[Job], results: &[IdealRun]) -> SweepResult {
+    let runs = config.runs as usize;
+    let mut cells = Vec::new();
+    // Jobs are laid out variant → world → σ% → run, so each cell is one contiguous chunk.
+    for (chunk_jobs, chunk) in jobs.chunks(runs.max(1)).zip(results.chunks(runs.max(1))) {
+        let job = &chunk_jobs[0];
+        let mut counts = OutcomeCounts::default();
+        let mut steps = 0.0;
+        let mut accept_steps = Vec::new();
+        let mut hyps = 0.0;
+        let mut entropy = 0.0;
+        for r in chunk {
+            counts.add(r.outcome);
+            steps += f64::from(r.steps);
+            hyps += f64::from(r.hypotheses_made);
+            entropy += r.self_similarity.total_bits;
+            if let Some(a) = r.accepted {
+                accept_steps.push(f64::from(a.at_vertex));
+            }
+        }
+        let k = chunk.len().max(1) as f64;
+        cells.push(Cell {
+            variant: config.variants[job.variant],
+            world: config.worlds[job.world].name.clone(),
+            sigma_percent: config.sigmas[job.sigma],
+            counts,
+            mean_steps: steps / k,
+            mean_steps_to_accept: (!accept_steps.is_empty())
+                .then(|| accept_steps.iter().sum::<f64>() / accept_steps.len() as f64),
+            mean_hypotheses: hyps / k,
+            mean_entropy_bits: entropy / k,
+        });
+    }
+
+    let mut world_totals = Vec::new();
+    let mut variant_totals = Vec::new();
+    for &variant in &config.variants {
+        let of_variant: Vec<&Cell> = cells.iter().filter(|c| c.variant == variant).collect();
+        for w in &config.worlds {
+            let group: Vec<&Cell> = of_variant
+                .iter()
+                .copied()
+                .filter(|c| c.world == w.name)
+                .collect();
+            world_totals.push(total(variant, Some(w.name.clone()), &group));
+        }
+        variant_totals.push(total(variant, None, &of_variant));
+    }
+
+    SweepResult {
+        seed: config.seed,
+        runs: config.runs,
+        sigmas: config.sigmas.clone(),
+        worlds: config.worlds.iter().map(|w| w.name.clone()).collect(),
+        variants: config.variants.clone(),
+        max_laps: config.limits.max_laps,
+        params: config.params_for(config.variants[0], config.sigmas[0]),
+        cells,
+        world_totals,
+        variant_totals,
+    }
+}
+
+fn total(variant: Variant, world: Option<String>, cells: &[&Cell]) -> Total {
+    let mut counts = OutcomeCounts::default();
+    let mut entropy = 0.0;
+    for c in cells {
+        counts.merge(&c.counts);
+        entropy += c.mean_entropy_bits * f64::from(c.counts.total());
+    }
+    let (lo, hi) = counts.wilson_correct();
+    let (flo, fhi) = counts.wilson_incorrect();
+    Total {
+        variant,
+        world,
+        counts,
+        percent_correct: 100.0 * counts.fraction_correct(),
+        percent_correct_ci95: (100.0 * lo, 100.0 * hi),
+        percent_false_alarm: 100.0 * counts.fraction_incorrect(),
+        percent_false_alarm_ci95: (100.0 * flo, 100.0 * fhi),
+        mean_entropy_bits: entropy / f64::from(counts.total().max(1)),
+    }
+}

@@ -1,0 +1,181 @@
+//! A trace of one idealised run: every input event with its ground truth and every mapper event, as
+//! JSON lines (format in `docs/trace-format.md`), and the belief in each hypothesis against the
+//! measurement number as an SVG chart like the inset of Fig. 5.
+
+use std::collections::BTreeMap;
+use std::io::Write;
+
+use mapper::{HypothesisId, MapperEvent, MapperParams};
+use serde::Serialize;
+use sim::ideal::IdealNoise;
+use world::Circuit;
+
+use crate::ideal_run::{run_ideal, IdealRun, RunLimits};
+use crate::plot::{LineChart, Series};
+use crate::{TestbedError, Variant};
+
+/// One line of a trace file.
+#[derive(Clone, Debug, Serialize)]
+#[serde(tag = "type", rename_all = "snake_case")]
+pub enum TraceLine {
+    /// First line: what was run.
+    Header {
+        /// Trace format version.
+        format: u32,
+        /// World name.
+        world: String,
+        /// σ% of the simulated odometry error.
+        sigma_percent: f64,
+        /// Run seed.
+        seed: u64,
+        /// Mapper variant.
+        variant: Variant,
+        /// Corners in one lap of the world.
+        corners_per_lap: usize,
+        /// Mapper parameters.
+        params: MapperParams,
+    },
+    /// A corner event fed to the mapper, with its ground truth.
+    Step {
+        /// Measurement number = index of the vertex created.
+        step: u32,
+        /// The event as measured.
+        input: hal::CornerEvent,
+        /// The true corner reached (index into the world's circuit; 0 is the start).
+        true_corner: usize,
+        /// Lap of the world, from 0.
+        lap: usize,
+    },
+    /// Something the mapper did at that step.
+    Mapper {
+        /// Measurement number.
+        step: u32,
+        /// The mapper event.
+        event: MapperEvent,
+    },
+    /// Last line: the scored result.
+    Result {
+        /// The run's result.
+        result: IdealRun,
+    },
+}
+
+/// A recorded run.
+#[derive(Clone, Debug)]
+pub struct Trace {
+    /// Every line, in order.
+    pub lines: Vec<TraceLine>,
+    /// The result (also the last line).
+    pub result: IdealRun,
+}
+
+/// Trace format version written in the header.
+pub const TRACE_FORMAT: u32 = 1;
+
+/// Run one idealised run and keep everything.
+pub fn trace_ideal(
+    world: &str,
+    circuit: &Circuit,
+    sigma_percent: f64,
+    variant: Variant,
+    base_params: &MapperParams,
+    seed: u64,
+    limits: RunLimits,
+) -> Result<Trace, TestbedError> {
+    let mut params = variant.apply(base_params.clone());
+    params.odometry = mapper::OdometryModel::paper(sigma_percent);
+    params.validate().map_err(TestbedError::Params)?;
+    let mut lines = vec![TraceLine::Header {
+        format: TRACE_FORMAT,
+        world: world.to_string(),
+        sigma_percent,
+        seed,
+        variant,
+        corners_per_lap: circuit.corners.len(),
+        params: params.clone(),
+    }];
+    let result = run_ideal(
+        circuit,
+        IdealNoise::paper(sigma_percent),
+        &params,
+        seed,
+        limits,
+        |view| {
+            lines.push(TraceLine::Step {
+                step: view.step,
+                input: view.input.event,
+                true_corner: view.input.corner,
+                lap: view.input.lap,
+            });
+            lines.extend(view.events.iter().map(|e| TraceLine::Mapper {
+                step: view.step,
+                event: e.clone(),
+            }));
+        },
+    )?;
+    lines.push(TraceLine::Result {
+        result: result.clone(),
+    });
+    Ok(Trace { lines, result })
+}
+
+impl Trace {
+    /// Write as JSON lines.
+    pub fn write_jsonl(&self, mut out: impl Write) -> std::io::Result<()> {
+        for line in &self.lines {
+            serde_json::to_writer(&mut out, line)?;
+            out.write_all(b"\n")?;
+        }
+        out.flush()
+    }
+
+    /// Bel({H}) of every hypothesis against the measurement number, with β as a reference line.
+    #[must_use]
+    pub fn belief_chart(&self, title: &str, beta: f64) -> LineChart {
+        // Hypothesis id -> (label, points); BTreeMap keeps legend order deterministic.
+        let mut series: BTreeMap<HypothesisId, Series> = BTreeMap::new();
+        let mut last_step = 1u32;
+        for line in &self.lines {
+            let TraceLine::Mapper { step, event } = line else {
+                continue;
+            };
+            last_step = last_step.max(*step);
+            match event {
+                MapperEvent::HypothesisMade {
+                    hypothesis, vertex, ..
+                } => {
+                    series.insert(
+                        *hypothesis,
+                        Series {
+                            name: format!("H{} (v{} = v0)", vertex.0, vertex.0),
+                            points: Vec::new(),
+                        },
+                    );
+                }
+                MapperEvent::Belief { hypotheses, .. } => {
+                    for h in hypotheses {
+                        if let Some(s) = series.get_mut(&h.hypothesis) {
+                            // Several Belief events can share a step (evidence, then a new
+                            // hypothesis): keep the latest value for that step.
+                            let x = f64::from(*step);
+                            if s.points.last().is_some_and(|p| p.0 == x) {
+                                s.points.pop();
+                            }
+                            s.points.push((x, h.bel));
+                        }
+                    }
+                }
+                _ => {}
+            }
+        }
+        LineChart {
+            title: title.to_string(),
+            x_label: "measurement (vertex) number".into(),
+            y_label: "belief Bel({H})".into(),
+            x_range: (0.0, f64::from(last_step.max(1))),
+            y_range: (0.0, 1.0),
+            series: series.into_values().collect(),
+            reference_lines: vec![(beta, format!("β = {beta}"))],
+        }
+    }
+}

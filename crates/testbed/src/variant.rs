@@ -1,0 +1,96 @@
+//! Named variants of the mapper: the readings of the paper that a run can select
+//! (algorithm-notes.md) — the η weighting of Algorithm 1 and the χ² degrees of freedom of eq. 8.
+//! Every result records the variant it was obtained with.
+
+use mapper::{ChiSquareDof, EtaWeighting, MapperParams};
+use serde::{Deserialize, Serialize};
+
+/// A named combination of the mapper's algorithmic variants.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Variant {
+    /// As printed: η weighted by Φ_i, n degrees of freedom.
+    Paper,
+    /// η as the PIC of the renormalised Φ_i / p_A, n degrees of freedom.
+    Renormalised,
+    /// As printed, but n − 1 degrees of freedom (ℓ̂ is the sample mean).
+    NMinusOne,
+    /// Renormalised η and n − 1 degrees of freedom.
+    RenormalisedNMinusOne,
+}
+
+impl Variant {
+    /// Every variant, in a fixed order.
+    pub const ALL: [Variant; 4] = [
+        Variant::Paper,
+        Variant::Renormalised,
+        Variant::NMinusOne,
+        Variant::RenormalisedNMinusOne,
+    ];
+
+    /// The variant's name as used on the command line and in outputs.
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            Variant::Paper => "paper",
+            Variant::Renormalised => "renormalised",
+            Variant::NMinusOne => "n-minus-1",
+            Variant::RenormalisedNMinusOne => "renormalised-n-minus-1",
+        }
+    }
+
+    /// Parse a variant name.
+    pub fn parse(name: &str) -> Result<Variant, String> {
+        Variant::ALL
+            .into_iter()
+            .find(|v| v.name() == name)
+            .ok_or_else(|| {
+                let names: Vec<_> = Variant::ALL.iter().map(|v| v.name()).collect();
+                format!("unknown variant {name:?}; expected one of {}", names.join(", "))
+            })
+    }
+
+    /// Apply the variant to a set of mapper parameters.
+    #[must_use]
+    pub fn apply(self, mut params: MapperParams) -> MapperParams {
+        let (eta, dof) = match self {
+            Variant::Paper => (EtaWeighting::Paper, ChiSquareDof::N),
+            Variant::Renormalised => (EtaWeighting::Renormalised, ChiSquareDof::N),
+            Variant::NMinusOne => (EtaWeighting::Paper, ChiSquareDof::NMinusOne),
+            Variant::RenormalisedNMinusOne => {
+                (EtaWeighting::Renormalised, ChiSquareDof::NMinusOne)
+            }
+        };
+        params.eta = eta;
+        params.dof = dof;
+        params
+    }
+}
+
+impl std::fmt::Display for Variant {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn names_round_trip() {
+        for v in Variant::ALL {
+            assert_eq!(Variant::parse(v.name()), Ok(v));
+        }
+        assert!(Variant::parse("bogus").unwrap_err().contains("paper"));
+    }
+
+    #[test]
+    fn paper_variant_is_the_default_reading() {
+        let p = Variant::Paper.apply(MapperParams::default());
+        assert_eq!(p, MapperParams::default());
+        let r = Variant::RenormalisedNMinusOne.apply(MapperParams::default());
+        assert_eq!(r.eta, EtaWeighting::Renormalised);
+        assert_eq!(r.dof, ChiSquareDof::NMinusOne);
+    }
+}

@@ -1,0 +1,91 @@
+//! Finding and loading world files for sweeps and traces: a path may be a `.ron` file, a folder of
+//! them (taken in file-name order, which is the complexity order of `scenarios/paper`), or the short
+//! name of a bundled world (`w7` or `w7-comb` finds `scenarios/paper/w7-comb.ron`).
+
+use std::path::{Path, PathBuf};
+
+use crate::sweep::SweepWorld;
+use crate::TestbedError;
+
+/// Where bundled paper worlds live, relative to the working directory (the repository root).
+pub const PAPER_WORLDS: &str = "scenarios/paper";
+
+/// Expand paths into world files: folders become their `*.ron` files in name order; a
+/// non-existent path without a separator is looked up as a world name in `bundled`.
+pub fn expand(paths: &[PathBuf], bundled: &Path) -> Result<Vec<PathBuf>, TestbedError> {
+    let mut files = Vec::new();
+    for p in paths {
+        if p.is_dir() {
+            let mut in_dir = ron_files(p)?;
+            if in_dir.is_empty() {
+                return Err(TestbedError::NoWorlds(p.clone()));
+            }
+            files.append(&mut in_dir);
+        } else if p.is_file() {
+            files.push(p.clone());
+        } else {
+            files.push(find_bundled(p, bundled)?);
+        }
+    }
+    Ok(files)
+}
+
+fn ron_files(dir: &Path) -> Result<Vec<PathBuf>, TestbedError> {
+    let read = std::fs::read_dir(dir).map_err(|source| TestbedError::Io {
+        path: dir.to_path_buf(),
+        source,
+    })?;
+    let mut files = Vec::new();
+    for entry in read {
+        let entry = entry.map_err(|source| TestbedError::Io {
+            path: dir.to_path_buf(),
+            source,
+        })?;
+        let path = entry.path();
+        if path.extension().is_some_and(|e| e == "ron") && path.is_file() {
+            files.push(path);
+        }
+    }
+    files.sort();
+    Ok(files)
+}
+
+fn find_bundled(name: &Path, bundled: &Path) -> Result<PathBuf, TestbedError> {
+    let not_found = || TestbedError::WorldNotFound {
+        name: name.to_path_buf(),
+        bundled: bundled.to_path_buf(),
+    };
+    let Some(stem) = name.to_str().filter(|s| !s.contains(['/', '\\'])) else {
+        return Err(not_found());
+    };
+    let candidates = ron_files(bundled).map_err(|_| not_found())?;
+    // Exact file stem first, then a `wN-` prefix match (w7 -> w7-comb.ron).
+    let by_stem = |p: &&PathBuf| p.file_stem().is_some_and(|s| s == stem);
+    let by_prefix = |p: &&PathBuf| {
+        p.file_stem()
+            .and_then(|s| s.to_str())
+            .is_some_and(|s| s.starts_with(&format!("{stem}-")))
+    };
+    candidates
+        .iter()
+        .find(by_stem)
+        .or_else(|| candidates.iter().find(by_prefix))
+        .cloned()
+        .ok_or_else(not_found)
+}
+
+/// Load world files and their default circumnavigations.
+pub fn load(files: &[PathBuf]) -> Result<Vec<SweepWorld>, TestbedError> {
+    files
+        .iter()
+        .map(|path| {
+            let world = world::World::load(path)?;
+            let circuit = world.default_circuit()?;
+            Ok(SweepWorld {
+                name: world.name.clone(),
+                source: Some(path.clone()),
+                circuit,
+            })
+        })
+        .collect()
+}

@@ -1,0 +1,97 @@
+//! `cornerbot trace`: one run, every mapper event as JSON lines, and the belief chart.
+
+use std::io::Write;
+use std::path::PathBuf;
+
+use anyhow::{Context, Result};
+use testbed::ideal_run::RunLimits;
+use testbed::trace::trace_ideal;
+use testbed::{world_files, Outcome, Variant};
+
+use crate::cli::TraceArgs;
+
+pub fn run(args: TraceArgs) -> Result<()> {
+    let files = world_files::expand(
+        std::slice::from_ref(&args.world),
+        world_files::PAPER_WORLDS.as_ref(),
+    )?;
+    let world = world_files::load(&files)?
+        .pop()
+        .context("no world loaded")?;
+    let variant = Variant::parse(&args.variant).map_err(anyhow::Error::msg)?;
+    let mut params = testbed::MapperParams::default();
+    if let Some(b) = args.beta {
+        params.beta = b;
+    }
+    let trace = trace_ideal(
+        &world.name,
+        &world.circuit,
+        args.sigma,
+        variant,
+        &params,
+        args.seed,
+        RunLimits {
+            max_laps: args.max_laps,
+        },
+    )?;
+
+    let out_dir = args.out.clone().unwrap_or_else(|| {
+        PathBuf::from(format!(
+            "out/trace-{}-sigma{}-seed{}",
+            world.name, args.sigma, args.seed
+        ))
+    });
+    let json = args.json.clone().unwrap_or_else(|| out_dir.join("trace.jsonl"));
+    let svg = args.svg.clone().unwrap_or_else(|| out_dir.join("belief.svg"));
+    if json.as_os_str() == "-" {
+        trace.write_jsonl(std::io::stdout().lock())?;
+    } else {
+        create_parent(&json)?;
+        let file = std::fs::File::create(&json)
+            .with_context(|| format!("creating {}", json.display()))?;
+        trace
+            .write_jsonl(std::io::BufWriter::new(file))
+            .with_context(|| format!("writing {}", json.display()))?;
+    }
+    let title = format!(
+        "{} — σ% = {}, seed {}, variant {}",
+        world.name, args.sigma, args.seed, variant
+    );
+    create_parent(&svg)?;
+    std::fs::write(&svg, trace.belief_chart(&title, params.beta).to_svg())
+        .with_context(|| format!("writing {}", svg.display()))?;
+
+    let r = &trace.result;
+    let mut err = std::io::stderr().lock();
+    writeln!(err, "world {} ({} corners a lap), σ% {}, seed {}", world.name, r.corners_per_lap, args.sigma, args.seed)?;
+    writeln!(err, "outcome: {}", describe(r.outcome))?;
+    if let Some(a) = r.accepted {
+        writeln!(
+            err,
+            "accepted H{0} (v{0} = v0) at measurement {1} with Bel = {2:.4}; v{0} is true corner {3}",
+            a.vertex, a.at_vertex, a.belief, a.true_corner
+        )?;
+    }
+    writeln!(err, "{} measurements, {} hypotheses made", r.steps, r.hypotheses_made)?;
+    if json.as_os_str() != "-" {
+        writeln!(err, "wrote {}", json.display())?;
+    }
+    writeln!(err, "wrote {}", svg.display())?;
+    Ok(())
+}
+
+fn describe(o: Outcome) -> &'static str {
+    match o {
+        Outcome::Correct => "correct loop closing",
+        Outcome::IncorrectAccepted => "incorrect hypothesis accepted (false alarm)",
+        Outcome::CorrectNeverMade => "correct hypothesis never made",
+        Outcome::Undecided => "undecided at the lap limit",
+    }
+}
+
+fn create_parent(path: &std::path::Path) -> Result<()> {
+    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    }
+    Ok(())
+}
