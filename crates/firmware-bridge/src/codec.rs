@@ -198,6 +198,25 @@ mod tests {
     }
 
     #[test]
+    fn other_documented_wire_examples_are_exact() {
+        // PROTOCOL.md §3.3.
+        assert_eq!(
+            frame_bytes(&Message::Connect { version: 1 }),
+            [0x07, 0x81, 0x01, 0x63, 0x8b, 0x46, 0x14, 0x00]
+        );
+        assert_eq!(
+            frame_bytes(&Message::Motor(MotorMsg {
+                seq: 5,
+                wheels_permille: [500, -250],
+            })),
+            [
+                0x03, 0x82, 0x05, 0x01, 0x01, 0x09, 0xf4, 0x01, 0x06, 0xff, 0xcf, 0x91, 0xd4, 0x95,
+                0x00
+            ]
+        );
+    }
+
+    #[test]
     fn frames_survive_a_stream_and_garbage_is_resynchronised() {
         let a = Message::Motor(MotorMsg {
             seq: 1,
@@ -233,7 +252,10 @@ mod tests {
                 let mut d = Deframer::new();
                 let mut got = Vec::new();
                 d.push_all(&g, |r| got.push(r));
-                assert!(got.iter().all(|r| r.is_err()), "byte {i} bit {bit}: {got:?}");
+                assert!(
+                    got.iter().all(|r| r.is_err()),
+                    "byte {i} bit {bit}: {got:?}"
+                );
             }
         }
     }

@@ -60,9 +60,7 @@ impl hal::Error for BridgeError {
     fn kind(&self) -> ErrorKind {
         match self {
             BridgeError::Timeout { .. } | BridgeError::Handshake { .. } => ErrorKind::Timeout,
-            BridgeError::Disconnected { .. } | BridgeError::Transport(_) => {
-                ErrorKind::Disconnected
-            }
+            BridgeError::Disconnected { .. } | BridgeError::Transport(_) => ErrorKind::Disconnected,
             BridgeError::VersionMismatch { .. } | BridgeError::Incompatible { .. } => {
                 ErrorKind::Protocol
             }

@@ -23,4 +23,6 @@ pub mod transport;
 pub use error::BridgeError;
 pub use robot::{BoardConfig, BoardRobot, DEFAULT_BAUD};
 pub use stats::LinkStats;
+#[cfg(unix)]
+pub use transport::PseudoTerminal;
 pub use transport::{Connector, SerialConnector, Transport, TransportError};

@@ -140,9 +140,107 @@ impl Transport for SerialTransport {
         }
     }
     fn write_all(&mut self, bytes: &[u8]) -> Result<(), TransportError> {
-        self.port.set_timeout(Duration::from_millis(200)).map_err(|e| self.gone(e))?;
+        self.port
+            .set_timeout(Duration::from_millis(200))
+            .map_err(|e| self.gone(e))?;
         io::Write::write_all(&mut self.port, bytes).map_err(|e| self.gone(e))?;
         io::Write::flush(&mut self.port).map_err(|e| self.gone(e))
+    }
+}
+
+/// The board end of a pseudo-terminal, for virtual boards: the host opens [`path`](Self::path)
+/// (or a stable symlink to it) with a [`SerialConnector`] exactly as it would a real port.
+///
+/// It keeps one slave descriptor open itself (without TIOCEXCL or flock, so the host can still
+/// open the port exclusively), so the host may close and reopen the port while the board keeps
+/// running. Dropping it closes the master: to the host the port disappears, as when a USB adapter
+/// is unplugged.
+#[cfg(unix)]
+pub struct PseudoTerminal {
+    master: serialport::TTYPort,
+    _slave: serialport::TTYPort,
+    path: String,
+}
+
+#[cfg(unix)]
+impl std::fmt::Debug for PseudoTerminal {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("PseudoTerminal")
+            .field("path", &self.path)
+            .finish()
+    }
+}
+
+#[cfg(unix)]
+impl PseudoTerminal {
+    /// A new pseudo-terminal in raw mode.
+    pub fn open() -> Result<Self, TransportError> {
+        let fail = |e: serialport::Error| TransportError::Open {
+            what: "pseudo-terminal".into(),
+            reason: e.to_string(),
+        };
+        let (master, slave) = serialport::TTYPort::pair().map_err(fail)?;
+        let path = serialport::SerialPort::name(&slave).unwrap_or_default();
+        Ok(PseudoTerminal {
+            master,
+            _slave: slave,
+            path,
+        })
+    }
+
+    /// A new pseudo-terminal, and `link` (re)pointed at it atomically — a stable name like
+    /// `/dev/serial/by-id/…` that survives an unplug/replug.
+    pub fn open_with_link(link: &std::path::Path) -> Result<Self, TransportError> {
+        let pty = Self::open()?;
+        let fail = |e: io::Error| TransportError::Open {
+            what: link.display().to_string(),
+            reason: e.to_string(),
+        };
+        let tmp = link.with_extension("new");
+        let _ = std::fs::remove_file(&tmp);
+        std::os::unix::fs::symlink(&pty.path, &tmp).map_err(fail)?;
+        std::fs::rename(&tmp, link).map_err(fail)?;
+        Ok(pty)
+    }
+
+    /// Path of the slave device (`/dev/pts/N`), the port the host opens.
+    pub fn path(&self) -> &str {
+        &self.path
+    }
+}
+
+#[cfg(unix)]
+impl Transport for PseudoTerminal {
+    fn read(&mut self, buf: &mut [u8], timeout: Duration) -> Result<usize, TransportError> {
+        let gone = |e: &dyn std::fmt::Display| TransportError::Disconnected {
+            what: self.path.clone(),
+            reason: e.to_string(),
+        };
+        serialport::SerialPort::set_timeout(
+            &mut self.master,
+            timeout.max(Duration::from_micros(1)),
+        )
+        .map_err(|e| gone(&e))?;
+        match io::Read::read(&mut self.master, buf) {
+            Ok(n) => Ok(n),
+            Err(e)
+                if matches!(
+                    e.kind(),
+                    io::ErrorKind::TimedOut
+                        | io::ErrorKind::Interrupted
+                        | io::ErrorKind::WouldBlock
+                ) =>
+            {
+                Ok(0)
+            }
+            Err(e) => Err(gone(&e)),
+        }
+    }
+    fn write_all(&mut self, bytes: &[u8]) -> Result<(), TransportError> {
+        io::Write::write_all(&mut self.master, bytes).map_err(|e| TransportError::Disconnected {
+            what: self.path.clone(),
+            reason: e.to_string(),
+        })
     }
 }
 
@@ -296,6 +394,40 @@ mod tests {
         drop(a);
         assert!(matches!(
             b.read(&mut buf, Duration::from_millis(1)),
+            Err(TransportError::Disconnected { .. })
+        ));
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn pseudo_terminal_carries_bytes_both_ways_and_survives_a_host_reopen() {
+        let mut board = PseudoTerminal::open().unwrap();
+        let mut conn = SerialConnector::new(board.path(), 115_200);
+        let mut buf = [0u8; 16];
+        for round in 0..2u8 {
+            let mut host = conn.connect().unwrap();
+            host.write_all(&[1, 2, round]).unwrap();
+            let mut got = Vec::new();
+            while got.len() < 3 {
+                let n = board.read(&mut buf, Duration::from_millis(200)).unwrap();
+                assert!(n > 0, "no bytes from the host");
+                got.extend_from_slice(&buf[..n]);
+            }
+            assert_eq!(got, [1, 2, round]);
+            board.write_all(&[9, round]).unwrap();
+            let mut got = Vec::new();
+            while got.len() < 2 {
+                let n = host.read(&mut buf, Duration::from_millis(200)).unwrap();
+                assert!(n > 0, "no bytes from the board");
+                got.extend_from_slice(&buf[..n]);
+            }
+            assert_eq!(got, [9, round]);
+        }
+        // Unplug: the host's next read reports the port gone.
+        let mut host = conn.connect().unwrap();
+        drop(board);
+        assert!(matches!(
+            host.read(&mut buf, Duration::from_millis(200)),
             Err(TransportError::Disconnected { .. })
         ));
     }

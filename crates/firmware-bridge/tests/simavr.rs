@@ -48,7 +48,13 @@ fn built() -> Option<&'static (PathBuf, PathBuf)> {
                     !in_ci(),
                     "CI is set but the AVR toolchain or simavr is missing: apt-get install -y {TOOLS}"
                 );
-                eprintln!("SKIPPED: avr-gcc/simavr not found (apt-get install -y {TOOLS})");
+                // Written to the stderr handle, not with eprintln!, so the test harness does not
+                // capture it: the skip must be visible.
+                let _ = writeln!(
+                    std::io::stderr(),
+                    "SKIPPED firmware-bridge simavr tests: avr-gcc/simavr not found \
+                     (apt-get install -y {TOOLS}); set CI=true to make this an error"
+                );
                 return None;
             }
             let firmware = Path::new(env!("CARGO_MANIFEST_DIR")).join("firmware");
@@ -87,7 +93,9 @@ struct State {
     enc: [i64; 2],
     pending: [i64; 2],
     last_cmd_us: u64,
+    last_cmd_rx_us: u64,
     last_cmd_seq: u64,
+    apply_us: u64,
     stop_us: u64,
 }
 
@@ -156,8 +164,10 @@ impl Harness {
                 "enc" => s.enc = pair(v),
                 "pending" => s.pending = pair(v),
                 "last_cmd_us" => s.last_cmd_us = v.parse().unwrap(),
+                "last_cmd_rx_us" => s.last_cmd_rx_us = v.parse().unwrap(),
                 "last_cmd_seq" => s.last_cmd_seq = v.parse().unwrap(),
                 "stop_us" => s.stop_us = v.parse().unwrap(),
+                "apply_us" => s.apply_us = v.parse().unwrap(),
                 _ => {}
             }
         }
@@ -185,6 +195,19 @@ impl Drop for Harness {
     }
 }
 
+/// The next frame, tolerating a few host-side timeouts (a loaded machine can delay the
+/// simulation; simulated time, which the assertions use, is unaffected).
+fn next(robot: &mut BoardRobot<SerialConnector>) -> SensorFrame {
+    for _ in 0..20 {
+        match robot.next_frame() {
+            Ok(f) => return f,
+            Err(e) if hal::Error::kind(&e) == hal::ErrorKind::Timeout => continue,
+            Err(e) => panic!("next_frame: {e}"),
+        }
+    }
+    panic!("no frame after 20 timeouts");
+}
+
 /// Next frames until one satisfies `pred` (at most `limit` frames).
 fn frame_where(
     robot: &mut BoardRobot<SerialConnector>,
@@ -192,7 +215,7 @@ fn frame_where(
     mut pred: impl FnMut(&SensorFrame) -> bool,
 ) -> SensorFrame {
     for _ in 0..limit {
-        let f = robot.next_frame().expect("frame");
+        let f = next(robot);
         if pred(&f) {
             return f;
         }
@@ -215,11 +238,14 @@ fn handshake_reports_capabilities_and_frames_arrive_every_20_ms() {
     assert_eq!(hello.caps.frame_period_ms, 20);
     assert_eq!(hello.caps.command_timeout_ms, 200);
 
-    let frames: Vec<_> = (0..60).map(|_| robot.next_frame().unwrap()).collect();
-    for w in frames.windows(2) {
+    let frames: Vec<_> = (0..60).map(|_| next(&mut robot)).collect();
+    for (i, w) in frames.windows(2).enumerate() {
         assert_eq!(w[1].seq, w[0].seq.wrapping_add(1), "sequence gap");
         let dt = w[1].board_time_us - w[0].board_time_us;
-        assert!((19_000..=21_000).contains(&dt), "frame interval {dt} us");
+        // The first frames share their tick with the hello and a status; after that the
+        // schedule is exact to the main loop's latency.
+        let tol = if i < 3 { 2_000 } else { 100 };
+        assert!(dt.abs_diff(20_000) <= tol, "frame {i}: interval {dt} us");
     }
     let s = robot.stats();
     assert_eq!(s.crc_rejected, 0);
@@ -243,14 +269,14 @@ fn adc_counts_match_injected_voltages_within_one_lsb() {
         }
         // Every channel is converted every 5 ms: frames 10 ms after the last change are fresh.
         let f = frame_where(&mut robot, 50, |f| f.board_time_us > t + 10_000);
-        for ch in 0..5 {
-            // The ATmega64 datasheet: ADC = Vin · 1024 / Vref.
-            let ideal = f64::from(mv[ch]) * 1024.0 / 5000.0;
-            let got = f64::from(f.ranges[ch]);
+        for (ch, (&v, &count)) in mv.iter().zip(&f.ranges).enumerate() {
+            // The ATmega64 datasheet: ADC = floor(Vin · 1024 / Vref), at most 1023.
+            // (simavr scales by 1023 instead of 1024, so it reads up to 1 LSB low.)
+            let ideal = (v * 1024 / 5000).min(1023);
+            let got = u32::from(count);
             assert!(
-                (got - ideal).abs() <= 1.0,
-                "channel {ch}: {} mV gave {got}, ideal {ideal:.2}",
-                mv[ch]
+                got.abs_diff(ideal) <= 1,
+                "channel {ch}: {v} mV gave {got}, datasheet {ideal}"
             );
         }
     }
@@ -261,7 +287,7 @@ fn encoder_counts_match_injected_pulses() {
     let Some(paths) = built() else { return };
     let mut h = Harness::spawn(paths);
     let mut robot = h.robot();
-    let base = robot.next_frame().unwrap().encoders;
+    let base = next(&mut robot).encoders;
     h.cmd("enc 0 1000 20000");
     h.cmd("enc 1 -777 15000");
     let mut done = h.state();
@@ -269,7 +295,7 @@ fn encoder_counts_match_injected_pulses() {
         if done.pending == [0, 0] {
             break;
         }
-        robot.next_frame().unwrap();
+        next(&mut robot);
         done = h.state();
     }
     assert_eq!(done.pending, [0, 0], "pulses still pending");
@@ -280,12 +306,14 @@ fn encoder_counts_match_injected_pulses() {
         [f.encoders[0] - base[0], f.encoders[1] - base[1]],
         [1000, -777]
     );
-    // Back and forth at a high rate (50 kHz edges) stays exact.
-    h.cmd("enc 0 -2500 50000");
-    h.cmd("enc 0 2500 50000");
-    h.cmd("enc 1 4096 50000");
+    // Back and forth, and fast: 20 000 counts/s is 20x a wheel at 4 rev/s. Both encoders at
+    // once, while frames are sent and commands received.
+    h.cmd("enc 0 -2500 20000");
+    h.cmd("enc 0 2500 20000");
+    h.cmd("enc 0 -300 5000");
+    h.cmd("enc 1 4096 20000");
     for _ in 0..200 {
-        robot.next_frame().unwrap();
+        next(&mut robot);
         if h.state().pending == [0, 0] {
             break;
         }
@@ -294,7 +322,7 @@ fn encoder_counts_match_injected_pulses() {
     let f = frame_where(&mut robot, 50, |f| f.board_time_us > t + 1_000);
     assert_eq!(
         [f.encoders[0] - base[0], f.encoders[1] - base[1]],
-        [1000, -777 + 4096]
+        [1000 - 300, -777 + 4096]
     );
 }
 
@@ -303,29 +331,34 @@ fn motor_command_sets_pwm_and_watchdog_stops_within_200_ms() {
     let Some(paths) = built() else { return };
     let mut h = Harness::spawn(paths);
     let mut robot = h.robot();
-    robot.next_frame().unwrap();
+    next(&mut robot);
     assert_eq!(h.state().pwm, [0, 0]);
 
-    // Command every frame for ~300 ms: the duty follows, the watchdog stays quiet.
+    // Command every frame for ~300 ms: the duty follows, the watchdog stays quiet. Values
+    // alternate so the harness sees when the board applied the last one.
     for seq in 1..=15u32 {
-        robot
-            .apply(&MotorCommand {
-                seq,
-                wheels: [0.5, -0.25],
-            })
-            .unwrap();
-        robot.next_frame().unwrap();
+        let wheels = if seq % 2 == 1 {
+            [0.5, -0.25]
+        } else {
+            [0.6, -0.3]
+        };
+        robot.apply(&MotorCommand { seq, wheels }).unwrap();
+        next(&mut robot);
     }
     frame_where(&mut robot, 20, |_| true);
     assert_eq!(robot.applied_cmd_seq(), 15);
     let s = h.state();
-    assert_eq!(s.pwm, [500, -250], "PWM duty permille (sign = direction pin)");
+    assert_eq!(
+        s.pwm,
+        [500, -250],
+        "PWM duty permille (sign = direction pin)"
+    );
     assert_eq!(s.last_cmd_seq, 15);
 
     // Stop commanding (heartbeats continue): the board must stop the motors by itself.
     let mut stopped = None;
     for _ in 0..30 {
-        let f = robot.next_frame().unwrap();
+        let f = next(&mut robot);
         if robot.last_flags() & FLAG_WATCHDOG_STOP != 0 {
             stopped = Some(f);
             break;
@@ -334,11 +367,18 @@ fn motor_command_sets_pwm_and_watchdog_stops_within_200_ms() {
     let f = stopped.expect("watchdog flag never set");
     let s = h.state();
     assert_eq!(s.pwm, [0, 0]);
-    let gap_us = s.stop_us - s.last_cmd_us;
-    eprintln!("last command delivered at {} us, motors off at {} us: {gap_us} us", s.last_cmd_us, s.stop_us);
+    let arrived_gap = s.stop_us - s.last_cmd_rx_us;
+    let applied_gap = s.stop_us - s.apply_us;
+    eprintln!(
+        "last command: last byte on the line at {} us, received (RXC) at {} us, applied at {} us; \
+         motors off at {} us = {arrived_gap} us after it arrived, {applied_gap} us after it was applied",
+        s.last_cmd_us, s.last_cmd_rx_us, s.apply_us, s.stop_us
+    );
+    // The watchdog: off 199..200 ms after the command arrived (the harness samples the PWM
+    // every 50 us, hence the margins).
     assert!(
-        (190_000..=200_100).contains(&gap_us),
-        "motors stopped {gap_us} us after the last command (must be <= 200 ms, simulated)"
+        (198_950..=200_050).contains(&arrived_gap),
+        "motors stopped {arrived_gap} us after the last command arrived (simulated time)"
     );
     assert!(f.board_time_us >= s.stop_us);
     // Wait for the next status: it counts the trip.
@@ -391,17 +431,19 @@ fn firmware_rejects_other_versions_and_counts_corrupted_host_frames() {
     let mut v2 = vec![0u8];
     v2.extend(frame_bytes(&Message::Connect { version: 2 }));
     link.write_all(&v2).unwrap();
-    let m = read_until(&mut link, &|m| {
-        matches!(m, Message::Hello(h) if h.reason == HelloReason::VersionRejected)
-    });
+    let m = read_until(
+        &mut link,
+        &|m| matches!(m, Message::Hello(h) if h.reason == HelloReason::VersionRejected),
+    );
     assert!(matches!(m, Message::Hello(h) if h.version == PROTOCOL_VERSION));
 
     // Open a session, then send three corrupted motor commands and one good one.
     link.write_all(&frame_bytes(&Message::Connect { version: 1 }))
         .unwrap();
-    read_until(&mut link, &|m| {
-        matches!(m, Message::Hello(h) if h.reason == HelloReason::Accepted)
-    });
+    read_until(
+        &mut link,
+        &|m| matches!(m, Message::Hello(h) if h.reason == HelloReason::Accepted),
+    );
     let good = frame_bytes(&Message::Motor(MotorMsg {
         seq: 7,
         wheels_permille: [100, 100],
@@ -414,9 +456,15 @@ fn firmware_rejects_other_versions_and_counts_corrupted_host_frames() {
         link.write_all(&bad).unwrap();
     }
     link.write_all(&good).unwrap();
-    link.write_all(&frame_bytes(&Message::StatusRequest)).unwrap();
-    let m = read_until(&mut link, &|m| matches!(m, Message::Status(s) if s.commands_received >= 1));
-    let Message::Status(s) = m else { unreachable!() };
+    link.write_all(&frame_bytes(&Message::StatusRequest))
+        .unwrap();
+    let m = read_until(
+        &mut link,
+        &|m| matches!(m, Message::Status(s) if s.commands_received >= 1),
+    );
+    let Message::Status(s) = m else {
+        unreachable!()
+    };
     assert_eq!(s.crc_errors, 3, "{s:?}");
     assert_eq!(s.commands_received, 1);
     assert_eq!(s.malformed, 0);

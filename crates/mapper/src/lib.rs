@@ -22,7 +22,7 @@
 //! - [`decision`] — acceptance (Sec. III-D) and nth-lap detection (Sec. V-B).
 //! - [`similarity`] — self-similarity entropies (Sec. V-A).
 //! - [`event`] — the event stream.
-//! - [`mapper`] — the state machine tying them together.
+//! - [`Mapper`] — the state machine tying them together (module `mapper`, re-exported here).
 #![warn(missing_docs)]
 
 pub mod bpa;
@@ -33,7 +33,7 @@ pub mod event;
 pub mod evidence;
 pub mod hypothesis;
 pub mod map;
-pub mod mapper;
+mod mapper;
 pub mod odometry;
 pub mod params;
 pub mod similarity;

@@ -1,38 +1,8 @@
 //! The loop-closing mapper: a state machine fed one corner event at a time, tying together the
 //! map, odometry, hypotheses, evidence, Algorithm 1, the Dempster-Shafer engine and the decisions.
 //!
-//! # Order of work for the event that reaches v_j (edge e_j, measurement ℓ_j)
-//! 1. Add e_j and v_j with its propagated pose (Sec. III-A) — event `Vertex`. If a hypothesis has
-//!    already been accepted, stop here: the loop is closed and later events only record vertices.
-//! 2. Structural checks (Sec. I, III-A): under each live H_i, v_j is the place v_{j mod i}; if the
-//!    kinds differ H_i is rejected by Dempster conditioning on Θ \ {H_i} — `Rejected`, `Belief`.
-//! 3. Evidence from ℓ_j for every live hypothesis (all were made at some v_i, i < j): L_i, z²,
-//!    Φ_i, Φ_0, normalisation (eqs. 7–8), Algorithm 1, combination with the global b.p.a. by
-//!    Dempster's rule (eq. 3) — `Evidence`, `Belief`.
-//! 4. nth-lap detection on that evidence, merges (Sec. V-B) — `Merged`, `Belief`.
-//! 5. Decision (Sec. III-D): accept H_i if Bel({H_i}) > β — `Accepted`.
-//! 6. If nothing was accepted: does v_j start a hypothesis? Same kind as v_0 and v_0 ∈ R^α of v_j
-//!    (Sec. III-A). If the frame is at `max_frame`, first drop the least plausible live hypothesis
-//!    (`Dropped`, `Belief`); then expand the frame (eq. 5) and combine the initial support of eq. 6
-//!    — `HypothesisMade`, `Belief`.
-//! 7. Decision again.
-//!
-//! # Start vertex kind
-//! Corner events report v_1, v_2, …; the kind of v_0 is not in the stream. [`Mapper::with_start_kind`]
-//! gives it. With [`Mapper::new`] it is unknown: then "v_k structurally the same as v_0" cannot be
-//! tested and hypotheses are made on the region test alone, and the structural check of a vertex
-//! that corresponds to v_0 under H_i is made against v_i (the same place under H_i).
-//!
-//! # Total conflict (documented policies; never NaN, never a panic)
-//! - Evidence in total conflict with the global belief (Dempster's denominator 0): the global belief
-//!   is kept unchanged and the `Belief` event says `total_conflict: true`, `conflict: 1`.
-//! - Initial support in total conflict: the expanded frame is kept without the support (flagged).
-//! - Rejecting or dropping a hypothesis that held all the mass: the global belief becomes vacuous
-//!   over the remaining frame (nothing is known about the others), flagged.
-//!
-//! # Fast path
-//! [`Mapper::observe_quiet`] does the same work without building any event payload (no b.p.a.
-//! lists, no names): for sweeps.
+//! The documentation of [`Mapper`] states the order of work per event and the total-conflict
+//! policies.
 
 use hal::{CornerEvent, CornerKind};
 use serde::{Deserialize, Serialize};
@@ -119,8 +89,40 @@ impl Out<'_> {
     }
 }
 
-/// The evidential loop-closing mapper of Beevers & Huang (ICRA 2005). See the module header for the
-/// order of work per corner event.
+/// The evidential loop-closing mapper of Beevers & Huang (ICRA 2005).
+///
+/// # Order of work for the event that reaches v_j (edge e_j, measurement ℓ_j)
+/// 1. Add e_j and v_j with its propagated pose (Sec. III-A) — event `Vertex`. If a hypothesis has
+///    already been accepted, stop here: the loop is closed and later events only record vertices.
+/// 2. Structural checks (Sec. I, III-A): under each live H_i, v_j is the place v_{j mod i}; if the
+///    kinds differ H_i is rejected by Dempster conditioning on Θ \ {H_i} — `Rejected`, `Belief`.
+/// 3. Evidence from ℓ_j for every live hypothesis (all were made at some v_i, i < j): L_i, z²,
+///    Φ_i, Φ_0, normalisation (eqs. 7–8), Algorithm 1, combination with the global b.p.a. by
+///    Dempster's rule (eq. 3) — `Evidence`, `Belief`.
+/// 4. nth-lap detection on that evidence, merges (Sec. V-B) — `Merged`, `Belief`.
+/// 5. Decision (Sec. III-D): accept H_i if Bel({H_i}) > β — `Accepted`.
+/// 6. If nothing was accepted: does v_j start a hypothesis? Same kind as v_0 and v_0 ∈ R^α of v_j
+///    (Sec. III-A). If the frame is at `max_frame`, first drop the least plausible live hypothesis
+///    (`Dropped`, `Belief`); then expand the frame (eq. 5) and combine the initial support of eq. 6
+///    — `HypothesisMade`, `Belief`.
+/// 7. Decision again.
+///
+/// # Start vertex kind
+/// Corner events report v_1, v_2, …; the kind of v_0 is not in the stream. [`Mapper::with_start_kind`]
+/// gives it. With [`Mapper::new`] it is unknown: then "v_k structurally the same as v_0" cannot be
+/// tested and hypotheses are made on the region test alone, and the structural check of a vertex
+/// that corresponds to v_0 under H_i is made against v_i (the same place under H_i).
+///
+/// # Total conflict (documented policies; never NaN, never a panic)
+/// - Evidence in total conflict with the global belief (Dempster's denominator 0): the global belief
+///   is kept unchanged and the `Belief` event says `total_conflict: true`, `conflict: 1`.
+/// - Initial support in total conflict: the expanded frame is kept without the support (flagged).
+/// - Rejecting or dropping a hypothesis that held all the mass: the global belief becomes vacuous
+///   over the remaining frame (nothing is known about the others), flagged.
+///
+/// # Fast path
+/// [`Mapper::observe_quiet`] does the same work without building any event payload (no b.p.a.
+/// lists, no names): for sweeps.
 #[derive(Clone, Debug)]
 pub struct Mapper {
     params: MapperParams,

@@ -344,12 +344,24 @@ mod tests {
         for (i, corner) in c.corners.iter().enumerate() {
             let (m, sd) = mean_sd(&lengths[i]);
             let want = noise.sigma_length * corner.edge_in;
-            assert!((sd / want - 1.0).abs() < 0.02, "corner {i}: length sd {sd} vs {want}");
-            assert!((m - corner.edge_in).abs() < 0.03 * want, "corner {i}: length mean {m}");
+            assert!(
+                (sd / want - 1.0).abs() < 0.02,
+                "corner {i}: length sd {sd} vs {want}"
+            );
+            assert!(
+                (m - corner.edge_in).abs() < 0.03 * want,
+                "corner {i}: length mean {m}"
+            );
             let (m, sd) = mean_sd(&turns[i]);
             let want = noise.sigma_turn * corner.turn.abs();
-            assert!((sd / want - 1.0).abs() < 0.02, "corner {i}: turn sd {sd} vs {want}");
-            assert!((m - corner.turn).abs() < 0.03 * want, "corner {i}: turn mean {m}");
+            assert!(
+                (sd / want - 1.0).abs() < 0.02,
+                "corner {i}: turn sd {sd} vs {want}"
+            );
+            assert!(
+                (m - corner.turn).abs() < 0.03 * want,
+                "corner {i}: turn mean {m}"
+            );
         }
     }
 
@@ -378,12 +390,7 @@ mod tests {
     fn random_circuit(rng: &mut ChaCha8Rng) -> Circuit {
         let n = rng.random_range(3..40);
         let legs: Vec<(f64, f64)> = (0..n)
-            .map(|_| {
-                (
-                    rng.random_range(0.6..20.0),
-                    rng.random_range(-3.0..3.0_f64),
-                )
-            })
+            .map(|_| (rng.random_range(0.6..20.0), rng.random_range(-3.0..3.0_f64)))
             .collect();
         circuit(&legs)
     }
@@ -399,10 +406,7 @@ mod tests {
             let noise = IdealNoise::paper(gen.random_range(0.0..20.0));
             let seed: u64 = gen.random();
             let mut time = 0.0;
-            for (k, step) in IdealTraversal::new(&c, noise, seed)
-                .take(3 * n)
-                .enumerate()
-            {
+            for (k, step) in IdealTraversal::new(&c, noise, seed).take(3 * n).enumerate() {
                 let truth = &c.corners[(k + 1) % n];
                 time += truth.edge_in;
                 assert_eq!(step.corner, (k + 1) % n, "case {case}");

@@ -70,17 +70,25 @@ pub struct StepView<'a> {
 
 /// Run one idealised traversal.
 ///
-/// `observe` is called after every step; pass `|_| {}` when nobody is watching.
+/// `observe`, if given, is called after every step with the mapper's full event stream; without it
+/// the mapper runs its quiet fast path (the same decisions, no event payloads built).
 pub fn run_ideal(
     circuit: &Circuit,
     noise: IdealNoise,
     params: &MapperParams,
     seed: u64,
     limits: RunLimits,
-    mut observe: impl FnMut(&StepView<'_>),
+    mut observe: Option<&mut dyn FnMut(&StepView<'_>)>,
 ) -> Result<IdealRun, TestbedError> {
     let n = circuit.corners.len();
-    let mut mapper = Mapper::new(params.clone()).map_err(TestbedError::Params)?;
+    // The robot starts at a corner and knows its kind (v_0 is never reported by an event).
+    let start_kind = circuit
+        .corners
+        .first()
+        .map(|c| c.kind)
+        .ok_or(TestbedError::EmptySweep("a world without corners"))?;
+    let mut mapper =
+        Mapper::with_start_kind(params.clone(), start_kind).map_err(TestbedError::Params)?;
     // truth[i] = true corner of vertex v_i; v_0 is the start corner.
     let mut truth = Vec::with_capacity(n * limits.max_laps as usize + 1);
     truth.push(0usize);
@@ -88,13 +96,21 @@ pub fn run_ideal(
     let max_steps = n * limits.max_laps as usize;
     for step in IdealTraversal::new(circuit, noise, seed).take(max_steps) {
         truth.push(step.corner);
-        events.clear();
-        mapper.observe(&step.event, &mut events);
-        observe(&StepView {
-            step: (truth.len() - 1) as u32,
-            input: &step,
-            events: &events,
-        });
+        if let Some(observe) = observe.as_mut() {
+            events.clear();
+            mapper
+                .try_observe(&step.event, &mut events)
+                .map_err(TestbedError::Observe)?;
+            observe(&StepView {
+                step: (truth.len() - 1) as u32,
+                input: &step,
+                events: &events,
+            });
+        } else {
+            mapper
+                .observe_quiet(&step.event)
+                .map_err(TestbedError::Observe)?;
+        }
         if mapper.accepted().is_some() {
             break;
         }

@@ -35,6 +35,9 @@ pub enum TestbedError {
     /// Mapper parameters are invalid.
     #[error("mapper parameters: {0}")]
     Params(mapper::ParamError),
+    /// The mapper refused an input event (an internal error: simulators emit valid events).
+    #[error("mapper refused an event: {0}")]
+    Observe(mapper::ObserveError),
     /// A sweep was asked to do nothing.
     #[error("nothing to sweep: {0}")]
     EmptySweep(&'static str),

@@ -26,6 +26,52 @@ pub struct SweepWorld {
     pub circuit: Circuit,
 }
 
+/// How the radius r* of eq. 6 is chosen.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RStar {
+    /// From the world: `fraction` × the distance from v_0 to the nearest other corner of the same
+    /// kind on the followed wall. The paper's r* is the radius of a ball around v_0 "within which
+    /// no other structurally similar vertex can exist" (Sec. III-B); with fraction 0.5 every point
+    /// of the ball is nearer v_0 than any other candidate.
+    FromWorld {
+        /// Fraction of the nearest same-kind distance (0 < fraction <= 1).
+        fraction: f64,
+    },
+    /// A fixed radius in metres.
+    Fixed(f64),
+}
+
+impl Default for RStar {
+    fn default() -> Self {
+        RStar::FromWorld { fraction: 0.5 }
+    }
+}
+
+impl RStar {
+    /// The radius for one world's circuit.
+    #[must_use]
+    pub fn for_circuit(self, circuit: &Circuit) -> f64 {
+        match self {
+            RStar::Fixed(r) => r,
+            RStar::FromWorld { fraction } => fraction * nearest_same_kind(circuit),
+        }
+    }
+}
+
+/// Distance from the start corner to the nearest other corner of its kind (infinite if none).
+#[must_use]
+pub fn nearest_same_kind(circuit: &Circuit) -> f64 {
+    let Some(start) = circuit.corners.first() else {
+        return f64::INFINITY;
+    };
+    circuit.corners[1..]
+        .iter()
+        .filter(|c| c.kind == start.kind)
+        .map(|c| (c.position[0] - start.position[0]).hypot(c.position[1] - start.position[1]))
+        .fold(f64::INFINITY, f64::min)
+}
+
 /// What to sweep.
 #[derive(Clone, Debug)]
 pub struct SweepConfig {
@@ -39,8 +85,14 @@ pub struct SweepConfig {
     pub seed: u64,
     /// Mapper variants to run side by side (every variant sees the same noise).
     pub variants: Vec<Variant>,
-    /// Mapper parameters other than the variant and the error model (which follows σ%).
+    /// Mapper parameters other than the variant, r* and the error model (which follows σ%).
     pub base_params: MapperParams,
+    /// How r* (eq. 6) is chosen for each world.
+    pub r_star: RStar,
+    /// Turn error as a multiple of σ%: σ_θ = turn_scale · σ% · |turn|, in the simulator and in the
+    /// mapper's error model alike. 1 is the default reading of algorithm-notes.md; the Fig. 3
+    /// caption only speaks of lengths, which is turn_scale = 0.
+    pub turn_scale: f64,
     /// When a run gives up.
     pub limits: RunLimits,
 }
@@ -58,11 +110,47 @@ impl SweepConfig {
     /// The mapper parameters of one cell: the mapper knows the robot's error model (the paper's
     /// assumption, Sec. I-B), so its odometry model is the simulated σ%.
     #[must_use]
-    pub fn params_for(&self, variant: Variant, sigma_percent: f64) -> MapperParams {
-        let mut p = variant.apply(self.base_params.clone());
-        p.odometry = OdometryModel::paper(sigma_percent);
-        p
+    pub fn params_for(&self, world: &SweepWorld, variant: Variant, sigma_percent: f64) -> MapperParams {
+        cell_params(
+            &self.base_params,
+            self.r_star,
+            &world.circuit,
+            variant,
+            error_model(sigma_percent, self.turn_scale),
+        )
     }
+}
+
+/// The simulated error of a cell: σ% of each length, `turn_scale` · σ% of each turn.
+#[must_use]
+pub fn error_model(sigma_percent: f64, turn_scale: f64) -> IdealNoise {
+    IdealNoise {
+        sigma_length: sigma_percent / 100.0,
+        sigma_turn: turn_scale * sigma_percent / 100.0,
+    }
+}
+
+/// The mapper parameters of a run: the variant applied to `base`, r* for the world, and the
+/// simulated error model (the mapper knows the robot's error model, Sec. I-B).
+#[must_use]
+pub fn cell_params(
+    base: &MapperParams,
+    r_star: RStar,
+    circuit: &Circuit,
+    variant: Variant,
+    noise: IdealNoise,
+) -> MapperParams {
+    let mut p = variant.apply(base.clone());
+    p.odometry = OdometryModel {
+        sigma_length: noise.sigma_length,
+        sigma_turn: noise.sigma_turn,
+        ..OdometryModel::paper(0.0)
+    };
+    let r = r_star.for_circuit(circuit);
+    if r.is_finite() {
+        p.r_star = r;
+    }
+    p
 }
 
 /// One Fig. 3 cell: a world at one σ% under one variant.
@@ -122,9 +210,15 @@ pub struct SweepResult {
     pub variants: Vec<Variant>,
     /// Lap limit after which an undecided run ends.
     pub max_laps: u32,
-    /// The mapper parameters of the first variant at the first σ% (the rest differ only in the
+    /// The mapper parameters of the first world, variant and σ% (the rest differ only in r*, the
     /// variant and σ%).
     pub params: MapperParams,
+    /// How r* was chosen.
+    pub r_star: RStar,
+    /// Turn error as a multiple of σ%.
+    pub turn_scale: f64,
+    /// r* of each world, metres, in world order.
+    pub r_star_per_world: Vec<f64>,
     /// Every cell, ordered variant → world → σ%.
     pub cells: Vec<Cell>,
     /// Totals per variant and world.
@@ -158,12 +252,14 @@ pub fn run_sweep(
         return Err(TestbedError::BadSigma(*s));
     }
     // Validate every parameter set once, before any work.
-    for &v in &config.variants {
-        for &s in &config.sigmas {
-            config
-                .params_for(v, s)
-                .validate()
-                .map_err(TestbedError::Params)?;
+    for w in &config.worlds {
+        for &v in &config.variants {
+            for &s in &config.sigmas {
+                config
+                    .params_for(w, v, s)
+                    .validate()
+                    .map_err(TestbedError::Params)?;
+            }
         }
     }
 
@@ -188,7 +284,7 @@ pub fn run_sweep(
         .map(|job| {
             let world = &config.worlds[job.world];
             let sigma = config.sigmas[job.sigma];
-            let params = config.params_for(config.variants[job.variant], sigma);
+            let params = config.params_for(world, config.variants[job.variant], sigma);
             let seed = run_seed(
                 config.seed,
                 &world.name,
@@ -197,11 +293,11 @@ pub fn run_sweep(
             );
             let r = run_ideal(
                 &world.circuit,
-                IdealNoise::paper(sigma),
+                error_model(sigma, config.turn_scale),
                 &params,
                 seed,
                 config.limits,
-                |_| {},
+                None,
             );
             progress();
             r
@@ -267,7 +363,14 @@ fn aggregate(config: &SweepConfig, jobs: &[Job], results: &[IdealRun]) -> SweepR
         worlds: config.worlds.iter().map(|w| w.name.clone()).collect(),
         variants: config.variants.clone(),
         max_laps: config.limits.max_laps,
-        params: config.params_for(config.variants[0], config.sigmas[0]),
+        params: config.params_for(&config.worlds[0], config.variants[0], config.sigmas[0]),
+        r_star: config.r_star,
+        turn_scale: config.turn_scale,
+        r_star_per_world: config
+            .worlds
+            .iter()
+            .map(|w| config.params_for(w, config.variants[0], config.sigmas[0]).r_star)
+            .collect(),
         cells,
         world_totals,
         variant_totals,

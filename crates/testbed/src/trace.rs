@@ -7,11 +7,11 @@ use std::io::Write;
 
 use mapper::{HypothesisId, MapperEvent, MapperParams};
 use serde::Serialize;
-use sim::ideal::IdealNoise;
 use world::Circuit;
 
 use crate::ideal_run::{run_ideal, IdealRun, RunLimits};
 use crate::plot::{LineChart, Series};
+use crate::sweep::{cell_params, error_model, RStar};
 use crate::{TestbedError, Variant};
 
 /// One line of a trace file.
@@ -79,11 +79,13 @@ pub fn trace_ideal(
     sigma_percent: f64,
     variant: Variant,
     base_params: &MapperParams,
+    r_star: RStar,
+    turn_scale: f64,
     seed: u64,
     limits: RunLimits,
 ) -> Result<Trace, TestbedError> {
-    let mut params = variant.apply(base_params.clone());
-    params.odometry = mapper::OdometryModel::paper(sigma_percent);
+    let noise = error_model(sigma_percent, turn_scale);
+    let params = cell_params(base_params, r_star, circuit, variant, noise);
     params.validate().map_err(TestbedError::Params)?;
     let mut lines = vec![TraceLine::Header {
         format: TRACE_FORMAT,
@@ -96,11 +98,11 @@ pub fn trace_ideal(
     }];
     let result = run_ideal(
         circuit,
-        IdealNoise::paper(sigma_percent),
+        noise,
         &params,
         seed,
         limits,
-        |view| {
+        Some(&mut |view| {
             lines.push(TraceLine::Step {
                 step: view.step,
                 input: view.input.event,
@@ -111,7 +113,7 @@ pub fn trace_ideal(
                 step: view.step,
                 event: e.clone(),
             }));
-        },
+        }),
     )?;
     lines.push(TraceLine::Result {
         result: result.clone(),

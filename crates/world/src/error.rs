@@ -79,7 +79,11 @@ pub struct WallRef {
 impl fmt::Display for WallRef {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self.island {
-            None => write!(f, "boundary wall from vertex {} to vertex {}", self.from, self.to),
+            None => write!(
+                f,
+                "boundary wall from vertex {} to vertex {}",
+                self.from, self.to
+            ),
             Some(i) => write!(
                 f,
                 "island {i} wall from vertex {} to vertex {}",
@@ -227,8 +231,8 @@ pub enum WorldError {
         pos: Option<SourcePos>,
         /// The offending item.
         item: Item,
-        /// What is wrong with it.
-        problem: Problem,
+        /// What is wrong with it (boxed to keep the error small).
+        problem: Box<Problem>,
     },
 }
 

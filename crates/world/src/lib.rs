@@ -202,7 +202,8 @@ impl World {
                 let (n, m) = (p.len(), q.len());
                 for i in 0..n {
                     for j in 0..m {
-                        let neighbours = pi == qi && (i == j || (i + 1) % n == j || (j + 1) % n == i);
+                        let neighbours =
+                            pi == qi && (i == j || (i + 1) % n == j || (j + 1) % n == i);
                         if neighbours || (pi == qi && j < i) {
                             continue;
                         }

@@ -434,7 +434,16 @@ World(
 
     #[test]
     fn never_panics_on_garbage() {
-        for text in ["", "(", "World(boundary: [(", "/* unclosed", "\"", "r#\"", "'", "(a:"] {
+        for text in [
+            "",
+            "(",
+            "World(boundary: [(",
+            "/* unclosed",
+            "\"",
+            "r#\"",
+            "'",
+            "(a:",
+        ] {
             let _ = SourceMap::scan(text);
         }
     }

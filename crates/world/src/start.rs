@@ -4,7 +4,9 @@
 use serde::{Deserialize, Serialize};
 
 /// Which closed wall loop of the world the robot follows.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[derive(
+    Clone, Copy, Debug, Default, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize,
+)]
 pub enum WallLoop {
     /// The boundary polygon, followed from inside.
     #[default]
@@ -18,7 +20,9 @@ pub enum WallLoop {
 /// With the wall on the robot's right, the free space is on its left, so the robot goes
 /// counter-clockwise around the boundary and clockwise around an island; with the wall on its
 /// left, the other way round.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[derive(
+    Clone, Copy, Debug, Default, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize,
+)]
 pub enum Side {
     /// The wall is on the robot's left.
     Left,

@@ -39,7 +39,7 @@ impl Reporter<'_> {
             origin: self.origin.to_string(),
             pos: self.pos(item, &problem),
             item,
-            problem,
+            problem: Box::new(problem),
         }
     }
 }
@@ -131,7 +131,10 @@ pub(crate) fn polygon(
         return Err(rep.error(item, Problem::TooFewVertices { count: n }));
     }
     let v = &poly.vertices;
-    if let Some(bad) = v.iter().position(|p| !(p[0].is_finite() && p[1].is_finite())) {
+    if let Some(bad) = v
+        .iter()
+        .position(|p| !(p[0].is_finite() && p[1].is_finite()))
+    {
         return Err(rep.error(vertex_item(bad), Problem::NonFinite));
     }
     for i in 0..n {

@@ -32,7 +32,9 @@ const L_ROOM: &str = "[(0.0, 0.0), (6.0, 0.0), (6.0, 2.5), (2.5, 2.5), (2.5, 5.0
 fn square_wall_right_goes_ccw_with_four_left_turns() {
     for boundary in [SQUARE_CCW, SQUARE_CW] {
         let w = room(boundary, "[]");
-        let c = w.circuit(&spec(WallLoop::Boundary, 0, Side::Right)).unwrap();
+        let c = w
+            .circuit(&spec(WallLoop::Boundary, 0, Side::Right))
+            .unwrap();
         assert_eq!(c.len(), 4);
         assert_eq!(c.interior_count(), 4);
         assert_eq!(c.exterior_count(), 0);
@@ -66,7 +68,9 @@ fn square_wall_left_goes_cw_with_four_right_turns() {
 #[test]
 fn rectangle_edge_lengths_follow_the_direction() {
     let w = room("[(0.0, 0.0), (4.0, 0.0), (4.0, 3.0), (0.0, 3.0)]", "[]");
-    let right = w.circuit(&spec(WallLoop::Boundary, 0, Side::Right)).unwrap();
+    let right = w
+        .circuit(&spec(WallLoop::Boundary, 0, Side::Right))
+        .unwrap();
     let lens: Vec<f64> = right.corners.iter().map(|c| c.edge_in).collect();
     // corners[0].edge_in is the closing wall (0,3) -> (0,0); then 4, 3, 4.
     assert_eq!(lens, vec![3.0, 4.0, 3.0, 4.0]);
@@ -105,9 +109,13 @@ fn l_room_has_five_interior_and_one_exterior() {
 #[test]
 fn start_corner_rotates_the_sequence() {
     let w = room(L_ROOM, "[]");
-    let c0 = w.circuit(&spec(WallLoop::Boundary, 0, Side::Right)).unwrap();
+    let c0 = w
+        .circuit(&spec(WallLoop::Boundary, 0, Side::Right))
+        .unwrap();
     for start in 0..6 {
-        let c = w.circuit(&spec(WallLoop::Boundary, start, Side::Right)).unwrap();
+        let c = w
+            .circuit(&spec(WallLoop::Boundary, start, Side::Right))
+            .unwrap();
         assert_eq!(c.corners[0].vertex, start);
         for i in 0..6 {
             assert_eq!(c.corners[i], c0.corners[(start + i) % 6]);
@@ -122,7 +130,9 @@ fn island_followed_from_outside_flips_kinds_and_direction() {
         "[[(5.0, 5.0), (11.0, 5.0), (11.0, 7.5), (7.5, 7.5), (7.5, 10.0), (5.0, 10.0)]]",
     );
     // Wall on the right around an island: clockwise, convex island corners are exterior.
-    let c = w.circuit(&spec(WallLoop::Island(0), 0, Side::Right)).unwrap();
+    let c = w
+        .circuit(&spec(WallLoop::Island(0), 0, Side::Right))
+        .unwrap();
     assert_eq!(c.len(), 6);
     assert_eq!(c.exterior_count(), 5);
     assert_eq!(c.interior_count(), 1);
@@ -131,8 +141,10 @@ fn island_followed_from_outside_flips_kinds_and_direction() {
     assert!(close(int.turn, FRAC_PI_2)); // turns away from the wall on its right
     assert!(close(c.total_turn(), -2.0 * PI));
     assert_eq!(c.corners[1].vertex, 5); // clockwise from vertex 0: up the left side
-    // Wall on the left: counter-clockwise.
-    let c = w.circuit(&spec(WallLoop::Island(0), 0, Side::Left)).unwrap();
+                                        // Wall on the left: counter-clockwise.
+    let c = w
+        .circuit(&spec(WallLoop::Island(0), 0, Side::Left))
+        .unwrap();
     assert_eq!(c.exterior_count(), 5);
     assert!(close(c.total_turn(), 2.0 * PI));
     assert_eq!(c.corners[1].vertex, 1);
@@ -163,24 +175,31 @@ fn cyclic_access() {
 
 #[test]
 fn world_round_trips_through_ron() {
-    let w = room(
-        L_ROOM,
-        "[[(1.0, 1.0), (2.0, 1.0), (2.0, 2.0)]]",
-    );
+    let w = room(L_ROOM, "[[(1.0, 1.0), (2.0, 1.0), (2.0, 2.0)]]");
     for text in [
         ron::to_string(&w).unwrap(),
         ron::ser::to_string_pretty(&w, ron::ser::PrettyConfig::default().struct_names(true))
             .unwrap(),
     ] {
-        assert_eq!(World::from_ron_str(&text, "round-trip").unwrap(), w, "{text}");
+        assert_eq!(
+            World::from_ron_str(&text, "round-trip").unwrap(),
+            w,
+            "{text}"
+        );
     }
 }
 
 #[test]
 fn walls_and_separation() {
-    let w = room(SQUARE_CCW, "[[(1.0, 1.0), (2.0, 1.0), (2.0, 2.0), (1.0, 2.0)]]");
+    let w = room(
+        SQUARE_CCW,
+        "[[(1.0, 1.0), (2.0, 1.0), (2.0, 2.0), (1.0, 2.0)]]",
+    );
     assert_eq!(w.walls().count(), 8);
     assert!(close(w.min_separation().unwrap(), 1.0));
     assert_eq!(room(SQUARE_CCW, "[]").min_separation(), Some(4.0));
-    assert_eq!(room("[(0.0, 0.0), (4.0, 0.0), (0.0, 3.0)]", "[]").min_separation(), None);
+    assert_eq!(
+        room("[(0.0, 0.0), (4.0, 0.0), (0.0, 3.0)]", "[]").min_separation(),
+        None
+    );
 }

@@ -36,8 +36,15 @@ const EXPECTED: [(&str, usize, usize, usize, f64); 7] = [
 #[test]
 fn every_paper_world_loads_and_matches_the_table() {
     let files = paper_files();
-    assert!(files.len() >= 7, "at least seven worlds, found {}", files.len());
-    println!("{:<18} {:>7} {:>8} {:>8} {:>10}", "world", "corners", "interior", "exterior", "perimeter");
+    assert!(
+        files.len() >= 7,
+        "at least seven worlds, found {}",
+        files.len()
+    );
+    println!(
+        "{:<18} {:>7} {:>8} {:>8} {:>10}",
+        "world", "corners", "interior", "exterior", "perimeter"
+    );
     let mut seen = Vec::new();
     for path in &files {
         let w = World::load(path).unwrap_or_else(|e| panic!("{e}"));
@@ -51,11 +58,24 @@ fn every_paper_world_loads_and_matches_the_table() {
             c.perimeter()
         );
         let stem = path.file_stem().unwrap().to_str().unwrap();
-        assert_eq!(w.name, stem, "{}: name should be the file stem", path.display());
+        assert_eq!(
+            w.name,
+            stem,
+            "{}: name should be the file stem",
+            path.display()
+        );
         assert!(stem.starts_with('w'), "{stem}: keep the wN- prefix");
         if let Some(&(_, n, int, ext, per)) = EXPECTED.iter().find(|e| e.0 == w.name) {
-            assert_eq!((c.len(), c.interior_count(), c.exterior_count()), (n, int, ext), "{stem}");
-            assert!((c.perimeter() - per).abs() < 1e-9, "{stem}: {}", c.perimeter());
+            assert_eq!(
+                (c.len(), c.interior_count(), c.exterior_count()),
+                (n, int, ext),
+                "{stem}"
+            );
+            assert!(
+                (c.perimeter() - per).abs() < 1e-9,
+                "{stem}: {}",
+                c.perimeter()
+            );
             seen.push(w.name.clone());
         }
         assert!((c.total_turn().abs() - 2.0 * std::f64::consts::PI).abs() < 1e-9);
@@ -98,9 +118,21 @@ fn headers_state_the_true_counts() {
             "{}: header should say {perimeter:?}",
             path.display()
         );
-        assert!(header.contains("Start:"), "{}: header names the start", path.display());
-        assert!(header.contains("Size:"), "{}: header gives the size", path.display());
-        assert!(header.contains("hard"), "{}: header says why it is hard", path.display());
+        assert!(
+            header.contains("Start:"),
+            "{}: header names the start",
+            path.display()
+        );
+        assert!(
+            header.contains("Size:"),
+            "{}: header gives the size",
+            path.display()
+        );
+        assert!(
+            header.contains("hard"),
+            "{}: header says why it is hard",
+            path.display()
+        );
     }
 }
 
@@ -115,7 +147,10 @@ fn dimensions_suit_the_robot() {
         for (a, b) in w.walls() {
             let len = (b[0] - a[0]).hypot(b[1] - a[1]);
             assert!(len >= 0.6 - 1e-9, "{name}: wall {a:?}-{b:?} is {len} m");
-            assert!(a[0] == b[0] || a[1] == b[1], "{name}: wall {a:?}-{b:?} not axis-aligned");
+            assert!(
+                a[0] == b[0] || a[1] == b[1],
+                "{name}: wall {a:?}-{b:?} not axis-aligned"
+            );
         }
         assert!(w.min_separation().unwrap() >= 0.3 - 1e-9, "{name}");
         let walls: Vec<_> = w.walls().collect();
@@ -127,7 +162,10 @@ fn dimensions_suit_the_robot() {
                 let Some(k) = (0..2).find(|&k| a[1 - k] == b[1 - k] && c[1 - k] == d[1 - k]) else {
                     continue;
                 };
-                let (lo, hi) = (a[k].min(b[k]).max(c[k].min(d[k])), a[k].max(b[k]).min(c[k].max(d[k])));
+                let (lo, hi) = (
+                    a[k].min(b[k]).max(c[k].min(d[k])),
+                    a[k].max(b[k]).min(c[k].max(d[k])),
+                );
                 if hi - lo < 1e-9 || a[1 - k] == c[1 - k] {
                     continue;
                 }
@@ -149,9 +187,15 @@ fn dimensions_suit_the_robot() {
                 let gap = (ya - yc).abs();
                 if free(point((ya + yc) / 2.0)) {
                     narrowest = narrowest.min(gap);
-                    assert!(gap >= 1.0 - 1e-9, "{name}: passage of {gap} m between {a:?}-{b:?} and {c:?}-{d:?}");
+                    assert!(
+                        gap >= 1.0 - 1e-9,
+                        "{name}: passage of {gap} m between {a:?}-{b:?} and {c:?}-{d:?}"
+                    );
                 } else {
-                    assert!(gap >= 0.3 - 1e-9, "{name}: wall only {gap} m thick between {a:?}-{b:?} and {c:?}-{d:?}");
+                    assert!(
+                        gap >= 0.3 - 1e-9,
+                        "{name}: wall only {gap} m thick between {a:?}-{b:?} and {c:?}-{d:?}"
+                    );
                 }
             }
         }
@@ -203,7 +247,18 @@ fn the_corridor_loop_follows_the_outer_wall_from_the_bottom_left() {
     assert!((hi[0] - lo[0] - 30.8).abs() < 1e-9 && (hi[1] - lo[1] - 14.0).abs() < 1e-9);
     // The office block, followed from outside, is a valid circuit too.
     let island = w
-        .circuit(&world::StartSpec { wall: world::WallLoop::Island(0), corner: 0, side: world::Side::Right })
+        .circuit(&world::StartSpec {
+            wall: world::WallLoop::Island(0),
+            corner: 0,
+            side: world::Side::Right,
+        })
         .unwrap();
-    assert_eq!((island.len(), island.exterior_count(), island.interior_count()), (12, 8, 4));
+    assert_eq!(
+        (
+            island.len(),
+            island.exterior_count(),
+            island.interior_count()
+        ),
+        (12, 8, 4)
+    );
 }

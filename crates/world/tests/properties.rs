@@ -21,7 +21,10 @@ fn make_world(boundary: Vec<[f64; 2]>, islands: Vec<Vec<[f64; 2]>>) -> World {
         name: "p".into(),
         description: String::new(),
         boundary: Polygon { vertices: boundary },
-        islands: islands.into_iter().map(|v| Polygon { vertices: v }).collect(),
+        islands: islands
+            .into_iter()
+            .map(|v| Polygon { vertices: v })
+            .collect(),
         start: StartSpec::default(),
     }
 }
@@ -55,7 +58,12 @@ fn transform(v: &[[f64; 2]], angle: f64, shift: [f64; 2], reverse: bool) -> Vec<
     let (s, c) = angle.sin_cos();
     let mut out: Vec<[f64; 2]> = v
         .iter()
-        .map(|p| [c * p[0] - s * p[1] + shift[0], s * p[0] + c * p[1] + shift[1]])
+        .map(|p| {
+            [
+                c * p[0] - s * p[1] + shift[0],
+                s * p[0] + c * p[1] + shift[1],
+            ]
+        })
         .collect();
     if reverse {
         out.reverse();
@@ -79,12 +87,20 @@ fn check_circuit(c: &Circuit, wall: WallLoop, side: Side) -> Result<(), TestCase
         (WallLoop::Boundary, Side::Right) | (WallLoop::Island(_), Side::Left) => 1.0,
         _ => -1.0,
     };
-    prop_assert!((c.total_turn() - sign * TAU).abs() < 1e-9, "total turn {}", c.total_turn());
+    prop_assert!(
+        (c.total_turn() - sign * TAU).abs() < 1e-9,
+        "total turn {}",
+        c.total_turn()
+    );
     let away = if side == Side::Right { 1.0 } else { -1.0 };
     for k in &c.corners {
         prop_assert!(k.turn.abs() > 0.0 && k.turn.abs() < PI);
         prop_assert!(k.edge_in > 0.0);
-        let expect = if k.turn * away > 0.0 { CornerKind::Interior } else { CornerKind::Exterior };
+        let expect = if k.turn * away > 0.0 {
+            CornerKind::Interior
+        } else {
+            CornerKind::Exterior
+        };
         prop_assert_eq!(k.kind, expect);
     }
     // Odometry chain from v_0 with the heading of the first edge.
@@ -93,7 +109,10 @@ fn check_circuit(c: &Circuit, wall: WallLoop, side: Side) -> Result<(), TestCase
     let start_heading = heading;
     for i in 1..=n {
         let k = &c.corners[i % n];
-        p = [p[0] + k.edge_in * heading.cos(), p[1] + k.edge_in * heading.sin()];
+        p = [
+            p[0] + k.edge_in * heading.cos(),
+            p[1] + k.edge_in * heading.sin(),
+        ];
         prop_assert!((p[0] - k.position[0]).abs() < 1e-6 && (p[1] - k.position[1]).abs() < 1e-6);
         heading += k.turn;
         if i < n {

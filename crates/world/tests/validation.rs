@@ -143,7 +143,11 @@ fn collinear_vertex() {
 
 #[test]
 fn folding_back() {
-    let t = text("[(0.0, 0.0), (4.0, 0.0), (2.0, 0.0), (2.0, 3.0)]", "[]", START);
+    let t = text(
+        "[(0.0, 0.0), (4.0, 0.0), (2.0, 0.0), (2.0, 3.0)]",
+        "[]",
+        START,
+    );
     assert_eq!(
         msg(&t),
         "t.ron:3:28: boundary vertex 1: the walls meeting at this vertex fold back onto each other"
@@ -153,7 +157,11 @@ fn folding_back() {
 #[test]
 fn self_intersecting() {
     // A bow tie: wall 1 -> 2 crosses wall 3 -> 0.
-    let t = text("[(0.0, 0.0), (4.0, 0.0), (0.0, 3.0), (4.0, 3.0)]", "[]", START);
+    let t = text(
+        "[(0.0, 0.0), (4.0, 0.0), (0.0, 3.0), (4.0, 3.0)]",
+        "[]",
+        START,
+    );
     assert_eq!(
         msg(&t),
         "t.ron:3:28: boundary vertex 1: polygon intersects itself: boundary wall from vertex 1 to vertex 2 crosses or touches boundary wall from vertex 3 to vertex 0"
@@ -216,12 +224,19 @@ fn island_outside_boundary() {
         "[[(1.0, 1.0), (2.0, 1.0), (2.0, 2.0)], [(11.0, 1.0), (12.0, 1.0), (12.0, 2.0)]]",
         START,
     );
-    assert_eq!(msg(&t), "t.ron:4:53: island 1: island lies outside the boundary");
+    assert_eq!(
+        msg(&t),
+        "t.ron:4:53: island 1: island lies outside the boundary"
+    );
 }
 
 #[test]
 fn island_crossing_or_touching_boundary() {
-    let t = text(SQUARE, "[[(9.0, 1.0), (11.0, 1.0), (11.0, 2.0), (9.0, 2.0)]]", START);
+    let t = text(
+        SQUARE,
+        "[[(9.0, 1.0), (11.0, 1.0), (11.0, 2.0), (9.0, 2.0)]]",
+        START,
+    );
     assert_eq!(
         msg(&t),
         "t.ron:4:16: island 0 vertex 0: island 0 wall from vertex 0 to vertex 1 crosses or touches boundary wall from vertex 1 to vertex 2"
@@ -291,7 +306,9 @@ fn start_out_of_range() {
 
 #[test]
 fn empty_name() {
-    let e = err(&format!("World(\n  name: \"  \",\n  boundary: {SQUARE},\n)"));
+    let e = err(&format!(
+        "World(\n  name: \"  \",\n  boundary: {SQUARE},\n)"
+    ));
     assert_eq!(e.to_string(), "t.ron:2:9: name: the world's name is empty");
     assert!(matches!(
         e,
@@ -306,7 +323,11 @@ fn empty_name() {
 fn missing_file_names_the_path() {
     let e = World::load(std::path::Path::new("no/such/world.ron")).unwrap_err();
     assert!(matches!(e, WorldError::Io { .. }));
-    assert!(e.to_string().starts_with("no/such/world.ron: cannot read world file"), "{e}");
+    assert!(
+        e.to_string()
+            .starts_with("no/such/world.ron: cannot read world file"),
+        "{e}"
+    );
 }
 
 #[test]

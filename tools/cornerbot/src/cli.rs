@@ -49,6 +49,14 @@ pub struct SweepArgs {
     /// Confidence level α of the hypothesis regions.
     #[arg(long)]
     pub alpha: Option<f64>,
+    /// Radius r* of eq. 6 in metres, or "auto": half the distance from the start corner to the
+    /// nearest other corner of its kind.
+    #[arg(long, default_value = "auto")]
+    pub r_star: String,
+    /// Turn error as a multiple of σ%: σ_θ = SCALE · σ% · |turn| (simulator and mapper alike).
+    /// 0 models length errors only, as in the caption of Fig. 3.
+    #[arg(long, default_value_t = 1.0)]
+    pub turn_scale: f64,
     /// Write the full result as JSON to this file.
     #[arg(long)]
     pub json: Option<PathBuf>,
@@ -82,6 +90,13 @@ pub struct TraceArgs {
     /// Acceptance threshold β.
     #[arg(long)]
     pub beta: Option<f64>,
+    /// Radius r* of eq. 6 in metres, or "auto" (see `sweep --help`).
+    #[arg(long, default_value = "auto")]
+    pub r_star: String,
+    /// Turn error as a multiple of σ%: σ_θ = SCALE · σ% · |turn| (simulator and mapper alike).
+    /// 0 models length errors only, as in the caption of Fig. 3.
+    #[arg(long, default_value_t = 1.0)]
+    pub turn_scale: f64,
     /// Write the JSON-lines trace to this file ("-" for standard output).
     /// Default: OUT/trace.jsonl.
     #[arg(long)]
@@ -92,4 +107,15 @@ pub struct TraceArgs {
     /// Output folder. Default: out/trace-WORLD-sigmaS-seedN.
     #[arg(long)]
     pub out: Option<PathBuf>,
+}
+
+/// Parse an `--r-star` value.
+pub fn parse_r_star(s: &str) -> Result<testbed::sweep::RStar, String> {
+    if s == "auto" {
+        return Ok(testbed::sweep::RStar::default());
+    }
+    match s.parse::<f64>() {
+        Ok(r) if r > 0.0 && r.is_finite() => Ok(testbed::sweep::RStar::Fixed(r)),
+        _ => Err(format!("--r-star: expected a positive number of metres or \"auto\", got {s:?}")),
+    }
 }

@@ -30,6 +30,8 @@ pub fn run(args: SweepArgs) -> Result<()> {
         seed: args.seed,
         variants,
         base_params,
+        r_star: crate::cli::parse_r_star(&args.r_star).map_err(anyhow::Error::msg)?,
+        turn_scale: args.turn_scale,
         limits: RunLimits {
             max_laps: args.max_laps,
         },

@@ -29,6 +29,8 @@ pub fn run(args: TraceArgs) -> Result<()> {
         args.sigma,
         variant,
         &params,
+        crate::cli::parse_r_star(&args.r_star).map_err(anyhow::Error::msg)?,
+        args.turn_scale,
         args.seed,
         RunLimits {
             max_laps: args.max_laps,

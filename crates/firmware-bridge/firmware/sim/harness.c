@@ -13,7 +13,12 @@
  *   enc <i> <counts> <rate>    queue <counts> (signed) quadrature counts on encoder i (0 left,
  *                              1 right) at <rate> counts per simulated second
  *   get                        -> @state t_us=.. pwm=L,R enc=L,R pending=L,R
- *                                 last_cmd_us=.. last_cmd_seq=.. stop_us=.. cmds=.. rx=.. tx=..
+ *                                 last_cmd_us=.. last_cmd_rx_us=.. last_cmd_seq=..
+ *                                 apply_us=.. stop_us=..
+ *                                 cmds=.. rx=.. tx=..
+ *      last_cmd_us: when the last motor command's final byte was put on USART0's input;
+ *      last_cmd_rx_us: when simavr completes its reception (RXC), one simavr byte time later;
+ *      apply_us: when the PWM last changed to a non-zero duty; stop_us: when it fell to 0.
  *   quit
  * At start it prints "@pty <path>". Time is paced to the wall clock (--speed 1.0 default;
  * --speed 0 runs as fast as possible). All times reported are simulated time.
@@ -74,25 +79,40 @@ static uint64_t rx_bytes, tx_bytes;
 static uint8_t watch_buf[64];
 static unsigned watch_len;
 static int watch_overflow;
-static avr_cycle_count_t last_cmd_cycle;
+static avr_cycle_count_t last_cmd_cycle, last_cmd_rx_cycle;
 static uint32_t last_cmd_seq;
 static uint64_t motor_cmds;
 
 /* ---- encoders ---- */
+#define MAX_SEGMENTS 32
+struct segment {
+    int64_t counts;          /* signed counts still to emit */
+    avr_cycle_count_t period;
+};
 struct encoder {
     avr_irq_t *a, *b;
     int phase;               /* index in the forward Gray sequence */
-    int64_t pending;         /* counts still to emit, signed */
+    struct segment seg[MAX_SEGMENTS]; /* queued pulse trains, run one after the other */
+    unsigned seg_head, seg_count;
     int64_t injected;        /* counts emitted so far, signed */
-    avr_cycle_count_t period;
     int armed;
 };
+
+static int64_t encoder_pending(const struct encoder *e)
+{
+    int64_t p = 0;
+    for (unsigned k = 0; k < e->seg_count; k++)
+        p += e->seg[(e->seg_head + k) % MAX_SEGMENTS].counts < 0
+                 ? -e->seg[(e->seg_head + k) % MAX_SEGMENTS].counts
+                 : e->seg[(e->seg_head + k) % MAX_SEGMENTS].counts;
+    return p;
+}
 static struct encoder enc[2];
 static const uint8_t gray_ab[4] = { 0x3, 0x1, 0x0, 0x2 }; /* A<<1|B: 11 01 00 10, forward */
 
 /* ---- PWM watch ---- */
 static int duty_prev[2];
-static avr_cycle_count_t stop_cycle;
+static avr_cycle_count_t stop_cycle, apply_cycle;
 
 static uint64_t cycles_to_us(avr_cycle_count_t c) { return (uint64_t)(c / (avr->frequency / 1000000u)); }
 
@@ -110,11 +130,16 @@ static avr_cycle_count_t encoder_step(avr_t *a, avr_cycle_count_t when, void *pa
 {
     (void)a;
     struct encoder *e = param;
-    if (e->pending == 0) {
+    while (e->seg_count && e->seg[e->seg_head].counts == 0) {
+        e->seg_head = (e->seg_head + 1) % MAX_SEGMENTS;
+        e->seg_count--;
+    }
+    if (e->seg_count == 0) {
         e->armed = 0;
         return 0;
     }
-    int dir = e->pending > 0 ? 1 : -1;
+    struct segment *sg = &e->seg[e->seg_head];
+    int dir = sg->counts > 0 ? 1 : -1;
     uint8_t old = gray_ab[e->phase];
     e->phase = (e->phase + dir) & 3;
     uint8_t now = gray_ab[e->phase];
@@ -122,13 +147,17 @@ static avr_cycle_count_t encoder_step(avr_t *a, avr_cycle_count_t when, void *pa
         avr_raise_irq(e->a, (now >> 1) & 1);
     if ((old ^ now) & 1)
         avr_raise_irq(e->b, now & 1);
-    e->pending -= dir;
+    sg->counts -= dir;
     e->injected += dir;
-    if (e->pending == 0) {
+    while (e->seg_count && e->seg[e->seg_head].counts == 0) {
+        e->seg_head = (e->seg_head + 1) % MAX_SEGMENTS;
+        e->seg_count--;
+    }
+    if (e->seg_count == 0) {
         e->armed = 0;
         return 0;
     }
-    return when + e->period;
+    return when + e->seg[e->seg_head].period;
 }
 
 static void uart_out(struct avr_irq_t *irq, uint32_t value, void *param)
@@ -152,6 +181,8 @@ static void uart_xoff_cb(struct avr_irq_t *irq, uint32_t value, void *param)
     uart_xoff = value != 0;
 }
 
+static avr_cycle_count_t rx_period(void);
+
 static void watch_byte(uint8_t b)
 {
     if (b != 0) {
@@ -174,6 +205,7 @@ static void watch_byte(uint8_t b)
         }
         if (out >= 5 && dec[0] == 0x82) {
             last_cmd_cycle = avr->cycle;
+            last_cmd_rx_cycle = avr->cycle + rx_period(); /* simavr raises RXC a byte later */
             last_cmd_seq = (uint32_t)dec[1] | ((uint32_t)dec[2] << 8) | ((uint32_t)dec[3] << 16) |
                            ((uint32_t)dec[4] << 24);
             motor_cmds++;
@@ -181,6 +213,18 @@ static void watch_byte(uint8_t b)
     }
     watch_len = 0;
     watch_overflow = 0;
+}
+
+/* Byte time of simavr's own UART model. simavr 1.6's atmega128 core ignores U2X and counts
+ * 11 bits a byte, so at UBRR 16 it receives a byte every 187 us instead of the wire's 87 us;
+ * pacing at the slower of the two keeps its 64-byte fifo from building an artificial backlog
+ * (which would delay commands by milliseconds). */
+static avr_cycle_count_t rx_period(void)
+{
+    uint32_t ubrr = avr->data[0x29] | ((uint32_t)(avr->data[0x90] & 0x0F) << 8);
+    uint32_t baud = avr->frequency / (ubrr + 1) / 16;
+    avr_cycle_count_t simavr_cycles = baud ? (avr_cycle_count_t)avr->frequency * 11u / baud : 0;
+    return simavr_cycles > cycles_per_byte ? simavr_cycles + 16 : cycles_per_byte;
 }
 
 /* Deliver one host byte to USART0 every byte time, like the wire would. */
@@ -195,14 +239,14 @@ static avr_cycle_count_t uart_in_step(avr_t *a, avr_cycle_count_t when, void *pa
     rx_bytes++;
     avr_raise_irq(uart_irq + UART_IRQ_INPUT, b);
     watch_byte(b);
-    return when + cycles_per_byte;
+    return when + rx_period();
 }
 
 static void arm_uart_in(void)
 {
     if (!in_timer_armed && in_head != in_tail && !uart_xoff) {
         in_timer_armed = 1;
-        avr_cycle_timer_register(avr, cycles_per_byte, uart_in_step, NULL);
+        avr_cycle_timer_register(avr, rx_period(), uart_in_step, NULL);
     }
 }
 
@@ -228,6 +272,8 @@ static avr_cycle_count_t watch_pwm(avr_t *a, avr_cycle_count_t when, void *param
     int l = duty_permille(0), r = duty_permille(1);
     if ((duty_prev[0] || duty_prev[1]) && !l && !r)
         stop_cycle = a->cycle;
+    if ((l || r) && (l != duty_prev[0] || r != duty_prev[1]))
+        apply_cycle = a->cycle; /* a command changed a non-zero duty */
     duty_prev[0] = l;
     duty_prev[1] = r;
     return when + a->frequency / 20000u;
@@ -269,23 +315,32 @@ static void command(char *s)
         fprintf(ctl_out, "@ok t_us=%llu\n", (unsigned long long)cycles_to_us(avr->cycle));
     } else if (sscanf(s, "enc %d %lld %lf", &i, &counts, &v) == 3 && (i == 0 || i == 1) && v > 0) {
         struct encoder *e = &enc[i];
-        e->pending += counts;
-        e->period = (avr_cycle_count_t)(avr->frequency / v);
-        if (e->period < 1)
-            e->period = 1;
-        if (!e->armed && e->pending != 0) {
+        if (e->seg_count == MAX_SEGMENTS) {
+            fprintf(ctl_out, "@error too many queued pulse trains\n");
+            fflush(ctl_out);
+            return;
+        }
+        avr_cycle_count_t period = (avr_cycle_count_t)(avr->frequency / v);
+        if (period < 1)
+            period = 1;
+        e->seg[(e->seg_head + e->seg_count) % MAX_SEGMENTS] = (struct segment){ counts, period };
+        e->seg_count++;
+        if (!e->armed && counts != 0) {
             e->armed = 1;
-            avr_cycle_timer_register(avr, e->period, encoder_step, e);
+            avr_cycle_timer_register(avr, period, encoder_step, e);
         }
         fprintf(ctl_out, "@ok t_us=%llu\n", (unsigned long long)cycles_to_us(avr->cycle));
     } else if (strncmp(s, "get", 3) == 0) {
         fprintf(ctl_out,
                 "@state t_us=%llu pwm=%d,%d enc=%lld,%lld pending=%lld,%lld last_cmd_us=%llu "
-                "last_cmd_seq=%u stop_us=%llu cmds=%llu rx=%llu tx=%llu\n",
+                "last_cmd_rx_us=%llu last_cmd_seq=%u apply_us=%llu stop_us=%llu cmds=%llu rx=%llu "
+                "tx=%llu\n",
                 (unsigned long long)cycles_to_us(avr->cycle), duty_permille(0), duty_permille(1),
-                (long long)enc[0].injected, (long long)enc[1].injected, (long long)enc[0].pending,
-                (long long)enc[1].pending, (unsigned long long)cycles_to_us(last_cmd_cycle),
-                last_cmd_seq, (unsigned long long)cycles_to_us(stop_cycle),
+                (long long)enc[0].injected, (long long)enc[1].injected, (long long)encoder_pending(&enc[0]),
+                (long long)encoder_pending(&enc[1]), (unsigned long long)cycles_to_us(last_cmd_cycle),
+                (unsigned long long)cycles_to_us(last_cmd_rx_cycle),
+                last_cmd_seq, (unsigned long long)cycles_to_us(apply_cycle),
+                (unsigned long long)cycles_to_us(stop_cycle),
                 (unsigned long long)motor_cmds, (unsigned long long)rx_bytes,
                 (unsigned long long)tx_bytes);
     } else if (strncmp(s, "quit", 4) == 0) {
@@ -389,7 +444,7 @@ int main(int argc, char **argv)
     avr->frequency = freq;
     avr->vcc = avr->avcc = avr->aref = 5000;
     avr->sleep = no_sleep; /* pacing is ours */
-    avr->log = 1;
+    avr->log = getenv("HARNESS_LOG") ? atoi(getenv("HARNESS_LOG")) : 1;
 
     for (int c = 0; c < 8; c++)
         adc_mv[c] = mv;

@@ -9,9 +9,9 @@
 void hw_sample(uint16_t ranges[NUM_RANGERS], int32_t encoders[2]);
 /* Board time in microseconds since boot. */
 uint64_t hw_micros(void);
-/* A motor command arrived: drive the wheels (permille, saturated to +-1000) and feed the
- * command watchdog. */
-void hw_motor_command(int16_t left, int16_t right);
+/* A motor command arrived (its last byte at tick received_ms): drive the wheels (permille,
+ * saturated to +-1000) and feed the command watchdog. */
+void hw_motor_command(int16_t left, int16_t right, uint32_t received_ms);
 /* Stop both wheels now (Stop message, session end). Does not feed the watchdog. */
 void hw_motor_stop(void);
 /* Whether the wheels are being driven / whether the command watchdog stopped them and no

@@ -182,7 +182,7 @@ static void handle(const uint8_t *body, uint8_t len, uint32_t now_ms)
         L.last_host_ms = now_ms;
         L.applied_cmd_seq = get32(pl);
         L.commands_received++;
-        hw_motor_command((int16_t)get16(pl + 4), (int16_t)get16(pl + 6));
+        hw_motor_command((int16_t)get16(pl + 4), (int16_t)get16(pl + 6), now_ms);
         return;
     case MSG_HEARTBEAT:
         if (n != LEN_HEARTBEAT) { reject(ERR_LENGTH); return; }

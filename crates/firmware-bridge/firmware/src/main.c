@@ -106,13 +106,19 @@ static volatile uint8_t watchdog_stopped;
 static volatile uint16_t watchdog_stops;
 static volatile uint32_t last_cmd_ms;
 
-static void pwm_set(uint8_t right, int16_t permille)
+/* Timer ticks of duty for a set-point: |permille| (saturated) of TOP + 1. Kept out of
+ * critical sections: the division costs a few hundred cycles. */
+static uint16_t duty_ticks(int16_t permille)
 {
-    uint8_t forward = permille >= 0;
-    uint16_t mag = (uint16_t)(forward ? permille : -permille);
+    uint16_t mag = (uint16_t)(permille >= 0 ? permille : -permille);
     if (mag > 1000)
         mag = 1000;
-    uint16_t ticks = (uint16_t)(((uint32_t)mag * (PWM_TOP + 1u)) / 1000u); /* 0..800 */
+    return (uint16_t)(((uint32_t)mag * (PWM_TOP + 1u)) / 1000u); /* 0..TOP+1 */
+}
+
+/* Register writes only; call with interrupts off (the Timer1 TEMP register is shared). */
+static void pwm_apply(uint8_t right, uint8_t forward, uint16_t ticks)
+{
     uint8_t com = right ? (1 << COM1B1) : (1 << COM1A1);
     uint8_t pwm_pin = right ? PB6 : PB5;
     uint8_t dir_pin = right ? PC1 : PC0;
@@ -135,19 +141,21 @@ static void pwm_set(uint8_t right, int16_t permille)
 
 static void motors_off(void)
 {
-    pwm_set(0, 0);
-    pwm_set(1, 0);
+    pwm_apply(0, 1, 0);
+    pwm_apply(1, 1, 0);
     motors_active = 0;
 }
 
-void hw_motor_command(int16_t left, int16_t right)
+void hw_motor_command(int16_t left, int16_t right, uint32_t received_ms)
 {
+    int16_t l = (int16_t)(MOTOR_LEFT_SIGN * left), r = (int16_t)(MOTOR_RIGHT_SIGN * right);
+    uint16_t lt = duty_ticks(l), rt = duty_ticks(r);
     ATOMIC_BLOCK(ATOMIC_RESTORESTATE) {
-        last_cmd_ms = ms_ticks;
+        last_cmd_ms = received_ms;
         watchdog_stopped = 0;
-        pwm_set(0, (int16_t)(MOTOR_LEFT_SIGN * left));
-        pwm_set(1, (int16_t)(MOTOR_RIGHT_SIGN * right));
-        motors_active = (left != 0) || (right != 0);
+        pwm_apply(0, l >= 0, lt);
+        pwm_apply(1, r >= 0, rt);
+        motors_active = (lt != 0) || (rt != 0);
     }
 }
 
@@ -170,8 +178,8 @@ ISR(TIMER0_COMP_vect)
 {
     uint32_t now = ++ms_ticks;
     /* The command watchdog lives here, not in the main loop: a stuck main loop cannot
-     * keep the motors running. A command received between ticks k-1 and k is stamped k-1,
-     * so the stop comes 199..200 ms after it. */
+     * keep the motors running. A command whose last byte arrived between ticks k and k+1 is
+     * stamped k (in the receive interrupt), so the stop comes 199..200 ms after it arrived. */
     if (motors_active && (uint32_t)(now - last_cmd_ms) >= COMMAND_TIMEOUT_MS) {
         motors_off();
         watchdog_stopped = 1;
@@ -187,6 +195,7 @@ ISR(TIMER0_COMP_vect)
 #define RX_SIZE 128u
 #define TX_SIZE 256u
 static volatile uint8_t rx_buf[RX_SIZE];
+static volatile uint8_t rx_stamp[RX_SIZE]; /* low byte of the ms tick at reception */
 static volatile uint8_t rx_head, rx_tail;
 static volatile uint8_t rx_errors;
 static volatile uint8_t tx_buf[TX_SIZE];
@@ -203,6 +212,7 @@ ISR(USART0_RX_vect)
         rx_errors++;
     else {
         rx_buf[rx_head] = b;
+        rx_stamp[rx_head] = (uint8_t)ms_ticks;
         rx_head = next;
     }
     (void)UCSR0A; /* no effect on the chip; lets simavr signal XON when its fifo is empty */
@@ -218,19 +228,19 @@ ISR(USART0_UDRE_vect)
     tx_tail++;
 }
 
+/* Single producer (main loop), single consumer (UDRE interrupt), 8-bit indices: no need
+ * to block interrupts, so encoder edges are never delayed by a frame being queued. */
 uint8_t hw_tx(const uint8_t *bytes, uint8_t len)
 {
-    uint8_t ok = 0;
-    ATOMIC_BLOCK(ATOMIC_RESTORESTATE) {
-        uint8_t used = (uint8_t)(tx_head - tx_tail);
-        if ((uint16_t)used + len < TX_SIZE) {
-            for (uint8_t i = 0; i < len; i++)
-                tx_buf[tx_head++] = bytes[i];
-            UCSR0B |= (1 << UDRIE0);
-            ok = 1;
-        }
-    }
-    return ok;
+    uint8_t head = tx_head;
+    uint8_t used = (uint8_t)(head - tx_tail);
+    if ((uint16_t)used + len >= TX_SIZE)
+        return 0;
+    for (uint8_t i = 0; i < len; i++)
+        tx_buf[head++] = bytes[i];
+    tx_head = head;              /* publish */
+    UCSR0B |= (1 << UDRIE0);     /* single sbi: atomic */
+    return 1;
 }
 
 /* ---- init ---- */
@@ -300,8 +310,10 @@ int main(void)
         uint32_t now = millis();
         while (rx_tail != rx_head) {
             uint8_t b = rx_buf[rx_tail];
+            /* full reception time from its low byte: bytes wait far less than 256 ms here */
+            uint32_t at = now - (uint8_t)((uint8_t)now - rx_stamp[rx_tail]);
             rx_tail = (uint8_t)((rx_tail + 1) % RX_SIZE);
-            link_rx_byte(b, now);
+            link_rx_byte(b, at);
         }
         uint8_t errors;
         ATOMIC_BLOCK(ATOMIC_RESTORESTATE) { errors = rx_errors; rx_errors = 0; }

@@ -4,7 +4,7 @@
 //! b.p.a.s multiplies commonalities pointwise, so Dempster's rule (eq. 3) is
 //! zeta, zeta, pointwise product, Möbius (inverse zeta), normalise — O(n·2^n) instead of O(4^n).
 
-use super::mass::{sum_f64, Combination, Mass, Repr};
+use super::mass::{Combination, Mass, Repr};
 use super::{DsError, CONFLICT_TOL, ZERO_TOL};
 
 /// log2 of the sub-block the lowest bits are done on while it sits in L1 (2^12 f64s = 32 KiB).
@@ -200,15 +200,28 @@ fn conjunctive_in_place(q1: &mut [f64], q2: &mut [f64]) {
     passes::<true>(q1, b, n);
 }
 
+thread_local! {
+    /// Per-thread scratch for the second commonality array. A fresh 8 MiB allocation per call
+    /// costs ~2 ms in page faults at |Θ| = 20 (measured), more than a transform; the buffer is
+    /// at most 2^MAX_FRAME f64s = 8 MiB per thread and only ever as large as the largest frame
+    /// combined on that thread.
+    static SCRATCH: std::cell::RefCell<Vec<f64>> = const { std::cell::RefCell::new(Vec::new()) };
+}
+
 /// Dense Dempster combination (eq. 3) through commonalities; frames must match (checked by the
 /// caller).
 pub(crate) fn combine_dense(a: &Mass, b: &Mass) -> Result<Combination, DsError> {
     debug_assert_eq!(a.frame, b.frame);
     let frame = a.frame;
+    // q1 becomes the result, so it is a fresh buffer; q2 is scratch.
     let mut q1 = a.to_dense();
-    let mut q2 = b.to_dense();
-    conjunctive_in_place(&mut q1, &mut q2);
-    drop(q2);
+    SCRATCH.with(|cell| {
+        let mut q2 = cell.borrow_mut();
+        q2.clear();
+        q2.resize(1usize << frame, 0.0);
+        b.write_dense(&mut q2);
+        conjunctive_in_place(&mut q1, &mut q2);
+    });
     finish_dense(frame, q1)
 }
 
@@ -221,16 +234,36 @@ pub(crate) fn combine_dense(a: &Mass, b: &Mass) -> Result<Combination, DsError> 
 /// stay sparse), and the renormalisation below (by the sum of what is left) absorbs the clamped
 /// noise, so the result sums to 1.
 pub(crate) fn finish_dense(frame: usize, mut m: Vec<f64>) -> Result<Combination, DsError> {
-    m[0] = 0.0;
-    for x in m.iter_mut() {
-        if *x < ZERO_TOL {
+    // K = m12(∅) straight from the transform (clamped like every other entry), so that a
+    // conflict-free combination reports exactly 0.
+    let k = std::mem::take(&mut m[0]);
+    let conflict = if k < ZERO_TOL { 0.0 } else { k.min(1.0) };
+    // One sweep: clamp, sum (eight accumulators), count the focal elements.
+    let mut acc = [0.0f64; 8];
+    let mut nnz = [0usize; 8];
+    for c in m.chunks_exact_mut(8) {
+        for ((x, a), k) in c.iter_mut().zip(acc.iter_mut()).zip(nnz.iter_mut()) {
             // Negative values can only be rounding noise (the exact values are >= 0).
+            let v = if *x < ZERO_TOL { 0.0 } else { *x };
+            *x = v;
+            *a += v;
+            *k += usize::from(v > 0.0);
+        }
+    }
+    let rem = m.len() - m.len() % 8;
+    let mut tail = 0.0;
+    let mut tail_nnz = 0;
+    for x in &mut m[rem..] {
+        if *x < ZERO_TOL {
             *x = 0.0;
         }
+        tail += *x;
+        tail_nnz += usize::from(*x > 0.0);
     }
     // 1 − K computed as the sum of the non-empty masses (not as 1 − m[0]): more accurate when
     // K is close to 1.
-    let norm = sum_f64(&m);
+    let norm = ((acc[0] + acc[1]) + (acc[2] + acc[3])) + ((acc[4] + acc[5]) + (acc[6] + acc[7])) + tail;
+    let nnz = nnz.iter().sum::<usize>() + tail_nnz;
     if norm <= CONFLICT_TOL || !norm.is_finite() {
         return Err(DsError::TotalConflict);
     }
@@ -239,8 +272,8 @@ pub(crate) fn finish_dense(frame: usize, mut m: Vec<f64>) -> Result<Combination,
         *x *= inv;
     }
     Ok(Combination {
-        mass: Mass::from_dense_trusted(frame, m),
-        conflict: (1.0 - norm).max(0.0),
+        mass: Mass::from_dense_counted(frame, m, nnz),
+        conflict,
     })
 }
 
@@ -253,12 +286,15 @@ impl Mass {
         combine_dense(self, other)
     }
 
-    /// A borrowed dense view, or a freshly built one.
-    #[allow(dead_code)]
-    pub(crate) fn dense_slice(&self) -> std::borrow::Cow<'_, [f64]> {
+    /// Writes the masses into `out` (length 2^frame, all zeros if the mass is sparse).
+    pub(crate) fn write_dense(&self, out: &mut [f64]) {
         match &self.repr {
-            Repr::Dense(v) => std::borrow::Cow::Borrowed(v),
-            Repr::Sparse(_) => std::borrow::Cow::Owned(self.to_dense()),
+            Repr::Dense(v) => out.copy_from_slice(v),
+            Repr::Sparse(f) => {
+                for &(a, m) in f {
+                    out[a as usize] = m;
+                }
+            }
         }
     }
 }

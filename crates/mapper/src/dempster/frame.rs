@@ -26,13 +26,17 @@ impl Mass {
                     }
                 }
                 let conflict = std::mem::take(&mut out[0]);
-                let norm = super::mass::sum_f64(&out);
-                if norm <= CONFLICT_TOL {
-                    return Err(DsError::TotalConflict);
-                }
-                let inv = 1.0 / norm;
-                for x in out.iter_mut() {
-                    *x *= inv;
+                // Mass is only renormalised when some of it was lost to ∅: expansion and merge
+                // move masses exactly.
+                if conflict > 0.0 {
+                    let norm = super::mass::sum_f64(&out);
+                    if norm <= CONFLICT_TOL {
+                        return Err(DsError::TotalConflict);
+                    }
+                    let inv = 1.0 / norm;
+                    for x in out.iter_mut() {
+                        *x *= inv;
+                    }
                 }
                 Ok(Combination {
                     mass: Mass::from_dense_trusted(new_frame, out),
@@ -51,10 +55,12 @@ impl Mass {
                     }
                 }
                 sort_and_merge(&mut out);
-                Ok(Combination {
-                    mass: Mass::from_sparse_unnormalised(new_frame, out)?,
-                    conflict,
-                })
+                let mass = if conflict > 0.0 {
+                    Mass::from_sparse_unnormalised(new_frame, out)?
+                } else {
+                    Mass::from_sparse_trusted(new_frame, out)
+                };
+                Ok(Combination { mass, conflict })
             }
         }
     }

@@ -20,7 +20,11 @@ pub(crate) enum Repr {
 /// A basic probability assignment over 2^Θ (Sec. II). Invariants: m(∅) = 0, every mass >= 0,
 /// masses sum to 1 (±1e-9). Internally dense (Vec<f64> of 2^n) or sparse (sorted focal elements);
 /// the engine picks the representation and the faster combination path.
-#[derive(Debug, Clone)]
+///
+/// Serialised (serde) as `{ frame, focal: [[set, mass], …] }`; deserialising validates like
+/// [`Mass::from_focal`].
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+#[serde(try_from = "MassData", into = "MassData")]
 pub struct Mass {
     pub(crate) frame: usize,
     /// Number of focal elements (entries with m > 0), cached for the path choice.
@@ -28,8 +32,32 @@ pub struct Mass {
     pub(crate) repr: Repr,
 }
 
+/// The serialised form of a [`Mass`]: frame size and sorted focal elements.
+#[derive(serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct MassData {
+    frame: usize,
+    focal: Vec<(Set, f64)>,
+}
+
+impl From<Mass> for MassData {
+    fn from(m: Mass) -> MassData {
+        MassData {
+            frame: m.frame,
+            focal: m.focal(),
+        }
+    }
+}
+
+impl TryFrom<MassData> for Mass {
+    type Error = DsError;
+    fn try_from(d: MassData) -> Result<Mass, DsError> {
+        Mass::from_focal(d.frame, d.focal)
+    }
+}
+
 /// Result of Dempster's rule: the combined mass and the conflict K = Σ_{B∩C=∅} m1(B) m2(C).
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct Combination {
     /// The normalised combined b.p.a.
     pub mass: Mass,
@@ -114,8 +142,14 @@ impl Mass {
     /// Builds a mass from a dense vector that already satisfies the invariants (len 2^frame,
     /// entry 0 is 0, entries >= 0, normalised). Picks the representation.
     pub(crate) fn from_dense_trusted(frame: usize, v: Vec<f64>) -> Mass {
-        debug_assert_eq!(v.len(), 1usize << frame);
         let nnz = v.iter().filter(|&&x| x > 0.0).count();
+        Self::from_dense_counted(frame, v, nnz)
+    }
+
+    /// As [`Mass::from_dense_trusted`], with the number of positive entries already known.
+    pub(crate) fn from_dense_counted(frame: usize, v: Vec<f64>, nnz: usize) -> Mass {
+        debug_assert_eq!(v.len(), 1usize << frame);
+        debug_assert_eq!(nnz, v.iter().filter(|&&x| x > 0.0).count());
         if Self::prefer_sparse(frame, nnz) {
             let focal = v
                 .iter()
@@ -231,19 +265,26 @@ impl Mass {
                 ),
             });
         }
+        // Pass 1: validate (clamping rounding noise) and sum; the error path re-scans for the
+        // place. Pass 2: normalise and count the focal elements.
+        let mut sum = 0.0;
         for (a, m) in masses.iter_mut().enumerate() {
-            *m = check_value(*m, || format!("mass at index {a}"))?;
+            if !(m.is_finite() && *m >= 0.0) {
+                *m = check_value(*m, || format!("mass at index {a}"))?;
+            }
+            sum += *m;
         }
         if masses[0] > 0.0 {
             return Err(DsError::EmptySet);
         }
-        let sum = sum_f64(&masses);
         check_sum(sum)?;
         let inv = 1.0 / sum;
+        let mut nnz = 0usize;
         for m in &mut masses {
             *m *= inv;
+            nnz += usize::from(*m > 0.0);
         }
-        Ok(Self::from_dense_trusted(frame, masses))
+        Ok(Self::from_dense_counted(frame, masses, nnz))
     }
 
     /// The simple support function {set: m, Θ: 1 − m} (eq. 6). `set` must be a non-empty subset
@@ -311,11 +352,9 @@ impl Mass {
     pub fn to_dense(&self) -> Vec<f64> {
         match &self.repr {
             Repr::Dense(v) => v.clone(),
-            Repr::Sparse(f) => {
+            Repr::Sparse(_) => {
                 let mut v = vec![0.0; 1usize << self.frame];
-                for &(a, m) in f {
-                    v[a as usize] = m;
-                }
+                self.write_dense(&mut v);
                 v
             }
         }
@@ -348,6 +387,7 @@ impl Mass {
     pub fn pl(&self, a: Set) -> f64 {
         let a = a & self.theta();
         match &self.repr {
+            Repr::Dense(_) if a == 0 => 0.0,
             // O(2^(|Θ| − |A|)); the subtraction loses at most ~1e-16 absolute.
             Repr::Dense(_) => (1.0 - self.bel(self.theta() & !a)).clamp(0.0, 1.0),
             Repr::Sparse(f) => f

@@ -72,6 +72,8 @@ mod sparse;
 
 #[doc(hidden)]
 pub use dense::{mobius_superset, zeta_superset};
+#[doc(hidden)]
+pub use combine::Path;
 pub use error::DsError;
 pub use mass::{Combination, Mass};
 

@@ -1,0 +1,95 @@
+//! A writer killed with SIGKILL mid-run leaves a file whose complete chunks are all readable,
+//! and `recover` turns it into a valid, indexed file holding exactly those chunks' messages.
+//!
+//! The test binary runs itself as the child: with `CHILD_ENV` set, the test below records a slow
+//! synthetic run (2 ms of wall time per 20 ms frame) into that path until it is killed.
+
+mod common;
+
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+use common::synthetic::{self, FRAMES_PER_S};
+use cornerbot_runlog::{recover, LogReader, Recorder};
+
+const CHILD_ENV: &str = "CORNERBOT_RUNLOG_TEST_CHILD_OUT";
+const TEST_NAME: &str = "killed_writer_leaves_recoverable_chunks";
+/// The child stops by itself after this many frames (~2 minutes), should the parent not kill it.
+const CHILD_FRAMES: u64 = 60_000;
+
+fn child(path: &str) {
+    let mut rec = Recorder::create(path, synthetic::config(99)).unwrap();
+    synthetic::record(&mut rec, 99, CHILD_FRAMES, |_| {
+        std::thread::sleep(Duration::from_millis(2))
+    })
+    .unwrap();
+    rec.finish().unwrap();
+}
+
+#[test]
+fn killed_writer_leaves_recoverable_chunks() {
+    if let Ok(path) = std::env::var(CHILD_ENV) {
+        child(&path);
+        return;
+    }
+    let path = common::temp_path("killed.mcap");
+    let fixed_path = common::temp_path("killed.recovered.mcap");
+    let mut proc = Command::new(std::env::current_exe().unwrap())
+        .args(["--exact", TEST_NAME, "--nocapture", "--test-threads=1"])
+        .env(CHILD_ENV, &path)
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+
+    // Wait until at least 4 seconds of log time are on disk, then kill mid-run.
+    let deadline = Instant::now() + Duration::from_secs(60);
+    let seen = loop {
+        std::thread::sleep(Duration::from_millis(50));
+        let frames = LogReader::open_partial(&path)
+            .map(|p| p.log.frames().count() as u64)
+            .unwrap_or(0);
+        if frames >= 4 * FRAMES_PER_S {
+            break frames;
+        }
+        assert!(Instant::now() < deadline, "child wrote too little in 60 s");
+        if let Some(status) = proc.try_wait().unwrap() {
+            panic!("child exited early: {status}");
+        }
+    };
+    proc.kill().unwrap(); // SIGKILL on Unix
+    proc.wait().unwrap();
+
+    // The killed file is not a complete log…
+    let err = LogReader::open(&path).unwrap_err();
+    assert!(err.offset().is_some(), "{err}");
+    let partial = LogReader::open_partial(&path).unwrap();
+    let readable = partial.log.frames().count() as u64;
+    assert!(readable >= seen);
+    assert!(readable < CHILD_FRAMES, "the child was killed before it finished");
+
+    // …and recovery keeps every complete chunk.
+    let report = recover(&path, &fixed_path).unwrap();
+    let fixed = LogReader::open(&fixed_path).unwrap();
+    assert_eq!(report.messages_recovered, partial.log.message_count());
+    assert_eq!(report.chunks_recovered, partial.log.chunk_count());
+    assert_eq!(fixed.message_count(), report.messages_recovered);
+    assert!(report.damage.is_some());
+    assert!(report.bytes_lost > 0 || partial.log.damage().is_some());
+
+    // Chunks end on whole seconds, so exactly whole seconds of frames survive, and they are the
+    // run's first frames, in order.
+    let frames: Vec<_> = fixed.frames().map(|f| f.unwrap()).collect();
+    assert_eq!(frames.len() as u64, readable);
+    assert_eq!(frames.len() as u64 % FRAMES_PER_S, 0, "{} frames", frames.len());
+    let (_, expected) = synthetic::run_bytes(99, frames.len() as u64);
+    for (got, (t, want)) in frames.iter().zip(&expected.frames) {
+        assert_eq!((got.log_time_ns, got.value), (*t, *want));
+    }
+    assert_eq!(report.last_log_time, fixed.end_time_ns());
+    assert_eq!(fixed.run_metadata().unwrap(), synthetic::config(99).metadata);
+    eprintln!(
+        "killed after {} frames on disk: recovered {} messages in {} chunks, {} bytes lost",
+        seen, report.messages_recovered, report.chunks_recovered, report.bytes_lost
+    );
+}

@@ -1,0 +1,400 @@
+//! [`PhysicsRobot`]: the rapier2d back end behind `hal::Robot`.
+//!
+//! The chassis is a *dynamic* rigid body (a cuboid of the chassis footprint, centre of mass at the
+//! axle midpoint) in a world without gravity; the walls are fixed segment colliders. Each physics
+//! step the drive train ([`Drive`](super::drive)) turns the motor set-points into wheel rotation
+//! (→ encoder counts) and ground travel (→ slip), and the body's velocity is set to what the
+//! ground travel implies (the non-holonomic forward speed along the mid-step heading, and the turn
+//! rate). The solver then resolves wall contacts: a robot pushing against a wall stays put while
+//! its wheels — and encoder counts — keep turning (the stall case).
+//!
+//! Time is an integer count of microseconds: a fixed physics step (`1 / physics_hz`), and a
+//! sensor frame every `frame_period_us`, sampled as the board would (held ranger counts,
+//! cumulative encoder counts). The first frame is the state at time 0.
+
+use super::drive::Drive;
+use super::noise::NoiseParams;
+use super::ranger::Rangers;
+use super::walls::{insert_walls, start_blocked, WALL_FRICTION};
+use hal::{ErrorKind, MotorCommand, Pose2, Robot, RobotSpec, SensorFrame, NUM_RANGERS};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rapier2d::prelude::{
+    ColliderBuilder, ColliderHandle, PhysicsWorld, QueryFilter, RigidBodyBuilder, RigidBodyHandle,
+    Vector,
+};
+use serde::{Deserialize, Serialize};
+use world::World;
+
+/// Mass of the chassis, kg (a guess; with velocities set from the wheels it only weighs the
+/// chassis against wall contacts, which are fixed anyway).
+const CHASSIS_MASS: f32 = 1.0;
+
+/// A contact point counts as touching when closer than this, metres (rapier also reports
+/// predicted contacts a little ahead of touching).
+const TOUCH_DISTANCE: f32 = 1e-3;
+
+/// Run settings of the physics back end.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PhysicsConfig {
+    /// Physics steps per second (≥ 100; must divide 1 000 000 µs evenly).
+    pub physics_hz: u32,
+    /// Time between two sensor frames, microseconds (a whole number of physics steps). The
+    /// board sends a frame every 20 ms.
+    pub frame_period_us: u32,
+    /// Simulated time after which `next_frame` returns `EndOfStream`, seconds.
+    pub max_time_s: f64,
+    /// Noise and error parameters.
+    pub noise: NoiseParams,
+    /// Seed of the run's `ChaCha8Rng`, the only source of randomness.
+    pub seed: u64,
+}
+
+impl Default for PhysicsConfig {
+    fn default() -> Self {
+        Self {
+            physics_hz: 100,
+            frame_period_us: 20_000,
+            max_time_s: 600.0,
+            noise: NoiseParams::ideal(),
+            seed: 0,
+        }
+    }
+}
+
+impl PhysicsConfig {
+    /// Check the timing settings (the noise is checked by [`NoiseParams::validate`]); on failure
+    /// the field name and the reason.
+    pub fn validate(&self) -> Result<(), (&'static str, String)> {
+        if self.physics_hz < 100 || 1_000_000 % self.physics_hz != 0 {
+            return Err((
+                "physics_hz",
+                format!(
+                    "physics_hz must be ≥ 100 and divide 1000000 µs evenly, got {}",
+                    self.physics_hz
+                ),
+            ));
+        }
+        let step = 1_000_000 / self.physics_hz;
+        if self.frame_period_us == 0 || self.frame_period_us % step != 0 {
+            return Err((
+                "frame_period_us",
+                format!(
+                    "frame_period_us must be a positive multiple of the physics step ({step} µs), got {}",
+                    self.frame_period_us
+                ),
+            ));
+        }
+        if !(self.max_time_s.is_finite() && self.max_time_s > 0.0) {
+            return Err((
+                "max_time_s",
+                format!("max_time_s must be a positive number, got {}", self.max_time_s),
+            ));
+        }
+        self.noise.validate()
+    }
+}
+
+/// Why a [`PhysicsRobot`] could not be built.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum BuildError {
+    /// A setting of [`PhysicsConfig`] (including its noise) is out of range.
+    #[error("{field}: {reason}")]
+    Config {
+        /// The offending field.
+        field: &'static str,
+        /// What is wrong.
+        reason: String,
+    },
+    /// The robot description does not validate.
+    #[error("robot description: {0}")]
+    Spec(String),
+    /// The start pose puts the chassis into or across a wall.
+    #[error("{0}")]
+    StartBlocked(String),
+}
+
+/// Errors of a running [`PhysicsRobot`].
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum PhysicsError {
+    /// The configured time limit is reached.
+    #[error("end of simulated run at {time_s} s (time limit)")]
+    EndOfStream {
+        /// Simulated time at the end, seconds.
+        time_s: f64,
+    },
+    /// The solver produced a non-finite state (should not happen; reported, not panicked).
+    #[error("physics state diverged at {time_s} s")]
+    Diverged {
+        /// Simulated time, seconds.
+        time_s: f64,
+    },
+}
+
+impl hal::Error for PhysicsError {
+    fn kind(&self) -> ErrorKind {
+        match self {
+            PhysicsError::EndOfStream { .. } => ErrorKind::EndOfStream,
+            PhysicsError::Diverged { .. } => ErrorKind::Other,
+        }
+    }
+}
+
+/// Ground truth beside the frames, for scoring and logging (never through `hal::Robot`).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Truth {
+    /// Simulated time, seconds.
+    pub time_s: f64,
+    /// True pose of the axle midpoint; heading cumulative (not wrapped).
+    pub pose: Pose2,
+    /// Cumulative rotation of the left and right wheel, radians.
+    pub wheel_rotation: [f64; 2],
+    /// Current rim speeds (nominal radius), m/s.
+    pub wheel_speed: [f64; 2],
+    /// True path length of the axle midpoint, metres.
+    pub path_length: f64,
+    /// The chassis touches a wall now.
+    pub in_contact: bool,
+    /// Number of times a contact began (transitions from free to touching).
+    pub contact_count: u64,
+    /// Total time spent touching a wall, seconds.
+    pub contact_time_s: f64,
+    /// Measurements taken by each ranger since power-up.
+    pub ranger_updates: [u64; NUM_RANGERS],
+    /// Time of each ranger's last measurement, seconds.
+    pub ranger_last_update_s: [f64; NUM_RANGERS],
+}
+
+/// The rapier2d simulation of the paper's robot in a world. See the [module docs](self).
+pub struct PhysicsRobot {
+    physics: PhysicsWorld,
+    body: RigidBodyHandle,
+    chassis: ColliderHandle,
+    spec: RobotSpec,
+    drive: Drive,
+    rangers: Rangers,
+    rng: ChaCha8Rng,
+    step_us: u64,
+    frame_us: u64,
+    max_time_us: u64,
+    timeout_us: u64,
+    time_us: u64,
+    last_command_us: u64,
+    seq: u32,
+    started: bool,
+    pose: Pose2,
+    path_length: f64,
+    in_contact: bool,
+    contact_count: u64,
+    contact_time_us: u64,
+}
+
+impl core::fmt::Debug for PhysicsRobot {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.debug_struct("PhysicsRobot")
+            .field("time_us", &self.time_us)
+            .field("pose", &self.pose)
+            .field("seq", &self.seq)
+            .finish_non_exhaustive()
+    }
+}
+
+impl PhysicsRobot {
+    /// Build the simulation: walls of `world`, the robot `spec` at `start`, with `config`.
+    ///
+    /// Random draws happen in a fixed order (drive errors, ranger gains and phases, power-up
+    /// measurements), so one seed gives one run.
+    pub fn new(
+        world: &World,
+        spec: &RobotSpec,
+        start: Pose2,
+        config: &PhysicsConfig,
+    ) -> Result<Self, BuildError> {
+        config
+            .validate()
+            .map_err(|(field, reason)| BuildError::Config { field, reason })?;
+        spec.validate()
+            .map_err(|(path, reason)| BuildError::Spec(format!("{}: {reason}", hal::source::display_path(&path))))?;
+        if let Some(why) = start_blocked(world, &spec.chassis, start) {
+            return Err(BuildError::StartBlocked(why));
+        }
+        let mut rng = ChaCha8Rng::seed_from_u64(config.seed);
+        let drive = Drive::new(spec.wheels, spec.motors, config.noise, &mut rng);
+        let rangers = Rangers::new(spec, &config.noise, &mut rng);
+
+        let mut physics = PhysicsWorld::default();
+        physics.gravity = Vector::ZERO;
+        let step_us = u64::from(1_000_000 / config.physics_hz);
+        physics.integration_parameters.dt = step_us as f32 * 1e-6;
+        insert_walls(&mut physics, world);
+        let (hl, hw) = (0.5 * spec.chassis.length, 0.5 * spec.chassis.width);
+        let area = (spec.chassis.length * spec.chassis.width) as f32;
+        let body = RigidBodyBuilder::dynamic()
+            .translation(Vector::new(start.x as f32, start.y as f32))
+            .rotation(start.theta as f32)
+            .can_sleep(false);
+        let collider = ColliderBuilder::cuboid(hl as f32, hw as f32)
+            .density(CHASSIS_MASS / area)
+            .friction(WALL_FRICTION)
+            .restitution(0.0);
+        let (body, chassis) = physics.insert(body, collider);
+
+        let mut robot = Self {
+            physics,
+            body,
+            chassis,
+            spec: spec.clone(),
+            drive,
+            rangers,
+            rng,
+            step_us,
+            frame_us: u64::from(config.frame_period_us),
+            max_time_us: (config.max_time_s * 1e6).round() as u64,
+            timeout_us: (spec.motors.command_timeout * 1e6).round() as u64,
+            time_us: 0,
+            last_command_us: 0,
+            seq: 0,
+            started: false,
+            pose: start,
+            path_length: 0.0,
+            in_contact: false,
+            contact_count: 0,
+            contact_time_us: 0,
+        };
+        // Build the broad phase so that the power-up measurement sees the walls.
+        robot.physics.detect_collisions(&(), &());
+        let query = robot
+            .physics
+            .query_pipeline_with_filter(QueryFilter::only_fixed());
+        robot.rangers.initialise(start, &query, &mut robot.rng);
+        Ok(robot)
+    }
+
+    /// The robot description the simulation runs.
+    pub fn spec(&self) -> &RobotSpec {
+        &self.spec
+    }
+
+    /// Simulated time, seconds.
+    pub fn time_s(&self) -> f64 {
+        self.time_us as f64 * 1e-6
+    }
+
+    /// Ground truth now.
+    pub fn truth(&self) -> Truth {
+        Truth {
+            time_s: self.time_s(),
+            pose: self.pose,
+            wheel_rotation: self.drive.rotation(),
+            wheel_speed: self.drive.speed(),
+            path_length: self.path_length,
+            in_contact: self.in_contact,
+            contact_count: self.contact_count,
+            contact_time_s: self.contact_time_us as f64 * 1e-6,
+            ranger_updates: self.rangers.updates(),
+            ranger_last_update_s: self.rangers.last_update(),
+        }
+    }
+
+    fn frame(&self) -> SensorFrame {
+        SensorFrame {
+            seq: self.seq,
+            board_time_us: self.time_us,
+            ranges: self.rangers.counts(),
+            encoders: self.drive.encoder_counts(),
+        }
+    }
+
+    fn step(&mut self) -> Result<(), PhysicsError> {
+        let dt = self.step_us as f64 * 1e-6;
+        if self.time_us.saturating_sub(self.last_command_us) > self.timeout_us {
+            self.drive.set_setpoint([0.0, 0.0]); // the board's motor watchdog
+        }
+        let ground = self.drive.step(dt, &mut self.rng);
+        let heading = self.pose.theta + 0.5 * ground.rotation;
+        let v = ground.distance / dt;
+        {
+            let body = &mut self.physics.bodies[self.body];
+            body.set_linvel(
+                Vector::new((v * heading.cos()) as f32, (v * heading.sin()) as f32),
+                true,
+            );
+            body.set_angvel((ground.rotation / dt) as f32, true);
+        }
+        self.physics.step();
+
+        let before = self.pose;
+        let body = &self.physics.bodies[self.body];
+        let t = body.translation();
+        let angle = f64::from(body.rotation().angle());
+        if !(t.x.is_finite() && t.y.is_finite() && angle.is_finite()) {
+            return Err(PhysicsError::Diverged {
+                time_s: self.time_s(),
+            });
+        }
+        let (x, y) = (f64::from(t.x), f64::from(t.y));
+        let theta = before.theta + hal::wrap_angle(angle - before.theta);
+        self.pose = Pose2::new(x, y, theta);
+        self.path_length += (x - before.x).hypot(y - before.y);
+
+        let touching = self
+            .physics
+            .narrow_phase
+            .contact_pairs_with(self.chassis)
+            .flat_map(|pair| pair.manifolds())
+            .any(|m| m.points.iter().any(|p| p.dist <= TOUCH_DISTANCE));
+        if touching {
+            if !self.in_contact {
+                self.contact_count += 1;
+            }
+            self.contact_time_us += self.step_us;
+        }
+        self.in_contact = touching;
+
+        let t0 = self.time_s();
+        self.time_us += self.step_us;
+        let t1 = self.time_s();
+        let query = self
+            .physics
+            .query_pipeline_with_filter(QueryFilter::only_fixed());
+        self.rangers
+            .advance(t0, t1, before, self.pose, &query, &mut self.rng);
+        Ok(())
+    }
+}
+
+impl hal::ErrorType for PhysicsRobot {
+    type Error = PhysicsError;
+}
+
+impl Robot for PhysicsRobot {
+    /// Advances simulated time by one frame period (the first call returns the state at time 0).
+    fn next_frame(&mut self) -> Result<SensorFrame, PhysicsError> {
+        if !self.started {
+            self.started = true;
+            return Ok(self.frame());
+        }
+        if self.time_us + self.frame_us > self.max_time_us {
+            return Err(PhysicsError::EndOfStream {
+                time_s: self.time_s(),
+            });
+        }
+        let end = self.time_us + self.frame_us;
+        while self.time_us < end {
+            self.step()?;
+        }
+        self.seq = self.seq.wrapping_add(1);
+        Ok(self.frame())
+    }
+
+    /// Takes effect from the next physics step; holds until the next command or the board's
+    /// watchdog (`motors.command_timeout`) stops the motors.
+    fn apply(&mut self, command: &MotorCommand) -> Result<(), PhysicsError> {
+        self.drive.set_setpoint(command.wheels);
+        self.last_command_us = self.time_us;
+        Ok(())
+    }
+}
