@@ -1,3 +1,4 @@
+#![cfg(unix)]
 //! Link faults over a pseudo-terminal: bit flips at 1e-3, dropped bytes, garbage bursts and an
 //! unplug/replug, between the board state machine and `BoardRobot` (see `common/fault_link.rs`).
 

@@ -139,22 +139,37 @@ pub fn display_path(path: &[Seg<'_>]) -> String {
 /// messages point at the right line. Wrappers such as `Some(…)`, enum variants `Name(…)` and
 /// struct names are stepped through transparently.
 pub fn locate(text: &str, path: &[Seg<'_>]) -> Option<Location> {
+    walk(text, path).map(|(loc, _)| loc)
+}
+
+/// Like [`locate`], but `None` unless the whole path is present in the text (to tell whether an
+/// optional field was written at all).
+pub fn find(text: &str, path: &[Seg<'_>]) -> Option<Location> {
+    walk(text, path).and_then(|(loc, complete)| complete.then_some(loc))
+}
+
+/// The location of the deepest part of `path` found, and whether that is all of it.
+fn walk(text: &str, path: &[Seg<'_>]) -> Option<(Location, bool)> {
     let tokens = tokenize(text);
     if tokens.is_empty() {
         return None;
     }
     let mut idx = 0usize;
     let mut found = tokens[0].start;
+    let mut complete = true;
     for seg in path {
         match step(&tokens, text, idx, *seg) {
             Some((name_at, value_at)) => {
                 found = tokens[name_at].start;
                 idx = value_at;
             }
-            None => break,
+            None => {
+                complete = false;
+                break;
+            }
         }
     }
-    Some(Location::of_offset(text, found))
+    Some((Location::of_offset(text, found), complete))
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -494,6 +509,8 @@ mod tests {
     fn falls_back_to_deepest_found() {
         let loc = locate(TEXT, &[Seg::Field("chassis"), Seg::Field("nope")]).unwrap();
         assert_eq!(loc, Location { line: 4, col: 5 });
+        assert_eq!(find(TEXT, &[Seg::Field("chassis"), Seg::Field("nope")]), None);
+        assert!(find(TEXT, &[Seg::Field("chassis")]).is_some());
     }
 
     #[test]

@@ -1,13 +1,14 @@
 //! Criterion benches of Dempster's rule: the dense commonality path on random dense masses,
-//! the sparse pairwise path on random masses with 8–32 focal elements, and the dense path on
-//! those same sparse masses (to place the path-choice threshold), for |Θ| = 4 … 20.
+//! the pairwise path on random masses with 8–32 focal elements (and the dense path and the
+//! engine's choice on the same operands), for |Θ| = 4 … 20; and a dense global mass combined
+//! with a simple support function (eq. 6).
 //!
 //! `cargo bench -p cornerbot-mapper --bench dempster -- --warm-up-time 1 --measurement-time 3`
 
 use std::hint::black_box;
 
-use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use cornerbot_mapper::dempster::{Mass, Set};
+use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -44,7 +45,11 @@ fn bench_dense(c: &mut Criterion) {
         let (a, b) = (random_dense(&mut rng, n), random_dense(&mut rng, n));
         g.throughput(Throughput::Elements(1 << n));
         g.bench_with_input(BenchmarkId::from_parameter(n), &n, |bch, _| {
-            bch.iter(|| black_box(&a).combine_dense(black_box(&b)).expect("combines"))
+            bch.iter(|| {
+                black_box(&a)
+                    .combine_dense(black_box(&b))
+                    .expect("combines")
+            })
         });
     }
     g.finish();
@@ -57,14 +62,25 @@ fn bench_sparse(c: &mut Criterion) {
         for k in [8usize, 16, 32] {
             let (a, b) = (random_sparse(&mut rng, n, k), random_sparse(&mut rng, n, k));
             let id = format!("n{n}/k{k}");
+            // The pairwise path forced (with its cheaper accumulator) ...
             g.bench_function(BenchmarkId::new("pairwise", &id), |bch| {
-                bch.iter(|| black_box(&a).combine_sparse(black_box(&b)).expect("combines"))
+                bch.iter(|| {
+                    black_box(&a)
+                        .combine_sparse(black_box(&b))
+                        .expect("combines")
+                })
             });
+            // ... the dense path forced on the same operands, where it is affordable ...
             if n <= 12 {
                 g.bench_function(BenchmarkId::new("dense_path", &id), |bch| {
-                    bch.iter(|| black_box(&a).combine_dense(black_box(&b)).expect("combines"))
+                    bch.iter(|| {
+                        black_box(&a)
+                            .combine_dense(black_box(&b))
+                            .expect("combines")
+                    })
                 });
             }
+            // ... and the engine's own choice.
             g.bench_function(BenchmarkId::new("auto", &id), |bch| {
                 bch.iter(|| black_box(&a).combine(black_box(&b)).expect("combines"))
             });
@@ -73,5 +89,23 @@ fn bench_sparse(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, bench_dense, bench_sparse);
+/// The eq. 6 case: a dense global b.p.a. combined with a simple support function.
+fn bench_support(c: &mut Criterion) {
+    let mut g = c.benchmark_group("combine_simple_support");
+    let mut rng = ChaCha8Rng::seed_from_u64(3);
+    for n in (8..=20).step_by(4) {
+        let global = random_dense(&mut rng, n);
+        let support = Mass::simple_support(n, 1 << (n - 1), 0.3).expect("valid");
+        g.bench_with_input(BenchmarkId::new("auto", n), &n, |bch, _| {
+            bch.iter(|| {
+                black_box(&global)
+                    .combine(black_box(&support))
+                    .expect("combines")
+            })
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, bench_dense, bench_sparse, bench_support);
 criterion_main!(benches);

@@ -106,7 +106,11 @@ fn main() {
         }
     };
     let input: Input = serde_json::from_str(&text).unwrap_or_else(|e| {
-        eprintln!("ds_combine: {source}: line {}, column {}: {e}", e.line(), e.column());
+        eprintln!(
+            "ds_combine: {source}: line {}, column {}: {e}",
+            e.line(),
+            e.column()
+        );
         std::process::exit(2)
     });
     let results = input.cases.into_iter().map(run).collect();

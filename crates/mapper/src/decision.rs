@@ -90,8 +90,8 @@ impl NthLapDetector {
                 if !is_lap {
                     continue;
                 }
-                let same = a.phi.min(b.phi) >= params.min_phi
-                    && pair_eta(a.phi, b.phi) <= params.eta_max;
+                let same =
+                    a.phi.min(b.phi) >= params.min_phi && pair_eta(a.phi, b.phi) <= params.eta_max;
                 let h = self
                     .history
                     .entry((a.hypothesis, b.hypothesis))

@@ -236,7 +236,10 @@ mod tests {
             disc_probability([3.0, 0.0], [[1e-20, 0.0], [0.0, 1e-20]], 0.5),
             0.0
         );
-        assert_eq!(disc_probability([f64::NAN, 0.0], [[1.0, 0.0], [0.0, 1.0]], 0.5), 0.0);
+        assert_eq!(
+            disc_probability([f64::NAN, 0.0], [[1.0, 0.0], [0.0, 1.0]], 0.5),
+            0.0
+        );
     }
 
     #[test]

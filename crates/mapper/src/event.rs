@@ -268,7 +268,10 @@ mod tests {
             },
         };
         let j = serde_json::to_string(&r).unwrap();
-        assert!(j.contains(r#""reason":{"reason":"structural_mismatch""#), "{j}");
+        assert!(
+            j.contains(r#""reason":{"reason":"structural_mismatch""#),
+            "{j}"
+        );
         assert_eq!(serde_json::from_str::<MapperEvent>(&j).unwrap(), r);
     }
 }

@@ -169,7 +169,11 @@ mod tests {
         let f1 = goodness_of_fit(&[1.9, 2.1], &model, ChiSquareDof::NMinusOne);
         // erfc(0.5) = 0.479500122186953… (statrs' own erfc is only good to ~5e-11, so compare with
         // the true value).
-        assert!((f1.phi - 0.479_500_122_186_953_5).abs() < 1e-12, "{}", f1.phi);
+        assert!(
+            (f1.phi - 0.479_500_122_186_953_5).abs() < 1e-12,
+            "{}",
+            f1.phi
+        );
         // Wildly different: Φ ≈ 0, not NaN.
         let f = goodness_of_fit(&[1.0, 100.0], &model, ChiSquareDof::N);
         assert!(f.phi >= 0.0 && f.phi < 1e-10);

@@ -39,9 +39,7 @@ pub mod params;
 pub mod similarity;
 
 pub use dempster::{DsError, Mass, Set, MAX_FRAME};
-pub use event::{
-    BeliefCause, EvidenceTest, HypothesisBelief, MapperEvent, RejectReason, SetMass,
-};
+pub use event::{BeliefCause, EvidenceTest, HypothesisBelief, MapperEvent, RejectReason, SetMass};
 pub use hypothesis::{Fate, HypothesisId, HypothesisRecord, HypothesisState};
 pub use map::{Edge, LoopClosure, LoopEdge, TopoMap, Vertex, VertexId};
 pub use mapper::{Acceptance, Mapper, ObserveError};

@@ -300,11 +300,11 @@ impl Mapper {
         self.validate(ev)?;
 
         // 1. The new vertex and its pose (Sec. III-A: U_{v_j,v_0} by first-order propagation).
-        let pose =
-            self.map
-                .last()
-                .pose
-                .propagate(ev.path_length, ev.heading_change, &self.params.odometry);
+        let pose = self.map.last().pose.propagate(
+            ev.path_length,
+            ev.heading_change,
+            &self.params.odometry,
+        );
         let v = self
             .map
             .push(ev.kind, ev.path_length, ev.heading_change, ev.time, pose);
@@ -403,9 +403,8 @@ impl Mapper {
         for h in &self.live {
             lengths.clear();
             // L_i: every measurement of the physical edge e_j is under H_i.
-            lengths.extend(
-                corresponding_edges(j, h.loop_length).filter_map(|m| self.map.length(m)),
-            );
+            lengths
+                .extend(corresponding_edges(j, h.loop_length).filter_map(|m| self.map.length(m)));
             let fit = goodness_of_fit(&lengths, &p.odometry, p.dof); // eqs. 7–8
             phi_raw.push(fit.phi);
             if out.on() {

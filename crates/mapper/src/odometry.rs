@@ -108,7 +108,11 @@ impl PoseEstimate {
         let (s, c) = th.sin_cos();
         let mean = [x + length * c, y + length * s, wrap_angle(th + turn)];
 
-        let f = [[1.0, 0.0, -length * s], [0.0, 1.0, length * c], [0.0, 0.0, 1.0]];
+        let f = [
+            [1.0, 0.0, -length * s],
+            [0.0, 1.0, length * c],
+            [0.0, 0.0, 1.0],
+        ];
         let g = [[c, 0.0], [s, 0.0], [0.0, 1.0]];
         let sl = model.length_sigma(length);
         let st = model.turn_sigma(turn);
@@ -134,12 +138,10 @@ impl PoseEstimate {
             }
         }
         // Keep exact symmetry (rounding would otherwise let it drift).
-        for r in 0..3 {
-            for col in (r + 1)..3 {
-                let m = 0.5 * (out[r][col] + out[col][r]);
-                out[r][col] = m;
-                out[col][r] = m;
-            }
+        for (r, col) in [(0, 1), (0, 2), (1, 2)] {
+            let m = 0.5 * (out[r][col] + out[col][r]);
+            out[r][col] = m;
+            out[col][r] = m;
         }
         Self {
             mean,
@@ -210,7 +212,11 @@ mod tests {
             assert!(tr > last_trace);
             last_trace = tr;
         }
-        assert!(p.mean[0].abs() < 1e-12 && p.mean[1].abs() < 1e-12, "{:?}", p.mean);
+        assert!(
+            p.mean[0].abs() < 1e-12 && p.mean[1].abs() < 1e-12,
+            "{:?}",
+            p.mean
+        );
         assert!(p.mean[2].abs() < 1e-12, "{:?}", p.mean);
         // Symmetric and PSD (2x2 minors and determinant of the position block).
         let c = p.covariance;

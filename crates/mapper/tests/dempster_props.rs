@@ -303,9 +303,9 @@ proptest! {
         let v: Vec<f64> = (0..1usize << n).map(|_| rng.random::<f64>()).collect();
         let mut q = v.clone();
         zeta_superset(&mut q);
-        for a in 0..v.len() {
+        for (a, &qa) in q.iter().enumerate() {
             let want: f64 = (0..v.len()).filter(|b| b & a == a).map(|b| v[b]).sum();
-            prop_assert!((q[a] - want).abs() <= TOL);
+            prop_assert!((qa - want).abs() <= TOL);
         }
         mobius_superset(&mut q);
         for (x, y) in q.iter().zip(&v) {
@@ -336,10 +336,18 @@ fn blocked_transforms_match_the_reference_at_large_frames() {
         let (mut q, mut r) = (v.clone(), v.clone());
         zeta_superset(&mut q);
         zeta_reference(&mut r);
-        let d = q.iter().zip(&r).map(|(x, y)| (x - y).abs() / y.max(1.0)).fold(0.0, f64::max);
+        let d = q
+            .iter()
+            .zip(&r)
+            .map(|(x, y)| (x - y).abs() / y.max(1.0))
+            .fold(0.0, f64::max);
         assert!(d <= 1e-12, "n = {n}: relative error {d:e}");
         mobius_superset(&mut q);
-        let d = q.iter().zip(&v).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max);
+        let d = q
+            .iter()
+            .zip(&v)
+            .map(|(x, y)| (x - y).abs())
+            .fold(0.0, f64::max);
         assert!(d <= 1e-6, "n = {n}: round trip error {d:e}");
     }
 }
@@ -364,10 +372,15 @@ fn paths_agree_at_the_frame_limit() {
     let evidence = Mass::from_dense(n, v).unwrap();
     assert!(evidence.is_dense());
     let dense = global.combine_via(&evidence, Path::Dense).unwrap();
-    let scatter = global.combine_via(&evidence, Path::PairwiseScatter).unwrap();
+    let scatter = global
+        .combine_via(&evidence, Path::PairwiseScatter)
+        .unwrap();
     let d = dense.mass.max_abs_diff(&scatter.mass).unwrap();
     assert!(d <= TOL, "max |Δm| = {d:e}");
     assert!((dense.conflict - scatter.conflict).abs() <= TOL);
     assert!((dense.mass.total() - 1.0).abs() <= TOL);
-    assert_eq!(global.expand().unwrap_err(), DsError::FrameFull { limit: MAX_FRAME });
+    assert_eq!(
+        global.expand().unwrap_err(),
+        DsError::FrameFull { limit: MAX_FRAME }
+    );
 }

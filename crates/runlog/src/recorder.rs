@@ -117,6 +117,12 @@ pub enum RecordError {
     },
 }
 
+/// `foxglove.FrameTransforms` over a borrowed slice (the moving part of the tree).
+#[derive(Serialize)]
+struct TransformsRef<'a> {
+    transforms: &'a [FrameTransform],
+}
+
 struct Slot {
     topic: String,
     schema_name: String,
@@ -149,6 +155,8 @@ pub struct Recorder<W: Write + Seek = BufWriter<File>> {
     next_flush_ns: u64,
     buf: Vec<u8>,
     tf: FrameTransforms,
+    /// Flush period (log time / period) in which the sensor transforms were last written.
+    tf_sensors_period: Option<u64>,
     scan: LaserScan,
 }
 
@@ -234,6 +242,7 @@ impl<W: Write + Seek> Recorder<W> {
             next_flush_ns: chunk_policy.flush_period_ns,
             buf: Vec::with_capacity(4096),
             tf: FrameTransforms::default(),
+            tf_sensors_period: None,
             scan: LaserScan::default(),
         };
 
@@ -467,7 +476,10 @@ impl<W: Write + Seek> Recorder<W> {
     }
 
     /// Record the frame tree on `/tf`: `world → odom` (from `ground_truth` when known, else the
-    /// identity), `odom → base_link` (the odometry pose) and `base_link → sensor` for each mount.
+    /// identity) and `odom → base_link` (the odometry pose) every call, plus the fixed
+    /// `base_link → sensor` mounts in the first call of each flush period — so every chunk
+    /// carries the whole tree (Foxglove can start drawing anywhere) without repeating 5 static
+    /// transforms 50 times a second.
     pub fn record_transforms(
         &mut self,
         log_time_ns: u64,
@@ -492,7 +504,16 @@ impl<W: Write + Seek> Recorder<W> {
         for t in &mut tf.transforms {
             t.timestamp = stamp;
         }
-        let result = self.record(TF, log_time_ns, &tf);
+        let period = log_time_ns / self.policy.flush_period_ns;
+        let result = if self.tf_sensors_period == Some(period) {
+            let moving = TransformsRef {
+                transforms: &tf.transforms[..2],
+            };
+            self.record(TF, log_time_ns, &moving)
+        } else {
+            self.tf_sensors_period = Some(period);
+            self.record(TF, log_time_ns, &tf)
+        };
         self.tf = tf;
         result
     }

@@ -282,3 +282,50 @@ proptest! {
         prop_assert_eq!(got, want);
     }
 }
+
+#[test]
+fn transforms_compose_to_ground_truth_and_carry_mounts_each_second() {
+    use cornerbot_runlog::foxglove::{FrameTransforms, PoseInFrame};
+    let (bytes, _) = run_bytes(13, 3 * FRAMES_PER_S + 10);
+    let log = LogReader::from_bytes("mem.mcap", bytes).unwrap();
+    let truth: Vec<PoseInFrame> = log
+        .json::<PoseInFrame>(topic::GROUND_TRUTH, Some("foxglove.PoseInFrame"))
+        .map(|r| r.unwrap().value)
+        .collect();
+    let tfs: Vec<_> = log
+        .json::<FrameTransforms>(topic::TF, Some("foxglove.FrameTransforms"))
+        .map(|r| r.unwrap())
+        .collect();
+    assert_eq!(tfs.len(), truth.len());
+    let yaw = |q: &cornerbot_runlog::foxglove::Quaternion| 2.0 * q.z.atan2(q.w);
+    let mut with_mounts = Vec::new();
+    for (k, (tf, truth)) in tfs.iter().zip(&truth).enumerate() {
+        let t = &tf.value.transforms;
+        assert_eq!((t[0].parent_frame_id.as_str(), t[0].child_frame_id.as_str()), ("world", "odom"));
+        assert_eq!((t[1].parent_frame_id.as_str(), t[1].child_frame_id.as_str()), ("odom", "base_link"));
+        let p = |i: usize| {
+            cornerbot_runlog::Pose2::new(t[i].translation.x, t[i].translation.y, yaw(&t[i].rotation))
+        };
+        // world→odom ∘ odom→base_link is the true pose.
+        let world_base = p(0).compose(&p(1));
+        let want = &truth.pose;
+        assert!((world_base.x - want.position.x).abs() < 1e-9, "frame {k}");
+        assert!((world_base.y - want.position.y).abs() < 1e-9, "frame {k}");
+        let dyaw = (world_base.theta - yaw(&want.orientation)).rem_euclid(std::f64::consts::TAU);
+        assert!(dyaw < 1e-9 || std::f64::consts::TAU - dyaw < 1e-9, "frame {k}");
+        match t.len() {
+            2 => {}
+            7 => {
+                with_mounts.push(tf.log_time_ns);
+                for (m, s) in t[2..].iter().zip(synthetic::sensors()) {
+                    assert_eq!((m.parent_frame_id.as_str(), m.child_frame_id.as_str()), ("base_link", s.name.as_str()));
+                    assert_eq!(m.translation.x, s.pose.x);
+                    assert_eq!(m.translation.y, s.pose.y);
+                }
+            }
+            n => panic!("frame {k}: {n} transforms"),
+        }
+    }
+    // The first transforms of each second carry the sensor mounts.
+    assert_eq!(with_mounts, [0, 1_000_000_000, 2_000_000_000, 3_000_000_000]);
+}

@@ -5,7 +5,7 @@
 //! (target ≥ 2000×). Options after `--`: `--seconds N`, `--hz N`, `--profile NAME`.
 
 use hal::{MotorCommand, Reading, Robot, RobotSpec};
-use sim::physics::{default_start_pose, NoiseProfile, PhysicsConfig, PhysicsRobot};
+use cornerbot_sim::physics::{default_start_pose, NoiseProfile, PhysicsConfig, PhysicsRobot};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 use world::World;

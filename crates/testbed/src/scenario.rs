@@ -1,1 +1,495 @@
-//! Scenario files (being written).
+//! Scenario files: one physics run described in RON — which world, which robot, which noise, which
+//! seed, how long — read in two phases (ripgrep style): [`ScenarioFile`] mirrors the file, and
+//! [`Scenario::from_ron_str`] validates it into a [`Scenario`] holding the loaded world, robot
+//! description, noise, seed, limits and start pose. Every failure names the file, the line and
+//! column, and the reason.
+//!
+//! # Format
+//! ```ron
+//! Scenario(
+//!     name: "corridor",                       // optional, default: the world's name
+//!     description: "…",                       // optional
+//!     world: File("../paper/w5-corridor-loop.ron"),   // or Inline(World(name: …, boundary: […]))
+//!     robot: "assets/robots/paper.ron",       // optional, this is the default
+//!     noise: HardFloor,                       // Ideal | Paper(sigma_percent: 8.0) | HardFloor
+//!                                             //   | Carpet | Custom((slip_sigma: 0.01, …))
+//!     seed: 1,                                // optional, default 0
+//!     limits: (max_time_s: 1800.0, max_laps: Some(3)),   // optional, defaults 600 s, no lap limit
+//!     physics: (physics_hz: 100, frame_period_us: 20000), // optional, these are the defaults
+//!     circuit: Some((wall: Boundary, corner: 0, side: Right)), // optional, default: the world's
+//!     start: Auto(follow_distance: 0.20, setback: 0.25),  // optional, or Pose(x:, y:, heading_deg:)
+//!     mapper: Some((alpha: 0.99)),            // optional mapper parameters
+//! )
+//! ```
+//!
+//! # Where referenced files are looked for
+//! A relative `world: File(…)` or `robot:` path is tried relative to the scenario file's
+//! directory first, then relative to each of that directory's parents in turn, nearest first
+//! (so the default `assets/robots/paper.ron` is found at the workspace root from
+//! `scenarios/physics/`). Absolute paths are taken as they are. A path found nowhere is an error
+//! that lists where it was looked for.
+//!
+//! # Start pose
+//! `Auto` (the default) puts the robot on the wall leaving the circuit's start vertex, `setback`
+//! metres past the vertex, `follow_distance` metres (axle midpoint to wall) from the wall on the
+//! free side, heading along it ([`sim::physics::default_start_pose`]). `Pose` gives it
+//! explicitly. Either way the chassis must lie in free space, clear of every wall.
+
+use std::fmt;
+use std::path::{Path, PathBuf};
+
+use hal::source::{Location, Seg, SourceError};
+use hal::{Pose2, RobotSpec};
+use mapper::MapperParams;
+use ron::value::RawValue;
+use serde::{Deserialize, Serialize};
+use sim::physics::{
+    default_start_pose, start_blocked, BuildError, NoiseProfile, PhysicsConfig, PhysicsRobot,
+};
+use world::{StartSpec, World, WorldError};
+
+/// The robot description used when a scenario names none.
+pub const DEFAULT_ROBOT: &str = "assets/robots/paper.ron";
+
+/// Where the world comes from.
+#[derive(Debug, Deserialize)]
+pub enum WorldSource<'a> {
+    /// A world file, relative to the scenario file (see the module docs for the search rule).
+    File(PathBuf),
+    /// A world written inline, in the world file format.
+    #[serde(borrow)]
+    Inline(&'a RawValue),
+}
+
+/// Run limits.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Limits {
+    /// Simulated time after which the run ends, seconds (> 0).
+    pub max_time_s: f64,
+    /// Laps of the circuit after which the run ends (> 0); `None`: no lap limit. Enforced by
+    /// the runner, which knows the ground truth.
+    pub max_laps: Option<u32>,
+}
+
+impl Default for Limits {
+    fn default() -> Self {
+        Self {
+            max_time_s: 600.0,
+            max_laps: None,
+        }
+    }
+}
+
+/// Physics timing.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PhysicsTiming {
+    /// Physics steps per second (≥ 100, dividing 1 000 000 µs).
+    pub physics_hz: u32,
+    /// Time between sensor frames, microseconds (a whole number of physics steps).
+    pub frame_period_us: u32,
+}
+
+impl Default for PhysicsTiming {
+    fn default() -> Self {
+        let d = PhysicsConfig::default();
+        Self {
+            physics_hz: d.physics_hz,
+            frame_period_us: d.frame_period_us,
+        }
+    }
+}
+
+/// How the start pose is chosen.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub enum StartPose {
+    /// Near the circuit's start vertex, following the wall (see the module docs).
+    Auto {
+        /// Axle midpoint to the followed wall, metres (> 0).
+        #[serde(default = "default_follow")]
+        follow_distance: f64,
+        /// Distance past the start vertex along the wall, metres (> 0).
+        #[serde(default = "default_setback")]
+        setback: f64,
+    },
+    /// An explicit pose.
+    Pose {
+        /// x of the axle midpoint, metres.
+        x: f64,
+        /// y of the axle midpoint, metres.
+        y: f64,
+        /// Heading, degrees counter-clockwise from +x.
+        heading_deg: f64,
+    },
+}
+
+fn default_follow() -> f64 {
+    0.20
+}
+
+fn default_setback() -> f64 {
+    0.25
+}
+
+impl Default for StartPose {
+    fn default() -> Self {
+        StartPose::Auto {
+            follow_distance: default_follow(),
+            setback: default_setback(),
+        }
+    }
+}
+
+/// The scenario file as written (phase one).
+#[derive(Debug, Deserialize)]
+#[serde(rename = "Scenario", deny_unknown_fields)]
+pub struct ScenarioFile<'a> {
+    /// Name; default: the world's.
+    #[serde(default)]
+    pub name: Option<String>,
+    /// Free text.
+    #[serde(default)]
+    pub description: String,
+    /// The world.
+    #[serde(borrow)]
+    pub world: WorldSource<'a>,
+    /// Robot description file; default [`DEFAULT_ROBOT`].
+    #[serde(default)]
+    pub robot: Option<PathBuf>,
+    /// Noise profile or inline parameters.
+    pub noise: NoiseProfile,
+    /// Seed of the run's random generator.
+    #[serde(default)]
+    pub seed: u64,
+    /// Run limits.
+    #[serde(default)]
+    pub limits: Limits,
+    /// Physics timing.
+    #[serde(default)]
+    pub physics: PhysicsTiming,
+    /// The wall loop followed; default: the world's `start`.
+    #[serde(default)]
+    pub circuit: Option<StartSpec>,
+    /// Start pose.
+    #[serde(default)]
+    pub start: StartPose,
+    /// Mapper parameters, if the scenario sets any.
+    #[serde(default)]
+    pub mapper: Option<MapperParams>,
+}
+
+/// A validated scenario (phase two): everything a physics run needs, loaded.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Scenario {
+    /// Name.
+    pub name: String,
+    /// Free text.
+    pub description: String,
+    /// The world.
+    pub world: World,
+    /// The world file, if the world is not inline.
+    pub world_path: Option<PathBuf>,
+    /// The wall loop followed.
+    pub circuit: StartSpec,
+    /// The robot description.
+    pub robot: RobotSpec,
+    /// Where it was loaded from.
+    pub robot_path: PathBuf,
+    /// Noise profile.
+    pub noise: NoiseProfile,
+    /// Seed.
+    pub seed: u64,
+    /// Run limits.
+    pub limits: Limits,
+    /// Physics timing.
+    pub physics: PhysicsTiming,
+    /// How the start pose was asked for.
+    pub start_rule: StartPose,
+    /// The start pose (checked: the chassis is in free space).
+    pub start: Pose2,
+    /// Mapper parameters, if set.
+    pub mapper: Option<MapperParams>,
+}
+
+/// A file and, when known, a place in it.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Place {
+    /// The file as named.
+    pub file: String,
+    /// Line and column.
+    pub location: Option<Location>,
+}
+
+impl fmt::Display for Place {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self.location {
+            Some(l) => write!(f, "{}:{l}", self.file),
+            None => f.write_str(&self.file),
+        }
+    }
+}
+
+/// Why a scenario did not load.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum ScenarioError {
+    /// The scenario file itself: syntax, unknown field, bad value, missing file, blocked start.
+    #[error(transparent)]
+    Invalid(SourceError),
+    /// The world (file or inline) does not load. `at` is the `world` field of the scenario; the
+    /// world error names its own file and place.
+    #[error("{at}: world: {source}")]
+    World {
+        /// The scenario's `world` field.
+        at: Place,
+        /// The world's error.
+        source: WorldError,
+    },
+    /// The robot description does not load (its error names its own file and place).
+    #[error("{at}: robot: {source}")]
+    Robot {
+        /// The scenario's `robot` field (or the file's start, for the default robot).
+        at: Place,
+        /// The description's error.
+        source: SourceError,
+    },
+}
+
+/// Find a referenced file by the rule of the module docs; `Err` lists the places tried.
+pub fn resolve(base_dir: &Path, path: &Path) -> Result<PathBuf, Vec<PathBuf>> {
+    if path.is_absolute() {
+        return if path.is_file() {
+            Ok(path.to_path_buf())
+        } else {
+            Err(vec![path.to_path_buf()])
+        };
+    }
+    let base = if base_dir.is_absolute() {
+        base_dir.to_path_buf()
+    } else {
+        std::env::current_dir()
+            .map(|cwd| cwd.join(base_dir))
+            .unwrap_or_else(|_| base_dir.to_path_buf())
+    };
+    let mut tried = Vec::new();
+    for dir in base.ancestors() {
+        let candidate = dir.join(path);
+        if candidate.is_file() {
+            return Ok(candidate);
+        }
+        tried.push(candidate);
+    }
+    Err(tried)
+}
+
+fn not_found(what: &str, path: &Path, tried: &[PathBuf]) -> String {
+    let first = tried.first().map(|p| p.display().to_string()).unwrap_or_default();
+    let last = tried.last().map(|p| p.display().to_string()).unwrap_or_default();
+    if tried.len() > 1 {
+        format!(
+            "{what} file `{}` not found (looked in {} places, from {first} up to {last})",
+            path.display(),
+            tried.len()
+        )
+    } else {
+        format!("{what} file `{}` not found ({first})", path.display())
+    }
+}
+
+/// Shift a position in an inline world (relative to its text) to the scenario file.
+fn shift(pos: &mut world::SourcePos, base: Location) {
+    if pos.line == 1 {
+        pos.col += base.col - 1;
+    }
+    pos.line += base.line - 1;
+}
+
+impl Scenario {
+    /// Read, parse and validate a scenario file.
+    pub fn load(path: impl AsRef<Path>) -> Result<Scenario, ScenarioError> {
+        let path = path.as_ref();
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| ScenarioError::Invalid(SourceError::io(path, &e)))?;
+        let dir = path.parent().unwrap_or(Path::new(""));
+        Self::from_ron_str(&text, &path.display().to_string(), dir)
+    }
+
+    /// Parse and validate a scenario from text; `origin` names it in errors, referenced files are
+    /// looked for from `base_dir` (the scenario file's directory).
+    pub fn from_ron_str(text: &str, origin: &str, base_dir: &Path) -> Result<Scenario, ScenarioError> {
+        let file: ScenarioFile<'_> = ron::Options::default()
+            .from_str(text)
+            .map_err(|e| ScenarioError::Invalid(SourceError::from_ron(origin, &e)))?;
+        let invalid = |path: &[Seg<'_>], reason: String| {
+            ScenarioError::Invalid(SourceError::at_path(origin, text, path, reason))
+        };
+        let place = |path: &[Seg<'_>]| Place {
+            file: origin.to_string(),
+            location: hal::source::locate(text, path),
+        };
+
+        // World.
+        let (world, world_path) = match &file.world {
+            WorldSource::File(p) => {
+                let found = resolve(base_dir, p)
+                    .map_err(|tried| invalid(&[Seg::Field("world")], not_found("world", p, &tried)))?;
+                let world = World::load(&found).map_err(|source| ScenarioError::World {
+                    at: place(&[Seg::Field("world")]),
+                    source,
+                })?;
+                (world, Some(found))
+            }
+            WorldSource::Inline(raw) => {
+                let inner = raw.get_ron();
+                let offset = (inner.as_ptr() as usize).saturating_sub(text.as_ptr() as usize);
+                let base = Location::of_offset(text, offset);
+                let world = World::from_ron_str(inner, origin).map_err(|mut source| {
+                    match &mut source {
+                        WorldError::Syntax { pos, .. } => shift(pos, base),
+                        WorldError::Invalid { pos: Some(pos), .. } => shift(pos, base),
+                        _ => {}
+                    }
+                    ScenarioError::World {
+                        at: place(&[Seg::Field("world")]),
+                        source,
+                    }
+                })?;
+                (world, None)
+            }
+        };
+
+        // Robot.
+        let robot_ref = file.robot.clone().unwrap_or_else(|| PathBuf::from(DEFAULT_ROBOT));
+        let robot_path = resolve(base_dir, &robot_ref)
+            .map_err(|tried| invalid(&[Seg::Field("robot")], not_found("robot", &robot_ref, &tried)))?;
+        let robot = RobotSpec::load(&robot_path).map_err(|source| ScenarioError::Robot {
+            at: place(&[Seg::Field("robot")]),
+            source,
+        })?;
+
+        // Noise.
+        if let Err((field, reason)) = file.noise.params().validate() {
+            let field = match file.noise {
+                NoiseProfile::Paper { .. } => "sigma_percent",
+                _ => field,
+            };
+            return Err(invalid(&[Seg::Field("noise"), Seg::Field(field)], reason));
+        }
+
+        // Limits and timing.
+        let limits = file.limits;
+        if !(limits.max_time_s.is_finite() && limits.max_time_s > 0.0) {
+            return Err(invalid(
+                &[Seg::Field("limits"), Seg::Field("max_time_s")],
+                format!("max_time_s must be a positive number of seconds, got {}", limits.max_time_s),
+            ));
+        }
+        if limits.max_laps == Some(0) {
+            return Err(invalid(
+                &[Seg::Field("limits"), Seg::Field("max_laps")],
+                "max_laps must be at least 1 (or None)".into(),
+            ));
+        }
+        let scenario_config = PhysicsConfig {
+            physics_hz: file.physics.physics_hz,
+            frame_period_us: file.physics.frame_period_us,
+            max_time_s: limits.max_time_s,
+            noise: file.noise.params(),
+            seed: file.seed,
+        };
+        if let Err((field, reason)) = scenario_config.validate() {
+            return Err(invalid(&[Seg::Field("physics"), Seg::Field(field)], reason));
+        }
+
+        // Mapper.
+        if let Some(m) = &file.mapper {
+            m.validate()
+                .map_err(|e| invalid(&[Seg::Field("mapper")], format!("mapper parameters: {e}")))?;
+        }
+
+        // Circuit and start.
+        let circuit = file.circuit.unwrap_or(world.start);
+        if let Err(e) = world.circuit(&circuit) {
+            let at: &[Seg<'_>] = if file.circuit.is_some() {
+                &[Seg::Field("circuit")]
+            } else {
+                &[Seg::Field("world")]
+            };
+            return Err(invalid(at, format!("circuit: {e}")));
+        }
+        let start_at: &[Seg<'_>] = if hal::source::find(text, &[Seg::Field("start")]).is_some() {
+            &[Seg::Field("start")]
+        } else {
+            &[Seg::Field("world")]
+        };
+        let start = match file.start {
+            StartPose::Auto {
+                follow_distance,
+                setback,
+            } => {
+                for (name, v) in [("follow_distance", follow_distance), ("setback", setback)] {
+                    if !(v.is_finite() && v > 0.0) {
+                        return Err(invalid(
+                            &[Seg::Field("start"), Seg::Field(name)],
+                            format!("{name} must be a positive number of metres, got {v}"),
+                        ));
+                    }
+                }
+                default_start_pose(&world, &circuit, follow_distance, setback)
+                    .map_err(|e| invalid(start_at, format!("start: {e}")))?
+            }
+            StartPose::Pose { x, y, heading_deg } => Pose2::new(x, y, heading_deg.to_radians()),
+        };
+        if let Some(why) = start_blocked(&world, &robot.chassis, start) {
+            return Err(invalid(start_at, format!("start: {why}")));
+        }
+
+        Ok(Scenario {
+            name: file.name.unwrap_or_else(|| world.name.clone()),
+            description: file.description,
+            world,
+            world_path,
+            circuit,
+            robot,
+            robot_path,
+            noise: file.noise,
+            seed: file.seed,
+            limits,
+            physics: file.physics,
+            start_rule: file.start,
+            start,
+            mapper: file.mapper,
+        })
+    }
+
+    /// The same scenario with another seed (for repeated runs and sweeps).
+    #[must_use]
+    pub fn with_seed(mut self, seed: u64) -> Self {
+        self.seed = seed;
+        self
+    }
+
+    /// The same scenario with another noise profile (for comparisons).
+    #[must_use]
+    pub fn with_noise(mut self, noise: NoiseProfile) -> Self {
+        self.noise = noise;
+        self
+    }
+
+    /// The physics back end's settings for this scenario.
+    pub fn physics_config(&self) -> PhysicsConfig {
+        PhysicsConfig {
+            physics_hz: self.physics.physics_hz,
+            frame_period_us: self.physics.frame_period_us,
+            max_time_s: self.limits.max_time_s,
+            noise: self.noise.params(),
+            seed: self.seed,
+        }
+    }
+
+    /// Build the physics back end at the start pose.
+    pub fn physics_robot(&self) -> Result<PhysicsRobot, BuildError> {
+        PhysicsRobot::new(&self.world, &self.robot, self.start, &self.physics_config())
+    }
+}

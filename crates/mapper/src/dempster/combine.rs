@@ -19,32 +19,50 @@ pub enum Path {
 }
 
 /// Estimated cost of each path in units of 0.1 ns, fitted to timings on the development machine
-/// (2-core Xeon, `examples/ds_combine.rs` and `benches/dempster.rs`); only the ratios matter,
-/// and a wrong guess costs at most a small factor near the crossovers.
-fn costs(frame: usize, nnz1: usize, nnz2: usize) -> [(Path, f64); 3] {
+/// (2-core Xeon, L2 2 MiB; see the module docs for the numbers). Only the ratios matter, and a
+/// wrong guess costs at most a small factor near a crossover. `big_is_dense`: the operand with
+/// more focal elements is stored dense (the scatter path then sweeps it in order).
+fn costs(frame: usize, nnz1: usize, nnz2: usize, big_is_dense: bool) -> [(Path, f64); 3] {
     let n = frame as f64;
     let size = (1usize << frame) as f64;
     let products = (nnz1 as f64) * (nnz2 as f64);
     let log_p = products.max(2.0).log2();
     // Beyond 2^16 elements (512 KiB) the arrays leave L2 and every sweep is slower.
     let out_of_l2 = (n - 16.0).max(0.0);
+    // Scattered products hit an array that fits L1 (n <= 13), or sweep it in order when the
+    // big operand is dense; otherwise they are cache misses.
+    let scatter_product = if frame <= 13 || big_is_dense {
+        12.0
+    } else {
+        50.0 + 60.0 * out_of_l2
+    };
     [
-        // ~0.3·n ns per element for the three transforms, copies and finishing sweeps.
-        (Path::Dense, 500.0 + size * (3.0 * n + 6.0 * out_of_l2)),
-        // ~(2 + 1.1·log2 P) ns per product: push, sort, merge.
-        (Path::PairwiseSorted, 200.0 + products * (20.0 + 11.0 * log_p)),
-        // ~1.5 ns per product scattered (~2 ns out of L2), ~1.3 ns per element to clear, sum
-        // and normalise.
+        // ~(2 + 0.17·n) ns per element: three transforms, copies and finishing sweeps.
+        (
+            Path::Dense,
+            300.0 + size * (20.0 + 1.7 * n + 8.0 * out_of_l2),
+        ),
+        // ~(5 + 0.5·log2 P) ns per product: push, sort, merge.
+        (
+            Path::PairwiseSorted,
+            500.0 + products * (50.0 + 5.0 * log_p),
+        ),
+        // ~1.4 ns per element to clear, sum and normalise, plus the products.
         (
             Path::PairwiseScatter,
-            300.0 + products * (15.0 + 5.0 * f64::from(frame > 16)) + size * (13.0 + 3.0 * out_of_l2),
+            300.0 + size * (14.0 + out_of_l2) + products * scatter_product,
         ),
     ]
 }
 
-/// The cheapest path for operands with `nnz1`, `nnz2` focal elements over a frame of `frame`.
-pub(crate) fn choose_path(frame: usize, nnz1: usize, nnz2: usize) -> Path {
-    let c = costs(frame, nnz1, nnz2);
+/// The cheapest path for these operands.
+pub(crate) fn choose_path(a: &Mass, b: &Mass) -> Path {
+    let big_is_dense = if a.focal_count >= b.focal_count {
+        a.is_dense()
+    } else {
+        b.is_dense()
+    };
+    let c = costs(a.frame, a.focal_count, b.focal_count, big_is_dense);
     let mut best = c[0];
     for &x in &c[1..] {
         if x.1 < best.1 {
@@ -55,8 +73,9 @@ pub(crate) fn choose_path(frame: usize, nnz1: usize, nnz2: usize) -> Path {
 }
 
 /// The cheaper accumulator when the pairwise path is forced.
-pub(crate) fn pairwise_accumulator(frame: usize, nnz1: usize, nnz2: usize) -> Accumulate {
-    let c = costs(frame, nnz1, nnz2);
+pub(crate) fn pairwise_accumulator(a: &Mass, b: &Mass) -> Accumulate {
+    let big_is_dense = a.is_dense() || b.is_dense();
+    let c = costs(a.frame, a.focal_count, b.focal_count, big_is_dense);
     if c[1].1 <= c[2].1 {
         Accumulate::Sorted
     } else {
@@ -80,14 +99,14 @@ impl Mass {
     /// `FrameMismatch` for different frames, `TotalConflict` when 1 − K <= 1e-12.
     pub fn combine(&self, other: &Mass) -> Result<Combination, DsError> {
         self.check_same_frame(other)?;
-        let path = choose_path(self.frame, self.focal_count, other.focal_count);
+        let path = choose_path(self, other);
         self.combine_via(other, path)
     }
 
     /// The path [`Mass::combine`] takes for these operands (for benches and reports).
     #[doc(hidden)]
     pub fn chosen_path(&self, other: &Mass) -> Path {
-        choose_path(self.frame, self.focal_count, other.focal_count)
+        choose_path(self, other)
     }
 
     /// Dempster's rule by a given [`Path`]. For tests and benches; use [`Mass::combine`].

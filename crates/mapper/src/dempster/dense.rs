@@ -262,7 +262,8 @@ pub(crate) fn finish_dense(frame: usize, mut m: Vec<f64>) -> Result<Combination,
     }
     // 1 − K computed as the sum of the non-empty masses (not as 1 − m[0]): more accurate when
     // K is close to 1.
-    let norm = ((acc[0] + acc[1]) + (acc[2] + acc[3])) + ((acc[4] + acc[5]) + (acc[6] + acc[7])) + tail;
+    let norm =
+        ((acc[0] + acc[1]) + (acc[2] + acc[3])) + ((acc[4] + acc[5]) + (acc[6] + acc[7])) + tail;
     let nnz = nnz.iter().sum::<usize>() + tail_nnz;
     if norm <= CONFLICT_TOL || !norm.is_finite() {
         return Err(DsError::TotalConflict);

@@ -57,7 +57,9 @@ pub enum DsError {
     },
     /// Element 0 is N ("none of the current hypotheses"); it can be neither removed by
     /// conditioning nor merged away, because the encoding requires bit 0 = N.
-    #[error("element 0 is N (none of the current hypotheses) and cannot be removed or merged away")]
+    #[error(
+        "element 0 is N (none of the current hypotheses) and cannot be removed or merged away"
+    )]
     NoneElement,
     /// `merge(from, into)` with `from == into`.
     #[error("cannot merge element {element} into itself")]

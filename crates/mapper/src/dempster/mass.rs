@@ -216,7 +216,10 @@ impl Mass {
     /// The vacuous b.p.a. (total ignorance): m(Θ) = 1. It is the identity of Dempster's rule.
     pub fn vacuous(frame: usize) -> Result<Mass, DsError> {
         check_frame(frame)?;
-        Ok(Self::from_sparse_trusted(frame, vec![(theta_of(frame), 1.0)]))
+        Ok(Self::from_sparse_trusted(
+            frame,
+            vec![(theta_of(frame), 1.0)],
+        ))
     }
 
     /// A b.p.a. from `(set, mass)` pairs. Duplicate sets are summed, exact zeros dropped; each
@@ -265,19 +268,19 @@ impl Mass {
                 ),
             });
         }
-        // Pass 1: validate (clamping rounding noise) and sum; the error path re-scans for the
-        // place. Pass 2: normalise and count the focal elements.
-        let mut sum = 0.0;
-        for (a, m) in masses.iter_mut().enumerate() {
-            if !(m.is_finite() && *m >= 0.0) {
+        // Validate: a fast scan, then the detailed check (clamping rounding noise, or an error
+        // naming the index) only from the first suspicious entry on.
+        if let Some(first) = masses.iter().position(|m| !(m.is_finite() && *m >= 0.0)) {
+            for (a, m) in masses.iter_mut().enumerate().skip(first) {
                 *m = check_value(*m, || format!("mass at index {a}"))?;
             }
-            sum += *m;
         }
         if masses[0] > 0.0 {
             return Err(DsError::EmptySet);
         }
+        let sum = sum_f64(&masses);
         check_sum(sum)?;
+        // Normalise and count the focal elements in one sweep.
         let inv = 1.0 / sum;
         let mut nnz = 0usize;
         for m in &mut masses {

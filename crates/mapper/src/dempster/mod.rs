@@ -9,9 +9,10 @@
 //! - **dense**: a `Vec<f64>` of all 2^|Θ| masses, index = set (8 MiB at |Θ| = 20), or
 //! - **sparse**: the focal elements `(A, m(A))`, strictly increasing in A, every m(A) > 0.
 //!
-//! The engine chooses: a mass is kept sparse when at most 1 in 8 subsets is focal (so it
-//! needs at most a quarter of the dense memory), dense otherwise. The choice is invisible to
-//! callers except through [`Mass::is_dense`] and speed.
+//! The engine chooses, after every operation: a mass is kept sparse when at most 1 in 8
+//! subsets is focal (so it needs at most a quarter of the dense memory, and Bel / Pl / mass
+//! queries are O(|F|) or O(log |F|)), dense otherwise. The choice is invisible to callers
+//! except through [`Mass::is_dense`] and speed.
 //!
 //! # Invariants (checked by constructors, preserved by every operation, property-tested)
 //! m(∅) = 0; every m(A) >= 0; Σ m(A) = 1 within 1e-9; every focal set ⊆ Θ;
@@ -20,18 +21,29 @@
 //! # Algorithms and complexity (n = |Θ|, F = set of focal elements)
 //! - Bel(A) = Σ_{B ⊆ A} m(B) (eq. 1): dense O(2^|A|) by enumerating the subsets of A,
 //!   sparse O(|F|). Pl(A) = 1 − Bel(Θ \ A) (eq. 2): dense O(2^(n−|A|)), sparse O(|F|).
-//! - Dempster's rule (eq. 3), [`Mass::combine`], two paths:
-//!   - *sparse pairwise*: all |F₁|·|F₂| intersections, products on ∅ are the conflict K, the rest
-//!     sorted and merged, divided by 1 − K. O(|F₁||F₂| log(|F₁||F₂|)).
+//! - Dempster's rule (eq. 3), [`Mass::combine`], three paths with identical results (up to
+//!   rounding, property-tested to 1e-9):
+//!   - *pairwise, sorted*: all |F₁|·|F₂| intersections B ∩ C; products landing on ∅ add up to
+//!     the conflict K, the rest are sorted by set and merged, then divided by 1 − K.
+//!     O(|F₁||F₂| log(|F₁||F₂|)), independent of 2^n: the path for few focal elements.
+//!   - *pairwise, scattered*: the same products added into a dense array of 2^n.
+//!     O(|F₁||F₂| + 2^n): the path for a tiny operand against a large one, e.g. a simple
+//!     support function (eq. 6) against a dense global b.p.a.
 //!   - *dense, through the commonality function* (Kennes & Smets, 1990): q(A) = Σ_{B ⊇ A} m(B)
 //!     by an in-place superset zeta (fast Möbius) transform, n butterfly passes, O(n·2^n);
 //!     the unnormalised conjunctive combination has commonality q₁₂ = q₁·q₂; the inverse
 //!     (Möbius) transform gives m₁₂, whose m₁₂(∅) is K; the non-empty part is divided by 1 − K.
-//!     Total O(n·2^n) time and 2·2^n f64s of scratch, against O(4^n) for the literal rule.
+//!     O(n·2^n) time against O(4^n) for the literal rule, and two arrays of 2^n f64s (one is a
+//!     per-thread scratch buffer, reused). The butterflies are blocked for the caches: the low
+//!     12 bits on 32 KiB blocks, the next 3 on 256 KiB blocks where the product and the low
+//!     inverse bits are done too, the high bits in radix-8 sweeps, so an n = 20 transform
+//!     sweeps main memory 3 times instead of 20.
 //!
-//!   The path is chosen per call from the cached focal counts: pairwise when
-//!   16·|F₁|·|F₂| <= n·2^n, dense otherwise (the factor is the measured cost of one pairwise
-//!   product relative to one butterfly step; see `benches/dempster.rs`).
+//!   The path is chosen per call from the cached focal counts with a cost model fitted to
+//!   timings on the development machine (per product: ~5–11 ns sorted, ~1–5 ns scattered; per
+//!   subset: ~1.4 ns to scatter-accumulate, ~(2 + 0.17·n) ns for the dense path). Measured
+//!   (`benches/dempster.rs`): see the numbers in the report of the commit that added this
+//!   module; the dense path at n = 20 takes about 9 ms of CPU time.
 //! - Frame expansion (eq. 5), [`Mass::expand`]: every focal A with N ∈ A moves to A ∪ {H_new};
 //!   O(|F|) sparse, O(2^n) dense. Preserves Pl of every old element; Pl(H_new) = Pl(N).
 //! - Rejecting a hypothesis, [`Mass::condition_remove`]: Dempster conditioning on Θ \ {H_i}
@@ -57,7 +69,8 @@
 //!
 //! # Limit on |Θ|
 //! [`MAX_FRAME`] = 20 is a hard limit: a dense mass is 2^20 f64s = 8 MiB and a dense
-//! combination needs two such buffers, so memory stays bounded. [`Mass::expand`] returns
+//! combination needs two such buffers (the result and an 8 MiB per-thread scratch), so memory
+//! stays bounded; constructors reject larger frames with [`DsError::FrameFull`]. [`Mass::expand`] returns
 //! [`DsError::FrameFull`] at the limit; the mapper decides what to do then.
 //!
 //! Reference: R. Kennes and P. Smets, "Computational aspects of the Möbius transformation",
@@ -71,9 +84,9 @@ mod mass;
 mod sparse;
 
 #[doc(hidden)]
-pub use dense::{mobius_superset, zeta_superset};
-#[doc(hidden)]
 pub use combine::Path;
+#[doc(hidden)]
+pub use dense::{mobius_superset, zeta_superset};
 pub use error::DsError;
 pub use mass::{Combination, Mass};
 

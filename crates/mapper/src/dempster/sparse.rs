@@ -135,11 +135,7 @@ impl Mass {
     #[doc(hidden)]
     pub fn combine_sparse(&self, other: &Mass) -> Result<Combination, DsError> {
         self.check_same_frame(other)?;
-        let how = super::combine::pairwise_accumulator(
-            self.frame,
-            self.focal_count,
-            other.focal_count,
-        );
+        let how = super::combine::pairwise_accumulator(self, other);
         let path = match how {
             Accumulate::Sorted => super::Path::PairwiseSorted,
             Accumulate::Scatter => super::Path::PairwiseScatter,

@@ -40,7 +40,10 @@ fn zadeh_example_near_total_conflict() {
     // Zadeh's example: K = 0.9999 and all of the surviving mass is on the doubtful element C.
     let m1 = Mass::from_focal(3, [(A, 0.99), (C, 0.01)]).unwrap();
     let m2 = Mass::from_focal(3, [(B, 0.99), (C, 0.01)]).unwrap();
-    for c in [m1.combine_sparse(&m2).unwrap(), m1.combine_dense(&m2).unwrap()] {
+    for c in [
+        m1.combine_sparse(&m2).unwrap(),
+        m1.combine_dense(&m2).unwrap(),
+    ] {
         assert!((c.conflict - 0.9999).abs() < 1e-12);
         assert!((c.mass.mass(C) - 1.0).abs() < 1e-9);
         assert_eq!(c.mass.focal_count(), 1);
@@ -163,7 +166,10 @@ fn expand_follows_eq5() {
     let mut full = Mass::vacuous(MAX_FRAME - 1).unwrap();
     full = full.expand().unwrap();
     assert_eq!(full.frame_size(), MAX_FRAME);
-    assert_eq!(full.expand().unwrap_err(), DsError::FrameFull { limit: MAX_FRAME });
+    assert_eq!(
+        full.expand().unwrap_err(),
+        DsError::FrameFull { limit: MAX_FRAME }
+    );
 }
 
 #[test]
@@ -200,7 +206,9 @@ fn merge_hand_example() {
 #[test]
 fn dense_and_sparse_storage_choice() {
     let n = 6;
-    let v: Vec<f64> = (0..64).map(|a| if a == 0 { 0.0 } else { 1.0 / 63.0 }).collect();
+    let v: Vec<f64> = (0..64)
+        .map(|a| if a == 0 { 0.0 } else { 1.0 / 63.0 })
+        .collect();
     let d = Mass::from_dense(n, v).unwrap();
     assert!(d.is_dense());
     assert!(!Mass::vacuous(n).unwrap().is_dense());

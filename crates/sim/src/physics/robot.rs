@@ -30,9 +30,20 @@ use world::World;
 /// chassis against wall contacts, which are fixed anyway).
 const CHASSIS_MASS: f32 = 1.0;
 
-/// A contact point counts as touching when closer than this, metres (rapier also reports
-/// predicted contacts a little ahead of touching).
+/// A contact point counts as touching when the solver pushed on it (non-zero normal impulse) or
+/// it is closer than this, metres. (Rapier also reports predicted contacts a little ahead of
+/// touching; its contact distances are those before the step's motion.)
 const TOUCH_DISTANCE: f32 = 1e-3;
+
+/// Solver substeps per physics step. Rapier's default is 4; the chassis is the only dynamic body,
+/// its velocity is set from the wheels every step, and it meets only fixed walls, so 2 resolve its
+/// contacts as well at half the cost (measured: ~1900× → ~2600× real time in the bench).
+const SOLVER_ITERATIONS: usize = 2;
+
+/// Rapier's length unit, metres: scales its tolerances (allowed penetration 0.005 · unit, contact
+/// prediction 0.02 · unit). The default 1 m suits metre-sized objects; for a 20 cm robot moving
+/// ≤ 3 mm per step, 0.2 gives 1 mm allowed penetration and a 4 mm prediction margin.
+const LENGTH_UNIT: f32 = 0.2;
 
 /// Run settings of the physics back end.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -229,6 +240,8 @@ impl PhysicsRobot {
         physics.gravity = Vector::ZERO;
         let step_us = u64::from(1_000_000 / config.physics_hz);
         physics.integration_parameters.dt = step_us as f32 * 1e-6;
+        physics.integration_parameters.num_solver_iterations = SOLVER_ITERATIONS;
+        physics.integration_parameters.length_unit = LENGTH_UNIT;
         insert_walls(&mut physics, world);
         let (hl, hw) = (0.5 * spec.chassis.length, 0.5 * spec.chassis.width);
         let area = (spec.chassis.length * spec.chassis.width) as f32;
@@ -345,7 +358,11 @@ impl PhysicsRobot {
             .narrow_phase
             .contact_pairs_with(self.chassis)
             .flat_map(|pair| pair.manifolds())
-            .any(|m| m.points.iter().any(|p| p.dist <= TOUCH_DISTANCE));
+            .any(|m| {
+                m.points
+                    .iter()
+                    .any(|p| p.dist <= TOUCH_DISTANCE || p.data.impulse > 0.0)
+            });
         if touching {
             if !self.in_contact {
                 self.contact_count += 1;
