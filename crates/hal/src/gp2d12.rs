@@ -104,6 +104,18 @@ pub enum CalibrationError {
     BadFit,
 }
 
+impl CalibrationError {
+    /// The table point the error is about, if it is about one.
+    pub fn point(&self) -> Option<usize> {
+        match *self {
+            CalibrationError::DistanceNotIncreasing(i) | CalibrationError::NotMonotone(i) => {
+                Some(i)
+            }
+            _ => None,
+        }
+    }
+}
+
 /// Linear interpolation of `y` at `x` over points sorted by increasing `x` (clamped at the ends).
 fn interp(points: &[[f64; 2]], x: f64, key: impl Fn(f64) -> f64) -> f64 {
     let kx = key(x);
@@ -115,7 +127,9 @@ fn interp(points: &[[f64; 2]], x: f64, key: impl Fn(f64) -> f64) -> f64 {
     if x >= last[0] {
         return last[1];
     }
-    let i = points.partition_point(|p| p[0] <= x).clamp(1, points.len() - 1);
+    let i = points
+        .partition_point(|p| p[0] <= x)
+        .clamp(1, points.len() - 1);
     let (a, b) = (points[i - 1], points[i]);
     let (ka, kb) = (key(a[0]), key(b[0]));
     let t = if kb == ka { 0.0 } else { (kx - ka) / (kb - ka) };
@@ -182,7 +196,11 @@ impl Calibration {
                 // Voltages fall with distance: find the segment [a, b] with v(a) ≥ v ≥ v(b).
                 let i = pts.partition_point(|p| p[1] > v).clamp(1, pts.len() - 1);
                 let (a, b) = (pts[i - 1], pts[i]);
-                let t = if a[1] == b[1] { 0.0 } else { (v - a[1]) / (b[1] - a[1]) };
+                let t = if a[1] == b[1] {
+                    0.0
+                } else {
+                    (v - a[1]) / (b[1] - a[1])
+                };
                 let x = hyper(a[0]) + t * (hyper(b[0]) - hyper(a[0]));
                 1.0 / x - D_REF
             }
@@ -321,7 +339,10 @@ mod tests {
 
     #[test]
     fn datasheet_points_within_two_percent() {
-        for cal in [Calibration::Datasheet, Calibration::Table(DATASHEET.to_vec())] {
+        for cal in [
+            Calibration::Datasheet,
+            Calibration::Table(DATASHEET.to_vec()),
+        ] {
             for [d, v] in DATASHEET {
                 let got = cal.voltage(d);
                 assert!((got - v).abs() / v < 0.02, "{d} m: {got} V vs {v} V");
@@ -373,14 +394,20 @@ mod tests {
         assert!((0.06..=0.09).contains(&peak_d), "peak at {peak_d}");
         assert!((2.5..=2.6).contains(&peak_v), "peak {peak_v}");
         for d in [0.07, 0.08, 0.09] {
-            assert_eq!(classify(ADC.count(cal.voltage(d)), &cal, &ADC), Reading::TooCloseOrAmbiguous);
+            assert_eq!(
+                classify(ADC.count(cal.voltage(d)), &cal, &ADC),
+                Reading::TooCloseOrAmbiguous
+            );
         }
         // Closer still, the voltage falls back into the valid band: the ambiguity the
         // behaviours must handle (a 3 cm target reads like a ~15 cm one).
         let v3 = cal.voltage(0.03);
         assert!(matches!(classify(ADC.count(v3), &cal, &ADC), Reading::Valid(d) if d > 0.12));
         for d in [0.85, 1.0, 1.5] {
-            assert_eq!(classify(ADC.count(cal.voltage(d)), &cal, &ADC), Reading::OutOfRange);
+            assert_eq!(
+                classify(ADC.count(cal.voltage(d)), &cal, &ADC),
+                Reading::OutOfRange
+            );
         }
     }
 
@@ -399,10 +426,22 @@ mod tests {
     fn validation_rejects_bad_tables() {
         let mut t = DATASHEET.to_vec();
         t[5][1] = 1.5; // rises between 20 and 30 cm
-        assert!(matches!(Calibration::Table(t).validate(), Err(CalibrationError::NotMonotone(_))));
+        assert!(matches!(
+            Calibration::Table(t).validate(),
+            Err(CalibrationError::NotMonotone(_))
+        ));
         let short = DATASHEET[..6].to_vec();
-        assert!(matches!(Calibration::Table(short).validate(), Err(CalibrationError::DoesNotCover(..))));
-        assert!(Calibration::Fit { k: -1.0, d0: 0.04, v0: 0.0 }.validate().is_err());
+        assert!(matches!(
+            Calibration::Table(short).validate(),
+            Err(CalibrationError::DoesNotCover(..))
+        ));
+        assert!(Calibration::Fit {
+            k: -1.0,
+            d0: 0.04,
+            v0: 0.0
+        }
+        .validate()
+        .is_err());
         assert!(Calibration::Datasheet.validate().is_ok());
     }
 

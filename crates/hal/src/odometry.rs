@@ -75,7 +75,10 @@ impl Odometry {
         let Some(last) = self.last.replace(encoders) else {
             return OdometryStep::default();
         };
-        let delta = [count_delta(last[0], encoders[0]), count_delta(last[1], encoders[1])];
+        let delta = [
+            count_delta(last[0], encoders[0]),
+            count_delta(last[1], encoders[1]),
+        ];
         let step = self.step_from_deltas(delta);
         self.pose = integrate(self.pose, step.distance, step.rotation);
         self.path_length += step.distance.abs();
@@ -172,7 +175,10 @@ mod tests {
         for _ in 0..1000 {
             p = integrate(p, ds, ds);
         }
-        assert!((p.x - 1.0).abs() < 1e-9 && (p.y - 1.0).abs() < 1e-9, "{p:?}");
+        assert!(
+            (p.x - 1.0).abs() < 1e-9 && (p.y - 1.0).abs() < 1e-9,
+            "{p:?}"
+        );
         // One step does the same: the arc integration is exact.
         let q = integrate(Pose2::default(), PI / 2.0, PI / 2.0);
         assert!((q.x - 1.0).abs() < 1e-12 && (q.y - 1.0).abs() < 1e-12);

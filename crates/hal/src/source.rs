@@ -69,7 +69,11 @@ impl std::error::Error for SourceError {}
 
 impl SourceError {
     /// An error at a known place.
-    pub fn new(file: impl Into<String>, location: Option<Location>, reason: impl Into<String>) -> Self {
+    pub fn new(
+        file: impl Into<String>,
+        location: Option<Location>,
+        reason: impl Into<String>,
+    ) -> Self {
         Self {
             file: file.into(),
             location,
@@ -101,7 +105,11 @@ impl SourceError {
 
     /// A file that could not be read.
     pub fn io(path: &Path, err: &std::io::Error) -> Self {
-        Self::new(path.display().to_string(), None, format!("cannot read file: {err}"))
+        Self::new(
+            path.display().to_string(),
+            None,
+            format!("cannot read file: {err}"),
+        )
     }
 }
 
@@ -365,7 +373,13 @@ fn raw_string_start(bytes: &[u8], mut i: usize) -> Option<(usize, usize)> {
 
 fn skip_raw_string(bytes: &[u8], mut i: usize, hashes: usize) -> usize {
     while i < bytes.len() {
-        if bytes[i] == b'"' && bytes[i + 1..].iter().take(hashes).filter(|&&b| b == b'#').count() == hashes
+        if bytes[i] == b'"'
+            && bytes[i + 1..]
+                .iter()
+                .take(hashes)
+                .filter(|&&b| b == b'#')
+                .count()
+                == hashes
         {
             return (i + 1 + hashes).min(bytes.len());
         }
@@ -414,8 +428,8 @@ fn items(tokens: &[Token], open: usize) -> Vec<(usize, usize, bool)> {
     let mut i = open + 1;
     while i < tokens.len() && tokens[i].kind != Tok::Close {
         let first = i;
-        let named = tokens[i].kind == Tok::Ident
-            && tokens.get(i + 1).map(|t| t.kind) == Some(Tok::Colon);
+        let named =
+            tokens[i].kind == Tok::Ident && tokens.get(i + 1).map(|t| t.kind) == Some(Tok::Colon);
         let value = if named { i + 2 } else { i };
         out.push((first, value, named));
         i = skip_value(tokens, value);
@@ -443,21 +457,21 @@ fn step(tokens: &[Token], text: &str, at: usize, seg: Seg<'_>) -> Option<(usize,
         let members = items(tokens, at);
         match seg {
             Seg::Field(name) => {
-                if let Some(&(first, value, _)) = members
-                    .iter()
-                    .find(|(first, _, named)| *named && &text[tokens[*first].start..tokens[*first].end] == name)
-                {
+                if let Some(&(first, value, _)) = members.iter().find(|(first, _, named)| {
+                    *named && &text[tokens[*first].start..tokens[*first].end] == name
+                }) {
                     return Some((first, value));
                 }
             }
             Seg::Index(n) => {
                 let is_list = tokens[at].kind == Tok::Open('[');
+                // `Name(…)` / `Some(…)` around a single group: step inside rather than index it.
                 let single_wrapper = members.len() == 1 && !members[0].2 && {
                     let v = members[0].1;
                     tokens.get(v).map(|t| t.kind) == Some(Tok::Ident)
                         || matches!(tokens.get(v).map(|t| t.kind), Some(Tok::Open(_)))
                 };
-                if is_list || !single_wrapper || n > 0 {
+                if is_list || !single_wrapper {
                     let &(first, value, _) = members.get(n)?;
                     return Some((first, value));
                 }
@@ -493,10 +507,23 @@ mod tests {
     fn finds_nested_fields_and_indices() {
         let loc = locate(TEXT, &[Seg::Field("chassis"), Seg::Field("width")]).unwrap();
         assert_eq!(loc, Location { line: 4, col: 28 });
-        let loc = locate(TEXT, &[Seg::Field("sensors"), Seg::Index(1), Seg::Field("x")]).unwrap();
+        let loc = locate(
+            TEXT,
+            &[Seg::Field("sensors"), Seg::Index(1), Seg::Field("x")],
+        )
+        .unwrap();
         assert_eq!(loc, Location { line: 8, col: 21 });
         let loc = locate(TEXT, &[Seg::Field("sensors"), Seg::Index(1)]).unwrap();
         assert_eq!(loc, Location { line: 8, col: 9 });
+    }
+
+    #[test]
+    fn indexes_inside_a_variant() {
+        let t = "(cal: Table([(0.1, 2.0), (0.2, 1.0), (0.3, 1.5)]))";
+        let loc = locate(t, &[Seg::Field("cal"), Seg::Index(2)]).unwrap();
+        assert_eq!(loc, Location { line: 1, col: 38 });
+        let loc = locate(t, &[Seg::Field("cal"), Seg::Index(2), Seg::Index(1)]).unwrap();
+        assert_eq!(loc, Location { line: 1, col: 44 });
     }
 
     #[test]
@@ -509,13 +536,21 @@ mod tests {
     fn falls_back_to_deepest_found() {
         let loc = locate(TEXT, &[Seg::Field("chassis"), Seg::Field("nope")]).unwrap();
         assert_eq!(loc, Location { line: 4, col: 5 });
-        assert_eq!(find(TEXT, &[Seg::Field("chassis"), Seg::Field("nope")]), None);
+        assert_eq!(
+            find(TEXT, &[Seg::Field("chassis"), Seg::Field("nope")]),
+            None
+        );
         assert!(find(TEXT, &[Seg::Field("chassis")]).is_some());
     }
 
     #[test]
     fn display_is_file_line_col_reason() {
-        let e = SourceError::at_path("r.ron", TEXT, &[Seg::Field("chassis"), Seg::Field("width")], "must be > 0");
+        let e = SourceError::at_path(
+            "r.ron",
+            TEXT,
+            &[Seg::Field("chassis"), Seg::Field("width")],
+            "must be > 0",
+        );
         assert_eq!(e.to_string(), "r.ron:4:28: chassis.width: must be > 0");
     }
 

@@ -185,16 +185,32 @@ impl RobotSpec {
     /// Check every constraint; on failure the path of the offending field and the reason.
     pub fn validate(&self) -> Result<(), (Vec<Seg<'static>>, String)> {
         use Seg::{Field as F, Index as I};
-        fn positive(v: f64, path: Vec<Seg<'static>>, what: &str) -> Result<(), (Vec<Seg<'static>>, String)> {
+        fn positive(
+            v: f64,
+            path: Vec<Seg<'static>>,
+            what: &str,
+        ) -> Result<(), (Vec<Seg<'static>>, String)> {
             if v.is_finite() && v > 0.0 {
                 Ok(())
             } else {
                 Err((path, format!("{what} must be a positive number, got {v}")))
             }
         }
-        positive(self.chassis.length, vec![F("chassis"), F("length")], "chassis length")?;
-        positive(self.chassis.width, vec![F("chassis"), F("width")], "chassis width")?;
-        positive(self.wheels.radius, vec![F("wheels"), F("radius")], "wheel radius")?;
+        positive(
+            self.chassis.length,
+            vec![F("chassis"), F("length")],
+            "chassis length",
+        )?;
+        positive(
+            self.chassis.width,
+            vec![F("chassis"), F("width")],
+            "chassis width",
+        )?;
+        positive(
+            self.wheels.radius,
+            vec![F("wheels"), F("radius")],
+            "wheel radius",
+        )?;
         positive(self.wheels.base, vec![F("wheels"), F("base")], "wheel base")?;
         if self.wheels.base > self.chassis.width {
             return Err((
@@ -206,41 +222,76 @@ impl RobotSpec {
             ));
         }
         if self.wheels.counts_per_rev == 0 {
-            return Err((vec![F("wheels"), F("counts_per_rev")], "counts per revolution must be > 0".into()));
+            return Err((
+                vec![F("wheels"), F("counts_per_rev")],
+                "counts per revolution must be > 0".into(),
+            ));
         }
-        positive(self.motors.max_wheel_speed, vec![F("motors"), F("max_wheel_speed")], "max wheel speed")?;
+        positive(
+            self.motors.max_wheel_speed,
+            vec![F("motors"), F("max_wheel_speed")],
+            "max wheel speed",
+        )?;
         if !(self.motors.time_constant.is_finite() && self.motors.time_constant >= 0.0) {
             return Err((
                 vec![F("motors"), F("time_constant")],
-                format!("motor time constant must be ≥ 0, got {}", self.motors.time_constant),
+                format!(
+                    "motor time constant must be ≥ 0, got {}",
+                    self.motors.time_constant
+                ),
             ));
         }
-        positive(self.motors.command_timeout, vec![F("motors"), F("command_timeout")], "command timeout")?;
-        positive(self.adc.reference_voltage, vec![F("adc"), F("reference_voltage")], "ADC reference voltage")?;
+        positive(
+            self.motors.command_timeout,
+            vec![F("motors"), F("command_timeout")],
+            "command timeout",
+        )?;
+        positive(
+            self.adc.reference_voltage,
+            vec![F("adc"), F("reference_voltage")],
+            "ADC reference voltage",
+        )?;
         if !(1..=64).contains(&self.beam.rays) {
-            return Err((vec![F("beam"), F("rays")], format!("rays must be 1..=64, got {}", self.beam.rays)));
+            return Err((
+                vec![F("beam"), F("rays")],
+                format!("rays must be 1..=64, got {}", self.beam.rays),
+            ));
         }
-        if !(self.beam.half_angle_deg.is_finite() && (0.0..=30.0).contains(&self.beam.half_angle_deg)) {
+        if !(self.beam.half_angle_deg.is_finite()
+            && (0.0..=30.0).contains(&self.beam.half_angle_deg))
+        {
             return Err((
                 vec![F("beam"), F("half_angle_deg")],
-                format!("beam half-angle must be 0..=30 degrees, got {}", self.beam.half_angle_deg),
+                format!(
+                    "beam half-angle must be 0..=30 degrees, got {}",
+                    self.beam.half_angle_deg
+                ),
             ));
         }
         if !(self.beam.max_range.is_finite() && self.beam.max_range >= gp2d12::MAX_RANGE) {
             return Err((
                 vec![F("beam"), F("max_range")],
-                format!("beam max_range must be ≥ 0.8 m, got {}", self.beam.max_range),
+                format!(
+                    "beam max_range must be ≥ 0.8 m, got {}",
+                    self.beam.max_range
+                ),
             ));
         }
         if self.sensors.len() != NUM_RANGERS {
             return Err((
                 vec![F("sensors")],
-                format!("expected {NUM_RANGERS} sensors, found {}", self.sensors.len()),
+                format!(
+                    "expected {NUM_RANGERS} sensors, found {}",
+                    self.sensors.len()
+                ),
             ));
         }
         for (i, s) in self.sensors.iter().enumerate() {
             if !(s.x.is_finite() && s.y.is_finite() && s.heading_deg.is_finite()) {
-                return Err((vec![F("sensors"), I(i)], format!("sensor `{}`: pose must be finite", s.name)));
+                return Err((
+                    vec![F("sensors"), I(i)],
+                    format!("sensor `{}`: pose must be finite", s.name),
+                ));
             }
             if !self.chassis.contains(s.x, s.y) {
                 return Err((
@@ -252,10 +303,9 @@ impl RobotSpec {
                 ));
             }
             if let Err(e) = s.calibration.validate() {
-                return Err((
-                    vec![F("sensors"), I(i), F("calibration")],
-                    format!("sensor `{}` calibration: {e}", s.name),
-                ));
+                let mut path = vec![F("sensors"), I(i), F("calibration")];
+                path.extend(e.point().map(I));
+                return Err((path, format!("sensor `{}` calibration: {e}", s.name)));
             }
             let v10 = s.calibration.voltage_at_min_range();
             if v10 >= self.adc.reference_voltage {
@@ -310,7 +360,11 @@ mod tests {
         assert!(e.to_string().starts_with("x.ron:"), "{e}");
         assert!(e.reason.contains("chassis width must be a positive"), "{e}");
         let line = e.location.unwrap().line;
-        assert_eq!(PAPER_RON.lines().nth(line - 1).map(|l| l.contains("width")), Some(true), "{e}");
+        assert_eq!(
+            PAPER_RON.lines().nth(line - 1).map(|l| l.contains("width")),
+            Some(true),
+            "{e}"
+        );
 
         let e = with("x: 0.09,", "x: 0.5,").unwrap_err();
         assert!(e.reason.contains("outside the chassis footprint"), "{e}");
@@ -322,7 +376,11 @@ mod tests {
 
     #[test]
     fn needs_five_sensors() {
-        let text = PAPER_RON.replacen("sensors: [", "sensors: [\n    (name: \"extra\", x: 0.0, y: 0.0, heading_deg: 0.0),", 1);
+        let text = PAPER_RON.replacen(
+            "sensors: [",
+            "sensors: [\n    (name: \"extra\", x: 0.0, y: 0.0, heading_deg: 0.0),",
+            1,
+        );
         let e = RobotSpec::from_ron_str(&text, "x.ron").unwrap_err();
         assert!(e.reason.contains("expected 5 sensors, found 6"), "{e}");
     }

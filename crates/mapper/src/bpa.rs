@@ -55,6 +55,11 @@ pub fn eta(phi: &[f64], weighting: EtaWeighting) -> f64 {
 /// Algorithm 1 (COMPUTE-BPA), mass-conserving reading. `phi[i]` is the normalised Φ of frame element
 /// i (bit i; bit 0 = N), all >= 0 and summing to 1; `phi.len()` = |Θ| in 1 ..= 20. Returns the dense
 /// b.p.a.: entry A (a bitmask) is m(A), entry 0 is m(∅) = 0.
+///
+/// Same arithmetic as the literal loop of the module header (tested against it), organised for
+/// speed: per level the terms Φ_i log Φ_i are computed once, so that for every set
+/// Σ_{i∈A} Φ_i log(Φ_i/p_A) = Σ_{i∈A} Φ_i log Φ_i − p_A log p_A needs one logarithm; the sets of a
+/// level are enumerated in increasing order by Gosper's hack, without a table.
 pub fn compute_bpa(phi: &[f64], weighting: EtaWeighting) -> Vec<f64> {
     let n = phi.len();
     debug_assert!((1..=20).contains(&n), "frame size {n}");
@@ -64,42 +69,58 @@ pub fn compute_bpa(phi: &[f64], weighting: EtaWeighting) -> Vec<f64> {
         .iter()
         .map(|&p| if p.is_nan() { 0.0 } else { p.max(0.0) })
         .collect();
-
-    // Subsets grouped by cardinality, each group in increasing order (deterministic).
-    let mut levels: Vec<Vec<u32>> = (0..=n).map(|_| Vec::new()).collect();
-    for a in 1..full as u32 {
-        levels[a.count_ones() as usize].push(a);
-    }
-
-    let mut one_minus_eta: Vec<f64> = Vec::new();
+    let mut plogp = vec![0.0; n];
     let mut bleed = vec![0.0; n];
-    let mut members: Vec<f64> = Vec::with_capacity(n);
+    let mut t = vec![0.0; n];
+    let mut one_minus_eta: Vec<f64> = Vec::new();
+
     // Algorithm 1: for j = |Θ| … 2
-    for level in levels.iter().skip(2).rev() {
+    for j in (2..=n).rev() {
+        let inv_log_j = 1.0 / (j as f64).ln();
+        for (pl, &f) in plogp.iter_mut().zip(&phi) {
+            // 0·log 0 = 0
+            *pl = if f > 0.0 { f * f.ln() } else { 0.0 };
+        }
         one_minus_eta.clear();
         bleed.iter_mut().for_each(|b| *b = 0.0);
-        // compute PIC
-        for &a in level {
-            members.clear();
+        // compute PIC for every A with |A| = j
+        for a in subsets_of_size(n, j) {
+            let mut p = 0.0;
+            let mut s = 0.0;
             let mut bits = a;
             while bits != 0 {
                 let i = bits.trailing_zeros() as usize;
-                members.push(phi[i]);
+                p += phi[i];
+                s += plogp[i];
                 bits &= bits - 1;
             }
-            let e = 1.0 - eta(&members, weighting);
+            let eta = if p <= 0.0 {
+                1.0 // p_A = 0 ⇒ η_A = 1
+            } else {
+                // Σ Φ_i log(Φ_i / p_A) = Σ Φ_i log Φ_i − p_A log p_A
+                let sum = match weighting {
+                    EtaWeighting::Paper => s - p * p.ln(),
+                    EtaWeighting::Renormalised => s / p - p.ln(),
+                };
+                (1.0 + sum * inv_log_j).clamp(0.0, 1.0)
+            };
+            let e = 1.0 - eta;
             one_minus_eta.push(e);
-            let mut bits = a;
-            while bits != 0 {
-                let i = bits.trailing_zeros() as usize;
-                bleed[i] += e;
-                bits &= bits - 1;
+            if e > 0.0 {
+                let mut bits = a;
+                while bits != 0 {
+                    let i = bits.trailing_zeros() as usize;
+                    bleed[i] += e;
+                    bits &= bits - 1;
+                }
             }
         }
         // compute normalization constant t_i = max(1, Σ_{A∋i} (1 − η_A))
-        let t: Vec<f64> = bleed.iter().map(|&s| s.max(1.0)).collect();
+        for (ti, &b) in t.iter_mut().zip(&bleed) {
+            *ti = b.max(1.0);
+        }
         // compute b.p.a.: m(A) = Σ_{i∈A} Φ_i (1 − η_A) / t_i
-        for (&a, &e) in level.iter().zip(&one_minus_eta) {
+        for (a, &e) in subsets_of_size(n, j).zip(&one_minus_eta) {
             if e <= 0.0 {
                 continue;
             }
@@ -122,6 +143,21 @@ pub fn compute_bpa(phi: &[f64], weighting: EtaWeighting) -> Vec<f64> {
         m[1usize << i] = p;
     }
     m
+}
+
+/// The subsets of {0 … n−1} with exactly `k` (>= 1) members, as bitmasks in increasing order
+/// (Gosper's hack).
+fn subsets_of_size(n: usize, k: usize) -> impl Iterator<Item = u32> {
+    let limit: u64 = 1 << n;
+    let first: u64 = if k == 0 || k > n { limit } else { (1 << k) - 1 };
+    std::iter::successors(Some(first), move |&x| {
+        let c = x & x.wrapping_neg();
+        let r = x + c;
+        let next = (((r ^ x) >> 2) / c) | r;
+        (next < limit).then_some(next)
+    })
+    .take_while(move |&x| x < limit)
+    .map(|x| x as u32)
 }
 
 #[cfg(test)]
@@ -199,8 +235,85 @@ mod tests {
         }
     }
 
+    /// The literal loop of the module header, one set at a time.
+    fn reference_bpa(phi: &[f64], weighting: EtaWeighting) -> Vec<f64> {
+        let n = phi.len();
+        let mut phi = phi.to_vec();
+        let mut m = vec![0.0; 1 << n];
+        for j in (2..=n).rev() {
+            let level: Vec<usize> = (1..1usize << n)
+                .filter(|a| a.count_ones() as usize == j)
+                .collect();
+            let members = |a: usize| (0..n).filter(move |i| a >> i & 1 == 1);
+            let e: Vec<f64> = level
+                .iter()
+                .map(|&a| {
+                    let f: Vec<f64> = members(a).map(|i| phi[i]).collect();
+                    1.0 - eta(&f, weighting)
+                })
+                .collect();
+            let t: Vec<f64> = (0..n)
+                .map(|i| {
+                    level
+                        .iter()
+                        .zip(&e)
+                        .filter(|(a, _)| *a >> i & 1 == 1)
+                        .map(|(_, e)| e)
+                        .sum::<f64>()
+                        .max(1.0)
+                })
+                .collect();
+            for (&a, &ea) in level.iter().zip(&e) {
+                m[a] = members(a).map(|i| phi[i] * ea / t[i]).sum();
+            }
+            for i in 0..n {
+                let b: f64 = level
+                    .iter()
+                    .zip(&e)
+                    .filter(|(a, _)| *a >> i & 1 == 1)
+                    .map(|(_, e)| e / t[i])
+                    .sum();
+                phi[i] *= 1.0 - b;
+            }
+        }
+        for i in 0..n {
+            m[1 << i] = phi[i];
+        }
+        m
+    }
+
+    #[test]
+    fn gosper_enumerates_each_level_in_order() {
+        for n in 1..=8 {
+            for k in 1..=n {
+                let got: Vec<u32> = subsets_of_size(n, k).collect();
+                let want: Vec<u32> = (1..1u32 << n)
+                    .filter(|a| a.count_ones() as usize == k)
+                    .collect();
+                assert_eq!(got, want, "n={n} k={k}");
+            }
+        }
+        assert_eq!(
+            subsets_of_size(20, 20).collect::<Vec<_>>(),
+            vec![(1 << 20) - 1]
+        );
+    }
+
     proptest! {
         #![proptest_config(ProptestConfig::with_cases(192))]
+        #[test]
+        fn fast_matches_the_literal_loop(raw in proptest::collection::vec(
+                            prop_oneof![3 => 0.0f64..1.0, 1 => Just(0.0)], 1..=8),
+                        renorm in any::<bool>()) {
+            let phi = normalised(raw);
+            let w = if renorm { EtaWeighting::Renormalised } else { EtaWeighting::Paper };
+            let fast = compute_bpa(&phi, w);
+            let slow = reference_bpa(&phi, w);
+            for (a, (x, y)) in fast.iter().zip(&slow).enumerate() {
+                prop_assert!((x - y).abs() < 1e-12, "set {}: {} vs {}", a, x, y);
+            }
+        }
+
         #[test]
         fn bpa_is_valid(raw in proptest::collection::vec(
                             prop_oneof![3 => 0.0f64..1.0, 1 => Just(0.0), 1 => 0.0f64..1e-9], 1..=10),

@@ -9,6 +9,28 @@
 //! α-confidence region of v_k, weighs every later path-length measurement as Dempster-Shafer
 //! evidence for and against the hypotheses, and accepts one when its belief exceeds β.
 //!
+//! ```
+//! use cornerbot_mapper::{Mapper, MapperEvent, MapperParams, OdometryModel, VertexId};
+//! use hal::{CornerEvent, CornerKind};
+//!
+//! let params = MapperParams { odometry: OdometryModel::paper(10.0), ..MapperParams::default() };
+//! let mut mapper = Mapper::with_start_kind(params, CornerKind::Interior).unwrap();
+//! let mut events = Vec::new();
+//! // Two exact laps of a 4 m × 3 m room, turning left at every (interior) corner.
+//! for (i, len) in [4.0, 3.0, 4.0, 3.0, 4.0, 3.0, 4.0, 3.0].into_iter().enumerate() {
+//!     let ev = CornerEvent {
+//!         kind: CornerKind::Interior,
+//!         path_length: len,
+//!         heading_change: std::f64::consts::FRAC_PI_2,
+//!         time: i as f64,
+//!     };
+//!     mapper.observe(&ev, &mut events);
+//! }
+//! let closed = mapper.accepted().expect("loop closed");
+//! assert_eq!(closed.vertex, VertexId(4)); // v_4 is v_0
+//! assert!(events.iter().any(|e| matches!(e, MapperEvent::HypothesisMade { .. })));
+//! ```
+//!
 //! Modules, by concept:
 //! - [`dempster`] — the Dempster-Shafer engine (masses over 2^Θ, Dempster's rule, eq. 5 expansion,
 //!   conditioning, merge).
@@ -41,8 +63,8 @@ pub mod similarity;
 pub use dempster::{DsError, Mass, Set, MAX_FRAME};
 pub use event::{BeliefCause, EvidenceTest, HypothesisBelief, MapperEvent, RejectReason, SetMass};
 pub use hypothesis::{Fate, HypothesisId, HypothesisRecord, HypothesisState};
-pub use map::{Edge, LoopClosure, LoopEdge, TopoMap, Vertex, VertexId};
-pub use mapper::{Acceptance, Mapper, ObserveError};
+pub use map::{Edge, LoopClosure, LoopEdge, MapError, TopoMap, Vertex, VertexId};
+pub use mapper::{Acceptance, Mapper, ObserveError, MAX_HEADING_CHANGE, MAX_PATH_LENGTH};
 pub use odometry::{OdometryModel, PoseEstimate};
 pub use params::{ChiSquareDof, EtaWeighting, MapperParams, NthLapParams, ParamError};
 pub use similarity::SelfSimilarity;

@@ -81,11 +81,77 @@ pub struct LoopEdge {
 }
 
 /// Vertices and edges in travel order, plus the loop once one is accepted.
+///
+/// Invariants (checked when deserialising): v_0 is present, vertex i has id i, edge e_j joins
+/// v_{j−1} to v_j for every vertex j >= 1, and an accepted loop length is in 1 ..= number of edges.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "RawTopoMap")]
 pub struct TopoMap {
     vertices: Vec<Vertex>,
     edges: Vec<Edge>,
     loop_length: Option<usize>,
+}
+
+/// The serialised form of a [`TopoMap`], validated into one.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawTopoMap {
+    vertices: Vec<Vertex>,
+    edges: Vec<Edge>,
+    loop_length: Option<usize>,
+}
+
+/// A serialised map that breaks an invariant of [`TopoMap`].
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("invalid topological map: {0}")]
+pub struct MapError(String);
+
+impl TryFrom<RawTopoMap> for TopoMap {
+    type Error = MapError;
+
+    fn try_from(raw: RawTopoMap) -> Result<Self, MapError> {
+        if raw.vertices.is_empty() {
+            return Err(MapError("no start vertex v_0".into()));
+        }
+        if raw.edges.len() + 1 != raw.vertices.len() {
+            return Err(MapError(format!(
+                "{} vertices need {} edges, found {}",
+                raw.vertices.len(),
+                raw.vertices.len() - 1,
+                raw.edges.len()
+            )));
+        }
+        for (i, v) in raw.vertices.iter().enumerate() {
+            if v.id.index() != i {
+                return Err(MapError(format!("vertex {i} has id {}", v.id.0)));
+            }
+        }
+        for (i, e) in raw.edges.iter().enumerate() {
+            let j = i as u32 + 1;
+            if e.index != j || e.from != VertexId(j - 1) || e.to != VertexId(j) {
+                return Err(MapError(format!(
+                    "edge {j} must join v_{} to v_{j}, found index {} from v_{} to v_{}",
+                    j - 1,
+                    e.index,
+                    e.from.0,
+                    e.to.0
+                )));
+            }
+        }
+        if let Some(k) = raw.loop_length {
+            if k == 0 || k > raw.edges.len() {
+                return Err(MapError(format!(
+                    "loop length {k} is not in 1 ..= {} (the number of edges)",
+                    raw.edges.len()
+                )));
+            }
+        }
+        Ok(TopoMap {
+            vertices: raw.vertices,
+            edges: raw.edges,
+            loop_length: raw.loop_length,
+        })
+    }
 }
 
 impl TopoMap {
@@ -118,9 +184,9 @@ impl TopoMap {
         self.vertices.get(id.index())
     }
 
-    /// The newest vertex v_n.
+    /// The newest vertex v_n (v_0 before the first event).
     pub fn last(&self) -> &Vertex {
-        // Invariant: v_0 is always present.
+        // Invariant: v_0 is always present (constructor and deserialisation guarantee it).
         &self.vertices[self.vertices.len() - 1]
     }
 
@@ -235,5 +301,18 @@ mod tests {
         assert_eq!(c.edges[0].mean_length, 3.0);
         assert_eq!(c.edges[3].to, VertexId(0));
         assert_eq!(c.edges[3].traversals, vec![4]);
+
+        // Serialisation round trip, and invalid maps are refused.
+        let json = serde_json::to_string(&m).unwrap();
+        let back: TopoMap = serde_json::from_str(&json).unwrap();
+        assert_eq!(back.closure(), m.closure());
+        let empty = r#"{"vertices":[],"edges":[],"loop_length":null}"#;
+        assert!(serde_json::from_str::<TopoMap>(empty).is_err());
+        let mut v: serde_json::Value = serde_json::from_str(&json).unwrap();
+        v["loop_length"] = serde_json::json!(0);
+        let err = serde_json::from_value::<TopoMap>(v)
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("loop length 0"), "{err}");
     }
 }

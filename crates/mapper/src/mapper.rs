@@ -1,8 +1,15 @@
 //! The loop-closing mapper: a state machine fed one corner event at a time, tying together the
 //! map, odometry, hypotheses, evidence, Algorithm 1, the Dempster-Shafer engine and the decisions.
 //!
-//! The documentation of [`Mapper`] states the order of work per event and the total-conflict
-//! policies.
+//! Order of work for the corner event that reaches v_j (stated in full, with the total-conflict
+//! policies, on [`Mapper`]):
+//! 1. add vertex v_j and its pose (Sec. III-A); after an acceptance, nothing more;
+//! 2. structural checks: reject every live H_i under which v_j's kind is wrong (conditioning);
+//! 3. evidence from ℓ_j: L_i, z² (eq. 7), Φ (eq. 8), Φ_0, Algorithm 1, Dempster's rule (eq. 3);
+//! 4. nth-lap merges on that evidence (Sec. V-B);
+//! 5. decision: accept H_i if Bel({H_i}) > β (Sec. III-D);
+//! 6. if none: new hypothesis at v_j? (kind, R^α; frame limit; eq. 5 expansion, eq. 6 support);
+//! 7. decision again.
 
 use hal::{CornerEvent, CornerKind};
 use serde::{Deserialize, Serialize};
@@ -36,20 +43,28 @@ pub struct Acceptance {
     pub at_vertex: VertexId,
 }
 
+/// Longest path length accepted from a corner event, metres: longer is garbage (and would let the
+/// covariance overflow).
+pub const MAX_PATH_LENGTH: f64 = 1e6;
+/// Largest |heading change| accepted from a corner event, radians.
+pub const MAX_HEADING_CHANGE: f64 = 1e3;
+
 /// A corner event with values the mapper cannot use; the event is ignored.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[non_exhaustive]
 pub enum ObserveError {
-    /// `path_length` is not a finite number > 0.
-    #[error("corner event #{index}: path_length = {value} is not a finite length > 0 (metres)")]
+    /// `path_length` is not a number in (0, 1e6] metres.
+    #[error("corner event #{index}: path_length = {value} is not a length in (0, 1e6] metres")]
     PathLength {
         /// 1-based index of the event among all events given to the mapper.
         index: u64,
         /// The offending value.
         value: f64,
     },
-    /// `heading_change` is not finite.
-    #[error("corner event #{index}: heading_change = {value} is not a finite angle (radians)")]
+    /// `heading_change` is not a number in [−1e3, 1e3] radians.
+    #[error(
+        "corner event #{index}: heading_change = {value} is not an angle in [-1e3, 1e3] radians"
+    )]
     HeadingChange {
         /// 1-based index of the event among all events given to the mapper.
         index: u64,
@@ -270,13 +285,13 @@ impl Mapper {
 
     fn validate(&self, ev: &CornerEvent) -> Result<(), ObserveError> {
         let index = self.seen;
-        if !(ev.path_length.is_finite() && ev.path_length > 0.0) {
+        if !(ev.path_length > 0.0 && ev.path_length <= MAX_PATH_LENGTH) {
             return Err(ObserveError::PathLength {
                 index,
                 value: ev.path_length,
             });
         }
-        if !ev.heading_change.is_finite() {
+        if !(-MAX_HEADING_CHANGE..=MAX_HEADING_CHANGE).contains(&ev.heading_change) {
             return Err(ObserveError::HeadingChange {
                 index,
                 value: ev.heading_change,

@@ -96,8 +96,10 @@ pub struct MapperParams {
     /// Degrees of freedom of eq. 8. Default [`ChiSquareDof::N`].
     pub dof: ChiSquareDof,
     /// Largest |Θ| (N included) the mapper lets the frame grow to, 2 ..= [`MAX_FRAME`]. When a new
-    /// hypothesis would exceed it, the least plausible live hypothesis is dropped first. Default 12
-    /// (11 live hypotheses; a dense b.p.a. of 4096 masses keeps a step well under a millisecond).
+    /// hypothesis would exceed it, the least plausible live hypothesis is dropped first. Default 10
+    /// (9 live hypotheses, dense b.p.a.s of 1024 masses). Measured on noisy rectangle and L-room
+    /// runs (σ% 3–16, 200 seeds each): outcomes identical for limits 10, 12 and 16, while the
+    /// quiet path took 2× (12) and 17× (16) as long.
     pub max_frame: usize,
     /// nth-lap detection and merging (Sec. V-B).
     pub nth_lap: NthLapParams,
@@ -112,7 +114,7 @@ impl Default for MapperParams {
             odometry: OdometryModel::default(),
             eta: EtaWeighting::Paper,
             dof: ChiSquareDof::N,
-            max_frame: 12,
+            max_frame: 10,
             nth_lap: NthLapParams::default(),
         }
     }
@@ -160,33 +162,33 @@ impl MapperParams {
         check(
             "r_star",
             self.r_star,
-            self.r_star > 0.0 && self.r_star.is_finite(),
-            "a finite radius > 0 (metres)",
+            self.r_star > 0.0 && self.r_star <= 1e6,
+            "a radius in (0, 1e6] metres",
         )?;
         let o = &self.odometry;
         check(
             "odometry.sigma_length",
             o.sigma_length,
-            o.sigma_length > 0.0 && o.sigma_length.is_finite(),
-            "a finite fraction > 0 (σ̂ of eq. 7 must not vanish)",
+            o.sigma_length > 0.0 && o.sigma_length <= 10.0,
+            "a fraction in (0, 10] (σ̂ of eq. 7 must not vanish)",
         )?;
         check(
             "odometry.sigma_turn",
             o.sigma_turn,
-            o.sigma_turn >= 0.0 && o.sigma_turn.is_finite(),
-            "a finite fraction >= 0",
+            (0.0..=10.0).contains(&o.sigma_turn),
+            "a fraction in [0, 10]",
         )?;
         check(
             "odometry.sigma_length_floor",
             o.sigma_length_floor,
-            o.sigma_length_floor >= 0.0 && o.sigma_length_floor.is_finite(),
-            "a finite length >= 0 (metres)",
+            (0.0..=1e3).contains(&o.sigma_length_floor),
+            "a length in [0, 1e3] metres",
         )?;
         check(
             "odometry.sigma_turn_floor",
             o.sigma_turn_floor,
-            o.sigma_turn_floor >= 0.0 && o.sigma_turn_floor.is_finite(),
-            "a finite angle >= 0 (radians)",
+            (0.0..=10.0).contains(&o.sigma_turn_floor),
+            "an angle in [0, 10] radians",
         )?;
         check(
             "max_frame",

@@ -129,7 +129,10 @@ proptest! {
     }
 
     #[test]
-    fn bel_le_pl_and_duality((n, ms) in frame_and_masses(1, 9), sets in prop::collection::vec(any::<u32>(), 8)) {
+    fn bel_le_pl_and_duality(
+        (n, ms) in frame_and_masses(1, 9),
+        sets in prop::collection::vec(any::<u32>(), 8),
+    ) {
         let m = &ms[0];
         let theta: Set = (1 << n) - 1;
         let dense = Mass::from_dense(n, m.to_dense()).unwrap();
@@ -224,7 +227,10 @@ proptest! {
     }
 
     #[test]
-    fn expansion_preserves_plausibility((n, ms) in frame_and_masses(1, 9), sets in prop::collection::vec(any::<u32>(), 8)) {
+    fn expansion_preserves_plausibility(
+        (n, ms) in frame_and_masses(1, 9),
+        sets in prop::collection::vec(any::<u32>(), 8),
+    ) {
         let m = &ms[0];
         let e = m.expand().unwrap();
         assert_valid(&e)?;
@@ -253,7 +259,10 @@ proptest! {
     }
 
     #[test]
-    fn conditioning_is_dempster_with_a_categorical_mass((n, ms) in frames_and_masses(2, 1, 9), pick in any::<usize>()) {
+    fn conditioning_is_dempster_with_a_categorical_mass(
+        (n, ms) in frames_and_masses(2, 1, 9),
+        pick in any::<usize>(),
+    ) {
         let m = &ms[0];
         let e = 1 + pick % (n - 1);
         let theta: Set = (1 << n) - 1;
@@ -264,9 +273,11 @@ proptest! {
                 prop_assert_eq!(c.mass.frame_size(), n - 1);
                 prop_assert!((c.conflict - want.conflict).abs() <= TOL);
                 for a in 1..=theta {
-                    let expect = if a & (1 << e) != 0 { 0.0 } else { want.mass.mass(a) };
-                    if a & (1 << e) == 0 {
-                        prop_assert!((c.mass.mass(remove_bit(a, e)) - expect).abs() <= TOL);
+                    if a & (1 << e) != 0 {
+                        prop_assert_eq!(want.mass.mass(a), 0.0);
+                    } else {
+                        let got = c.mass.mass(remove_bit(a, e));
+                        prop_assert!((got - want.mass.mass(a)).abs() <= TOL);
                     }
                 }
             }
@@ -276,7 +287,12 @@ proptest! {
     }
 
     #[test]
-    fn merge_preserves_bel_and_pl_of_lifted_sets((n, ms) in frames_and_masses(2, 1, 9), p1 in any::<usize>(), p2 in any::<usize>(), sets in prop::collection::vec(any::<u32>(), 8)) {
+    fn merge_preserves_bel_and_pl_of_lifted_sets(
+        (n, ms) in frames_and_masses(2, 1, 9),
+        p1 in any::<usize>(),
+        p2 in any::<usize>(),
+        sets in prop::collection::vec(any::<u32>(), 8),
+    ) {
         let m = &ms[0];
         let from = 1 + p1 % (n - 1);
         let into = (from + 1 + p2 % (n - 1)) % n; // any element but `from`, N included

@@ -15,11 +15,21 @@ use std::collections::BTreeMap;
 fn event_strategy() -> impl Strategy<Value = CornerEvent> {
     (
         any::<bool>(),
-        prop_oneof![4 => 0.05f64..10.0, 1 => 1e-6f64..0.05, 1 => 10.0f64..1e3],
         prop_oneof![
-            3 => -3.2f64..3.2,
-            1 => Just(std::f64::consts::FRAC_PI_2),
-            1 => Just(0.0)
+            40 => 0.05f64..10.0,
+            10 => 1e-6f64..0.05,
+            10 => 10.0f64..1e3,
+            1 => Just(f64::NAN),
+            1 => Just(-1.0),
+            1 => Just(0.0),
+            1 => Just(1e300)
+        ],
+        prop_oneof![
+            30 => -3.2f64..3.2,
+            10 => Just(std::f64::consts::FRAC_PI_2),
+            10 => Just(0.0),
+            1 => Just(f64::INFINITY),
+            1 => Just(1e9)
         ],
     )
         .prop_map(|(interior, path_length, heading_change)| CornerEvent {
@@ -148,8 +158,18 @@ proptest! {
         let mut quiet = Mapper::with_start_kind(params, start).unwrap();
         for e in &stream {
             let mut ev = Vec::new();
+            let before = m.map().vertices().len();
             m.observe(e, &mut ev);
-            quiet.observe_quiet(e).unwrap();
+            let q = quiet.observe_quiet(e);
+            if matches!(ev.first(), Some(MapperEvent::InputRejected { .. })) {
+                // Bad input: reported, ignored, and refused by the quiet path too.
+                prop_assert_eq!(ev.len(), 1);
+                prop_assert_eq!(m.map().vertices().len(), before);
+                prop_assert!(q.is_err());
+                continue;
+            }
+            prop_assert!(q.is_ok());
+            prop_assert_eq!(m.map().vertices().len(), before + 1);
             for x in &ev {
                 check_event(x)?;
             }

@@ -8,7 +8,6 @@
 //!
 //! `cargo bench -p cornerbot-runlog --bench record`
 
-#[allow(dead_code)]
 #[path = "../tests/common/synthetic.rs"]
 mod synthetic;
 
@@ -46,8 +45,14 @@ fn run(iters: u64, full: bool, file: &PathBuf) -> Duration {
             let a = i as f64 * 0.01;
             let odom = Pose2::new(a.cos(), a.sin(), a);
             rec.record_frame(t, f).unwrap();
-            rec.record_command(t, &MotorCommand { seq: i as u32, wheels: [0.3, 0.31] })
-                .unwrap();
+            rec.record_command(
+                t,
+                &MotorCommand {
+                    seq: i as u32,
+                    wheels: [0.3, 0.31],
+                },
+            )
+            .unwrap();
             rec.record_odometry(t, &odom).unwrap();
             if full {
                 let truth = Pose2::new(odom.x + 0.01, odom.y, odom.theta);

@@ -5,7 +5,6 @@
 //! cargo run -p cornerbot-runlog --example sample_log -- OUT.mcap [--seconds N] [--seed S] [--expect-out FILE]
 //! ```
 
-#[allow(dead_code)]
 #[path = "../tests/common/synthetic.rs"]
 mod synthetic;
 

@@ -11,6 +11,10 @@ Two families:
   sub-schema is written inline, as Foxglove's own JSON schemas are: its schema parser does not
   follow `$ref`. Only the fields cornerbot writes are described; optional Foxglove fields that we
   never write (message ids, lineage) are left out.
+- Foxglove derives message datatypes from the schema and accepts only: objects with a
+  `properties` map, properties typed boolean/string/number/integer/object/array (arrays of
+  those scalar types or of objects), or integer enums as `oneOf` of numeric `const`s. Every
+  schema here keeps to that (checked by the Rust tests).
 - `cornerbot.*`: the project's own channels (raw sensor frames, motor commands, corner events,
   mapper events), exactly the serde layout of the `hal` types.
 """
@@ -269,7 +273,9 @@ def text_primitive():
 
 
 def unused_primitives(title):
-    return array({"title": title, "type": "object"}, "Not written by cornerbot: always empty")
+    # `properties` must be present even when empty: Foxglove's schema parser walks it.
+    return array({"title": title, "type": "object", "properties": {}},
+                 "Not written by cornerbot: always empty")
 
 
 def scene_entity():
@@ -393,7 +399,8 @@ def corner_event():
         "cornerbot.CornerEvent",
         "The robot reached a corner (hal::CornerEvent)",
         {
-            "kind": {"enum": ["interior", "exterior"], "description": "Corner type"},
+            "kind": {"type": "string", "enum": ["interior", "exterior"],
+                     "description": "Corner type"},
             "path_length": {"type": "number",
                             "description": "Measured length of the edge just travelled, metres"},
             "heading_change": {"type": "number",

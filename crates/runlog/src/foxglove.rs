@@ -8,7 +8,9 @@
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 
 /// A point in time: seconds and nanoseconds (`nsec < 1e9`) of log time.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Default, Serialize, Deserialize)]
+#[derive(
+    Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Default, Serialize, Deserialize,
+)]
 pub struct Timestamp {
     /// Whole seconds.
     pub sec: u64,
@@ -431,7 +433,13 @@ mod tests {
     #[test]
     fn timestamp_splits_nanoseconds() {
         let t = Timestamp::from_nanos(12_345_678_901);
-        assert_eq!(t, Timestamp { sec: 12, nsec: 345_678_901 });
+        assert_eq!(
+            t,
+            Timestamp {
+                sec: 12,
+                nsec: 345_678_901
+            }
+        );
         assert_eq!(t.as_nanos(), 12_345_678_901);
         assert_eq!(
             serde_json::to_string(&t).unwrap(),
@@ -442,7 +450,10 @@ mod tests {
     #[test]
     fn enums_are_numbers() {
         assert_eq!(serde_json::to_string(&LogLevel::Warning).unwrap(), "3");
-        assert_eq!(serde_json::from_str::<LineType>("2").unwrap(), LineType::LineList);
+        assert_eq!(
+            serde_json::from_str::<LineType>("2").unwrap(),
+            LineType::LineList
+        );
         assert!(serde_json::from_str::<LogLevel>("9").is_err());
     }
 }

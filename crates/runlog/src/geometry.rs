@@ -1,6 +1,8 @@
-//! Planar geometry the recorder needs to draw a run: robot poses, sensor mounts, wall segments,
-//! and their conversion to the 3-D poses Foxglove expects (z = 0, rotation about +z).
+//! Planar geometry the recorder needs to draw a run: sensor mounts, wall segments, and the
+//! conversion of `hal::Pose2` to the 3-D poses Foxglove expects (z = 0, rotation about +z).
 
+use hal::spec::RobotSpec;
+use hal::Pose2;
 use serde::{Deserialize, Serialize};
 
 use crate::foxglove;
@@ -30,70 +32,30 @@ pub struct Segment {
     pub b: Point2,
 }
 
-/// A planar pose: position (metres) and heading `theta` (radians, counter-clockwise from +x).
-///
-/// As a transform, `p` maps a point `q` given in the frame `p` to `p.position + R(θ)·q` in the
-/// parent frame.
-#[derive(Clone, Copy, Debug, PartialEq, Default, Serialize, Deserialize)]
-pub struct Pose2 {
-    /// x, metres.
-    pub x: f64,
-    /// y, metres.
-    pub y: f64,
-    /// Heading, radians, counter-clockwise positive.
-    pub theta: f64,
+/// The inverse transform of `p`: `p.compose(&inverse(&p))` is the identity (up to rounding).
+pub fn inverse(p: &Pose2) -> Pose2 {
+    let (s, c) = p.theta.sin_cos();
+    Pose2 {
+        x: -(c * p.x + s * p.y),
+        y: -(-s * p.x + c * p.y),
+        theta: -p.theta,
+    }
 }
 
-impl Pose2 {
-    /// The identity pose (origin, heading 0).
-    pub const IDENTITY: Pose2 = Pose2 {
-        x: 0.0,
-        y: 0.0,
-        theta: 0.0,
-    };
+/// Whether every component of `p` is finite (JSON cannot carry NaN or infinity).
+pub fn is_finite(p: &Pose2) -> bool {
+    p.x.is_finite() && p.y.is_finite() && p.theta.is_finite()
+}
 
-    /// The pose `(x, y, θ)`.
-    pub const fn new(x: f64, y: f64, theta: f64) -> Self {
-        Self { x, y, theta }
-    }
-
-    /// `self ∘ other`: the pose `other`, given in frame `self`, expressed in `self`'s parent.
-    #[must_use]
-    pub fn compose(&self, other: &Pose2) -> Pose2 {
-        let (s, c) = self.theta.sin_cos();
-        Pose2 {
-            x: self.x + c * other.x - s * other.y,
-            y: self.y + s * other.x + c * other.y,
-            theta: self.theta + other.theta,
-        }
-    }
-
-    /// The inverse transform: `p.compose(&p.inverse())` is the identity (up to rounding).
-    #[must_use]
-    pub fn inverse(&self) -> Pose2 {
-        let (s, c) = self.theta.sin_cos();
-        Pose2 {
-            x: -(c * self.x + s * self.y),
-            y: -(-s * self.x + c * self.y),
-            theta: -self.theta,
-        }
-    }
-
-    /// Whether every component is finite (JSON cannot carry NaN or infinity).
-    pub fn is_finite(&self) -> bool {
-        self.x.is_finite() && self.y.is_finite() && self.theta.is_finite()
-    }
-
-    /// The pose in 3-D: `z = 0`, rotation `theta` about +z.
-    pub fn to_foxglove(&self) -> foxglove::Pose {
-        foxglove::Pose {
-            position: foxglove::Vector3 {
-                x: self.x,
-                y: self.y,
-                z: 0.0,
-            },
-            orientation: foxglove::Quaternion::from_yaw(self.theta),
-        }
+/// `p` in 3-D: `z = 0`, rotation `theta` about +z.
+pub fn to_foxglove(p: &Pose2) -> foxglove::Pose {
+    foxglove::Pose {
+        position: foxglove::Vector3 {
+            x: p.x,
+            y: p.y,
+            z: 0.0,
+        },
+        orientation: foxglove::Quaternion::from_yaw(p.theta),
     }
 }
 
@@ -106,6 +68,21 @@ pub struct SensorMount {
     pub name: String,
     /// Pose of the sensor in `base_link`; the beam points along the sensor's +x.
     pub pose: Pose2,
+}
+
+impl SensorMount {
+    /// The mount of a ranger of the robot description.
+    pub fn from_spec(mount: &hal::spec::SensorMount) -> Self {
+        Self {
+            name: mount.name.clone(),
+            pose: Pose2::new(mount.x, mount.y, mount.heading()),
+        }
+    }
+
+    /// Every ranger of the robot description, in `SensorFrame::ranges` order.
+    pub fn all_from(spec: &RobotSpec) -> Vec<Self> {
+        spec.sensors.iter().map(Self::from_spec).collect()
+    }
 }
 
 #[cfg(test)]
@@ -129,8 +106,9 @@ mod tests {
         ) {
             let p = Pose2::new(x, y, t);
             let q = Pose2::new(x2, y2, t2);
-            prop_assert!(close(&p.compose(&p.inverse()), &Pose2::IDENTITY));
-            prop_assert!(close(&p.inverse().compose(&p), &Pose2::IDENTITY));
+            let id = Pose2::default();
+            prop_assert!(close(&p.compose(&inverse(&p)), &id));
+            prop_assert!(close(&inverse(&p).compose(&p), &id));
             let r = Pose2::new(y, x2, t - t2);
             prop_assert!(close(&p.compose(&q).compose(&r), &p.compose(&q.compose(&r))));
         }
@@ -138,7 +116,7 @@ mod tests {
         // Invariant: the quaternion is unit length and encodes the heading.
         #[test]
         fn quaternion_is_unit_yaw(t in -20.0f64..20.0) {
-            let q = Pose2::new(0.0, 0.0, t).to_foxglove().orientation;
+            let q = to_foxglove(&Pose2::new(0.0, 0.0, t)).orientation;
             prop_assert!((q.x * q.x + q.y * q.y + q.z * q.z + q.w * q.w - 1.0).abs() < 1e-12);
             prop_assert_eq!(q.x, 0.0);
             prop_assert_eq!(q.y, 0.0);

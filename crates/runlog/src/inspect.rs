@@ -93,10 +93,16 @@ const SHOWN_VALUE_CHARS: usize = 60;
 
 impl fmt::Display for LogSummary {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        writeln!(f, "file:      {} ({} bytes, written by {})", self.path, self.file_bytes, self.library)?;
+        writeln!(
+            f,
+            "file:      {} ({} bytes, written by {})",
+            self.path, self.file_bytes, self.library
+        )?;
         match &self.damage {
             None => writeln!(f, "status:    complete")?,
-            Some(d) if self.data_complete => writeln!(f, "status:    all messages read; summary damaged at {d}")?,
+            Some(d) if self.data_complete => {
+                writeln!(f, "status:    all messages read; summary damaged at {d}")?
+            }
             Some(d) => writeln!(f, "status:    DAMAGED at {d} (run `cornerbot recover`)")?,
         }
         writeln!(
@@ -106,7 +112,9 @@ impl fmt::Display for LogSummary {
         )?;
         writeln!(f, "channels:")?;
         for c in &self.channels {
-            let rate = c.rate_hz.map_or_else(|| "-".to_owned(), |r| format!("{r:.2} Hz"));
+            let rate = c
+                .rate_hz
+                .map_or_else(|| "-".to_owned(), |r| format!("{r:.2} Hz"));
             writeln!(
                 f,
                 "  {:<24} {:<26} {:>8} msgs  {:>10}",
@@ -118,12 +126,20 @@ impl fmt::Display for LogSummary {
             for (k, v) in &m.entries {
                 let one_line = v.replace('\n', " ");
                 let shown: String = one_line.chars().take(SHOWN_VALUE_CHARS).collect();
-                let more = if one_line.chars().count() > SHOWN_VALUE_CHARS { "…" } else { "" };
+                let more = if one_line.chars().count() > SHOWN_VALUE_CHARS {
+                    "…"
+                } else {
+                    ""
+                };
                 writeln!(f, "  {k} = {shown}{more}")?;
             }
         }
         for a in &self.attachments {
-            writeln!(f, "attachment: {} ({}, {} bytes)", a.name, a.media_type, a.bytes)?;
+            writeln!(
+                f,
+                "attachment: {} ({}, {} bytes)",
+                a.name, a.media_type, a.bytes
+            )?;
         }
         Ok(())
     }

@@ -31,10 +31,13 @@ pub mod topic;
 
 mod records;
 
-pub use geometry::{Point2, Pose2, Segment, SensorMount};
+pub use geometry::{Point2, Segment, SensorMount};
+pub use hal::Pose2;
 pub use inspect::{summarize, LogSummary};
 pub use metadata::{FileAttachment, MetadataRecord, RunMetadata};
-pub use reader::{ChannelInfo, Damage, LogReader, PartialLog, Problem, RawMessage, ReadError, Stamped};
+pub use reader::{
+    ChannelInfo, Damage, LogReader, PartialLog, Problem, RawMessage, ReadError, Stamped,
+};
 pub use recorder::{ChunkPolicy, RecordError, Recorder, RecorderConfig};
 pub use recover::{recover, RecoverError, RecoverReport};
 pub use replay::{CommandDivergence, ReplayError, ReplayRobot};

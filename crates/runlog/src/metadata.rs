@@ -117,9 +117,8 @@ impl RunMetadata {
             .parse()
             .map_err(|_| format!("key `seed` is `{seed}`, not an unsigned integer"))?;
         let command_line = get(keys::COMMAND_LINE)?;
-        let command_line = serde_json::from_str(&command_line).map_err(|e| {
-            format!("key `command_line` is not a JSON array of strings: {e}")
-        })?;
+        let command_line = serde_json::from_str(&command_line)
+            .map_err(|e| format!("key `command_line` is not a JSON array of strings: {e}"))?;
         Ok(RunMetadata {
             backend: get(keys::BACKEND)?,
             scenario_name: get(keys::SCENARIO_NAME)?,

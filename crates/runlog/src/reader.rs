@@ -14,8 +14,8 @@ use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 
 use crate::metadata::{FileAttachment, MetadataRecord, RunMetadata, EXTRA_RECORD, RUN_RECORD};
-pub use crate::records::{Damage, Problem};
 use crate::records::{scan, MessageRef, Scan};
+pub use crate::records::{Damage, Problem};
 use crate::schema::{self, MESSAGE_ENCODING};
 use crate::topic;
 
@@ -186,7 +186,13 @@ impl LogReader {
         });
         if let Some(ReadError::Damaged { damage, .. }) = &error {
             let nothing = matches!(damage.problem, Problem::NotMcap) && damage.offset == 0
-                || matches!(damage.problem, Problem::Truncated { record: "leading magic", .. });
+                || matches!(
+                    damage.problem,
+                    Problem::Truncated {
+                        record: "leading magic",
+                        ..
+                    }
+                );
             if nothing {
                 return Err(error.expect("matched above"));
             }
@@ -414,9 +420,17 @@ impl LogReader {
                 None
             };
             if let Some(reason) = reason {
+                // Point at the channel's first message (the channel record itself has no
+                // offset kept); 0 if it has none.
+                let offset = self
+                    .scan
+                    .messages
+                    .iter()
+                    .find(|m| m.channel_id == *id)
+                    .map_or(0, |m| m.offset);
                 first_error = Some(ReadError::Decode {
                     path: self.path.clone(),
-                    offset: 0,
+                    offset,
                     topic: topic.to_owned(),
                     reason,
                 });
@@ -426,7 +440,11 @@ impl LogReader {
         Decoded {
             log: self,
             next: 0,
-            ids: if first_error.is_some() { Vec::new() } else { ids },
+            ids: if first_error.is_some() {
+                Vec::new()
+            } else {
+                ids
+            },
             topic: topic.to_owned(),
             pending: first_error,
             _value: PhantomData,

@@ -24,12 +24,16 @@ use hal::{CornerEvent, MotorCommand, SensorFrame};
 use mcap::records::MessageHeader;
 use serde::{Deserialize, Serialize};
 
-use crate::foxglove::{self, FrameTransform, FrameTransforms, LaserScan, Log, LogLevel, PoseInFrame};
-use crate::geometry::{Pose2, Segment, SensorMount};
+use crate::foxglove::{
+    self, FrameTransform, FrameTransforms, LaserScan, Log, LogLevel, PoseInFrame,
+};
+use crate::geometry::{self, Segment, SensorMount};
 use crate::metadata::{FileAttachment, RunMetadata, EXTRA_RECORD, RUN_RECORD};
 use crate::scene::{self, MapView};
 use crate::schema::{self, JsonSchema, MESSAGE_ENCODING, SCHEMA_ENCODING};
 use crate::topic::{self, frame};
+use hal::gp2d12::Reading;
+use hal::Pose2;
 
 /// When chunks are finished and the file flushed.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -214,7 +218,7 @@ impl<W: Write + Seek> Recorder<W> {
                     s.name
                 )));
             }
-            if !s.pose.is_finite() {
+            if !geometry::is_finite(&s.pose) {
                 return Err(RecordError::Config(format!(
                     "sensor `{}` has a non-finite pose",
                     s.name
@@ -296,7 +300,11 @@ impl<W: Write + Seek> Recorder<W> {
         rec.tf = FrameTransforms {
             transforms: [(frame::WORLD, frame::ODOM), (frame::ODOM, frame::BASE_LINK)]
                 .into_iter()
-                .chain(rec.sensors.iter().map(|s| (frame::BASE_LINK, s.name.as_str())))
+                .chain(
+                    rec.sensors
+                        .iter()
+                        .map(|s| (frame::BASE_LINK, s.name.as_str())),
+                )
                 .map(|(parent, child)| FrameTransform {
                     parent_frame_id: parent.to_owned(),
                     child_frame_id: child.to_owned(),
@@ -305,7 +313,7 @@ impl<W: Write + Seek> Recorder<W> {
                 .collect(),
         };
         for (t, s) in rec.tf.transforms[2..].iter_mut().zip(&rec.sensors) {
-            let p = s.pose.to_foxglove();
+            let p = geometry::to_foxglove(&s.pose);
             t.translation = p.position;
             t.rotation = p.orientation;
         }
@@ -326,12 +334,16 @@ impl<W: Write + Seek> Recorder<W> {
         })
     }
 
-    fn register(&mut self, topic: &str, schema_name: &str, json: &str) -> Result<usize, RecordError> {
+    fn register(
+        &mut self,
+        topic: &str,
+        schema_name: &str,
+        json: &str,
+    ) -> Result<usize, RecordError> {
         let schema_id =
             self.mcap(|w| w.add_schema(schema_name, SCHEMA_ENCODING, json.as_bytes()))?;
-        let id = self.mcap(|w| {
-            w.add_channel(schema_id, topic, MESSAGE_ENCODING, &BTreeMap::new())
-        })?;
+        let id =
+            self.mcap(|w| w.add_channel(schema_id, topic, MESSAGE_ENCODING, &BTreeMap::new()))?;
         self.slots.push(Slot {
             topic: topic.to_owned(),
             schema_name: schema_name.to_owned(),
@@ -365,7 +377,9 @@ impl<W: Write + Seek> Recorder<W> {
             // Finish the chunk holding the previous period and hand it to the OS.
             self.mcap(|w| w.flush())?;
             let period = self.policy.flush_period_ns;
-            self.next_flush_ns = (log_time_ns / period).saturating_add(1).saturating_mul(period);
+            self.next_flush_ns = (log_time_ns / period)
+                .saturating_add(1)
+                .saturating_mul(period);
         }
         let s = &mut self.slots[slot];
         let header = MessageHeader {
@@ -403,7 +417,11 @@ impl<W: Write + Seek> Recorder<W> {
     }
 
     /// Record a raw sensor frame on `/cornerbot/frames`.
-    pub fn record_frame(&mut self, log_time_ns: u64, frame: &SensorFrame) -> Result<(), RecordError> {
+    pub fn record_frame(
+        &mut self,
+        log_time_ns: u64,
+        frame: &SensorFrame,
+    ) -> Result<(), RecordError> {
         self.record(FRAMES, log_time_ns, frame)
     }
 
@@ -420,7 +438,11 @@ impl<W: Write + Seek> Recorder<W> {
     }
 
     /// Record a corner event on `/cornerbot/corners`. Its numbers must be finite.
-    pub fn record_corner(&mut self, log_time_ns: u64, event: &CornerEvent) -> Result<(), RecordError> {
+    pub fn record_corner(
+        &mut self,
+        log_time_ns: u64,
+        event: &CornerEvent,
+    ) -> Result<(), RecordError> {
         if ![event.path_length, event.heading_change, event.time]
             .iter()
             .all(|v| v.is_finite())
@@ -486,18 +508,18 @@ impl<W: Write + Seek> Recorder<W> {
         odom: &Pose2,
         ground_truth: Option<&Pose2>,
     ) -> Result<(), RecordError> {
-        if !odom.is_finite() || !ground_truth.is_none_or(|p| p.is_finite()) {
+        if !geometry::is_finite(odom) || !ground_truth.is_none_or(geometry::is_finite) {
             return Err(self.non_finite(TF, "a pose"));
         }
         let world_to_odom = match ground_truth {
             // world→base = world→odom ∘ odom→base, so world→odom = truth ∘ odom⁻¹.
-            Some(truth) => truth.compose(&odom.inverse()),
-            None => Pose2::IDENTITY,
+            Some(truth) => truth.compose(&geometry::inverse(odom)),
+            None => Pose2::default(),
         };
         let stamp = foxglove::Timestamp::from_nanos(log_time_ns);
         let mut tf = std::mem::take(&mut self.tf);
         for (t, p) in tf.transforms.iter_mut().zip([world_to_odom, *odom]) {
-            let p = p.to_foxglove();
+            let p = geometry::to_foxglove(&p);
             t.translation = p.position;
             t.rotation = p.orientation;
         }
@@ -518,14 +540,20 @@ impl<W: Write + Seek> Recorder<W> {
         result
     }
 
-    fn record_pose(&mut self, slot: usize, frame_id: &str, log_time_ns: u64, pose: &Pose2) -> Result<(), RecordError> {
-        if !pose.is_finite() {
+    fn record_pose(
+        &mut self,
+        slot: usize,
+        frame_id: &str,
+        log_time_ns: u64,
+        pose: &Pose2,
+    ) -> Result<(), RecordError> {
+        if !geometry::is_finite(pose) {
             return Err(self.non_finite(slot, "the pose"));
         }
         let msg = PoseInFrame {
             timestamp: foxglove::Timestamp::from_nanos(log_time_ns),
             frame_id: frame_id.to_owned(),
-            pose: pose.to_foxglove(),
+            pose: geometry::to_foxglove(pose),
         };
         self.record(slot, log_time_ns, &msg)
     }
@@ -536,7 +564,11 @@ impl<W: Write + Seek> Recorder<W> {
     }
 
     /// Record the true pose (of `base_link` in `world`, simulation only) on `/ground_truth`.
-    pub fn record_ground_truth(&mut self, log_time_ns: u64, pose: &Pose2) -> Result<(), RecordError> {
+    pub fn record_ground_truth(
+        &mut self,
+        log_time_ns: u64,
+        pose: &Pose2,
+    ) -> Result<(), RecordError> {
         self.record_pose(GROUND_TRUTH, frame::WORLD, log_time_ns, pose)
     }
 
@@ -544,7 +576,11 @@ impl<W: Write + Seek> Recorder<W> {
     /// sensor's frame. `ranges_m[i]` is sensor `i`'s range in metres, `None` (or a non-finite
     /// value) for no valid reading; converting ADC counts is the caller's job. Extra entries are
     /// an error; missing ones are recorded as no reading.
-    pub fn record_ranges(&mut self, log_time_ns: u64, ranges_m: &[Option<f64>]) -> Result<(), RecordError> {
+    pub fn record_ranges(
+        &mut self,
+        log_time_ns: u64,
+        ranges_m: &[Option<f64>],
+    ) -> Result<(), RecordError> {
         if ranges_m.len() > self.sensors.len() {
             return Err(RecordError::BadValue {
                 topic: topic::SCAN_PREFIX.to_owned(),
@@ -574,9 +610,24 @@ impl<W: Write + Seek> Recorder<W> {
         result
     }
 
+    /// [`Self::record_ranges`] from classified raw counts (`RobotSpec::readings(&frame)`):
+    /// a valid reading is drawn at its distance, too close / out of range as no reading.
+    pub fn record_readings(
+        &mut self,
+        log_time_ns: u64,
+        readings: &[Reading],
+    ) -> Result<(), RecordError> {
+        let ranges: Vec<Option<f64>> = readings.iter().map(|r| r.distance()).collect();
+        self.record_ranges(log_time_ns, &ranges)
+    }
+
     /// Record the world's walls (in `world`) on `/scene/walls`; typically once, at the start.
     pub fn record_walls(&mut self, log_time_ns: u64, walls: &[Segment]) -> Result<(), RecordError> {
-        let update = scene::walls_update(foxglove::Timestamp::from_nanos(log_time_ns), frame::WORLD, walls);
+        let update = scene::walls_update(
+            foxglove::Timestamp::from_nanos(log_time_ns),
+            frame::WORLD,
+            walls,
+        );
         self.record(SCENE_WALLS, log_time_ns, &update)
     }
 
@@ -587,7 +638,11 @@ impl<W: Write + Seek> Recorder<W> {
     }
 
     /// Record any scene update on `/scene/map`.
-    pub fn record_scene(&mut self, log_time_ns: u64, update: &foxglove::SceneUpdate) -> Result<(), RecordError> {
+    pub fn record_scene(
+        &mut self,
+        log_time_ns: u64,
+        update: &foxglove::SceneUpdate,
+    ) -> Result<(), RecordError> {
         self.record(SCENE_MAP, log_time_ns, update)
     }
 

@@ -371,7 +371,9 @@ impl Walker<'_> {
         let metadata = f.string_map("metadata")?;
         f.end()?;
         if schema_id != 0 && !self.schema(staged, schema_id) {
-            return Err(f.bad(format!("channel {id} ({topic}) names unknown schema {schema_id}")));
+            return Err(f.bad(format!(
+                "channel {id} ({topic}) names unknown schema {schema_id}"
+            )));
         }
         let def = ChannelDef {
             schema_id,
@@ -401,7 +403,8 @@ impl Walker<'_> {
         let sequence = f.u32("sequence")?;
         let log_time = f.u64("log_time")?;
         let publish_time = f.u64("publish_time")?;
-        if !self.out.channels.contains_key(&channel_id) && !staged.channels.contains_key(&channel_id)
+        if !self.out.channels.contains_key(&channel_id)
+            && !staged.channels.contains_key(&channel_id)
         {
             return Err(f.bad(format!("message on unknown channel {channel_id}")));
         }
@@ -771,8 +774,16 @@ impl Walker<'_> {
             ("messages", message_count, o.messages.len() as u64),
             ("schemas", schema_count.into(), o.schemas.len() as u64),
             ("channels", channel_count.into(), o.channels.len() as u64),
-            ("attachments", attachment_count.into(), o.attachments.len() as u64),
-            ("metadata records", metadata_count.into(), o.metadata.len() as u64),
+            (
+                "attachments",
+                attachment_count.into(),
+                o.attachments.len() as u64,
+            ),
+            (
+                "metadata records",
+                metadata_count.into(),
+                o.metadata.len() as u64,
+            ),
             ("chunks", chunk_count.into(), o.chunks.into()),
         ];
         for (what, said, found) in checks {
@@ -799,9 +810,7 @@ impl Walker<'_> {
             }
         }
         if let Some((id, got)) = found.into_iter().find(|&(_, c)| c > 0) {
-            return Err(f.bad(format!(
-                "omits channel {id}, which holds {got} messages"
-            )));
+            return Err(f.bad(format!("omits channel {id}, which holds {got} messages")));
         }
         Ok(())
     }

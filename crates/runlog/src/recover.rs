@@ -13,8 +13,8 @@ use std::path::{Path, PathBuf};
 use mcap::records::MessageHeader;
 use serde::Serialize;
 
-use crate::records::{scan, Damage, Problem};
 use crate::recorder::write_options;
+use crate::records::{scan, Damage, Problem};
 
 /// Name of the metadata record `recover` adds.
 pub const RECOVERY_RECORD: &str = "cornerbot.recovery";

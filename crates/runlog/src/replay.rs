@@ -89,9 +89,7 @@ impl ReplayRobot {
 
     /// Log time of the frame last yielded (nanoseconds), to stamp what the caller records.
     pub fn current_log_time_ns(&self) -> Option<u64> {
-        self.next
-            .checked_sub(1)
-            .map(|i| self.frames[i].log_time_ns)
+        self.next.checked_sub(1).map(|i| self.frames[i].log_time_ns)
     }
 
     /// The recorded frames.

@@ -188,7 +188,10 @@ pub fn map_update(timestamp: Timestamp, map: &MapView) -> SceneUpdate {
             closure.lines.push(lines(vec![a, b], 0.04, CLOSURE_COLOR));
             closure.metadata.push(KeyValuePair {
                 key: format!("H{}", h.index),
-                value: format!("accepted: v{} = v{}, Bel = {:.4}", h.vertex, h.same_as, h.belief),
+                value: format!(
+                    "accepted: v{} = v{}, Bel = {:.4}",
+                    h.vertex, h.same_as, h.belief
+                ),
             });
         }
     }

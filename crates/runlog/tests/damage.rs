@@ -6,11 +6,11 @@ mod common;
 use std::io::Cursor;
 
 use common::synthetic;
-use hal::{CornerEvent, CornerKind, MotorCommand};
-use proptest::prelude::*;
 use cornerbot_runlog::foxglove::LogLevel;
 use cornerbot_runlog::recover::recover_bytes;
 use cornerbot_runlog::{ChunkPolicy, LogReader, ReadError, Recorder, RecorderConfig};
+use hal::{CornerEvent, CornerKind, MotorCommand};
+use proptest::prelude::*;
 
 /// A small log with many chunks (a chunk per 200 ms) and every kind of record.
 fn small_log() -> Vec<u8> {
@@ -25,8 +25,14 @@ fn small_log() -> Vec<u8> {
         let t = i * 20_000_000;
         let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(i);
         rec.record_frame(t, &synthetic::frame(i, &mut rng)).unwrap();
-        rec.record_command(t, &MotorCommand { seq: i as u32, wheels: [0.25, -0.5] })
-            .unwrap();
+        rec.record_command(
+            t,
+            &MotorCommand {
+                seq: i as u32,
+                wheels: [0.25, -0.5],
+            },
+        )
+        .unwrap();
         if i % 15 == 14 {
             let e = CornerEvent {
                 kind: CornerKind::Interior,
@@ -50,7 +56,8 @@ fn keys(log: &LogReader) -> Vec<Key> {
 }
 
 fn offset_of(e: &ReadError) -> u64 {
-    e.offset().unwrap_or_else(|| panic!("error without offset: {e}"))
+    e.offset()
+        .unwrap_or_else(|| panic!("error without offset: {e}"))
 }
 
 #[test]
@@ -71,12 +78,19 @@ fn truncation_at_every_offset_is_a_clean_error_with_the_prefix_kept() {
                 assert!(p.error.is_some());
                 let got = keys(&p.log);
                 assert_eq!(got[..], all[..got.len()], "cut at {k}: not a prefix");
-                assert!(got.len() >= last_count, "cut at {k}: fewer messages than before");
+                assert!(
+                    got.len() >= last_count,
+                    "cut at {k}: fewer messages than before"
+                );
                 last_count = got.len();
             }
         }
     }
-    assert_eq!(last_count, all.len(), "a file cut inside its summary keeps every message");
+    assert_eq!(
+        last_count,
+        all.len(),
+        "a file cut inside its summary keeps every message"
+    );
 }
 
 #[test]
@@ -105,13 +119,25 @@ fn recovery_of_truncated_files_is_valid_and_keeps_every_whole_chunk() {
         }
         // Metadata and attachments come right after the definitions: kept whenever they were
         // written out before the cut.
-        let meta: Vec<_> = fixed.metadata().iter().map(|m| (&m.name, &m.entries)).collect();
-        let before: Vec<_> = partial.log.metadata().iter().map(|m| (&m.name, &m.entries)).collect();
+        let meta: Vec<_> = fixed
+            .metadata()
+            .iter()
+            .map(|m| (&m.name, &m.entries))
+            .collect();
+        let before: Vec<_> = partial
+            .log
+            .metadata()
+            .iter()
+            .map(|m| (&m.name, &m.entries))
+            .collect();
         assert_eq!(meta[..before.len()], before[..], "cut at {k}");
         assert_eq!(meta.last().unwrap().0, "cornerbot.recovery");
         assert_eq!(fixed.attachments(), partial.log.attachments());
         if !got.is_empty() {
-            assert_eq!(fixed.run_metadata().unwrap(), synthetic::config(77).metadata);
+            assert_eq!(
+                fixed.run_metadata().unwrap(),
+                synthetic::config(77).metadata
+            );
             assert_eq!(fixed.attachments(), synthetic::config(77).attachments);
         }
     }
@@ -122,7 +148,11 @@ fn every_single_bit_flip_is_detected() {
     let full = small_log();
     let mut undetected = Vec::new();
     for i in 0..full.len() {
-        let bitset: &[u8] = if i < 256 || i + 256 > full.len() { &[0, 1, 2, 3, 4, 5, 6, 7] } else { &[(i % 8) as u8] };
+        let bitset: &[u8] = if i < 256 || i + 256 > full.len() {
+            &[0, 1, 2, 3, 4, 5, 6, 7]
+        } else {
+            &[(i % 8) as u8]
+        };
         for &b in bitset {
             let mut bad = full.clone();
             bad[i] ^= 1 << b;
@@ -140,12 +170,19 @@ fn every_single_bit_flip_is_detected() {
             }
         }
     }
-    assert!(undetected.is_empty(), "undetected flips (byte, bit): {undetected:?}");
+    assert!(
+        undetected.is_empty(),
+        "undetected flips (byte, bit): {undetected:?}"
+    );
 }
 
 #[test]
 fn not_an_mcap_file_names_offset_zero() {
-    for bytes in [Vec::new(), b"hello world, not mcap".to_vec(), b"\x89MCA".to_vec()] {
+    for bytes in [
+        Vec::new(),
+        b"hello world, not mcap".to_vec(),
+        b"\x89MCA".to_vec(),
+    ] {
         let e = LogReader::from_bytes("x", bytes.clone()).unwrap_err();
         assert_eq!(e.offset(), Some(0), "{e}");
         assert!(LogReader::from_bytes_partial("x", bytes.clone()).is_err());

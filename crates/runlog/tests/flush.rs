@@ -26,13 +26,22 @@ fn whole_seconds_reach_the_file_while_recording() {
     let n = partial.log.frames().count() as u64;
     assert_eq!(n, 3 * FRAMES_PER_S);
     let Some(ReadError::Damaged { damage, .. }) = &partial.error else {
-        panic!("an unfinished file must read as damaged: {:?}", partial.error);
+        panic!(
+            "an unfinished file must read as damaged: {:?}",
+            partial.error
+        );
     };
     assert!(
-        matches!(damage.problem, Problem::Unfinished | Problem::Truncated { .. }),
+        matches!(
+            damage.problem,
+            Problem::Unfinished | Problem::Truncated { .. }
+        ),
         "{damage}"
     );
-    assert_eq!(partial.log.run_metadata().unwrap(), synthetic::config(8).metadata);
+    assert_eq!(
+        partial.log.run_metadata().unwrap(),
+        synthetic::config(8).metadata
+    );
 
     // Dropping without `finish` still finishes the file.
     drop(rec);

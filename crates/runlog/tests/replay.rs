@@ -4,8 +4,8 @@
 mod common;
 
 use common::synthetic::run_bytes;
-use hal::{Error as _, ErrorKind, MotorCommand, Robot};
 use cornerbot_runlog::{LogReader, ReplayRobot};
+use hal::{Error as _, ErrorKind, MotorCommand, Robot};
 
 #[test]
 fn replay_yields_recorded_frames_then_end_of_stream() {
@@ -20,7 +20,10 @@ fn replay_yields_recorded_frames_then_end_of_stream() {
     }
     let end = robot.next_frame().unwrap_err();
     assert_eq!(end.kind(), ErrorKind::EndOfStream);
-    assert_eq!(robot.next_frame().unwrap_err().kind(), ErrorKind::EndOfStream);
+    assert_eq!(
+        robot.next_frame().unwrap_err().kind(),
+        ErrorKind::EndOfStream
+    );
 }
 
 #[test]

@@ -5,10 +5,10 @@ mod common;
 
 use common::schema_check;
 use common::synthetic::{self, run_bytes, FRAMES_PER_S};
-use hal::{CornerEvent, CornerKind, MotorCommand};
-use proptest::prelude::*;
 use cornerbot_runlog::foxglove::LogLevel;
 use cornerbot_runlog::{schema, topic, LogReader, RecordError, Recorder, RecorderConfig};
+use hal::{CornerEvent, CornerKind, MotorCommand};
+use proptest::prelude::*;
 
 fn cursor_recorder(config: RecorderConfig) -> Recorder<std::io::Cursor<Vec<u8>>> {
     Recorder::new(std::io::Cursor::new(Vec::new()), config).unwrap()
@@ -91,7 +91,12 @@ fn channels_are_registered_in_fixed_order_with_counts_and_rates() {
         assert_eq!(c.id as usize, i + 1, "ids follow registration order");
         assert_eq!(c.schema_encoding, "jsonschema");
         assert_eq!(c.message_encoding, "json");
-        assert_eq!(Some(&c.message_count), w.counts.get(&c.topic), "{}", c.topic);
+        assert_eq!(
+            Some(&c.message_count),
+            w.counts.get(&c.topic),
+            "{}",
+            c.topic
+        );
     }
     let frames = log.channel(topic::FRAMES).unwrap();
     let rate = frames.rate_hz.unwrap();
@@ -108,7 +113,10 @@ fn metadata_and_attachments_round_trip() {
     assert_eq!(log.attachments(), config.attachments);
     let names: Vec<_> = log.metadata().iter().map(|m| m.name.as_str()).collect();
     assert_eq!(names, ["cornerbot.run", "cornerbot.extra"]);
-    assert_eq!(log.library(), concat!("cornerbot-runlog ", env!("CARGO_PKG_VERSION")));
+    assert_eq!(
+        log.library(),
+        concat!("cornerbot-runlog ", env!("CARGO_PKG_VERSION"))
+    );
 }
 
 #[test]
@@ -119,7 +127,10 @@ fn every_message_matches_its_channel_schema() {
         .channels()
         .iter()
         .map(|c| {
-            let s = schema::ALL.iter().find(|s| s.name == c.schema_name).unwrap();
+            let s = schema::ALL
+                .iter()
+                .find(|s| s.name == c.schema_name)
+                .unwrap();
             (c.id, serde_json::from_str(&s.json).unwrap())
         })
         .collect();
@@ -161,7 +172,9 @@ fn schema_checker_rejects_what_it_should() {
 fn mcap_crate_reads_the_same_messages_and_summary() {
     let (bytes, _) = run_bytes(9, 300);
     let ours = LogReader::from_bytes("mem.mcap", bytes.clone()).unwrap();
-    let summary = mcap::Summary::read(&bytes).unwrap().expect("summary present");
+    let summary = mcap::Summary::read(&bytes)
+        .unwrap()
+        .expect("summary present");
     let stats = summary.stats.as_ref().unwrap();
     assert_eq!(stats.message_count, ours.message_count());
     assert_eq!(stats.chunk_count, ours.chunk_count());
@@ -183,7 +196,13 @@ fn mcap_crate_reads_the_same_messages_and_summary() {
 fn non_finite_values_are_rejected() {
     let mut rec = cursor_recorder(synthetic::config(1));
     let err = rec
-        .record_command(0, &MotorCommand { seq: 0, wheels: [f32::NAN, 0.0] })
+        .record_command(
+            0,
+            &MotorCommand {
+                seq: 0,
+                wheels: [f32::NAN, 0.0],
+            },
+        )
         .unwrap_err();
     assert!(matches!(err, RecordError::BadValue { .. }), "{err}");
     let e = CornerEvent {
@@ -197,7 +216,10 @@ fn non_finite_values_are_rejected() {
         .record_odometry(0, &cornerbot_runlog::Pose2::new(f64::NAN, 0.0, 0.0))
         .is_err());
     assert!(rec.record_mapper(0, &[1, 2, 3]).is_err(), "not an object");
-    assert!(rec.record_ranges(0, &[None; 6]).is_err(), "more ranges than sensors");
+    assert!(
+        rec.record_ranges(0, &[None; 6]).is_err(),
+        "more ranges than sensors"
+    );
 }
 
 #[test]
@@ -208,15 +230,34 @@ fn record_json_registers_once_and_checks_the_schema() {
     struct Thing {
         a: f64,
     }
-    rec.record_json("/test/thing", "test.Thing", schema_json, 5, &Thing { a: 0.1 })
-        .unwrap();
-    rec.record_json("/test/thing", "test.Thing", schema_json, 6, &Thing { a: 1e300 })
-        .unwrap();
+    rec.record_json(
+        "/test/thing",
+        "test.Thing",
+        schema_json,
+        5,
+        &Thing { a: 0.1 },
+    )
+    .unwrap();
+    rec.record_json(
+        "/test/thing",
+        "test.Thing",
+        schema_json,
+        6,
+        &Thing { a: 1e300 },
+    )
+    .unwrap();
     let err = rec
-        .record_json("/test/thing", "test.Other", schema_json, 7, &Thing { a: 0.0 })
+        .record_json(
+            "/test/thing",
+            "test.Other",
+            schema_json,
+            7,
+            &Thing { a: 0.0 },
+        )
         .unwrap_err();
     assert!(matches!(err, RecordError::SchemaMismatch { .. }), "{err}");
-    rec.record_log(8, LogLevel::Warning, "test", "hello").unwrap();
+    rec.record_log(8, LogLevel::Warning, "test", "hello")
+        .unwrap();
     let bytes = rec.finish().unwrap().into_inner();
     let log = LogReader::from_bytes("mem.mcap", bytes).unwrap();
     let c = log.channel("/test/thing").unwrap();
@@ -227,7 +268,9 @@ fn record_json_registers_once_and_checks_the_schema() {
         .collect();
     assert_eq!(back, [0.1, 1e300]);
     // Asking for the wrong schema yields one error.
-    let wrong: Vec<_> = log.json::<serde_json::Value>("/test/thing", Some("nope")).collect();
+    let wrong: Vec<_> = log
+        .json::<serde_json::Value>("/test/thing", Some("nope"))
+        .collect();
     assert_eq!(wrong.len(), 1);
     assert!(wrong[0].is_err());
 }
@@ -246,11 +289,15 @@ fn bad_configurations_are_rejected() {
 }
 
 fn finite_f32() -> impl Strategy<Value = f32> {
-    any::<u32>().prop_map(f32::from_bits).prop_filter("finite", |v| v.is_finite())
+    any::<u32>()
+        .prop_map(f32::from_bits)
+        .prop_filter("finite", |v| v.is_finite())
 }
 
 fn finite_f64() -> impl Strategy<Value = f64> {
-    any::<u64>().prop_map(f64::from_bits).prop_filter("finite", |v| v.is_finite())
+    any::<u64>()
+        .prop_map(f64::from_bits)
+        .prop_filter("finite", |v| v.is_finite())
 }
 
 proptest! {
@@ -301,10 +348,20 @@ fn transforms_compose_to_ground_truth_and_carry_mounts_each_second() {
     let mut with_mounts = Vec::new();
     for (k, (tf, truth)) in tfs.iter().zip(&truth).enumerate() {
         let t = &tf.value.transforms;
-        assert_eq!((t[0].parent_frame_id.as_str(), t[0].child_frame_id.as_str()), ("world", "odom"));
-        assert_eq!((t[1].parent_frame_id.as_str(), t[1].child_frame_id.as_str()), ("odom", "base_link"));
+        assert_eq!(
+            (t[0].parent_frame_id.as_str(), t[0].child_frame_id.as_str()),
+            ("world", "odom")
+        );
+        assert_eq!(
+            (t[1].parent_frame_id.as_str(), t[1].child_frame_id.as_str()),
+            ("odom", "base_link")
+        );
         let p = |i: usize| {
-            cornerbot_runlog::Pose2::new(t[i].translation.x, t[i].translation.y, yaw(&t[i].rotation))
+            cornerbot_runlog::Pose2::new(
+                t[i].translation.x,
+                t[i].translation.y,
+                yaw(&t[i].rotation),
+            )
         };
         // world→odom ∘ odom→base_link is the true pose.
         let world_base = p(0).compose(&p(1));
@@ -312,13 +369,19 @@ fn transforms_compose_to_ground_truth_and_carry_mounts_each_second() {
         assert!((world_base.x - want.position.x).abs() < 1e-9, "frame {k}");
         assert!((world_base.y - want.position.y).abs() < 1e-9, "frame {k}");
         let dyaw = (world_base.theta - yaw(&want.orientation)).rem_euclid(std::f64::consts::TAU);
-        assert!(dyaw < 1e-9 || std::f64::consts::TAU - dyaw < 1e-9, "frame {k}");
+        assert!(
+            dyaw < 1e-9 || std::f64::consts::TAU - dyaw < 1e-9,
+            "frame {k}"
+        );
         match t.len() {
             2 => {}
             7 => {
                 with_mounts.push(tf.log_time_ns);
                 for (m, s) in t[2..].iter().zip(synthetic::sensors()) {
-                    assert_eq!((m.parent_frame_id.as_str(), m.child_frame_id.as_str()), ("base_link", s.name.as_str()));
+                    assert_eq!(
+                        (m.parent_frame_id.as_str(), m.child_frame_id.as_str()),
+                        ("base_link", s.name.as_str())
+                    );
                     assert_eq!(m.translation.x, s.pose.x);
                     assert_eq!(m.translation.y, s.pose.y);
                 }
@@ -327,5 +390,53 @@ fn transforms_compose_to_ground_truth_and_carry_mounts_each_second() {
         }
     }
     // The first transforms of each second carry the sensor mounts.
-    assert_eq!(with_mounts, [0, 1_000_000_000, 2_000_000_000, 3_000_000_000]);
+    assert_eq!(
+        with_mounts,
+        [0, 1_000_000_000, 2_000_000_000, 3_000_000_000]
+    );
+}
+
+/// What Foxglove's JSON Schema parser accepts when it derives datatypes from a channel's
+/// schema: every object has a `properties` map; each property is an integer enum (`oneOf` of
+/// numeric `const`s) or has `type` boolean, string, number, integer, object or array; array
+/// items are one of those scalar types or an object (no nested arrays). A schema outside this
+/// makes Foxglove drop the channel.
+fn foxglove_parsable(s: &serde_json::Value, at: &str) -> Result<(), String> {
+    if s["type"] != "object" {
+        return Err(format!("{at}: not an object schema"));
+    }
+    let props = s["properties"]
+        .as_object()
+        .ok_or(format!("{at}: object without a `properties` map"))?;
+    for (name, p) in props {
+        let at = format!("{at}.{name}");
+        if let Some(alts) = p["oneOf"].as_array() {
+            if !alts.iter().all(|a| a["const"].is_number()) {
+                return Err(format!("{at}: oneOf alternatives must be numeric consts"));
+            }
+            continue;
+        }
+        match p["type"].as_str() {
+            Some("boolean" | "string" | "number" | "integer") => {}
+            Some("object") => foxglove_parsable(p, &at)?,
+            Some("array") => match p["items"]["type"].as_str() {
+                Some("boolean" | "string" | "number" | "integer") => {}
+                Some("object") => foxglove_parsable(&p["items"], &at)?,
+                other => return Err(format!("{at}: array items of type {other:?}")),
+            },
+            other => return Err(format!("{at}: type {other:?}")),
+        }
+    }
+    Ok(())
+}
+
+#[test]
+fn schemas_fit_foxglove_json_schema_parser() {
+    for s in schema::ALL {
+        let v: serde_json::Value = serde_json::from_str(&s.json).unwrap();
+        foxglove_parsable(&v, &s.name).unwrap();
+    }
+    let bad: serde_json::Value =
+        serde_json::json!({"type": "object", "properties": {"k": {"enum": ["a"]}}});
+    assert!(foxglove_parsable(&bad, "bad").is_err());
 }

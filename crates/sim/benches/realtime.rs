@@ -2,10 +2,14 @@
 //! largest bundled world, driving a simple reactive avoidance pattern for 600 simulated seconds.
 //!
 //! `cargo bench -p cornerbot-sim --bench realtime` prints simulated seconds / wall seconds
-//! (target ≥ 2000×). Options after `--`: `--seconds N`, `--hz N`, `--profile NAME`.
+//! (target ≥ 2000×) for two control patterns — `avoid` (reactive avoidance, the robot rarely
+//! touches a wall) and `bump` (drives into walls on purpose: the solver's worst case) — each with
+//! and without the free-flight fast path. It also prints the factor against the process' CPU
+//! time (Linux `/proc/self/schedstat`), which is what wall time would be on an idle machine.
+//! Options after `--`: `--seconds N`, `--hz N`, `--profile NAME`.
 
-use hal::{MotorCommand, Reading, Robot, RobotSpec};
 use cornerbot_sim::physics::{default_start_pose, NoiseProfile, PhysicsConfig, PhysicsRobot};
+use hal::{MotorCommand, Reading, Robot, RobotSpec};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 use world::World;
@@ -27,10 +31,34 @@ fn largest_world() -> World {
         .iter()
         .filter_map(|p| World::load(p).ok())
         .max_by(|a, b| {
-            let len = |w: &World| w.walls().map(|(a, b)| (b[0] - a[0]).hypot(b[1] - a[1])).sum::<f64>();
+            let len = |w: &World| {
+                w.walls()
+                    .map(|(a, b)| (b[0] - a[0]).hypot(b[1] - a[1]))
+                    .sum::<f64>()
+            };
             len(a).total_cmp(&len(b))
         })
         .expect("at least one world")
+}
+
+/// Drives into walls on purpose: 8 s forward, back off 1 s, turn 1 s.
+fn bump(seq: u32) -> MotorCommand {
+    let phase = seq % 500;
+    let wheels = if phase < 400 {
+        [1.0, 0.97]
+    } else if phase < 450 {
+        [-0.6, -0.6]
+    } else {
+        [-0.7, 0.7]
+    };
+    MotorCommand { seq, wheels }
+}
+
+/// CPU time of this thread so far, seconds (Linux), if available.
+fn cpu_time() -> Option<f64> {
+    let s = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
+    let ns: f64 = s.split_whitespace().next()?.parse().ok()?;
+    Some(ns * 1e-9)
 }
 
 /// Reactive avoidance: forward, turning away from whatever the front and diagonal rangers see
@@ -74,41 +102,54 @@ fn main() {
     let world = largest_world();
     let spec = RobotSpec::paper();
     let start = default_start_pose(&world, &world.start, 0.25, 0.3).expect("start pose");
-    let config = PhysicsConfig {
-        physics_hz: hz,
-        max_time_s: seconds,
-        noise: profile.params(),
-        seed: 7,
-        ..PhysicsConfig::default()
-    };
-    let mut robot = PhysicsRobot::new(&world, &spec, start, &config).expect("robot");
-    let t = Instant::now();
-    let mut frames = 0u64;
-    while let Ok(frame) = robot.next_frame() {
-        frames += 1;
-        let cmd = control(&spec, &frame.ranges, frame.seq);
-        robot.apply(&cmd).expect("apply");
-    }
-    let wall = t.elapsed().as_secs_f64();
-    let truth = robot.truth();
     println!(
-        "world {} ({} walls), {} Hz physics, profile {}, {:.0} s simulated",
+        "world {} ({} walls), {} Hz physics, profile {}, {:.0} s simulated per run",
         world.name,
         world.walls().count(),
         hz,
         profile.name(),
-        truth.time_s
+        seconds
     );
-    println!(
-        "frames {frames}, ranger measurements {}, path {:.1} m, contacts {} ({:.1} s touching)",
-        truth.ranger_updates.iter().sum::<u64>(),
-        truth.path_length,
-        truth.contact_count,
-        truth.contact_time_s
-    );
-    println!(
-        "wall {:.3} s -> real-time factor {:.0}x (target 2000x)",
-        wall,
-        truth.time_s / wall
-    );
+    for pattern in ["avoid", "bump"] {
+        for free_flight in [true, false] {
+            let config = PhysicsConfig {
+                physics_hz: hz,
+                max_time_s: seconds,
+                noise: profile.params(),
+                seed: 7,
+                free_flight,
+                ..PhysicsConfig::default()
+            };
+            let mut robot = PhysicsRobot::new(&world, &spec, start, &config).expect("robot");
+            let (t, cpu0) = (Instant::now(), cpu_time());
+            let mut frames = 0u64;
+            while let Ok(frame) = robot.next_frame() {
+                frames += 1;
+                let cmd = match pattern {
+                    "avoid" => control(&spec, &frame.ranges, frame.seq),
+                    _ => bump(frame.seq),
+                };
+                robot.apply(&cmd).expect("apply");
+            }
+            let wall = t.elapsed().as_secs_f64();
+            let cpu = cpu_time().zip(cpu0).map(|(b, a)| b - a);
+            let truth = robot.truth();
+            println!(
+                "{pattern:>5}, free flight {:<5}: real-time factor {:>6.0}x wall ({:.3} s){}  \
+                 [{frames} frames, {} ranger measurements, {:.0} m, {} contacts / {:.0} s touching, \
+                 {} solver + {} free steps]",
+                free_flight,
+                truth.time_s / wall,
+                wall,
+                cpu.map_or(String::new(), |c| format!(", {:>6.0}x cpu", truth.time_s / c)),
+                truth.ranger_updates.iter().sum::<u64>(),
+                truth.path_length,
+                truth.contact_count,
+                truth.contact_time_s,
+                truth.solver_steps,
+                truth.free_flight_steps,
+            );
+        }
+    }
+    println!("target: 2000x real time (one robot, five rangers, >= 100 Hz physics, largest world)");
 }

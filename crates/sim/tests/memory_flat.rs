@@ -1,6 +1,12 @@
 //! Memory stays flat over a long run: a counting global allocator (this test binary only) tracks
 //! live bytes and allocation calls while the robot drives — touching walls now and then — for
-//! several simulated minutes after a warm-up.
+//! twenty simulated minutes after a warm-up.
+//!
+//! Finding (rapier2d 0.36): the live heap is flat per step but creeps up by a few hundred bytes
+//! over the run, in capacity doublings (+32, +64, +128 B … at doubling step counts). A bare rapier
+//! world stepped the same way, without any of our code, shows exactly the same pattern, so it is
+//! rapier's (some buffer whose length grows slowly with the step count); our per-step code
+//! allocates nothing (checked below).
 
 use cornerbot_sim::physics::{NoiseProfile, PhysicsConfig, PhysicsRobot};
 use hal::{MotorCommand, Pose2, Reading, Robot, RobotSpec};
@@ -40,14 +46,21 @@ fn live_memory_does_not_grow_per_step() {
         name: "l-room".into(),
         description: String::new(),
         boundary: Polygon {
-            vertices: vec![[0.0, 0.0], [4.0, 0.0], [4.0, 2.0], [2.0, 2.0], [2.0, 4.0], [0.0, 4.0]],
+            vertices: vec![
+                [0.0, 0.0],
+                [4.0, 0.0],
+                [4.0, 2.0],
+                [2.0, 2.0],
+                [2.0, 4.0],
+                [0.0, 4.0],
+            ],
         },
         islands: vec![],
         start: StartSpec::default(),
     };
     let spec = RobotSpec::paper();
     let config = PhysicsConfig {
-        max_time_s: 400.0,
+        max_time_s: 1300.0,
         noise: NoiseProfile::Carpet.params(),
         seed: 3,
         ..PhysicsConfig::default()
@@ -81,9 +94,14 @@ fn live_memory_does_not_grow_per_step() {
         robot.truth().contact_count,
     );
     let mut frames = 0u64;
+    let mut series = Vec::new();
     while step(&mut robot) {
         frames += 1;
+        if frames % 2_500 == 0 {
+            series.push(LIVE.load(Ordering::Relaxed)); // every 50 simulated seconds
+        }
     }
+    println!("live bytes every 50 s after warm-up: {series:?}");
     let (live1, calls1) = (LIVE.load(Ordering::Relaxed), CALLS.load(Ordering::Relaxed));
     let truth = robot.truth();
     let steps = frames * 2;
@@ -93,38 +111,60 @@ fn live_memory_does_not_grow_per_step() {
         calls1 - calls0,
         (calls1 - calls0) as f64 / steps as f64
     );
-    assert!(truth.contact_count > contacts0, "the run should touch walls after warm-up");
+    assert!(
+        truth.contact_count > contacts0,
+        "the run should touch walls after warm-up"
+    );
     // Where the allocation calls come from: a bare rapier world with the same walls and body,
     // stepped the same number of times, makes about as many (so none are ours).
     let bare = bare_rapier_calls_per_step(&world, 30_000);
     println!("bare rapier step: {bare:.3} allocation calls per step");
-    // And our robot in free space (no contacts), for the like-for-like comparison.
+    // And our robot in free space with every step through the solver, for the like-for-like
+    // comparison (free-flight steps do not call rapier, and allocate nothing).
     let big = World {
         boundary: Polygon {
             vertices: vec![[0.0, 0.0], [50.0, 0.0], [50.0, 50.0], [0.0, 50.0]],
         },
         ..world.clone()
     };
-    let mut free = PhysicsRobot::new(&big, &spec, Pose2::new(25.0, 25.0, 0.0), &config).unwrap();
+    let solver_only = PhysicsConfig {
+        free_flight: false,
+        ..config
+    };
+    let mut free =
+        PhysicsRobot::new(&big, &spec, Pose2::new(25.0, 25.0, 0.0), &solver_only).unwrap();
     for _ in 0..100 {
         free.next_frame().unwrap();
     }
     let calls0 = CALLS.load(Ordering::Relaxed);
     for _ in 0..5_000 {
         let f = free.next_frame().unwrap();
-        free.apply(&MotorCommand { seq: f.seq, wheels: [0.8, 1.0] }).unwrap();
+        free.apply(&MotorCommand {
+            seq: f.seq,
+            wheels: [0.8, 1.0],
+        })
+        .unwrap();
     }
     let ours = (CALLS.load(Ordering::Relaxed) - calls0) as f64 / 10_000.0;
     println!("PhysicsRobot in free space: {ours:.3} allocation calls per step");
-    assert!(ours <= bare + 0.01, "our per-step code allocates: {ours} vs rapier's {bare}");
-    // Flat: no growth beyond a few scratch buffers' worth over 300 simulated seconds.
-    assert!(live1 - live0 < 16 * 1024, "live memory grew by {} bytes", live1 - live0);
+    assert!(
+        ours <= bare + 0.01,
+        "our per-step code allocates: {ours} vs rapier's {bare}"
+    );
+    // Flat: no growth beyond a few buffers (contact pairs, once per wall) over 1200 simulated s.
+    assert!(
+        live1 - live0 < 16 * 1024,
+        "live memory grew by {} bytes",
+        live1 - live0
+    );
 }
 
 fn bare_rapier_calls_per_step(world: &World, steps: u64) -> f64 {
     use rapier2d::prelude::*;
-    let mut w = PhysicsWorld::default();
-    w.gravity = Vector::ZERO;
+    let mut w = PhysicsWorld {
+        gravity: Vector::ZERO,
+        ..PhysicsWorld::default()
+    };
     w.integration_parameters.dt = 0.01;
     w.integration_parameters.num_solver_iterations = 2;
     let ground = w.insert_body(RigidBodyBuilder::fixed());
@@ -136,7 +176,9 @@ fn bare_rapier_calls_per_step(world: &World, steps: u64) -> f64 {
         w.insert_collider(c, Some(ground));
     }
     let (body, _) = w.insert(
-        RigidBodyBuilder::dynamic().translation(Vector::new(1.0, 1.0)).can_sleep(false),
+        RigidBodyBuilder::dynamic()
+            .translation(Vector::new(1.0, 1.0))
+            .can_sleep(false),
         ColliderBuilder::cuboid(0.1, 0.09),
     );
     for _ in 0..100 {

@@ -10,6 +10,7 @@
 
 pub mod ideal_run;
 pub mod outcome;
+pub mod physics_run;
 pub mod plot;
 pub mod report;
 pub mod scenario;

@@ -14,13 +14,14 @@
 //!     noise: HardFloor,                       // Ideal | Paper(sigma_percent: 8.0) | HardFloor
 //!                                             //   | Carpet | Custom((slip_sigma: 0.01, …))
 //!     seed: 1,                                // optional, default 0
-//!     limits: (max_time_s: 1800.0, max_laps: Some(3)),   // optional, defaults 600 s, no lap limit
+//!     limits: (max_time_s: 1800.0, max_laps: 3),  // optional, defaults 600 s, no lap limit
 //!     physics: (physics_hz: 100, frame_period_us: 20000), // optional, these are the defaults
-//!     circuit: Some((wall: Boundary, corner: 0, side: Right)), // optional, default: the world's
+//!     circuit: (wall: Boundary, corner: 0, side: Right), // optional, default: the world's
 //!     start: Auto(follow_distance: 0.20, setback: 0.25),  // optional, or Pose(x:, y:, heading_deg:)
-//!     mapper: Some((alpha: 0.99)),            // optional mapper parameters
+//!     mapper: (alpha: 0.99),                  // optional mapper parameters
 //! )
 //! ```
+//! Optional values need no `Some(…)` (RON's `implicit_some` is on; `Some(…)` is accepted too).
 //!
 //! # Where referenced files are looked for
 //! A relative `world: File(…)` or `robot:` path is tried relative to the scenario file's
@@ -244,7 +245,7 @@ pub enum ScenarioError {
         /// The scenario's `world` field.
         at: Place,
         /// The world's error.
-        source: WorldError,
+        source: Box<WorldError>,
     },
     /// The robot description does not load (its error names its own file and place).
     #[error("{at}: robot: {source}")]
@@ -284,8 +285,14 @@ pub fn resolve(base_dir: &Path, path: &Path) -> Result<PathBuf, Vec<PathBuf>> {
 }
 
 fn not_found(what: &str, path: &Path, tried: &[PathBuf]) -> String {
-    let first = tried.first().map(|p| p.display().to_string()).unwrap_or_default();
-    let last = tried.last().map(|p| p.display().to_string()).unwrap_or_default();
+    let first = tried
+        .first()
+        .map(|p| p.display().to_string())
+        .unwrap_or_default();
+    let last = tried
+        .last()
+        .map(|p| p.display().to_string())
+        .unwrap_or_default();
     if tried.len() > 1 {
         format!(
             "{what} file `{}` not found (looked in {} places, from {first} up to {last})",
@@ -317,8 +324,13 @@ impl Scenario {
 
     /// Parse and validate a scenario from text; `origin` names it in errors, referenced files are
     /// looked for from `base_dir` (the scenario file's directory).
-    pub fn from_ron_str(text: &str, origin: &str, base_dir: &Path) -> Result<Scenario, ScenarioError> {
+    pub fn from_ron_str(
+        text: &str,
+        origin: &str,
+        base_dir: &Path,
+    ) -> Result<Scenario, ScenarioError> {
         let file: ScenarioFile<'_> = ron::Options::default()
+            .with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME)
             .from_str(text)
             .map_err(|e| ScenarioError::Invalid(SourceError::from_ron(origin, &e)))?;
         let invalid = |path: &[Seg<'_>], reason: String| {
@@ -332,11 +344,12 @@ impl Scenario {
         // World.
         let (world, world_path) = match &file.world {
             WorldSource::File(p) => {
-                let found = resolve(base_dir, p)
-                    .map_err(|tried| invalid(&[Seg::Field("world")], not_found("world", p, &tried)))?;
+                let found = resolve(base_dir, p).map_err(|tried| {
+                    invalid(&[Seg::Field("world")], not_found("world", p, &tried))
+                })?;
                 let world = World::load(&found).map_err(|source| ScenarioError::World {
                     at: place(&[Seg::Field("world")]),
-                    source,
+                    source: Box::new(source),
                 })?;
                 (world, Some(found))
             }
@@ -352,7 +365,7 @@ impl Scenario {
                     }
                     ScenarioError::World {
                         at: place(&[Seg::Field("world")]),
-                        source,
+                        source: Box::new(source),
                     }
                 })?;
                 (world, None)
@@ -360,9 +373,16 @@ impl Scenario {
         };
 
         // Robot.
-        let robot_ref = file.robot.clone().unwrap_or_else(|| PathBuf::from(DEFAULT_ROBOT));
-        let robot_path = resolve(base_dir, &robot_ref)
-            .map_err(|tried| invalid(&[Seg::Field("robot")], not_found("robot", &robot_ref, &tried)))?;
+        let robot_ref = file
+            .robot
+            .clone()
+            .unwrap_or_else(|| PathBuf::from(DEFAULT_ROBOT));
+        let robot_path = resolve(base_dir, &robot_ref).map_err(|tried| {
+            invalid(
+                &[Seg::Field("robot")],
+                not_found("robot", &robot_ref, &tried),
+            )
+        })?;
         let robot = RobotSpec::load(&robot_path).map_err(|source| ScenarioError::Robot {
             at: place(&[Seg::Field("robot")]),
             source,
@@ -382,7 +402,10 @@ impl Scenario {
         if !(limits.max_time_s.is_finite() && limits.max_time_s > 0.0) {
             return Err(invalid(
                 &[Seg::Field("limits"), Seg::Field("max_time_s")],
-                format!("max_time_s must be a positive number of seconds, got {}", limits.max_time_s),
+                format!(
+                    "max_time_s must be a positive number of seconds, got {}",
+                    limits.max_time_s
+                ),
             ));
         }
         if limits.max_laps == Some(0) {
@@ -397,6 +420,7 @@ impl Scenario {
             max_time_s: limits.max_time_s,
             noise: file.noise.params(),
             seed: file.seed,
+            ..PhysicsConfig::default()
         };
         if let Err((field, reason)) = scenario_config.validate() {
             return Err(invalid(&[Seg::Field("physics"), Seg::Field(field)], reason));
@@ -405,23 +429,28 @@ impl Scenario {
         // Mapper.
         if let Some(m) = &file.mapper {
             m.validate()
-                .map_err(|e| invalid(&[Seg::Field("mapper")], format!("mapper parameters: {e}")))?;
+                .map_err(|e| invalid(&[Seg::Field("mapper")], e.to_string()))?;
         }
 
         // Circuit and start.
         let circuit = file.circuit.unwrap_or(world.start);
         if let Err(e) = world.circuit(&circuit) {
-            let at: &[Seg<'_>] = if file.circuit.is_some() {
-                &[Seg::Field("circuit")]
+            return Err(if file.circuit.is_some() {
+                invalid(&[Seg::Field("circuit")], e.to_string())
             } else {
-                &[Seg::Field("world")]
-            };
-            return Err(invalid(at, format!("circuit: {e}")));
+                invalid(
+                    &[Seg::Field("world")],
+                    format!("the world's default circuit: {e}"),
+                )
+            });
         }
-        let start_at: &[Seg<'_>] = if hal::source::find(text, &[Seg::Field("start")]).is_some() {
-            &[Seg::Field("start")]
-        } else {
-            &[Seg::Field("world")]
+        let start_written = hal::source::find(text, &[Seg::Field("start")]).is_some();
+        let start_error = |why: String| {
+            if start_written {
+                invalid(&[Seg::Field("start")], why)
+            } else {
+                invalid(&[Seg::Field("world")], format!("default start pose: {why}"))
+            }
         };
         let start = match file.start {
             StartPose::Auto {
@@ -437,12 +466,12 @@ impl Scenario {
                     }
                 }
                 default_start_pose(&world, &circuit, follow_distance, setback)
-                    .map_err(|e| invalid(start_at, format!("start: {e}")))?
+                    .map_err(|e| start_error(e.to_string()))?
             }
             StartPose::Pose { x, y, heading_deg } => Pose2::new(x, y, heading_deg.to_radians()),
         };
         if let Some(why) = start_blocked(&world, &robot.chassis, start) {
-            return Err(invalid(start_at, format!("start: {why}")));
+            return Err(start_error(why));
         }
 
         Ok(Scenario {
@@ -485,6 +514,7 @@ impl Scenario {
             max_time_s: self.limits.max_time_s,
             noise: self.noise.params(),
             seed: self.seed,
+            ..PhysicsConfig::default()
         }
     }
 

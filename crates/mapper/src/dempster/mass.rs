@@ -18,18 +18,44 @@ pub(crate) enum Repr {
 }
 
 /// A basic probability assignment over 2^Θ (Sec. II). Invariants: m(∅) = 0, every mass >= 0,
-/// masses sum to 1 (±1e-9). Internally dense (Vec<f64> of 2^n) or sparse (sorted focal elements);
+/// masses sum to 1 (±1e-9). Internally dense (`Vec<f64>` of 2^n) or sparse (sorted focal elements);
 /// the engine picks the representation and the faster combination path.
 ///
 /// Serialised (serde) as `{ frame, focal: [[set, mass], …] }`; deserialising validates like
 /// [`Mass::from_focal`].
-#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+#[derive(Clone, serde::Serialize, serde::Deserialize)]
 #[serde(try_from = "MassData", into = "MassData")]
 pub struct Mass {
     pub(crate) frame: usize,
     /// Number of focal elements (entries with m > 0), cached for the path choice.
     pub(crate) focal_count: usize,
     pub(crate) repr: Repr,
+}
+
+/// Shows the frame, the storage form and the focal elements (at most 64 of them: a dense mass
+/// at |Θ| = 20 has a million).
+impl std::fmt::Debug for Mass {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        const SHOWN: usize = 64;
+        let mut shown = Vec::with_capacity(self.focal_count.min(SHOWN));
+        let mut rest = 0usize;
+        self.for_each_focal(|a, m| {
+            if shown.len() < SHOWN {
+                shown.push((a, m));
+            } else {
+                rest += 1;
+            }
+        });
+        let mut d = f.debug_struct("Mass");
+        d.field("frame", &self.frame)
+            .field("dense", &self.is_dense())
+            .field("focal_count", &self.focal_count)
+            .field("focal", &shown);
+        if rest > 0 {
+            d.field("focal_not_shown", &rest);
+        }
+        d.finish()
+    }
 }
 
 /// The serialised form of a [`Mass`]: frame size and sorted focal elements.
@@ -255,7 +281,8 @@ impl Mass {
         Ok(Self::from_sparse_trusted(frame, items))
     }
 
-    /// A b.p.a. from a dense vector: `masses[A]` = m(A) for `A` in `0 .. 2^frame` (index = [`Set`]).
+    /// A b.p.a. from a dense vector: `masses[A]` = m(A) for `A` in `0 .. 2^frame`
+    /// (index = [`Set`]).
     /// Same validation as [`Mass::from_focal`]; `masses[0]` must be 0.
     pub fn from_dense(frame: usize, mut masses: Vec<f64>) -> Result<Mass, DsError> {
         check_frame(frame)?;
@@ -291,7 +318,7 @@ impl Mass {
     }
 
     /// The simple support function {set: m, Θ: 1 − m} (eq. 6). `set` must be a non-empty subset
-    /// of Θ and `m` in `[0, 1]`.
+    /// of Θ and `m` in `[0, 1]` (values within 1e-12 below 0 or 1e-9 above 1 are clamped).
     pub fn simple_support(frame: usize, set: Set, m: f64) -> Result<Mass, DsError> {
         check_frame(frame)?;
         let theta = theta_of(frame);
@@ -301,11 +328,13 @@ impl Mass {
         if set == 0 {
             return Err(DsError::EmptySet);
         }
-        if !(0.0..=1.0).contains(&m) {
+        // Rounding noise just outside [0, 1] (e.g. from a numerical integral) is clamped.
+        if !(-NEG_TOL..=1.0 + SUM_TOL).contains(&m) {
             return Err(DsError::InvalidMass {
                 reason: format!("simple support mass {m} is not in [0, 1]"),
             });
         }
+        let m = m.clamp(0.0, 1.0);
         Self::from_focal(frame, [(set, m), (theta, 1.0 - m)])
     }
 

@@ -41,9 +41,12 @@
 //!
 //!   The path is chosen per call from the cached focal counts with a cost model fitted to
 //!   timings on the development machine (per product: ~5–11 ns sorted, ~1–5 ns scattered; per
-//!   subset: ~1.4 ns to scatter-accumulate, ~(2 + 0.17·n) ns for the dense path). Measured
-//!   (`benches/dempster.rs`): see the numbers in the report of the commit that added this
-//!   module; the dense path at n = 20 takes about 9 ms of CPU time.
+//!   subset: ~1.4 ns to scatter-accumulate, ~(2 + 0.17·n) ns for the dense path).
+//!
+//!   Measured with `benches/dempster.rs` (2-core Xeon, shared with parallel builds, so these
+//!   are upper bounds): two dense masses combined in 3.6 µs at n = 10, 0.36 ms at n = 16,
+//!   8.8 ms at n = 20; pairwise 0.3–0.9 µs for 8 × 8 focal elements, 9–17 µs for 32 × 32; a
+//!   dense global mass ⊕ a simple support function 4.1 ms at n = 20 (scatter path).
 //! - Frame expansion (eq. 5), [`Mass::expand`]: every focal A with N ∈ A moves to A ∪ {H_new};
 //!   O(|F|) sparse, O(2^n) dense. Preserves Pl of every old element; Pl(H_new) = Pl(N).
 //! - Rejecting a hypothesis, [`Mass::condition_remove`]: Dempster conditioning on Θ \ {H_i}
@@ -54,24 +57,43 @@
 //!
 //! # Numerical care
 //! - Total conflict (1 − K <= 1e-12, including exactly 0) is [`DsError::TotalConflict`], never
-//!   NaN. 1 − K is computed as the sum of the non-conflicting part, not as 1 − K, to avoid
-//!   cancellation when K is close to 1.
+//!   NaN. 1 − K is computed as the sum of the non-conflicting part, not as 1 minus the computed
+//!   K, to avoid cancellation when K is close to 1.
 //! - The inverse transform computes each m₁₂(A) as an alternating sum of commonalities in
 //!   [0, 1]; a subset whose exact mass is 0 comes out as ± a few ulps (<= ~1e-14 at n = 20).
-//!   Results with |x| < 1e-12 are set to 0 (so masses stay >= 0 and exact zeros stay zero,
-//!   which keeps sparse results sparse), and the result is renormalised by the sum of what is
-//!   left. A genuine unnormalised mass below 1e-12 is below the resolution of the transform and
-//!   is dropped with it. Because the error is absolute, the dense path's relative accuracy is
-//!   about 1e-14 / (1 − K): it degrades under near-total conflict; the pairwise path has no
-//!   cancellation.
+//!   Results below 1e-12 are set to 0 (so masses stay >= 0 and exact zeros stay zero, which
+//!   keeps sparse results sparse), and the result is renormalised by the sum of what is left.
+//!   A genuine unnormalised mass below 1e-12 is below the resolution of the transform and is
+//!   dropped with it; so, on the dense path, a hypothesis whose every focal superset has fallen
+//!   below 1e-12 is ruled out for good (no later evidence can bring mass back to it). Because
+//!   the error is absolute, the dense path's relative accuracy is about 1e-14 / (1 − K): it
+//!   degrades under near-total conflict; the pairwise paths have no cancellation and drop
+//!   nothing but exact zeros.
 //! - Input masses in [−1e-12, 0) are rounding noise and are clamped to 0; input totals within
 //!   1e-9 of 1 are renormalised to 1.
 //!
 //! # Limit on |Θ|
 //! [`MAX_FRAME`] = 20 is a hard limit: a dense mass is 2^20 f64s = 8 MiB and a dense
 //! combination needs two such buffers (the result and an 8 MiB per-thread scratch), so memory
-//! stays bounded; constructors reject larger frames with [`DsError::FrameFull`]. [`Mass::expand`] returns
-//! [`DsError::FrameFull`] at the limit; the mapper decides what to do then.
+//! stays bounded; constructors reject larger frames with [`DsError::FrameFull`], and
+//! [`Mass::expand`] returns it at the limit; the mapper decides what to do then.
+//!
+//! # Example
+//! ```
+//! use cornerbot_mapper::dempster::{Mass, Set};
+//! const N: Set = 0b01;
+//! const H1: Set = 0b10;
+//! // Before any hypothesis Θ = {N}; the first hypothesis expands it (eq. 5) ...
+//! let global = Mass::vacuous(1)?.expand()?;
+//! assert_eq!(global.theta(), N | H1);
+//! // ... and eq. 6's initial support for H1 is combined in by Dempster's rule (eq. 3).
+//! let support = Mass::simple_support(2, H1, 0.4)?;
+//! let evidence = Mass::from_focal(2, [(H1, 0.5), (N, 0.2), (N | H1, 0.3)])?;
+//! let c = global.combine(&support)?.mass.combine(&evidence)?;
+//! assert!((c.conflict - 0.2 * 0.4).abs() < 1e-12);
+//! assert!(c.mass.bel(H1) <= c.mass.pl(H1));
+//! # Ok::<(), cornerbot_mapper::dempster::DsError>(())
+//! ```
 //!
 //! Reference: R. Kennes and P. Smets, "Computational aspects of the Möbius transformation",
 //! UAI 1990; the equation numbers are those of `loop-closing-in-topological-maps.md`.

@@ -215,3 +215,38 @@ fn dense_and_sparse_storage_choice() {
     assert!(close(d.bel(d.theta()), 1.0));
     assert!(close(d.pl(1), 32.0 / 63.0));
 }
+
+#[test]
+fn serde_round_trip_validates() {
+    let m = Mass::from_focal(3, [(A, 0.25), (B | C, 0.75)]).unwrap();
+    let text = serde_json::to_string(&m).unwrap();
+    assert_eq!(text, r#"{"frame":3,"focal":[[1,0.25],[6,0.75]]}"#);
+    let back: Mass = serde_json::from_str(&text).unwrap();
+    assert_eq!(back.max_abs_diff(&m), Some(0.0));
+    let bad = serde_json::from_str::<Mass>(r#"{"frame":3,"focal":[[8,1.0]]}"#);
+    assert!(bad.unwrap_err().to_string().contains("not a subset"));
+    let c = m.combine(&Mass::vacuous(3).unwrap()).unwrap();
+    let text = serde_json::to_string(&c).unwrap();
+    assert!(text.contains(r#""conflict":0.0"#));
+}
+
+#[test]
+fn debug_output_is_bounded() {
+    let n = 12;
+    let v: Vec<f64> = (0..1usize << n)
+        .map(|a| if a == 0 { 0.0 } else { 1.0 / 4095.0 })
+        .collect();
+    let m = Mass::from_dense(n, v).unwrap();
+    let text = format!("{m:?}");
+    assert!(text.contains("focal_not_shown: 4031"), "{text}");
+    assert!(text.len() < 4000);
+}
+
+#[test]
+fn simple_support_clamps_rounding_noise() {
+    let m = Mass::simple_support(2, 0b10, 1.0 + 1e-12).unwrap();
+    assert_eq!(m.focal(), vec![(0b10, 1.0)]);
+    let m = Mass::simple_support(2, 0b10, -1e-13).unwrap();
+    assert_eq!(m.focal(), vec![(0b11, 1.0)]);
+    assert!(Mass::simple_support(2, 0b10, f64::NAN).is_err());
+}

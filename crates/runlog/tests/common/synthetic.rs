@@ -6,15 +6,16 @@
 use std::collections::BTreeMap;
 use std::io::{Seek, Write};
 
-use hal::{CornerEvent, CornerKind, MotorCommand, SensorFrame};
-use rand::{Rng, SeedableRng};
-use rand_chacha::ChaCha8Rng;
 use cornerbot_runlog::foxglove::LogLevel;
 use cornerbot_runlog::scene::{HypothesisView, MapView, VertexView};
 use cornerbot_runlog::{
     FileAttachment, Point2, Pose2, RecordError, Recorder, RecorderConfig, RunMetadata, Segment,
     SensorMount,
 };
+use hal::spec::RobotSpec;
+use hal::{CornerEvent, CornerKind, MotorCommand, SensorFrame};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
 
 /// Frame period: 50 Hz.
 pub const FRAME_NS: u64 = 20_000_000;
@@ -23,28 +24,15 @@ pub const FRAMES_PER_S: u64 = 50;
 /// A corner (and a mapper event, a map update and a log line) every this many frames.
 pub const CORNER_EVERY: u64 = 100;
 
-/// The five rangers of the paper's robot (Fig. 2): front, two diagonals, two sides.
+/// The five rangers of the paper's robot (Fig. 2), from `assets/robots/paper.ron`.
 pub fn sensors() -> Vec<SensorMount> {
-    let d = std::f64::consts::FRAC_PI_4;
-    [
-        ("ir_front", 0.10, 0.0, 0.0),
-        ("ir_front_left", 0.08, 0.05, d),
-        ("ir_left", 0.0, 0.07, 2.0 * d),
-        ("ir_front_right", 0.08, -0.05, -d),
-        ("ir_right", 0.0, -0.07, -2.0 * d),
-    ]
-    .into_iter()
-    .map(|(name, x, y, t)| SensorMount {
-        name: name.to_owned(),
-        pose: Pose2::new(x, y, t),
-    })
-    .collect()
+    SensorMount::all_from(&RobotSpec::paper())
 }
 
 /// Recorder configuration of the synthetic run.
 pub fn config(seed: u64) -> RecorderConfig {
     let scenario = format!("(name: \"synthetic\", world: \"square_2m\", seed: {seed})\n");
-    let robot = "(name: \"paper\", wheel_base: 0.15, wheel_diameter: 0.04)\n".to_owned();
+    let robot = hal::spec::PAPER_RON.to_owned();
     RecorderConfig {
         metadata: RunMetadata {
             backend: "synthetic".into(),
@@ -137,6 +125,7 @@ pub fn record<W: Write + Seek>(
     rec.record_walls(0, &walls())?;
     out.count("/scene/walls", 1);
     let mut vertices: Vec<VertexView> = Vec::new();
+    let spec = RobotSpec::paper();
     for i in 0..frames {
         let t = i * FRAME_NS;
         let f = frame(i, &mut rng);
@@ -161,12 +150,7 @@ pub fn record<W: Write + Seek>(
         rec.record_odometry(t, &odom)?;
         rec.record_ground_truth(t, &truth)?;
         rec.record_transforms(t, &odom, Some(&truth))?;
-        let ranges: Vec<Option<f64>> = f
-            .ranges
-            .iter()
-            .map(|&adc| (adc > 3).then(|| (6787.0 / (f64::from(adc) - 3.0) - 4.0) / 100.0))
-            .collect();
-        rec.record_ranges(t, &ranges)?;
+        rec.record_readings(t, &spec.readings(&f)[..rec.sensors().len()])?;
         out.count("/odom", 1);
         out.count("/ground_truth", 1);
         out.count("/tf", 1);
@@ -221,7 +205,12 @@ pub fn record<W: Write + Seek>(
                 }),
             };
             rec.record_map(t, &map)?;
-            rec.record_log(t, LogLevel::Info, "wall_follow", &format!("corner {n}: {kind:?}"))?;
+            rec.record_log(
+                t,
+                LogLevel::Info,
+                "wall_follow",
+                &format!("corner {n}: {kind:?}"),
+            )?;
             out.count("/scene/map", 1);
             out.count("/log", 1);
         }

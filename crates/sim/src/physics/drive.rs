@@ -50,9 +50,23 @@ fn normal(rng: &mut ChaCha8Rng) -> f64 {
 
 impl Drive {
     /// Draws the per-run errors (in a fixed order: wheel scales, base, common scale).
-    pub(crate) fn new(wheels: Wheels, motors: Motors, noise: NoiseParams, rng: &mut ChaCha8Rng) -> Self {
-        let mut draw = |sigma: f64| if sigma > 0.0 { sigma * normal(rng) } else { 0.0 };
-        let scale = [1.0 + draw(noise.wheel_scale_sigma), 1.0 + draw(noise.wheel_scale_sigma)];
+    pub(crate) fn new(
+        wheels: Wheels,
+        motors: Motors,
+        noise: NoiseParams,
+        rng: &mut ChaCha8Rng,
+    ) -> Self {
+        let mut draw = |sigma: f64| {
+            if sigma > 0.0 {
+                sigma * normal(rng)
+            } else {
+                0.0
+            }
+        };
+        let scale = [
+            1.0 + draw(noise.wheel_scale_sigma),
+            1.0 + draw(noise.wheel_scale_sigma),
+        ];
         let base = wheels.base * (1.0 + draw(noise.base_scale_sigma));
         let common = 1.0 + draw(noise.distance_sigma_percent / 100.0);
         Self {
@@ -82,21 +96,20 @@ impl Drive {
         let tau = self.motors.time_constant;
         // Exact solution of the first-order lag over the step, and its integral (the travel).
         let decay = if tau > 0.0 { (-dt / tau).exp() } else { 0.0 };
-        let mut wheel_travel = [0.0; 2];
-        for i in 0..2 {
+        let wheel_travel: [f64; 2] = std::array::from_fn(|i| {
             let target = self.setpoint[i] * self.motors.max_wheel_speed;
             let v0 = self.speed[i];
             self.speed[i] = target + (v0 - target) * decay;
-            wheel_travel[i] = target * dt + (v0 - target) * tau * (1.0 - decay);
-            self.rotation[i] += wheel_travel[i] / self.wheels.radius;
-        }
+            let travel = target * dt + (v0 - target) * tau * (1.0 - decay);
+            self.rotation[i] += travel / self.wheels.radius;
+            travel
+        });
         // Ground travel of each wheel: systematic scale, common scale, random slip.
         let mut ground = [0.0; 2];
-        for i in 0..2 {
-            let dw = wheel_travel[i];
-            ground[i] = dw * self.scale[i] * self.common;
+        for ((g, &dw), scale) in ground.iter_mut().zip(&wheel_travel).zip(self.scale) {
+            *g = dw * scale * self.common;
             if self.noise.slip_sigma > 0.0 && dw != 0.0 {
-                ground[i] += self.noise.slip_sigma * dw.abs().sqrt() * normal(rng);
+                *g += self.noise.slip_sigma * dw.abs().sqrt() * normal(rng);
             }
         }
         if self.noise.distance_sigma_percent > 0.0 {
@@ -188,9 +201,9 @@ mod tests {
         for _ in 0..1000 {
             d.step(0.01, &mut rng);
             let c = d.encoder_counts();
-            for i in 0..2 {
-                let exact = d.rotation()[i] / TAU * 256.0;
-                assert!(f64::from(c[i]) <= exact && exact < f64::from(c[i]) + 1.0);
+            for (count, rotation) in c.into_iter().zip(d.rotation()) {
+                let exact = rotation / TAU * 256.0;
+                assert!(f64::from(count) <= exact && exact < f64::from(count) + 1.0);
             }
         }
         assert!(d.encoder_counts()[0] > 0 && d.encoder_counts()[1] < 0);
@@ -201,5 +214,26 @@ mod tests {
         let (mut d, _) = drive(NoiseParams::ideal());
         d.rotation = [(f64::from(i32::MAX) + 10.5) / 256.0 * TAU, 0.0];
         assert_eq!(d.encoder_counts()[0], i32::MIN + 9); // MAX + 10 wraps to MIN + 9
+    }
+
+    proptest::proptest! {
+        // Invariants: rim speed never exceeds the motor limit, and without noise the ground
+        // motion is exactly the wheel motion (distance = mean travel, rotation = difference / base).
+        #[test]
+        fn ideal_ground_motion_is_wheel_motion(
+            cmds in proptest::collection::vec((-2.0f32..2.0, -2.0f32..2.0, 1e-3f64..0.05), 1..40)
+        ) {
+            let (mut d, mut rng) = drive(NoiseParams::ideal());
+            for (l, r, dt) in cmds {
+                d.set_setpoint([l, r]);
+                let before = d.rotation();
+                let g = d.step(dt, &mut rng);
+                let after = d.rotation();
+                let travel = [(after[0] - before[0]) * 0.02, (after[1] - before[1]) * 0.02];
+                proptest::prop_assert!(d.speed().iter().all(|v| v.abs() <= 0.3 + 1e-12));
+                proptest::prop_assert!((g.distance - 0.5 * (travel[0] + travel[1])).abs() < 1e-12);
+                proptest::prop_assert!((g.rotation - (travel[1] - travel[0]) / 0.15).abs() < 1e-10);
+            }
+        }
     }
 }

@@ -81,14 +81,14 @@ impl NoiseParams {
         ];
         for (name, v) in fields {
             if !(v.is_finite() && v >= 0.0) {
-                return Err((name, format!("noise parameter {name} must be a finite number ≥ 0, got {v}")));
+                return Err((name, format!("must be a finite number ≥ 0, got {v}")));
             }
         }
         if !(self.scale_resample_distance.is_finite() && self.scale_resample_distance > 0.0) {
             return Err((
                 "scale_resample_distance",
                 format!(
-                    "scale_resample_distance must be a positive number, got {}",
+                    "must be a positive number of metres, got {}",
                     self.scale_resample_distance
                 ),
             ));
@@ -204,7 +204,10 @@ mod tests {
             assert_eq!(NoiseProfile::from_name(&p.name()), Some(p));
         }
         assert_eq!(
-            NoiseProfile::from_name("paper:12").unwrap().params().distance_sigma_percent,
+            NoiseProfile::from_name("paper:12")
+                .unwrap()
+                .params()
+                .distance_sigma_percent,
             12.0
         );
         assert!(NoiseProfile::from_name("paper:-1").is_none());

@@ -122,7 +122,12 @@ impl Rangers {
     }
 
     /// Take the power-up measurement of every sensor at `pose`.
-    pub(crate) fn initialise(&mut self, pose: Pose2, query: &QueryPipeline<'_>, rng: &mut ChaCha8Rng) {
+    pub(crate) fn initialise(
+        &mut self,
+        pose: Pose2,
+        query: &QueryPipeline<'_>,
+        rng: &mut ChaCha8Rng,
+    ) {
         for i in 0..NUM_RANGERS {
             self.measure(i, pose, query, rng);
             self.units[i].updates = 0;
@@ -144,7 +149,11 @@ impl Rangers {
         for i in 0..NUM_RANGERS {
             while self.units[i].next <= t1 {
                 let t = self.units[i].next;
-                let a = if span > 0.0 { ((t - t0) / span).clamp(0.0, 1.0) } else { 1.0 };
+                let a = if span > 0.0 {
+                    ((t - t0) / span).clamp(0.0, 1.0)
+                } else {
+                    1.0
+                };
                 let pose = Pose2::new(
                     p0.x + a * (p1.x - p0.x),
                     p0.y + a * (p1.y - p0.y),

@@ -8,6 +8,15 @@
 //! rate). The solver then resolves wall contacts: a robot pushing against a wall stays put while
 //! its wheels — and encoder counts — keep turning (the stall case).
 //!
+//! Free flight: a step in which no point of the chassis can come within rapier's contact
+//! prediction distance of a wall cannot produce a contact, and the solver would only integrate the
+//! set velocity (translation += v·dt at the centre of mass, rotation += ω·dt). Such steps are
+//! integrated directly, without calling rapier; every other step — whenever a wall is within
+//! reach — goes through the solver. Reach is bounded conservatively: the distance from the axle
+//! midpoint to the nearest wall minus the chassis' circumradius, used up by each step's largest
+//! point motion `|ds| + |dθ|·R` and recomputed when spent. `PhysicsConfig::free_flight = false`
+//! turns this off (a test checks both give the same trajectory).
+//!
 //! Time is an integer count of microseconds: a fixed physics step (`1 / physics_hz`), and a
 //! sensor frame every `frame_period_us`, sampled as the board would (held ranger counts,
 //! cumulative encoder counts). The first frame is the state at time 0.
@@ -60,6 +69,9 @@ pub struct PhysicsConfig {
     pub noise: NoiseParams,
     /// Seed of the run's `ChaCha8Rng`, the only source of randomness.
     pub seed: u64,
+    /// Skip the solver for steps in which no wall is within reach (see the module docs); `false`
+    /// steps rapier every time. Same physics either way, up to float rounding.
+    pub free_flight: bool,
 }
 
 impl Default for PhysicsConfig {
@@ -70,6 +82,7 @@ impl Default for PhysicsConfig {
             max_time_s: 600.0,
             noise: NoiseParams::ideal(),
             seed: 0,
+            free_flight: true,
         }
     }
 }
@@ -100,7 +113,10 @@ impl PhysicsConfig {
         if !(self.max_time_s.is_finite() && self.max_time_s > 0.0) {
             return Err((
                 "max_time_s",
-                format!("max_time_s must be a positive number, got {}", self.max_time_s),
+                format!(
+                    "max_time_s must be a positive number, got {}",
+                    self.max_time_s
+                ),
             ));
         }
         self.noise.validate()
@@ -177,6 +193,10 @@ pub struct Truth {
     pub ranger_updates: [u64; NUM_RANGERS],
     /// Time of each ranger's last measurement, seconds.
     pub ranger_last_update_s: [f64; NUM_RANGERS],
+    /// Physics steps resolved by the rapier solver (a wall within reach).
+    pub solver_steps: u64,
+    /// Physics steps integrated in free flight (no wall within reach).
+    pub free_flight_steps: u64,
 }
 
 /// The rapier2d simulation of the paper's robot in a world. See the [module docs](self).
@@ -201,6 +221,35 @@ pub struct PhysicsRobot {
     in_contact: bool,
     contact_count: u64,
     contact_time_us: u64,
+    /// Wall segments, for the free-flight clearance.
+    walls: Vec<([f64; 2], [f64; 2])>,
+    /// Chassis circumradius about the axle midpoint, metres.
+    radius: f64,
+    free_flight: bool,
+    /// How far the chassis may still move before a wall could be within reach, metres.
+    free_budget: f64,
+    /// The rapier body lags behind `pose` (free-flight steps do not move it).
+    body_stale: bool,
+    /// Steps integrated by the solver / in free flight.
+    solver_steps: u64,
+    free_steps: u64,
+}
+
+/// Margin kept from the walls in free flight, metres: rapier's contact prediction distance
+/// (0.02 · length unit) plus 1 mm.
+const FREE_MARGIN: f64 = 0.02 * LENGTH_UNIT as f64 + 0.001;
+
+/// Distance from point `p` to segment `ab`.
+fn point_segment_distance(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
+    let (abx, aby) = (b[0] - a[0], b[1] - a[1]);
+    let (apx, apy) = (p[0] - a[0], p[1] - a[1]);
+    let len2 = abx * abx + aby * aby;
+    let t = if len2 > 0.0 {
+        ((apx * abx + apy * aby) / len2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    (apx - t * abx).hypot(apy - t * aby)
 }
 
 impl core::fmt::Debug for PhysicsRobot {
@@ -227,8 +276,9 @@ impl PhysicsRobot {
         config
             .validate()
             .map_err(|(field, reason)| BuildError::Config { field, reason })?;
-        spec.validate()
-            .map_err(|(path, reason)| BuildError::Spec(format!("{}: {reason}", hal::source::display_path(&path))))?;
+        spec.validate().map_err(|(path, reason)| {
+            BuildError::Spec(format!("{}: {reason}", hal::source::display_path(&path)))
+        })?;
         if let Some(why) = start_blocked(world, &spec.chassis, start) {
             return Err(BuildError::StartBlocked(why));
         }
@@ -236,8 +286,10 @@ impl PhysicsRobot {
         let drive = Drive::new(spec.wheels, spec.motors, config.noise, &mut rng);
         let rangers = Rangers::new(spec, &config.noise, &mut rng);
 
-        let mut physics = PhysicsWorld::default();
-        physics.gravity = Vector::ZERO;
+        let mut physics = PhysicsWorld {
+            gravity: Vector::ZERO,
+            ..PhysicsWorld::default()
+        };
         let step_us = u64::from(1_000_000 / config.physics_hz);
         physics.integration_parameters.dt = step_us as f32 * 1e-6;
         physics.integration_parameters.num_solver_iterations = SOLVER_ITERATIONS;
@@ -276,6 +328,13 @@ impl PhysicsRobot {
             in_contact: false,
             contact_count: 0,
             contact_time_us: 0,
+            walls: world.walls().collect(),
+            radius: hl.hypot(hw),
+            free_flight: config.free_flight,
+            free_budget: 0.0,
+            body_stale: false,
+            solver_steps: 0,
+            free_steps: 0,
         };
         // Build the broad phase so that the power-up measurement sees the walls.
         robot.physics.detect_collisions(&(), &());
@@ -309,6 +368,8 @@ impl PhysicsRobot {
             contact_time_s: self.contact_time_us as f64 * 1e-6,
             ranger_updates: self.rangers.updates(),
             ranger_last_update_s: self.rangers.last_update(),
+            solver_steps: self.solver_steps,
+            free_flight_steps: self.free_steps,
         }
     }
 
@@ -321,6 +382,17 @@ impl PhysicsRobot {
         }
     }
 
+    /// Distance the chassis may move before a wall could be within the solver's reach.
+    fn clearance(&self) -> f64 {
+        let p = [self.pose.x, self.pose.y];
+        let nearest = self
+            .walls
+            .iter()
+            .map(|&(a, b)| point_segment_distance(p, a, b))
+            .fold(f64::INFINITY, f64::min);
+        nearest - self.radius - FREE_MARGIN
+    }
+
     fn step(&mut self) -> Result<(), PhysicsError> {
         let dt = self.step_us as f64 * 1e-6;
         if self.time_us.saturating_sub(self.last_command_us) > self.timeout_us {
@@ -328,18 +400,66 @@ impl PhysicsRobot {
         }
         let ground = self.drive.step(dt, &mut self.rng);
         let heading = self.pose.theta + 0.5 * ground.rotation;
-        let v = ground.distance / dt;
+        let before = self.pose;
+
+        // Largest displacement of any chassis point this step.
+        let reach = ground.distance.abs() + ground.rotation.abs() * self.radius;
+        if self.free_flight && self.free_budget <= reach {
+            self.free_budget = self.clearance();
+        }
+        if self.free_flight && self.free_budget > reach {
+            // Free flight: exactly what the solver would do without contacts.
+            self.free_budget -= reach;
+            self.pose = Pose2::new(
+                before.x + ground.distance * heading.cos(),
+                before.y + ground.distance * heading.sin(),
+                before.theta + ground.rotation,
+            );
+            self.body_stale = true;
+            self.free_steps += 1;
+            self.in_contact = false;
+        } else {
+            self.solver_step(ground.distance / dt, heading, ground.rotation / dt)?;
+            self.free_budget = 0.0;
+        }
+        self.path_length += (self.pose.x - before.x).hypot(self.pose.y - before.y);
+
+        let t0 = self.time_s();
+        self.time_us += self.step_us;
+        let t1 = self.time_s();
+        let query = self
+            .physics
+            .query_pipeline_with_filter(QueryFilter::only_fixed());
+        self.rangers
+            .advance(t0, t1, before, self.pose, &query, &mut self.rng);
+        Ok(())
+    }
+
+    /// One rapier step with the body driven at forward speed `v` along `heading` and turn rate
+    /// `w`; reads back the pose and the contact state.
+    fn solver_step(&mut self, v: f64, heading: f64, w: f64) -> Result<(), PhysicsError> {
+        let before = self.pose;
         {
             let body = &mut self.physics.bodies[self.body];
+            if self.body_stale {
+                body.set_position(
+                    rapier2d::math::Pose::new(
+                        Vector::new(before.x as f32, before.y as f32),
+                        before.theta as f32,
+                    ),
+                    true,
+                );
+                self.body_stale = false;
+            }
             body.set_linvel(
                 Vector::new((v * heading.cos()) as f32, (v * heading.sin()) as f32),
                 true,
             );
-            body.set_angvel((ground.rotation / dt) as f32, true);
+            body.set_angvel(w as f32, true);
         }
         self.physics.step();
+        self.solver_steps += 1;
 
-        let before = self.pose;
         let body = &self.physics.bodies[self.body];
         let t = body.translation();
         let angle = f64::from(body.rotation().angle());
@@ -351,7 +471,6 @@ impl PhysicsRobot {
         let (x, y) = (f64::from(t.x), f64::from(t.y));
         let theta = before.theta + hal::wrap_angle(angle - before.theta);
         self.pose = Pose2::new(x, y, theta);
-        self.path_length += (x - before.x).hypot(y - before.y);
 
         let touching = self
             .physics
@@ -370,15 +489,6 @@ impl PhysicsRobot {
             self.contact_time_us += self.step_us;
         }
         self.in_contact = touching;
-
-        let t0 = self.time_s();
-        self.time_us += self.step_us;
-        let t1 = self.time_s();
-        let query = self
-            .physics
-            .query_pipeline_with_filter(QueryFilter::only_fixed());
-        self.rangers
-            .advance(t0, t1, before, self.pose, &query, &mut self.rng);
         Ok(())
     }
 }

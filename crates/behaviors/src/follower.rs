@@ -1,0 +1,362 @@
+//! [`WallFollower`]: wall following, corner detection, the corner manoeuvres and the corner
+//! events, as one deterministic state machine over sensor frames.
+//!
+//! # Phases
+//! ```text
+//!            ┌──────────── interior confirmed ─────────────┐
+//!            │                                             ▼
+//! Settle ─(settle_distance)→ Follow ──interior confirmed──→ Turn ──aligned──→ Settle(Interior)
+//!  ▲ (start: Settle with no event)    └─exterior confirmed─→ Arc ──aligned──→ Settle(Exterior)
+//! ```
+//! - **Follow**: the control law of [`wall_follow`](crate::wall_follow) on the side + diagonal
+//!   estimate; slower when the front ranger sees a wall within `slow_reading`.
+//! - **Interior corner** (wall ahead): the front ranger reads "too close" or a distance that puts
+//!   the wall within `interior_distance` of the axle, for `interior_frames` consecutive frames.
+//!   Manoeuvre: turn in place away from the wall.
+//! - **Exterior corner** (followed wall lost): side *and* diagonal out of range (or farther than
+//!   `lost_reading`) for `exterior_frames` consecutive frames, and only once the wall has been
+//!   seen since the last manoeuvre (so a robot that starts away from a wall does not "find" a
+//!   corner). Manoeuvre: an arc of radius `follow_distance` towards the wall, centred near the
+//!   corner.
+//! - Both manoeuvres end when they have turned at least `min_turn_deg` and the side + diagonal
+//!   rangers see a wall within `align_tolerance_deg` of parallel (and, for the turn, nothing
+//!   ahead), or after `max_turn_deg` whatever the rangers say.
+//! - **Settle**: after a manoeuvre the robot follows the new wall for `settle_distance`; the
+//!   corner event fires at the end of it.
+//!
+//! # The corner event (exact definition)
+//! The event of corner `v_i` fires on the frame at which the settle phase after the manoeuvre at
+//! `v_i` ends ("the end of the manoeuvre"); `time` is that frame's board time.
+//! - `path_length`: the signed forward travel of the axle midpoint by encoder odometry
+//!   (`hal::odometry`, `(left + right) / 2` summed over frames) from the end of the previous
+//!   corner's manoeuvre (for the first corner: from the first frame) to the end of this one. It
+//!   includes the arc of an exterior corner; an in-place turn adds about nothing. Lap after lap
+//!   the same edge is measured between the same two behavioural events, which is what the mapper
+//!   compares.
+//! - `heading_change`: the change of the *wall heading* between the two ends, where the wall
+//!   heading at a manoeuvre end is the odometry heading plus the wall's angle in the robot frame
+//!   seen by the side + diagonal rangers, averaged over the settle phase (odometry heading alone if
+//!   the rangers gave no angle). So the mapper's chain `p_i = p_{i-1} + ℓ (cos θ_{i-1}, sin θ_{i-1})`
+//!   lays each edge along the wall actually followed, not along the robot's momentary heading
+//!   (which wobbles by a few degrees as the controller settles).
+//!
+//! Pure: the state machine sees only the frames it is given and its own state — no clock, no
+//! I/O — so the same frames always give the same commands and events (replay depends on it).
+
+use hal::{CornerEvent, CornerKind, MotorCommand, Odometry, Reading, RobotSpec, SensorFrame};
+use serde::{Deserialize, Serialize};
+
+use crate::hysteresis::Confirm;
+use crate::params::{BehaviorParams, ParamError};
+use crate::wall::{self, Geometry, WallEstimate, FRONT};
+use crate::wall_follow::{self, Twist};
+
+/// Shortest path length an event reports, metres: the mapper needs a positive length, and two
+/// corners reported with no travel between them can only be a detection error.
+pub const MIN_PATH_LENGTH: f64 = 1e-3;
+
+/// Fraction of the turn rate used once a manoeuvre has turned `min_turn_deg` (the rangers update
+/// only every ~38 ms, so a slower end overshoots less).
+const FINISH_RATE: f64 = 0.6;
+
+/// What the behaviour is doing.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Phase {
+    /// Following the wall.
+    Follow,
+    /// Turning in place at an interior corner.
+    Turn,
+    /// Arcing round an exterior corner.
+    Arc,
+    /// Following the new wall right after a manoeuvre (or at the start); the corner event fires
+    /// when it ends.
+    Settle,
+}
+
+/// The output of one control step.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Step {
+    /// The motor set-points to apply now.
+    pub command: MotorCommand,
+    /// The corner event, on the frame the manoeuvre of a corner ends.
+    pub corner: Option<CornerEvent>,
+    /// A corner of this kind was confirmed on this frame (its manoeuvre starts now; its event
+    /// follows when the manoeuvre ends).
+    pub detected: Option<CornerKind>,
+    /// The phase after this step.
+    pub phase: Phase,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum State {
+    Follow,
+    Turn { start_theta: f64 },
+    Arc { start_theta: f64 },
+    Settle { pending: Option<CornerKind>, travelled: f64, heading_sum: f64, samples: u32 },
+}
+
+impl State {
+    fn phase(&self) -> Phase {
+        match self {
+            State::Follow => Phase::Follow,
+            State::Turn { .. } => Phase::Turn,
+            State::Arc { .. } => Phase::Arc,
+            State::Settle { .. } => Phase::Settle,
+        }
+    }
+
+    fn settle(pending: Option<CornerKind>) -> Self {
+        State::Settle {
+            pending,
+            travelled: 0.0,
+            heading_sum: 0.0,
+            samples: 0,
+        }
+    }
+}
+
+/// Wall following with corner detection and corner events; see the [module docs](self).
+#[derive(Clone, Debug)]
+pub struct WallFollower {
+    params: BehaviorParams,
+    spec: RobotSpec,
+    geometry: Geometry,
+    odometry: Odometry,
+    state: State,
+    interior: Confirm,
+    exterior: Confirm,
+    /// The wall has been seen since the last manoeuvre (arms exterior detection).
+    armed: bool,
+    /// Forward travel since the end of the last manoeuvre, metres.
+    edge_distance: f64,
+    /// Wall heading (odometry frame) at the end of the last manoeuvre; `None` before the first.
+    wall_heading: Option<f64>,
+    seq: u32,
+    corners: u32,
+}
+
+impl WallFollower {
+    /// A follower for the robot `spec` with `params`. The first frame it is given is the start
+    /// of the first edge.
+    pub fn new(spec: &RobotSpec, params: BehaviorParams) -> Result<Self, ParamError> {
+        params.validate()?;
+        Ok(Self {
+            params,
+            spec: spec.clone(),
+            geometry: Geometry::new(spec, params.side),
+            odometry: Odometry::new(spec.wheels),
+            state: State::settle(None),
+            interior: Confirm::default(),
+            exterior: Confirm::default(),
+            armed: false,
+            edge_distance: 0.0,
+            wall_heading: None,
+            seq: 0,
+            corners: 0,
+        })
+    }
+
+    /// The parameters.
+    pub fn params(&self) -> &BehaviorParams {
+        &self.params
+    }
+
+    /// The encoder dead reckoning (pose relative to the first frame).
+    pub fn odometry(&self) -> &Odometry {
+        &self.odometry
+    }
+
+    /// The current phase.
+    pub fn phase(&self) -> Phase {
+        self.state.phase()
+    }
+
+    /// Corner events emitted so far.
+    pub fn corners(&self) -> u32 {
+        self.corners
+    }
+
+    /// One control step: the frame in, the command (and maybe a corner event) out.
+    pub fn step(&mut self, frame: &SensorFrame) -> Step {
+        let motion = self.odometry.update(frame.encoders);
+        self.edge_distance += motion.distance;
+        let theta = self.odometry.pose().theta;
+        let p = self.params;
+        let g = self.geometry;
+        let side = self.spec.reading(g.side_index, frame.ranges[g.side_index]);
+        let diag = self.spec.reading(g.diag_index, frame.ranges[g.diag_index]);
+        let front = self.spec.reading(FRONT, frame.ranges[FRONT]);
+        let estimate = wall::estimate(&g, side, diag, p.lost_reading);
+        let blocked = match front {
+            Reading::TooCloseOrAmbiguous => true,
+            Reading::Valid(r) => g.front.x + r <= p.interior_distance,
+            Reading::OutOfRange => false,
+        };
+        let slow = match front {
+            Reading::TooCloseOrAmbiguous => true,
+            Reading::Valid(r) => r <= p.slow_reading,
+            Reading::OutOfRange => false,
+        };
+        let wall_lost = wall::lost(side, p.lost_reading) && wall::lost(diag, p.lost_reading);
+        let interior = self.interior.update(blocked, p.interior_frames);
+        let exterior = self.exterior.update(wall_lost, p.exterior_frames);
+        if wall::near(side, p.lost_reading).is_some() {
+            self.armed = true;
+        }
+        let time = frame.board_time_us as f64 * 1e-6;
+        let cruise = if slow { p.approach_speed } else { p.speed };
+        let mirror = g.mirror;
+        let (min_turn, max_turn) = (p.min_turn_deg.to_radians(), p.max_turn_deg.to_radians());
+        let tol = p.align_tolerance_deg.to_radians();
+
+        let mut corner = None;
+        let mut detected = None;
+        let twist = match self.state {
+            State::Follow => {
+                if interior {
+                    detected = Some(CornerKind::Interior);
+                    self.start_turn(theta)
+                } else if exterior && self.armed {
+                    detected = Some(CornerKind::Exterior);
+                    self.start_arc(theta)
+                } else {
+                    self.follow(estimate.as_ref(), cruise)
+                }
+            }
+            State::Turn { start_theta } => {
+                let turned = mirror * (theta - start_theta);
+                let aligned = turned >= min_turn
+                    && !blocked
+                    && estimate.and_then(|e| e.angle).is_some_and(|phi| phi <= tol);
+                if aligned || turned >= max_turn {
+                    self.end_manoeuvre(CornerKind::Interior);
+                    self.follow(estimate.as_ref(), cruise)
+                } else {
+                    let rate = if turned >= min_turn { FINISH_RATE * p.turn_rate } else { p.turn_rate };
+                    Twist { v: 0.0, omega: rate }
+                }
+            }
+            State::Arc { start_theta } => {
+                let turned = -mirror * (theta - start_theta);
+                let aligned = turned >= min_turn
+                    && estimate.and_then(|e| e.angle).is_some_and(|phi| phi >= -tol);
+                if interior {
+                    // A wall ahead during the arc: the exterior corner is done, an interior
+                    // one begins at once.
+                    corner = Some(self.emit(CornerKind::Exterior, theta, time));
+                    detected = Some(CornerKind::Interior);
+                    self.start_turn(theta)
+                } else if aligned || turned >= max_turn {
+                    self.end_manoeuvre(CornerKind::Exterior);
+                    self.follow(estimate.as_ref(), cruise)
+                } else {
+                    let v = if turned >= min_turn { FINISH_RATE * p.arc_speed } else { p.arc_speed };
+                    Twist { v, omega: -v / p.follow_distance }
+                }
+            }
+            State::Settle { pending, travelled, heading_sum, samples } => {
+                let travelled = travelled + motion.distance.abs();
+                let (heading_sum, samples) = match estimate.and_then(|e| e.angle) {
+                    Some(phi) => (heading_sum + theta + mirror * phi, samples + 1),
+                    None => (heading_sum, samples),
+                };
+                let heading = if samples > 0 { heading_sum / f64::from(samples) } else { theta };
+                if interior {
+                    corner = self.finish_settle(pending, heading, time);
+                    detected = Some(CornerKind::Interior);
+                    self.start_turn(theta)
+                } else if travelled >= p.settle_distance {
+                    corner = self.finish_settle(pending, heading, time);
+                    self.state = State::Follow;
+                    self.follow(estimate.as_ref(), cruise)
+                } else {
+                    self.state = State::Settle { pending, travelled, heading_sum, samples };
+                    self.follow(estimate.as_ref(), cruise)
+                }
+            }
+        };
+
+        let twist = Twist {
+            v: twist.v,
+            omega: mirror * twist.omega,
+        };
+        let w = wall_follow::wheels(twist, self.spec.wheels.base, self.spec.motors.max_wheel_speed);
+        let command = MotorCommand {
+            seq: self.seq,
+            wheels: [w[0] as f32, w[1] as f32],
+        };
+        self.seq = self.seq.wrapping_add(1);
+        Step {
+            command,
+            corner,
+            detected,
+            phase: self.state.phase(),
+        }
+    }
+
+    fn follow(&self, estimate: Option<&WallEstimate>, v: f64) -> Twist {
+        match estimate {
+            Some(e) => wall_follow::follow(&self.params, e, v),
+            // Nothing seen: straight on (an exterior corner is confirmed, or the wall reappears).
+            None => Twist { v, omega: 0.0 },
+        }
+    }
+
+    fn start_turn(&mut self, theta: f64) -> Twist {
+        self.begin_manoeuvre();
+        self.state = State::Turn { start_theta: theta };
+        Twist {
+            v: 0.0,
+            omega: self.params.turn_rate,
+        }
+    }
+
+    fn start_arc(&mut self, theta: f64) -> Twist {
+        self.begin_manoeuvre();
+        self.state = State::Arc { start_theta: theta };
+        let v = self.params.arc_speed;
+        Twist {
+            v,
+            omega: -v / self.params.follow_distance,
+        }
+    }
+
+    fn begin_manoeuvre(&mut self) {
+        self.interior.reset();
+        self.exterior.reset();
+        self.armed = false;
+    }
+
+    fn end_manoeuvre(&mut self, kind: CornerKind) {
+        // Stale readings from the manoeuvre must not confirm a new corner at once.
+        self.interior.reset();
+        self.exterior.reset();
+        self.state = State::settle(Some(kind));
+    }
+
+    /// End the settle phase: set the wall heading, and emit the pending corner's event.
+    fn finish_settle(&mut self, pending: Option<CornerKind>, heading: f64, time: f64) -> Option<CornerEvent> {
+        match pending {
+            Some(kind) => Some(self.emit(kind, heading, time)),
+            None => {
+                self.wall_heading = Some(heading);
+                None
+            }
+        }
+    }
+
+    fn emit(&mut self, kind: CornerKind, heading: f64, time: f64) -> CornerEvent {
+        let previous = self.wall_heading.unwrap_or(0.0);
+        let event = CornerEvent {
+            kind,
+            path_length: self.edge_distance.max(MIN_PATH_LENGTH),
+            heading_change: heading - previous,
+            time,
+        };
+        self.wall_heading = Some(heading);
+        self.edge_distance = 0.0;
+        self.corners += 1;
+        event
+    }
+}

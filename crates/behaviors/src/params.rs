@@ -1,0 +1,203 @@
+//! Settings of the behaviours: which side the wall is on, how far to keep from it, how fast to go,
+//! the controller gains, the corner-detection thresholds and their hysteresis, and the shape of
+//! the corner manoeuvres. Every field has a documented default; [`BehaviorParams::validate`] names
+//! the field that is wrong and why.
+
+use serde::{Deserialize, Serialize};
+
+/// Which side of the robot the followed wall is on.
+#[derive(
+    Clone, Copy, Debug, Default, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize,
+)]
+pub enum Side {
+    /// The wall is on the robot's left (rangers 0 = side, 1 = diagonal).
+    Left,
+    /// The wall is on the robot's right (rangers 4 = side, 3 = diagonal).
+    #[default]
+    Right,
+}
+
+/// Every setting of [`WallFollower`](crate::WallFollower).
+///
+/// Distances called "axle" are measured from the axle midpoint (the robot frame's origin);
+/// "reading" distances are what a ranger reports (from its mount).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct BehaviorParams {
+    /// The side the followed wall is on. Default [`Side::Right`].
+    pub side: Side,
+    /// Target distance from the axle midpoint to the followed wall, metres. Default 0.20 (the
+    /// side ranger then reads 14 cm, well inside its 10–80 cm band).
+    pub follow_distance: f64,
+    /// Forward speed while following, m/s. Default 0.18 (60 % of the motors' 0.30 m/s).
+    pub speed: f64,
+    /// Forward speed when a wall ahead is near (front reading below `slow_reading`), m/s.
+    /// Default 0.08: the interior corner is then detected within a centimetre of its threshold.
+    pub approach_speed: f64,
+    /// Front reading below which the robot slows to `approach_speed`, metres. Default 0.45.
+    pub slow_reading: f64,
+    /// Distance-error gain: desired heading relative to the wall per metre of distance error,
+    /// rad/m. Default 4 (5 cm off → 11°).
+    pub distance_gain: f64,
+    /// Largest desired heading relative to the wall, degrees. Default 25.
+    pub max_approach_deg: f64,
+    /// Heading gain: turn rate per radian of heading error, 1/s. Default 4.
+    pub heading_gain: f64,
+    /// Largest turn rate while following, rad/s. Default 1.5.
+    pub max_turn_rate: f64,
+    /// In-place turn rate at an interior corner, rad/s. Default 1.2.
+    pub turn_rate: f64,
+    /// Forward speed on the arc round an exterior corner, m/s. Default 0.10.
+    pub arc_speed: f64,
+    /// Axle-to-wall-ahead distance at which the interior turn starts, metres. Default 0.22: after
+    /// a 90° turn the robot is then about `follow_distance` from the new wall.
+    pub interior_distance: f64,
+    /// A side or diagonal reading farther than this counts as "wall lost", metres (as well as
+    /// out of range). Default 0.45: recesses and far walls seen past an exterior corner are
+    /// lost, a follower 10 cm off its target is not.
+    pub lost_reading: f64,
+    /// Consecutive frames the interior condition must hold before the corner is taken. Default 3.
+    pub interior_frames: u32,
+    /// Consecutive frames the exterior condition must hold. Default 4 (rangers update every
+    /// ~38 ms and hold, i.e. one bad measurement lasts about two 20 ms frames).
+    pub exterior_frames: u32,
+    /// A manoeuvre turns at least this much before it may end, degrees. Default 60.
+    pub min_turn_deg: f64,
+    /// A manoeuvre ends after turning this much whatever the rangers say, degrees. Default 150.
+    pub max_turn_deg: f64,
+    /// A manoeuvre ends when the new wall is within this angle of parallel, degrees. Default 4.
+    pub align_tolerance_deg: f64,
+    /// Distance followed after a manoeuvre before the corner event fires; the wall's heading is
+    /// averaged over it, metres. Default 0.10.
+    pub settle_distance: f64,
+}
+
+impl Default for BehaviorParams {
+    fn default() -> Self {
+        Self {
+            side: Side::Right,
+            follow_distance: 0.20,
+            speed: 0.18,
+            approach_speed: 0.08,
+            slow_reading: 0.45,
+            distance_gain: 4.0,
+            max_approach_deg: 25.0,
+            heading_gain: 4.0,
+            max_turn_rate: 1.5,
+            turn_rate: 1.2,
+            arc_speed: 0.10,
+            interior_distance: 0.22,
+            lost_reading: 0.45,
+            interior_frames: 3,
+            exterior_frames: 4,
+            min_turn_deg: 60.0,
+            max_turn_deg: 150.0,
+            align_tolerance_deg: 4.0,
+            settle_distance: 0.10,
+        }
+    }
+}
+
+/// A setting is out of its valid range.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum ParamError {
+    /// `field` has `value`, which is not `expected`.
+    #[error("behaviour parameter `{field}` = {value} is invalid: expected {expected}")]
+    OutOfRange {
+        /// The field.
+        field: &'static str,
+        /// Its value.
+        value: f64,
+        /// What it should be.
+        expected: &'static str,
+    },
+}
+
+impl BehaviorParams {
+    /// Check every field; the first invalid one is reported.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        let positive = [
+            ("follow_distance", self.follow_distance),
+            ("speed", self.speed),
+            ("approach_speed", self.approach_speed),
+            ("slow_reading", self.slow_reading),
+            ("distance_gain", self.distance_gain),
+            ("max_approach_deg", self.max_approach_deg),
+            ("heading_gain", self.heading_gain),
+            ("max_turn_rate", self.max_turn_rate),
+            ("turn_rate", self.turn_rate),
+            ("arc_speed", self.arc_speed),
+            ("interior_distance", self.interior_distance),
+            ("lost_reading", self.lost_reading),
+            ("min_turn_deg", self.min_turn_deg),
+            ("max_turn_deg", self.max_turn_deg),
+            ("align_tolerance_deg", self.align_tolerance_deg),
+            ("settle_distance", self.settle_distance),
+        ];
+        for (field, value) in positive {
+            if !(value.is_finite() && value > 0.0) {
+                return Err(ParamError::OutOfRange {
+                    field,
+                    value,
+                    expected: "a finite number > 0",
+                });
+            }
+        }
+        for (field, value) in [
+            ("interior_frames", self.interior_frames),
+            ("exterior_frames", self.exterior_frames),
+        ] {
+            if value == 0 {
+                return Err(ParamError::OutOfRange {
+                    field,
+                    value: 0.0,
+                    expected: "at least 1 frame",
+                });
+            }
+        }
+        if self.max_turn_deg <= self.min_turn_deg || self.max_turn_deg > 270.0 {
+            return Err(ParamError::OutOfRange {
+                field: "max_turn_deg",
+                value: self.max_turn_deg,
+                expected: "min_turn_deg < max_turn_deg <= 270",
+            });
+        }
+        if self.max_approach_deg >= 90.0 {
+            return Err(ParamError::OutOfRange {
+                field: "max_approach_deg",
+                value: self.max_approach_deg,
+                expected: "less than 90 degrees",
+            });
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_are_valid_and_errors_name_the_field() {
+        assert!(BehaviorParams::default().validate().is_ok());
+        let p = BehaviorParams {
+            speed: -1.0,
+            ..BehaviorParams::default()
+        };
+        assert!(p.validate().unwrap_err().to_string().contains("`speed`"));
+        let p = BehaviorParams {
+            exterior_frames: 0,
+            ..BehaviorParams::default()
+        };
+        assert!(p.validate().unwrap_err().to_string().contains("exterior_frames"));
+    }
+
+    #[test]
+    fn ron_with_defaults_and_unknown_fields() {
+        let p: BehaviorParams = ron::from_str("(side: Left, speed: 0.1)").unwrap();
+        assert_eq!(p.side, Side::Left);
+        assert_eq!(p.follow_distance, 0.20);
+        assert!(ron::from_str::<BehaviorParams>("(bogus: 1)").is_err());
+    }
+}

@@ -1,0 +1,120 @@
+//! End to end: a bundled physics scenario → rapier2d robot → behaviours → mapper, scored against
+//! the world's ground truth.
+//!
+//! The normal suite runs the L-room (w2) once. The measurement over every bundled scenario and
+//! several seeds is an ignored test:
+//! `cargo test -p cornerbot-testbed --release --test physics_run -- --ignored --nocapture`.
+
+use cornerbot_testbed::physics_run::{run_physics, EndReason, PhysicsRunParams, PhysicsRunResult};
+use cornerbot_testbed::scenario::Scenario;
+use cornerbot_testbed::{Outcome, OutcomeCounts};
+use std::path::{Path, PathBuf};
+
+fn scenario(name: &str) -> Scenario {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/physics").join(name);
+    Scenario::load(&path).unwrap_or_else(|e| panic!("{e}"))
+}
+
+#[test]
+fn l_room_closes_the_loop_correctly() {
+    let s = scenario("w2-l-room.ron");
+    let r = run_physics(&s, &PhysicsRunParams::default()).unwrap();
+    let summary = format!(
+        "outcome {:?}, end {:?}, laps {:.2}, detection {:?}, edges {:?}, contacts {}, t {:.0} s",
+        r.outcome, r.end, r.laps, r.detection, r.edges, r.wall_contacts, r.time_s
+    );
+    assert_eq!(r.outcome, Outcome::Correct, "{summary}");
+    assert_eq!(r.end, EndReason::Closed, "{summary}");
+    assert!(r.detection.precision >= 0.95, "{summary}");
+    assert!(r.detection.recall >= 0.95, "{summary}");
+    assert!(r.detection.correct >= 6, "{summary}");
+    assert_eq!(r.start_corner, Some(1), "v_0 is the first corner reached: {summary}");
+    let a = r.accepted.unwrap();
+    assert_eq!(a.true_corner, Some(1));
+    // Odometry under the paper profile (8 % σ) is off by percents, not tens of percents.
+    assert!(r.edges.rms_relative < 0.2, "{summary}");
+    assert!(r.edges.turn_rms_deg < 15.0, "{summary}");
+    // A trajectory at 10 Hz, starting at the start pose.
+    assert!(r.trajectory.len() as f64 >= 9.0 * r.time_s);
+    let first = r.trajectory[0];
+    assert!((first.truth.x - s.start.x).abs() < 1e-9 && (first.odometry.y - s.start.y).abs() < 1e-9);
+    // The result is a serde value.
+    let json = serde_json::to_string(&r).unwrap();
+    let back: PhysicsRunResult = serde_json::from_str(&json).unwrap();
+    assert_eq!(back.outcome, r.outcome);
+}
+
+#[test]
+fn same_scenario_same_result() {
+    let s = scenario("w1-room.ron");
+    let p = PhysicsRunParams {
+        max_laps: Some(1),
+        ..PhysicsRunParams::default()
+    };
+    let a = run_physics(&s, &p).unwrap();
+    let b = run_physics(&s, &p).unwrap();
+    assert_eq!(a, b);
+    assert_eq!(a.end, EndReason::LapLimit);
+    assert_eq!(a.detection.correct, 4, "{:?}", a.detection);
+}
+
+/// The measurement: every bundled physics scenario, several seeds, at its own noise.
+#[test]
+#[ignore = "measurement (minutes); run with --release -- --ignored --nocapture"]
+fn measure_all_bundled_scenarios() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/physics");
+    let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "ron"))
+        .collect();
+    files.sort();
+    let seeds: u64 = std::env::var("SEEDS").ok().and_then(|s| s.parse().ok()).unwrap_or(5);
+    println!(
+        "| scenario | noise | runs | outcomes c/i/n/u | precision | recall | missed | spurious | edge rms % | turn rms ° | contacts/run | sim s/run | sim× real |"
+    );
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|");
+    for path in &files {
+        let base = Scenario::load(path).unwrap_or_else(|e| panic!("{e}"));
+        let mut counts = OutcomeCounts::default();
+        let (mut det, mut cor, mut miss, mut spur, mut contacts) = (0u32, 0u32, 0u32, 0u32, 0u64);
+        let (mut rms, mut turn, mut sim_s, mut wall_s) = (0.0, 0.0, 0.0, 0.0);
+        for k in 0..seeds {
+            let s = base.clone().with_seed(base.seed.wrapping_add(1000 * k));
+            let t0 = std::time::Instant::now();
+            let r = run_physics(&s, &PhysicsRunParams::default()).unwrap();
+            wall_s += t0.elapsed().as_secs_f64();
+            counts.add(r.outcome);
+            det += r.detection.detected;
+            cor += r.detection.correct;
+            miss += r.detection.missed;
+            spur += r.detection.spurious;
+            contacts += r.wall_contacts;
+            rms += r.edges.rms_relative;
+            turn += r.edges.turn_rms_deg;
+            sim_s += r.time_s;
+            eprintln!(
+                "{} seed {}: {:?} {:?} laps {:.2} det {}/{} missed {} spurious {} contacts {} t {:.0} s",
+                s.name, s.seed, r.outcome, r.end, r.laps, r.detection.correct, r.detection.detected,
+                r.detection.missed, r.detection.spurious, r.wall_contacts, r.time_s
+            );
+        }
+        let n = seeds as f64;
+        println!(
+            "| {} | {} | {} | {} | {:.3} | {:.3} | {} | {} | {:.1} | {:.1} | {:.1} | {:.0} | {:.0} |",
+            base.name,
+            base.noise.name(),
+            seeds,
+            counts.cell(),
+            f64::from(cor) / f64::from(det.max(1)),
+            f64::from(cor) / f64::from((cor + miss).max(1)),
+            miss,
+            spur,
+            100.0 * rms / n,
+            turn / n,
+            contacts as f64 / n,
+            sim_s / n,
+            sim_s / wall_s.max(1e-9),
+        );
+    }
+}
