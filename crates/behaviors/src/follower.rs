@@ -9,7 +9,9 @@
 //!  ▲ (start: Settle with no event)    └─exterior confirmed─→ Arc ──aligned──→ Settle(Exterior)
 //! ```
 //! - **Follow**: the control law of [`wall_follow`](crate::wall_follow) on the side + diagonal
-//!   estimate; slower when the front ranger sees a wall within `slow_reading`.
+//!   estimate; slower when the front ranger sees a wall within `slow_reading`. When the diagonal
+//!   has lost the wall but the side ranger still sees it, the wall ends just ahead: the heading is
+//!   held until the side ranger loses it too (or the diagonal finds it again).
 //! - **Interior corner** (wall ahead): the front ranger reads "too close" or a distance that puts
 //!   the wall within `interior_distance` of the axle, for `interior_frames` consecutive frames.
 //!   Manoeuvre: turn in place away from the wall.
@@ -220,6 +222,12 @@ impl WallFollower {
                 } else if exterior && self.armed {
                     detected = Some(CornerKind::Exterior);
                     self.start_arc(theta)
+                } else if wall::lost(diag, p.lost_reading) && !wall::lost(side, p.lost_reading) {
+                    // The diagonal has lost the wall, the side ranger not yet: the wall ends just
+                    // ahead. Hold the heading, so that the side ranger's beam does not get
+                    // dragged round onto the wall beyond the corner (which would make the
+                    // follower creep round the corner without ever losing the wall).
+                    Twist { v: cruise, omega: 0.0 }
                 } else {
                     self.follow(estimate.as_ref(), cruise)
                 }

@@ -8,32 +8,13 @@
 #[path = "../tests/common/synthetic.rs"]
 mod synthetic;
 
-use std::collections::BTreeMap;
 use std::process::ExitCode;
 
-use cornerbot_runlog::metadata::{keys, EXTRA_RECORD, RUN_RECORD};
-use cornerbot_runlog::{topic, Recorder};
-use serde_json::json;
+use cornerbot_runlog::Recorder;
 
 fn usage() -> ExitCode {
     eprintln!("usage: sample_log OUT.mcap [--seconds N] [--seed S] [--expect-out FILE]");
     ExitCode::from(2)
-}
-
-/// The schema each topic must have (FORMAT.md).
-fn schema_of(t: &str) -> &'static str {
-    match t {
-        topic::FRAMES => "cornerbot.SensorFrame",
-        topic::COMMANDS => "cornerbot.MotorCommand",
-        topic::CORNERS => "cornerbot.CornerEvent",
-        topic::MAPPER => "cornerbot.MapperEvent",
-        topic::TF => "foxglove.FrameTransforms",
-        topic::ODOM | topic::GROUND_TRUTH => "foxglove.PoseInFrame",
-        topic::SCENE_WALLS | topic::SCENE_MAP => "foxglove.SceneUpdate",
-        topic::LOG => "foxglove.Log",
-        t if t.starts_with(topic::SCAN_PREFIX) => "foxglove.LaserScan",
-        _ => "",
-    }
 }
 
 fn main() -> ExitCode {
@@ -73,29 +54,7 @@ fn main() -> ExitCode {
             return ExitCode::FAILURE;
         }
     };
-    let channels: BTreeMap<&str, serde_json::Value> = written
-        .counts
-        .iter()
-        .map(|(t, &n)| {
-            let spec = json!({
-                "schema": schema_of(t),
-                "schema_encoding": "jsonschema",
-                "message_encoding": "json",
-                "count": n,
-            });
-            (t.as_str(), spec)
-        })
-        .collect();
-    let config = synthetic::config(seed);
-    let expect = json!({
-        "channels": channels,
-        "exact_channels": true,
-        "metadata": {
-            RUN_RECORD: keys::ALL,
-            EXTRA_RECORD: config.metadata.extra.keys().collect::<Vec<_>>(),
-        },
-        "attachments": config.attachments.iter().map(|a| &a.name).collect::<Vec<_>>(),
-    });
+    let expect = synthetic::expectation(&written, seed);
     let text = serde_json::to_string_pretty(&expect).expect("JSON of plain values");
     match expect_out {
         Some(p) => {

@@ -70,6 +70,12 @@ fn measure_all_bundled_scenarios() {
         .collect();
     files.sort();
     let seeds: u64 = std::env::var("SEEDS").ok().and_then(|s| s.parse().ok()).unwrap_or(5);
+    // LAPS overrides the scenarios' lap limit (3 in every bundled scenario).
+    let params = PhysicsRunParams {
+        max_laps: std::env::var("LAPS").ok().and_then(|s| s.parse().ok()),
+        ..PhysicsRunParams::default()
+    };
+    println!("lap limit: {:?} (None: the scenario's)", params.max_laps);
     println!(
         "| scenario | noise | runs | outcomes c/i/n/u | precision | recall | missed | spurious | edge rms % | turn rms ° | contacts/run | sim s/run | sim× real |"
     );
@@ -82,7 +88,7 @@ fn measure_all_bundled_scenarios() {
         for k in 0..seeds {
             let s = base.clone().with_seed(base.seed.wrapping_add(1000 * k));
             let t0 = std::time::Instant::now();
-            let r = run_physics(&s, &PhysicsRunParams::default()).unwrap();
+            let r = run_physics(&s, &params).unwrap();
             wall_s += t0.elapsed().as_secs_f64();
             counts.add(r.outcome);
             det += r.detection.detected;

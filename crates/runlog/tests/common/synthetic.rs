@@ -229,3 +229,50 @@ pub fn run_bytes(seed: u64, frames: u64) -> (Vec<u8>, Written) {
     let written = record(&mut rec, seed, frames, |_| {}).unwrap();
     (rec.finish().unwrap().into_inner(), written)
 }
+
+/// The schema each topic must have (FORMAT.md).
+pub fn schema_of(t: &str) -> &'static str {
+    use cornerbot_runlog::topic;
+    match t {
+        topic::FRAMES => "cornerbot.SensorFrame",
+        topic::COMMANDS => "cornerbot.MotorCommand",
+        topic::CORNERS => "cornerbot.CornerEvent",
+        topic::MAPPER => "cornerbot.MapperEvent",
+        topic::TF => "foxglove.FrameTransforms",
+        topic::ODOM | topic::GROUND_TRUTH => "foxglove.PoseInFrame",
+        topic::SCENE_WALLS | topic::SCENE_MAP => "foxglove.SceneUpdate",
+        topic::LOG => "foxglove.Log",
+        t if t.starts_with(topic::SCAN_PREFIX) => "foxglove.LaserScan",
+        _ => "",
+    }
+}
+
+/// What a log written by [`record`] must contain, as the JSON `tools/mcap-check/check.py
+/// --expect` takes.
+pub fn expectation(written: &Written, seed: u64) -> serde_json::Value {
+    use cornerbot_runlog::metadata::{keys, EXTRA_RECORD, RUN_RECORD};
+    use serde_json::json;
+    let channels: BTreeMap<&str, serde_json::Value> = written
+        .counts
+        .iter()
+        .map(|(t, &n)| {
+            let spec = json!({
+                "schema": schema_of(t),
+                "schema_encoding": "jsonschema",
+                "message_encoding": "json",
+                "count": n,
+            });
+            (t.as_str(), spec)
+        })
+        .collect();
+    let config = config(seed);
+    json!({
+        "channels": channels,
+        "exact_channels": true,
+        "metadata": {
+            RUN_RECORD: keys::ALL,
+            EXTRA_RECORD: config.metadata.extra.keys().collect::<Vec<_>>(),
+        },
+        "attachments": config.attachments.iter().map(|a| &a.name).collect::<Vec<_>>(),
+    })
+}
