@@ -8,7 +8,7 @@
 //! Settle ─(settle_distance)→ Follow ──interior confirmed──→ Turn ──aligned──→ Settle(Interior)
 //!  ▲ (start: Settle with no event)    └─exterior confirmed─→ Arc ──aligned──→ Settle(Exterior)
 //! ```
-//! - **Follow**: the control law of [`wall_follow`](crate::wall_follow) on the side + diagonal
+//! - **Follow**: the control law of the `wall_follow` module on the side + diagonal
 //!   estimate; slower when the front ranger sees a wall within `slow_reading`. When the diagonal
 //!   has lost the wall but the side ranger still sees it, the wall ends just ahead: the heading is
 //!   held until the side ranger loses it too (or the diagonal finds it again).
@@ -93,9 +93,18 @@ pub struct Step {
 #[derive(Clone, Copy, Debug, PartialEq)]
 enum State {
     Follow,
-    Turn { start_theta: f64 },
-    Arc { start_theta: f64 },
-    Settle { pending: Option<CornerKind>, travelled: f64, heading_sum: f64, samples: u32 },
+    Turn {
+        start_theta: f64,
+    },
+    Arc {
+        start_theta: f64,
+    },
+    Settle {
+        pending: Option<CornerKind>,
+        travelled: f64,
+        heading_sum: f64,
+        samples: u32,
+    },
 }
 
 impl State {
@@ -227,7 +236,10 @@ impl WallFollower {
                     // ahead. Hold the heading, so that the side ranger's beam does not get
                     // dragged round onto the wall beyond the corner (which would make the
                     // follower creep round the corner without ever losing the wall).
-                    Twist { v: cruise, omega: 0.0 }
+                    Twist {
+                        v: cruise,
+                        omega: 0.0,
+                    }
                 } else {
                     self.follow(estimate.as_ref(), cruise)
                 }
@@ -241,14 +253,23 @@ impl WallFollower {
                     self.end_manoeuvre(CornerKind::Interior);
                     self.follow(estimate.as_ref(), cruise)
                 } else {
-                    let rate = if turned >= min_turn { FINISH_RATE * p.turn_rate } else { p.turn_rate };
-                    Twist { v: 0.0, omega: rate }
+                    let rate = if turned >= min_turn {
+                        FINISH_RATE * p.turn_rate
+                    } else {
+                        p.turn_rate
+                    };
+                    Twist {
+                        v: 0.0,
+                        omega: rate,
+                    }
                 }
             }
             State::Arc { start_theta } => {
                 let turned = -mirror * (theta - start_theta);
                 let aligned = turned >= min_turn
-                    && estimate.and_then(|e| e.angle).is_some_and(|phi| phi >= -tol);
+                    && estimate
+                        .and_then(|e| e.angle)
+                        .is_some_and(|phi| phi >= -tol);
                 if interior {
                     // A wall ahead during the arc: the exterior corner is done, an interior
                     // one begins at once.
@@ -259,17 +280,33 @@ impl WallFollower {
                     self.end_manoeuvre(CornerKind::Exterior);
                     self.follow(estimate.as_ref(), cruise)
                 } else {
-                    let v = if turned >= min_turn { FINISH_RATE * p.arc_speed } else { p.arc_speed };
-                    Twist { v, omega: -v / p.follow_distance }
+                    let v = if turned >= min_turn {
+                        FINISH_RATE * p.arc_speed
+                    } else {
+                        p.arc_speed
+                    };
+                    Twist {
+                        v,
+                        omega: -v / p.follow_distance,
+                    }
                 }
             }
-            State::Settle { pending, travelled, heading_sum, samples } => {
+            State::Settle {
+                pending,
+                travelled,
+                heading_sum,
+                samples,
+            } => {
                 let travelled = travelled + motion.distance.abs();
                 let (heading_sum, samples) = match estimate.and_then(|e| e.angle) {
                     Some(phi) => (heading_sum + theta + mirror * phi, samples + 1),
                     None => (heading_sum, samples),
                 };
-                let heading = if samples > 0 { heading_sum / f64::from(samples) } else { theta };
+                let heading = if samples > 0 {
+                    heading_sum / f64::from(samples)
+                } else {
+                    theta
+                };
                 if interior {
                     corner = self.finish_settle(pending, heading, time);
                     detected = Some(CornerKind::Interior);
@@ -279,7 +316,12 @@ impl WallFollower {
                     self.state = State::Follow;
                     self.follow(estimate.as_ref(), cruise)
                 } else {
-                    self.state = State::Settle { pending, travelled, heading_sum, samples };
+                    self.state = State::Settle {
+                        pending,
+                        travelled,
+                        heading_sum,
+                        samples,
+                    };
                     self.follow(estimate.as_ref(), cruise)
                 }
             }
@@ -289,7 +331,11 @@ impl WallFollower {
             v: twist.v,
             omega: mirror * twist.omega,
         };
-        let w = wall_follow::wheels(twist, self.spec.wheels.base, self.spec.motors.max_wheel_speed);
+        let w = wall_follow::wheels(
+            twist,
+            self.spec.wheels.base,
+            self.spec.motors.max_wheel_speed,
+        );
         let command = MotorCommand {
             seq: self.seq,
             wheels: [w[0] as f32, w[1] as f32],
@@ -344,7 +390,12 @@ impl WallFollower {
     }
 
     /// End the settle phase: set the wall heading, and emit the pending corner's event.
-    fn finish_settle(&mut self, pending: Option<CornerKind>, heading: f64, time: f64) -> Option<CornerEvent> {
+    fn finish_settle(
+        &mut self,
+        pending: Option<CornerKind>,
+        heading: f64,
+        time: f64,
+    ) -> Option<CornerEvent> {
         match pending {
             Some(kind) => Some(self.emit(kind, heading, time)),
             None => {

@@ -190,7 +190,11 @@ mod tests {
             exterior_frames: 0,
             ..BehaviorParams::default()
         };
-        assert!(p.validate().unwrap_err().to_string().contains("exterior_frames"));
+        assert!(p
+            .validate()
+            .unwrap_err()
+            .to_string()
+            .contains("exterior_frames"));
     }
 
     #[test]

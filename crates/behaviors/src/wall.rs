@@ -120,7 +120,12 @@ pub(crate) fn lost(r: Reading, lost: f64) -> bool {
 }
 
 /// Estimate the wall from the side and diagonal readings; `None` when neither sees it.
-pub(crate) fn estimate(g: &Geometry, side: Reading, diag: Reading, lost: f64) -> Option<WallEstimate> {
+pub(crate) fn estimate(
+    g: &Geometry,
+    side: Reading,
+    diag: Reading,
+    lost: f64,
+) -> Option<WallEstimate> {
     let s = near(side, lost).map(|r| g.side.point(r));
     let d = near(diag, lost).map(|r| g.diag.point(r));
     match (s, d, side) {

@@ -53,14 +53,29 @@ mod tests {
     #[test]
     fn steers_towards_the_target() {
         let p = BehaviorParams::default();
-        let far = WallEstimate { distance: 0.30, angle: Some(0.0) };
-        assert!(follow(&p, &far, 0.18).omega < 0.0, "too far: turn right, towards the wall");
-        let near = WallEstimate { distance: 0.15, angle: Some(0.0) };
+        let far = WallEstimate {
+            distance: 0.30,
+            angle: Some(0.0),
+        };
+        assert!(
+            follow(&p, &far, 0.18).omega < 0.0,
+            "too far: turn right, towards the wall"
+        );
+        let near = WallEstimate {
+            distance: 0.15,
+            angle: Some(0.0),
+        };
         assert!(follow(&p, &near, 0.18).omega > 0.0);
-        let on = WallEstimate { distance: 0.20, angle: Some(0.0) };
+        let on = WallEstimate {
+            distance: 0.20,
+            angle: Some(0.0),
+        };
         assert_eq!(follow(&p, &on, 0.18).omega, 0.0);
         // On target but heading into the wall (φ > 0): turn away.
-        let into = WallEstimate { distance: 0.20, angle: Some(0.2) };
+        let into = WallEstimate {
+            distance: 0.20,
+            angle: Some(0.2),
+        };
         assert!(follow(&p, &into, 0.18).omega > 0.0);
     }
 

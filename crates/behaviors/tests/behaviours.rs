@@ -6,8 +6,8 @@ mod support;
 
 use std::f64::consts::FRAC_PI_2;
 
-use cornerbot_behaviors as behaviors;
 use behaviors::{BehaviorParams, Phase, Side, Step, WallFollower};
+use cornerbot_behaviors as behaviors;
 use hal::{CornerKind, Pose2, SensorFrame};
 use support::{polygon, Bench};
 
@@ -91,10 +91,17 @@ fn interior_corner_turns_left_and_reports_it() {
     assert_eq!(c.len(), 1, "{c:?}");
     let (at, e) = c[0];
     assert_eq!(e.kind, CornerKind::Interior);
-    assert!((e.heading_change - FRAC_PI_2).abs() < 3f64.to_radians(), "{e:?}");
+    assert!(
+        (e.heading_change - FRAC_PI_2).abs() < 3f64.to_radians(),
+        "{e:?}"
+    );
     // path_length is the encoder travel since the first frame: no slip here, so it is the true
     // travel up to quantisation.
-    assert!((e.path_length - rec.paths[at]).abs() < 0.01, "{e:?} vs {}", rec.paths[at]);
+    assert!(
+        (e.path_length - rec.paths[at]).abs() < 0.01,
+        "{e:?} vs {}",
+        rec.paths[at]
+    );
     // Now following the x = 3 wall northwards at the target distance.
     let end = *rec.poses.last().unwrap();
     assert!((end.x - 2.80).abs() < 0.02 && end.y > 2.0, "{end:?}");
@@ -111,7 +118,10 @@ fn exterior_corner_arcs_round_and_reports_it() {
     assert_eq!(c.len(), 1, "{c:?}");
     let e = c[0].1;
     assert_eq!(e.kind, CornerKind::Exterior);
-    assert!((e.heading_change + FRAC_PI_2).abs() < 3f64.to_radians(), "{e:?}");
+    assert!(
+        (e.heading_change + FRAC_PI_2).abs() < 3f64.to_radians(),
+        "{e:?}"
+    );
     let end = *rec.poses.last().unwrap();
     assert!((end.x - 2.20).abs() < 0.02 && end.y < -2.0, "{end:?}");
     assert!(rec.min_clearance > 0.14);
@@ -172,7 +182,13 @@ fn noise_bursts_make_no_spurious_corner() {
             f.ranges[4] = 0;
         }
     });
-    assert_eq!(rec.steps.iter().filter_map(|s| s.detected).collect::<Vec<_>>(), [CornerKind::Exterior]);
+    assert_eq!(
+        rec.steps
+            .iter()
+            .filter_map(|s| s.detected)
+            .collect::<Vec<_>>(),
+        [CornerKind::Exterior]
+    );
 }
 
 #[test]
@@ -184,11 +200,17 @@ fn a_room_lap_after_lap_gives_consistent_edges() {
     let c = corners(&rec);
     assert!(c.len() >= 12, "{} corners", c.len());
     assert!(c.iter().all(|(_, e)| e.kind == CornerKind::Interior));
-    assert_eq!(detections(&rec), c.len() + usize::from(rec.steps.last().unwrap().phase != Phase::Follow));
+    assert_eq!(
+        detections(&rec),
+        c.len() + usize::from(rec.steps.last().unwrap().phase != Phase::Follow)
+    );
     // Each turn is +90° and the same edge measures the same on every lap (the first edge starts
     // at the start pose, so compare from the second corner on).
     for (_, e) in &c {
-        assert!((e.heading_change - FRAC_PI_2).abs() < 2f64.to_radians(), "{e:?}");
+        assert!(
+            (e.heading_change - FRAC_PI_2).abs() < 2f64.to_radians(),
+            "{e:?}"
+        );
     }
     for i in 1..c.len() - 4 {
         let (a, b) = (c[i].1.path_length, c[i + 4].1.path_length);
@@ -204,12 +226,26 @@ fn a_room_lap_after_lap_gives_consistent_edges() {
 
 #[test]
 fn same_frames_same_commands() {
-    let room = polygon(&[[0.0, 0.0], [4.0, 0.0], [4.0, 2.5], [2.5, 2.5], [2.5, 5.0], [0.0, 5.0]]);
+    let room = polygon(&[
+        [0.0, 0.0],
+        [4.0, 0.0],
+        [4.0, 2.5],
+        [2.5, 2.5],
+        [2.5, 5.0],
+        [0.0, 5.0],
+    ]);
     let mut bench = Bench::new(room, Pose2::new(0.5, 0.20, 0.0));
     let rec = run(&mut bench, BehaviorParams::default(), 3000, |_, _| {});
     // Replay the recorded frames into a fresh follower.
     let mut bench = Bench::new(
-        polygon(&[[0.0, 0.0], [4.0, 0.0], [4.0, 2.5], [2.5, 2.5], [2.5, 5.0], [0.0, 5.0]]),
+        polygon(&[
+            [0.0, 0.0],
+            [4.0, 0.0],
+            [4.0, 2.5],
+            [2.5, 2.5],
+            [2.5, 5.0],
+            [0.0, 5.0],
+        ]),
         Pose2::new(0.5, 0.20, 0.0),
     );
     let mut frames = Vec::new();
@@ -224,5 +260,7 @@ fn same_frames_same_commands() {
     let mut replay = WallFollower::new(&bench.spec, BehaviorParams::default()).unwrap();
     let again: Vec<Step> = frames.iter().map(|fr| replay.step(fr)).collect();
     assert_eq!(again, rec.steps);
-    assert!(corners(&rec).iter().any(|(_, e)| e.kind == CornerKind::Exterior));
+    assert!(corners(&rec)
+        .iter()
+        .any(|(_, e)| e.kind == CornerKind::Exterior));
 }

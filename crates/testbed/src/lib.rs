@@ -22,8 +22,10 @@ pub mod world_files;
 
 use std::path::PathBuf;
 
-pub use outcome::{Outcome, OutcomeCounts};
 pub use mapper::MapperParams;
+pub use outcome::{Outcome, OutcomeCounts};
+/// Run logs (MCAP), re-exported for the command line.
+pub use runlog;
 pub use variant::Variant;
 
 /// Errors of the testbed.

@@ -144,7 +144,10 @@ mod tests {
     #[test]
     fn scoring_covers_all_cases() {
         assert_eq!(Outcome::score(Some(true), false), Outcome::Correct);
-        assert_eq!(Outcome::score(Some(false), true), Outcome::IncorrectAccepted);
+        assert_eq!(
+            Outcome::score(Some(false), true),
+            Outcome::IncorrectAccepted
+        );
         assert_eq!(Outcome::score(None, true), Outcome::Undecided);
         assert_eq!(Outcome::score(None, false), Outcome::CorrectNeverMade);
     }

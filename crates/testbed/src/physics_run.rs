@@ -42,8 +42,8 @@ use crate::scenario::{Scenario, StartPose};
 use crate::sweep::RStar;
 use crate::Outcome;
 
-/// Edge length at which the √distance slip error of the realistic noise profiles is converted to
-/// a proportional σ, metres (about one wall of the paper worlds).
+/// Edge length used by [`error_model`] when none is given, metres (about one wall of the paper
+/// worlds).
 pub const REFERENCE_EDGE: f64 = 2.0;
 
 /// Floor of the mapper's path-length σ for the behaviours' lap-to-lap repeatability, metres.
@@ -262,31 +262,54 @@ pub struct PhysicsRunResult {
     pub trajectory: Vec<TrajectoryPoint>,
 }
 
-/// The mapper's error model for a noise profile (see the module docs).
+/// The mapper's error model for a noise profile (see the module docs), for edges of typical
+/// length `edge` metres (the run uses the RMS wall length of the circuit: the testbed knows the
+/// world, as it does for r*).
 ///
-/// - Length: `σ_ℓ/ℓ = √((σ%/100)² + s_w²/2 + k²/(2·L_ref))` — the paper's proportional term; the
+/// The mapper's model has σ ∝ the measurement plus a floor; the physics profiles have errors that
+/// grow with √distance (slip) and, for turns, with the edge length (a heading *drift*). Both are
+/// evaluated at `edge`:
+/// - Length: `σ_ℓ/ℓ = √((σ%/100)² + s_w²/2 + k²/(2·edge))` — the paper's proportional term; the
 ///   two wheels' independent radius errors `s_w` average over the axle midpoint; the slip random
-///   walk (`k √d` per wheel) expressed as a proportion at `L_ref` = [`REFERENCE_EDGE`]. Floor
-///   [`BEHAVIOUR_LENGTH_FLOOR`].
+///   walk (`k √d` per wheel) as a proportion at `edge`. Floor [`BEHAVIOUR_LENGTH_FLOOR`].
 /// - Turn: `σ_θ/|Δθ| = √((σ%/100)² + s_b²)` (the common scale applies to turns too; a wheel-base
-///   error `s_b` scales every turn). Floor: [`BEHAVIOUR_TURN_FLOOR`] plus, in quadrature, the
-///   heading drift of slip over `L_ref`, `√2·k·√L_ref / base`.
+///   error `s_b` scales every turn). Floor, in quadrature: [`BEHAVIOUR_TURN_FLOOR`], the drift of
+///   the wheels' radius mismatch over `edge` (`√2·s_w·edge / base`) and of slip
+///   (`√(2·edge)·k / base`).
 #[must_use]
-pub fn error_model(noise: &NoiseParams, wheel_base: f64) -> OdometryModel {
+pub fn error_model(noise: &NoiseParams, wheel_base: f64, edge: f64) -> OdometryModel {
+    let edge = if edge.is_finite() && edge > 0.0 {
+        edge
+    } else {
+        REFERENCE_EDGE
+    };
     let c = noise.distance_sigma_percent / 100.0;
-    let sigma_length = (c * c
-        + 0.5 * noise.wheel_scale_sigma.powi(2)
-        + noise.slip_sigma.powi(2) / (2.0 * REFERENCE_EDGE))
-        .sqrt();
+    let sigma_length =
+        (c * c + 0.5 * noise.wheel_scale_sigma.powi(2) + noise.slip_sigma.powi(2) / (2.0 * edge))
+            .sqrt();
     let sigma_turn = (c * c + noise.base_scale_sigma.powi(2)).sqrt();
-    let drift = std::f64::consts::SQRT_2 * noise.slip_sigma * REFERENCE_EDGE.sqrt() / wheel_base;
+    let radius_drift = std::f64::consts::SQRT_2 * noise.wheel_scale_sigma * edge / wheel_base;
+    let slip_drift = (2.0 * edge).sqrt() * noise.slip_sigma / wheel_base;
     OdometryModel {
         // The mapper needs σ̂ > 0 (eq. 7): keep a tiny proportional term for the ideal profile.
         sigma_length: sigma_length.max(1e-3),
         sigma_turn,
         sigma_length_floor: BEHAVIOUR_LENGTH_FLOOR,
-        sigma_turn_floor: BEHAVIOUR_TURN_FLOOR.hypot(drift),
+        sigma_turn_floor: (BEHAVIOUR_TURN_FLOOR.powi(2)
+            + radius_drift.powi(2)
+            + slip_drift.powi(2))
+        .sqrt(),
     }
+}
+
+/// Root mean square of the circuit's wall lengths, metres.
+#[must_use]
+pub fn rms_edge(circuit: &Circuit) -> f64 {
+    if circuit.corners.is_empty() {
+        return REFERENCE_EDGE;
+    }
+    let sum: f64 = circuit.corners.iter().map(|c| c.edge_in * c.edge_in).sum();
+    (sum / circuit.corners.len() as f64).sqrt()
 }
 
 /// The circuit re-indexed to start at corner `start`.
@@ -309,7 +332,11 @@ struct Matcher<'a> {
 
 impl Matcher<'_> {
     /// (true corner, distance, duplicate, missed before).
-    fn matched(&mut self, kind: CornerKind, pose: Pose2) -> (Option<usize>, Option<f64>, bool, u32) {
+    fn matched(
+        &mut self,
+        kind: CornerKind,
+        pose: Pose2,
+    ) -> (Option<usize>, Option<f64>, bool, u32) {
         self.score.detected += 1;
         let best = self
             .circuit
@@ -351,11 +378,17 @@ impl Matcher<'_> {
 }
 
 /// Run one scenario end to end. See the [module docs](self).
-pub fn run_physics(scenario: &Scenario, params: &PhysicsRunParams) -> Result<PhysicsRunResult, PhysicsRunError> {
+pub fn run_physics(
+    scenario: &Scenario,
+    params: &PhysicsRunParams,
+) -> Result<PhysicsRunResult, PhysicsRunError> {
     if !(params.match_tolerance.is_finite() && params.match_tolerance > 0.0) {
         return Err(PhysicsRunError::Params {
             field: "match_tolerance",
-            reason: format!("must be a positive number of metres, got {}", params.match_tolerance),
+            reason: format!(
+                "must be a positive number of metres, got {}",
+                params.match_tolerance
+            ),
         });
     }
     if !(params.trajectory_hz.is_finite() && params.trajectory_hz >= 0.0) {
@@ -378,7 +411,7 @@ pub fn run_physics(scenario: &Scenario, params: &PhysicsRunParams) -> Result<Phy
     let max_laps = params.max_laps.or(scenario.limits.max_laps);
     let explicit_mapper = params.mapper.clone().or_else(|| scenario.mapper.clone());
     let noise = scenario.noise.params();
-    let model = error_model(&noise, scenario.robot.wheels.base);
+    let model = error_model(&noise, scenario.robot.wheels.base, rms_edge(&circuit));
 
     let mut matcher = Matcher {
         circuit: &circuit,
@@ -412,7 +445,9 @@ pub fn run_physics(scenario: &Scenario, params: &PhysicsRunParams) -> Result<Phy
         frames += 1;
         let truth = robot.truth();
         let step = follower.step(&frame);
-        robot.apply(&step.command).map_err(PhysicsRunError::Physics)?;
+        robot
+            .apply(&step.command)
+            .map_err(PhysicsRunError::Physics)?;
         if params.trajectory_hz > 0.0 && truth.time_s + 1e-9 >= next_sample {
             trajectory.push(TrajectoryPoint {
                 t: truth.time_s,
@@ -459,7 +494,10 @@ pub fn run_physics(scenario: &Scenario, params: &PhysicsRunParams) -> Result<Phy
                             p
                         }
                     };
-                    mapper = Some(Mapper::with_start_kind(p.clone(), event.kind).map_err(PhysicsRunError::Mapper)?);
+                    mapper = Some(
+                        Mapper::with_start_kind(p.clone(), event.kind)
+                            .map_err(PhysicsRunError::Mapper)?,
+                    );
                     mapper_params_used = Some(p);
                 }
                 Some(m) => {
@@ -500,7 +538,8 @@ pub fn run_physics(scenario: &Scenario, params: &PhysicsRunParams) -> Result<Phy
     let (accepted, made, correct_made) = match &mapper {
         Some(m) => {
             let accepted = m.accepted().map(|a| {
-                let (_, time_s, distance_m) = accepted_at.unwrap_or((a.vertex.0, truth.time_s, truth.path_length));
+                let (_, time_s, distance_m) =
+                    accepted_at.unwrap_or((a.vertex.0, truth.time_s, truth.path_length));
                 PhysicsClosure {
                     vertex: a.vertex.0,
                     true_corner: truth_of(a.vertex.0),
@@ -511,7 +550,9 @@ pub fn run_physics(scenario: &Scenario, params: &PhysicsRunParams) -> Result<Phy
                 }
             });
             let correct_made = start_corner.is_some()
-                && m.made().iter().any(|h| truth_of(h.vertex.0) == start_corner);
+                && m.made()
+                    .iter()
+                    .any(|h| truth_of(h.vertex.0) == start_corner);
             (accepted, m.made().len() as u32, correct_made)
         }
         None => (None, 0, false),
@@ -522,9 +563,17 @@ pub fn run_physics(scenario: &Scenario, params: &PhysicsRunParams) -> Result<Phy
     );
 
     let mut score = matcher.score;
-    score.precision = if score.detected == 0 { 1.0 } else { f64::from(score.correct) / f64::from(score.detected) };
+    score.precision = if score.detected == 0 {
+        1.0
+    } else {
+        f64::from(score.correct) / f64::from(score.detected)
+    };
     let due = score.correct + score.missed;
-    score.recall = if due == 0 { 1.0 } else { f64::from(score.correct) / f64::from(due) };
+    score.recall = if due == 0 {
+        1.0
+    } else {
+        f64::from(score.correct) / f64::from(due)
+    };
     let laps = matcher.last.map_or(0.0, |l| l as f64 / n.max(1) as f64);
 
     Ok(PhysicsRunResult {

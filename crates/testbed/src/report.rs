@@ -58,7 +58,12 @@ pub fn markdown(result: &SweepResult) -> String {
             .world_totals
             .iter()
             .filter(|t| t.variant == variant)
-            .chain(result.variant_totals.iter().filter(|t| t.variant == variant))
+            .chain(
+                result
+                    .variant_totals
+                    .iter()
+                    .filter(|t| t.variant == variant),
+            )
         {
             let _ = writeln!(
                 out,

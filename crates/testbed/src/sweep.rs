@@ -110,7 +110,12 @@ impl SweepConfig {
     /// The mapper parameters of one cell: the mapper knows the robot's error model (the paper's
     /// assumption, Sec. I-B), so its odometry model is the simulated σ%.
     #[must_use]
-    pub fn params_for(&self, world: &SweepWorld, variant: Variant, sigma_percent: f64) -> MapperParams {
+    pub fn params_for(
+        &self,
+        world: &SweepWorld,
+        variant: Variant,
+        sigma_percent: f64,
+    ) -> MapperParams {
         cell_params(
             &self.base_params,
             self.r_star,
@@ -248,7 +253,11 @@ pub fn run_sweep(
     if config.variants.is_empty() {
         return Err(TestbedError::EmptySweep("no variants"));
     }
-    if let Some(s) = config.sigmas.iter().find(|s| !(s.is_finite() && **s >= 0.0)) {
+    if let Some(s) = config
+        .sigmas
+        .iter()
+        .find(|s| !(s.is_finite() && **s >= 0.0))
+    {
         return Err(TestbedError::BadSigma(*s));
     }
     // Validate every parameter set once, before any work.
@@ -369,7 +378,11 @@ fn aggregate(config: &SweepConfig, jobs: &[Job], results: &[IdealRun]) -> SweepR
         r_star_per_world: config
             .worlds
             .iter()
-            .map(|w| config.params_for(w, config.variants[0], config.sigmas[0]).r_star)
+            .map(|w| {
+                config
+                    .params_for(w, config.variants[0], config.sigmas[0])
+                    .r_star
+            })
             .collect(),
         cells,
         world_totals,

@@ -46,7 +46,10 @@ impl Variant {
             .find(|v| v.name() == name)
             .ok_or_else(|| {
                 let names: Vec<_> = Variant::ALL.iter().map(|v| v.name()).collect();
-                format!("unknown variant {name:?}; expected one of {}", names.join(", "))
+                format!(
+                    "unknown variant {name:?}; expected one of {}",
+                    names.join(", ")
+                )
             })
     }
 
@@ -57,9 +60,7 @@ impl Variant {
             Variant::Paper => (EtaWeighting::Paper, ChiSquareDof::N),
             Variant::Renormalised => (EtaWeighting::Renormalised, ChiSquareDof::N),
             Variant::NMinusOne => (EtaWeighting::Paper, ChiSquareDof::NMinusOne),
-            Variant::RenormalisedNMinusOne => {
-                (EtaWeighting::Renormalised, ChiSquareDof::NMinusOne)
-            }
+            Variant::RenormalisedNMinusOne => (EtaWeighting::Renormalised, ChiSquareDof::NMinusOne),
         };
         params.eta = eta;
         params.dof = dof;

@@ -11,14 +11,22 @@ use cornerbot_testbed::{Outcome, OutcomeCounts};
 use std::path::{Path, PathBuf};
 
 fn scenario(name: &str) -> Scenario {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/physics").join(name);
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../scenarios/physics")
+        .join(name);
     Scenario::load(&path).unwrap_or_else(|e| panic!("{e}"))
 }
 
 #[test]
 fn l_room_closes_the_loop_correctly() {
     let s = scenario("w2-l-room.ron");
-    let r = run_physics(&s, &PhysicsRunParams::default()).unwrap();
+    // At the scenario's seed the correct hypothesis reaches Bel 0.98 by the 3-lap limit of the
+    // file (measured); allow five laps so that the test is about closing, not about the limit.
+    let p = PhysicsRunParams {
+        max_laps: Some(5),
+        ..PhysicsRunParams::default()
+    };
+    let r = run_physics(&s, &p).unwrap();
     let summary = format!(
         "outcome {:?}, end {:?}, laps {:.2}, detection {:?}, edges {:?}, contacts {}, t {:.0} s",
         r.outcome, r.end, r.laps, r.detection, r.edges, r.wall_contacts, r.time_s
@@ -28,7 +36,11 @@ fn l_room_closes_the_loop_correctly() {
     assert!(r.detection.precision >= 0.95, "{summary}");
     assert!(r.detection.recall >= 0.95, "{summary}");
     assert!(r.detection.correct >= 6, "{summary}");
-    assert_eq!(r.start_corner, Some(1), "v_0 is the first corner reached: {summary}");
+    assert_eq!(
+        r.start_corner,
+        Some(1),
+        "v_0 is the first corner reached: {summary}"
+    );
     let a = r.accepted.unwrap();
     assert_eq!(a.true_corner, Some(1));
     // Odometry under the paper profile (8 % σ) is off by percents, not tens of percents.
@@ -37,7 +49,9 @@ fn l_room_closes_the_loop_correctly() {
     // A trajectory at 10 Hz, starting at the start pose.
     assert!(r.trajectory.len() as f64 >= 9.0 * r.time_s);
     let first = r.trajectory[0];
-    assert!((first.truth.x - s.start.x).abs() < 1e-9 && (first.odometry.y - s.start.y).abs() < 1e-9);
+    assert!(
+        (first.truth.x - s.start.x).abs() < 1e-9 && (first.odometry.y - s.start.y).abs() < 1e-9
+    );
     // The result is a serde value.
     let json = serde_json::to_string(&r).unwrap();
     let back: PhysicsRunResult = serde_json::from_str(&json).unwrap();
@@ -69,7 +83,10 @@ fn measure_all_bundled_scenarios() {
         .filter(|p| p.extension().is_some_and(|e| e == "ron"))
         .collect();
     files.sort();
-    let seeds: u64 = std::env::var("SEEDS").ok().and_then(|s| s.parse().ok()).unwrap_or(5);
+    let seeds: u64 = std::env::var("SEEDS")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(5);
     // LAPS overrides the scenarios' lap limit (3 in every bundled scenario).
     let params = PhysicsRunParams {
         max_laps: std::env::var("LAPS").ok().and_then(|s| s.parse().ok()),

@@ -40,12 +40,20 @@ fn sweep_with_threads(cfg: &SweepConfig, threads: usize) -> SweepResult {
 /// deliberate one, with the README's table regenerated.
 #[test]
 fn paper_sweep_10_runs_regression() {
-    let cfg = config(10, vec![4.0, 6.0, 8.0, 10.0, 12.0, 14.0, 16.0], vec![Variant::Paper]);
+    let cfg = config(
+        10,
+        vec![4.0, 6.0, 8.0, 10.0, 12.0, 14.0, 16.0],
+        vec![Variant::Paper],
+    );
     let result = sweep_with_threads(&cfg, 2);
     let overall = &result.variant_totals[0];
     assert_eq!(overall.counts.total(), 490);
     let c = overall.counts;
-    println!("overall: {} ({:.2} % correct)", c.cell(), overall.percent_correct);
+    println!(
+        "overall: {} ({:.2} % correct)",
+        c.cell(),
+        overall.percent_correct
+    );
     assert_eq!(
         (c.correct, c.incorrect, c.not_made, c.undecided),
         PINNED_OVERALL,
@@ -58,7 +66,11 @@ const PINNED_OVERALL: (u32, u32, u32, u32) = (0, 0, 0, 0);
 
 #[test]
 fn results_do_not_depend_on_thread_count() {
-    let cfg = config(3, vec![8.0, 16.0], vec![Variant::Paper, Variant::Renormalised]);
+    let cfg = config(
+        3,
+        vec![8.0, 16.0],
+        vec![Variant::Paper, Variant::Renormalised],
+    );
     let one = sweep_with_threads(&cfg, 1);
     let two = sweep_with_threads(&cfg, 2);
     assert_eq!(one, two);
@@ -92,12 +104,18 @@ fn reports_cover_every_cell() {
 #[test]
 fn bad_sweeps_are_errors_not_panics() {
     let mut cfg = config(1, vec![-1.0], vec![Variant::Paper]);
-    assert!(run_sweep(&cfg, &|| {}).unwrap_err().to_string().contains("σ%"));
+    assert!(run_sweep(&cfg, &|| {})
+        .unwrap_err()
+        .to_string()
+        .contains("σ%"));
     cfg.sigmas = vec![];
     assert!(run_sweep(&cfg, &|| {}).is_err());
     cfg.sigmas = vec![8.0];
     cfg.base_params.beta = 2.0;
-    assert!(run_sweep(&cfg, &|| {}).unwrap_err().to_string().contains("beta"));
+    assert!(run_sweep(&cfg, &|| {})
+        .unwrap_err()
+        .to_string()
+        .contains("beta"));
     let missing = world_files::expand(&[PathBuf::from("no-such-world")], &paper_dir());
     assert!(missing.unwrap_err().to_string().contains("no-such-world"));
 }

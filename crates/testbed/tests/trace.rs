@@ -55,14 +55,23 @@ fn trace_is_deterministic_and_documented() {
     // Every line type and mapper event name that occurs is documented.
     for l in &lines {
         let ty = l["type"].as_str().unwrap();
-        assert!(docs.contains(&format!("`{ty}`")), "line type {ty} undocumented");
+        assert!(
+            docs.contains(&format!("`{ty}`")),
+            "line type {ty} undocumented"
+        );
         if ty == "mapper" {
             let ev = l["event"]["event"].as_str().unwrap();
-            assert!(docs.contains(&format!("`{ev}`")), "mapper event {ev} undocumented");
+            assert!(
+                docs.contains(&format!("`{ev}`")),
+                "mapper event {ev} undocumented"
+            );
         }
     }
     for needed in ["step", "mapper"] {
-        assert!(lines.iter().any(|l| l["type"] == needed), "no {needed} line");
+        assert!(
+            lines.iter().any(|l| l["type"] == needed),
+            "no {needed} line"
+        );
     }
     // Steps are numbered 1, 2, … and carry the ground truth.
     let steps: Vec<u64> = lines

@@ -20,6 +20,31 @@ pub enum Command {
     Sweep(SweepArgs),
     /// One idealised run with every mapper event, as JSON lines, and its belief chart (SVG).
     Trace(TraceArgs),
+    /// Summarise a run log (MCAP): duration, channels with message counts and rates, metadata.
+    Inspect(InspectArgs),
+    /// Write a valid, indexed MCAP from the complete chunks of a truncated or damaged log.
+    Recover(RecoverArgs),
+}
+
+#[derive(Debug, Args)]
+pub struct InspectArgs {
+    /// The log file.
+    pub log: PathBuf,
+    /// Print the summary as JSON instead of text.
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Debug, Args)]
+pub struct RecoverArgs {
+    /// The damaged log.
+    pub log: PathBuf,
+    /// Where to write the recovered log. Default: LOG with `.recovered.mcap` in place of `.mcap`.
+    #[arg(long, short)]
+    pub output: Option<PathBuf>,
+    /// Print the report as JSON.
+    #[arg(long)]
+    pub json: bool,
 }
 
 #[derive(Debug, Args)]
@@ -116,6 +141,8 @@ pub fn parse_r_star(s: &str) -> Result<testbed::sweep::RStar, String> {
     }
     match s.parse::<f64>() {
         Ok(r) if r > 0.0 && r.is_finite() => Ok(testbed::sweep::RStar::Fixed(r)),
-        _ => Err(format!("--r-star: expected a positive number of metres or \"auto\", got {s:?}")),
+        _ => Err(format!(
+            "--r-star: expected a positive number of metres or \"auto\", got {s:?}"
+        )),
     }
 }

@@ -2,6 +2,8 @@
 //! All the work is in the `testbed` crate; this binary only presents it.
 
 mod cli;
+mod log;
+mod output;
 mod progress;
 mod sweep;
 mod trace;
@@ -13,6 +15,8 @@ fn main() -> std::process::ExitCode {
     let result = match cli.command {
         cli::Command::Sweep(args) => sweep::run(args),
         cli::Command::Trace(args) => trace::run(args),
+        cli::Command::Inspect(args) => log::inspect(args),
+        cli::Command::Recover(args) => log::recover(args),
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,

@@ -43,7 +43,7 @@ pub fn run(args: SweepArgs) -> Result<()> {
     bar.finish_and_clear();
     let elapsed = started.elapsed();
 
-    print!("{}", report::markdown(&result));
+    crate::output::print(&report::markdown(&result))?;
     eprintln!(
         "{} runs in {:.2} s ({} threads)",
         config.total_runs(),

@@ -43,14 +43,20 @@ pub fn run(args: TraceArgs) -> Result<()> {
             world.name, args.sigma, args.seed
         ))
     });
-    let json = args.json.clone().unwrap_or_else(|| out_dir.join("trace.jsonl"));
-    let svg = args.svg.clone().unwrap_or_else(|| out_dir.join("belief.svg"));
+    let json = args
+        .json
+        .clone()
+        .unwrap_or_else(|| out_dir.join("trace.jsonl"));
+    let svg = args
+        .svg
+        .clone()
+        .unwrap_or_else(|| out_dir.join("belief.svg"));
     if json.as_os_str() == "-" {
         trace.write_jsonl(std::io::stdout().lock())?;
     } else {
         create_parent(&json)?;
-        let file = std::fs::File::create(&json)
-            .with_context(|| format!("creating {}", json.display()))?;
+        let file =
+            std::fs::File::create(&json).with_context(|| format!("creating {}", json.display()))?;
         trace
             .write_jsonl(std::io::BufWriter::new(file))
             .with_context(|| format!("writing {}", json.display()))?;
@@ -65,7 +71,11 @@ pub fn run(args: TraceArgs) -> Result<()> {
 
     let r = &trace.result;
     let mut err = std::io::stderr().lock();
-    writeln!(err, "world {} ({} corners a lap), σ% {}, seed {}", world.name, r.corners_per_lap, args.sigma, args.seed)?;
+    writeln!(
+        err,
+        "world {} ({} corners a lap), σ% {}, seed {}",
+        world.name, r.corners_per_lap, args.sigma, args.seed
+    )?;
     writeln!(err, "outcome: {}", describe(r.outcome))?;
     if let Some(a) = r.accepted {
         writeln!(
@@ -74,7 +84,11 @@ pub fn run(args: TraceArgs) -> Result<()> {
             a.vertex, a.at_vertex, a.belief, a.true_corner
         )?;
     }
-    writeln!(err, "{} measurements, {} hypotheses made", r.steps, r.hypotheses_made)?;
+    writeln!(
+        err,
+        "{} measurements, {} hypotheses made",
+        r.steps, r.hypotheses_made
+    )?;
     if json.as_os_str() != "-" {
         writeln!(err, "wrote {}", json.display())?;
     }

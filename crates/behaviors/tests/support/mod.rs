@@ -70,7 +70,9 @@ impl Bench {
         std::array::from_fn(|i| {
             let m = &self.spec.sensors[i];
             let o = self.pose.transform_point([m.x, m.y]);
-            self.cast(o, self.pose.theta + m.heading()).unwrap_or(1.5).min(1.5)
+            self.cast(o, self.pose.theta + m.heading())
+                .unwrap_or(1.5)
+                .min(1.5)
         })
     }
 

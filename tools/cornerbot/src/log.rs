@@ -1,0 +1,64 @@
+//! `cornerbot inspect` and `cornerbot recover`: looking at and repairing run logs.
+
+use anyhow::{bail, Context, Result};
+use testbed::runlog;
+
+use crate::cli::{InspectArgs, RecoverArgs};
+
+pub fn inspect(args: InspectArgs) -> Result<()> {
+    let summary =
+        runlog::summarize(&args.log).with_context(|| format!("reading {}", args.log.display()))?;
+    if args.json {
+        crate::output::print(&(serde_json::to_string_pretty(&summary)? + "\n"))?;
+    } else {
+        crate::output::print(&summary.to_string())?;
+    }
+    // What was readable has been shown; a damaged file is still an error.
+    if let Some(d) = &summary.damage {
+        bail!(
+            "{}: damaged at byte offset {}: {} (`cornerbot recover` keeps the complete chunks)",
+            args.log.display(),
+            d.offset,
+            d.problem
+        );
+    }
+    Ok(())
+}
+
+pub fn recover(args: RecoverArgs) -> Result<()> {
+    let output = args.output.clone().unwrap_or_else(|| {
+        let stem = args.log.with_extension("");
+        stem.with_extension("recovered.mcap")
+    });
+    if output == args.log {
+        bail!(
+            "refusing to overwrite the damaged input {}",
+            args.log.display()
+        );
+    }
+    let report = runlog::recover(&args.log, &output)?;
+    if args.json {
+        crate::output::print(&(serde_json::to_string_pretty(&report)? + "\n"))?;
+    } else {
+        let mut text = format!(
+            "recovered {} messages in {} chunks into {} ({} bytes)\n",
+            report.messages_recovered,
+            report.chunks_recovered,
+            output.display(),
+            report.output_bytes
+        );
+        match report.last_log_time {
+            Some(t) => text += &format!("last message kept at log time {:.3} s\n", t as f64 * 1e-9),
+            None => text += "no message could be kept\n",
+        }
+        text += &format!(
+            "lost: {} bytes of the input's {} after the last readable record\n",
+            report.bytes_lost, report.input_bytes
+        );
+        if let Some(d) = &report.damage {
+            text += &format!("input damaged at byte offset {}: {}\n", d.offset, d.problem);
+        }
+        crate::output::print(&text)?;
+    }
+    Ok(())
+}

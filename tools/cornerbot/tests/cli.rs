@@ -1,0 +1,169 @@
+//! The command line as a user runs it: the binary, from the repository root.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+fn cornerbot(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_cornerbot"))
+        .args(args)
+        .current_dir(root())
+        .output()
+        .expect("cornerbot runs")
+}
+
+fn text(o: &Output) -> (String, String) {
+    (
+        String::from_utf8_lossy(&o.stdout).into_owned(),
+        String::from_utf8_lossy(&o.stderr).into_owned(),
+    )
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("cli");
+    std::fs::create_dir_all(&dir).unwrap();
+    dir.join(name)
+}
+
+#[test]
+fn sweep_prints_the_fig3_table_and_writes_files() {
+    let json = tmp("sweep.json");
+    let csv = tmp("sweep.csv");
+    let o = cornerbot(&[
+        "sweep",
+        "w1",
+        "w7-comb",
+        "--sigma",
+        "4,16",
+        "--runs",
+        "2",
+        "-q",
+        "--json",
+        json.to_str().unwrap(),
+        "--csv",
+        csv.to_str().unwrap(),
+    ]);
+    let (out, err) = text(&o);
+    assert!(o.status.success(), "{err}");
+    assert!(out.contains("| σ% | w1-room | w7-comb |"), "{out}");
+    assert!(out.contains("**overall**"), "{out}");
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert_eq!(v["cells"].as_array().unwrap().len(), 4);
+    assert_eq!(std::fs::read_to_string(&csv).unwrap().lines().count(), 5);
+}
+
+#[test]
+fn trace_writes_jsonl_and_svg() {
+    let out_dir = tmp("trace");
+    let o = cornerbot(&[
+        "trace",
+        "w2",
+        "--sigma",
+        "8",
+        "--seed",
+        "3",
+        "--out",
+        out_dir.to_str().unwrap(),
+    ]);
+    let (_, err) = text(&o);
+    assert!(o.status.success(), "{err}");
+    assert!(err.contains("outcome:"), "{err}");
+    let jsonl = std::fs::read_to_string(out_dir.join("trace.jsonl")).unwrap();
+    assert!(jsonl.lines().count() > 3);
+    assert!(std::fs::read_to_string(out_dir.join("belief.svg"))
+        .unwrap()
+        .starts_with("<svg"));
+}
+
+#[test]
+fn bad_input_is_a_clear_error_not_a_panic() {
+    let o = cornerbot(&["sweep", "no-such-world", "-q"]);
+    let (_, err) = text(&o);
+    assert!(!o.status.success());
+    assert!(
+        err.contains("no-such-world") && !err.contains("panicked"),
+        "{err}"
+    );
+
+    let o = cornerbot(&["sweep", "w1", "--variant", "bogus", "-q"]);
+    let (_, err) = text(&o);
+    assert!(
+        !o.status.success() && err.contains("unknown variant"),
+        "{err}"
+    );
+
+    let bad_world = tmp("bad.ron");
+    std::fs::write(
+        &bad_world,
+        "World(name: \"x\", description: \"\", boundary: [(0.0, 0.0), (1.0, 0.0)])\n",
+    )
+    .unwrap();
+    let o = cornerbot(&["sweep", bad_world.to_str().unwrap(), "-q"]);
+    let (_, err) = text(&o);
+    assert!(!o.status.success() && err.contains("bad.ron"), "{err}");
+
+    let garbage = tmp("garbage.mcap");
+    std::fs::write(&garbage, b"not a log at all").unwrap();
+    let o = cornerbot(&["inspect", garbage.to_str().unwrap()]);
+    let (_, err) = text(&o);
+    assert!(!o.status.success() && err.contains("byte 0"), "{err}");
+}
+
+#[test]
+fn inspect_and_recover_a_truncated_log() {
+    // A plain log of 10 s of frames, written through the library.
+    use testbed::runlog::{Recorder, RecorderConfig};
+    let log = tmp("run.mcap");
+    let mut rec = Recorder::create(&log, RecorderConfig::default()).unwrap();
+    for i in 0..500u32 {
+        let frame = hal_frame(i);
+        rec.record_frame(u64::from(i) * 20_000_000, &frame).unwrap();
+    }
+    rec.finish().unwrap();
+    let o = cornerbot(&["inspect", log.to_str().unwrap(), "--json"]);
+    let (out, err) = text(&o);
+    assert!(o.status.success(), "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["complete"], true);
+
+    let bytes = std::fs::read(&log).unwrap();
+    let cut = tmp("cut.mcap");
+    std::fs::write(&cut, &bytes[..bytes.len() * 2 / 3]).unwrap();
+    let o = cornerbot(&["inspect", cut.to_str().unwrap()]);
+    let (out, err) = text(&o);
+    assert!(!o.status.success() && err.contains("byte offset"), "{err}");
+    assert!(
+        out.contains("/cornerbot/frames"),
+        "readable part shown first: {out}"
+    );
+
+    let fixed = tmp("fixed.mcap");
+    let o = cornerbot(&[
+        "recover",
+        cut.to_str().unwrap(),
+        "-o",
+        fixed.to_str().unwrap(),
+        "--json",
+    ]);
+    let (out, err) = text(&o);
+    assert!(o.status.success(), "{err}");
+    let report: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert!(report["messages_recovered"].as_u64().unwrap() > 0, "{out}");
+    assert!(cornerbot(&["inspect", fixed.to_str().unwrap()])
+        .status
+        .success());
+    assert!(Path::new(&fixed).exists());
+}
+
+fn hal_frame(i: u32) -> hal::SensorFrame {
+    hal::SensorFrame {
+        seq: i,
+        board_time_us: u64::from(i) * 20_000,
+        ranges: [300, 310, 320, 330, 340],
+        encoders: [i as i32, i as i32],
+    }
+}
