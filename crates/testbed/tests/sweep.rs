@@ -62,7 +62,7 @@ fn paper_sweep_10_runs_regression() {
 }
 
 /// correct / incorrect accepted / correct never made / undecided, seed 1, 10 runs a cell.
-const PINNED_OVERALL: (u32, u32, u32, u32) = (0, 0, 0, 0);
+const PINNED_OVERALL: (u32, u32, u32, u32) = (403, 34, 0, 53);
 
 #[test]
 fn results_do_not_depend_on_thread_count() {
