@@ -287,6 +287,12 @@ impl Board {
         self.session
     }
 
+    /// When the next sensor frame is due, µs since boot (`None` outside a session). A virtual
+    /// board running on simulated time jumps its clock here.
+    pub fn next_frame_due_us(&self) -> Option<u64> {
+        self.session.then_some(self.next_frame_us)
+    }
+
     /// Counters since boot.
     pub fn counters(&self) -> &StatusMsg {
         &self.counters

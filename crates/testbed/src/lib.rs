@@ -9,6 +9,7 @@
 #![warn(missing_docs)]
 
 pub mod ideal_run;
+pub mod map_svg;
 pub mod outcome;
 pub mod physics_run;
 pub mod plot;
@@ -18,6 +19,7 @@ pub mod seed;
 pub mod sweep;
 pub mod trace;
 pub mod variant;
+pub mod virtual_board;
 pub mod world_files;
 
 use std::path::PathBuf;

@@ -72,18 +72,42 @@ pub struct Trace {
 /// Trace format version written in the header.
 pub const TRACE_FORMAT: u32 = 1;
 
+/// What one traced run is: a world, the simulated error, the mapper and the seed.
+#[derive(Clone, Debug)]
+pub struct TraceSpec<'a> {
+    /// World name (for the header).
+    pub world: &'a str,
+    /// Its ground-truth circumnavigation.
+    pub circuit: &'a Circuit,
+    /// σ% of the simulated odometry error.
+    pub sigma_percent: f64,
+    /// Turn error as a multiple of σ% (see [`crate::sweep::SweepConfig::turn_scale`]).
+    pub turn_scale: f64,
+    /// Mapper variant.
+    pub variant: Variant,
+    /// Mapper parameters other than the variant, r* and the error model.
+    pub base_params: MapperParams,
+    /// How r* is chosen.
+    pub r_star: RStar,
+    /// Run seed.
+    pub seed: u64,
+    /// When the run gives up.
+    pub limits: RunLimits,
+}
+
 /// Run one idealised run and keep everything.
-pub fn trace_ideal(
-    world: &str,
-    circuit: &Circuit,
-    sigma_percent: f64,
-    variant: Variant,
-    base_params: &MapperParams,
-    r_star: RStar,
-    turn_scale: f64,
-    seed: u64,
-    limits: RunLimits,
-) -> Result<Trace, TestbedError> {
+pub fn trace_ideal(spec: &TraceSpec<'_>) -> Result<Trace, TestbedError> {
+    let TraceSpec {
+        world,
+        circuit,
+        sigma_percent,
+        turn_scale,
+        variant,
+        ref base_params,
+        r_star,
+        seed,
+        limits,
+    } = *spec;
     let noise = error_model(sigma_percent, turn_scale);
     let params = cell_params(base_params, r_star, circuit, variant, noise);
     params.validate().map_err(TestbedError::Params)?;
@@ -134,50 +158,65 @@ impl Trace {
     /// Bel({H}) of every hypothesis against the measurement number, with β as a reference line.
     #[must_use]
     pub fn belief_chart(&self, title: &str, beta: f64) -> LineChart {
-        // Hypothesis id -> (label, points); BTreeMap keeps legend order deterministic.
-        let mut series: BTreeMap<HypothesisId, Series> = BTreeMap::new();
-        let mut last_step = 1u32;
-        for line in &self.lines {
-            let TraceLine::Mapper { step, event } = line else {
-                continue;
-            };
-            last_step = last_step.max(*step);
-            match event {
-                MapperEvent::HypothesisMade {
-                    hypothesis, vertex, ..
-                } => {
-                    series.insert(
-                        *hypothesis,
-                        Series {
-                            name: format!("H{} (v{} = v0)", vertex.0, vertex.0),
-                            points: Vec::new(),
-                        },
-                    );
-                }
-                MapperEvent::Belief { hypotheses, .. } => {
-                    for h in hypotheses {
-                        if let Some(s) = series.get_mut(&h.hypothesis) {
-                            // Several Belief events can share a step (evidence, then a new
-                            // hypothesis): keep the latest value for that step.
-                            let x = f64::from(*step);
-                            if s.points.last().is_some_and(|p| p.0 == x) {
-                                s.points.pop();
-                            }
-                            s.points.push((x, h.bel));
+        belief_chart(
+            self.lines.iter().filter_map(|line| match line {
+                TraceLine::Mapper { step, event } => Some((*step, event)),
+                _ => None,
+            }),
+            title,
+            beta,
+        )
+    }
+}
+
+/// Bel({H}) of every hypothesis against the measurement number (the step at which each mapper
+/// event was emitted), with β as a dashed reference line — the inset of Fig. 5.
+#[must_use]
+pub fn belief_chart<'a>(
+    events: impl IntoIterator<Item = (u32, &'a MapperEvent)>,
+    title: &str,
+    beta: f64,
+) -> LineChart {
+    // Hypothesis id -> its curve; BTreeMap keeps the legend order deterministic.
+    let mut series: BTreeMap<HypothesisId, Series> = BTreeMap::new();
+    let mut last_step = 1u32;
+    for (step, event) in events {
+        last_step = last_step.max(step);
+        match event {
+            MapperEvent::HypothesisMade {
+                hypothesis, vertex, ..
+            } => {
+                series.insert(
+                    *hypothesis,
+                    Series {
+                        name: format!("H{} (v{} = v0)", vertex.0, vertex.0),
+                        points: Vec::new(),
+                    },
+                );
+            }
+            MapperEvent::Belief { hypotheses, .. } => {
+                for h in hypotheses {
+                    if let Some(s) = series.get_mut(&h.hypothesis) {
+                        // Several Belief events can share a step (evidence, then a new
+                        // hypothesis): keep the latest value for that step.
+                        let x = f64::from(step);
+                        if s.points.last().is_some_and(|p| p.0 == x) {
+                            s.points.pop();
                         }
+                        s.points.push((x, h.bel));
                     }
                 }
-                _ => {}
             }
+            _ => {}
         }
-        LineChart {
-            title: title.to_string(),
-            x_label: "measurement (vertex) number".into(),
-            y_label: "belief Bel({H})".into(),
-            x_range: (0.0, f64::from(last_step.max(1))),
-            y_range: (0.0, 1.0),
-            series: series.into_values().collect(),
-            reference_lines: vec![(beta, format!("β = {beta}"))],
-        }
+    }
+    LineChart {
+        title: title.to_string(),
+        x_label: "measurement (vertex) number".into(),
+        y_label: "belief Bel({H})".into(),
+        x_range: (0.0, f64::from(last_step.max(1))),
+        y_range: (0.0, 1.0),
+        series: series.into_values().collect(),
+        reference_lines: vec![(beta, format!("β = {beta}"))],
     }
 }

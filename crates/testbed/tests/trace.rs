@@ -5,7 +5,7 @@ use std::path::PathBuf;
 
 use testbed::ideal_run::RunLimits;
 use testbed::sweep::RStar;
-use testbed::trace::trace_ideal;
+use testbed::trace::{trace_ideal, TraceSpec};
 use testbed::{world_files, MapperParams, Outcome, Variant};
 
 fn world(name: &str) -> testbed::sweep::SweepWorld {
@@ -24,17 +24,17 @@ fn jsonl(t: &testbed::trace::Trace) -> String {
 fn trace_is_deterministic_and_documented() {
     let w = world("w5");
     let run = |seed| {
-        trace_ideal(
-            &w.name,
-            &w.circuit,
-            8.0,
-            Variant::Paper,
-            &MapperParams::default(),
-            RStar::default(),
-            1.0,
+        trace_ideal(&TraceSpec {
+            world: &w.name,
+            circuit: &w.circuit,
+            sigma_percent: 8.0,
+            turn_scale: 1.0,
+            variant: Variant::Paper,
+            base_params: MapperParams::default(),
+            r_star: RStar::default(),
             seed,
-            RunLimits::default(),
-        )
+            limits: RunLimits::default(),
+        })
         .unwrap()
     };
     let a = run(3);

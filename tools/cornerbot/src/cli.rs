@@ -75,7 +75,7 @@ pub struct SweepArgs {
     #[arg(long)]
     pub alpha: Option<f64>,
     /// Radius r* of eq. 6 in metres, or "auto": half the distance from the start corner to the
-    /// nearest other corner of its kind.
+    /// nearest other corner of its kind ("auto:F" for the fraction F of that distance).
     #[arg(long, default_value = "auto")]
     pub r_star: String,
     /// Turn error as a multiple of σ%: σ_θ = SCALE · σ% · |turn| (simulator and mapper alike).
@@ -138,6 +138,14 @@ pub struct TraceArgs {
 pub fn parse_r_star(s: &str) -> Result<testbed::sweep::RStar, String> {
     if s == "auto" {
         return Ok(testbed::sweep::RStar::default());
+    }
+    if let Some(f) = s.strip_prefix("auto:") {
+        return match f.parse::<f64>() {
+            Ok(fraction) if fraction > 0.0 && fraction <= 1.0 => {
+                Ok(testbed::sweep::RStar::FromWorld { fraction })
+            }
+            _ => Err(format!("--r-star auto:F: F must be in (0, 1], got {f:?}")),
+        };
     }
     match s.parse::<f64>() {
         Ok(r) if r > 0.0 && r.is_finite() => Ok(testbed::sweep::RStar::Fixed(r)),

@@ -5,7 +5,7 @@ use std::path::PathBuf;
 
 use anyhow::{Context, Result};
 use testbed::ideal_run::RunLimits;
-use testbed::trace::trace_ideal;
+use testbed::trace::{trace_ideal, TraceSpec};
 use testbed::{world_files, Outcome, Variant};
 
 use crate::cli::TraceArgs;
@@ -23,19 +23,19 @@ pub fn run(args: TraceArgs) -> Result<()> {
     if let Some(b) = args.beta {
         params.beta = b;
     }
-    let trace = trace_ideal(
-        &world.name,
-        &world.circuit,
-        args.sigma,
+    let trace = trace_ideal(&TraceSpec {
+        world: &world.name,
+        circuit: &world.circuit,
+        sigma_percent: args.sigma,
+        turn_scale: args.turn_scale,
         variant,
-        &params,
-        crate::cli::parse_r_star(&args.r_star).map_err(anyhow::Error::msg)?,
-        args.turn_scale,
-        args.seed,
-        RunLimits {
+        base_params: params.clone(),
+        r_star: crate::cli::parse_r_star(&args.r_star).map_err(anyhow::Error::msg)?,
+        seed: args.seed,
+        limits: RunLimits {
             max_laps: args.max_laps,
         },
-    )?;
+    })?;
 
     let out_dir = args.out.clone().unwrap_or_else(|| {
         PathBuf::from(format!(

@@ -1,0 +1,251 @@
+//! The map of a run as SVG (`map.svg`): the true walls, the true and the odometry trajectories, the
+//! topological map's vertices (filled circles interior, open squares exterior, numbered), every
+//! loop-closing hypothesis made (dashed, v_k to v_0) and the accepted closure (bold). World
+//! coordinates in metres, y up; deterministic text output.
+
+use std::fmt::Write as _;
+
+use hal::CornerKind;
+use world::World;
+
+/// A vertex of the topological map, placed in world coordinates.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MapVertex {
+    /// Vertex index (v_0 = 0).
+    pub index: u32,
+    /// Corner type.
+    pub kind: CornerKind,
+    /// Position in world coordinates, metres.
+    pub position: [f64; 2],
+}
+
+/// Everything drawn.
+#[derive(Clone, Debug, Default)]
+pub struct MapPicture<'a> {
+    /// Title.
+    pub title: String,
+    /// The world (true walls); `None` draws no walls.
+    pub world: Option<&'a World>,
+    /// True trajectory, world coordinates.
+    pub truth: Vec<[f64; 2]>,
+    /// Odometry trajectory, world coordinates.
+    pub odometry: Vec<[f64; 2]>,
+    /// Topological map vertices, from odometry.
+    pub vertices: Vec<MapVertex>,
+    /// Hypotheses made: (v_k, v_0) vertex indices.
+    pub hypotheses: Vec<(u32, u32)>,
+    /// The accepted closure, (v_k, v_0), and whether it is correct.
+    pub accepted: Option<((u32, u32), bool)>,
+}
+
+const SIZE: f64 = 800.0;
+const MARGIN: f64 = 40.0;
+const LEGEND: f64 = 90.0;
+
+impl MapPicture<'_> {
+    /// Render as a standalone SVG document.
+    #[must_use]
+    pub fn to_svg(&self) -> String {
+        let mut pts: Vec<[f64; 2]> = Vec::new();
+        if let Some(w) = self.world {
+            pts.extend(w.boundary.vertices.iter().copied());
+            for i in &w.islands {
+                pts.extend(i.vertices.iter().copied());
+            }
+        }
+        pts.extend(self.truth.iter().copied());
+        pts.extend(self.odometry.iter().copied());
+        pts.extend(self.vertices.iter().map(|v| v.position));
+        let (mut x0, mut y0, mut x1, mut y1) = (f64::MAX, f64::MAX, f64::MIN, f64::MIN);
+        for p in pts.iter().filter(|p| p[0].is_finite() && p[1].is_finite()) {
+            x0 = x0.min(p[0]);
+            y0 = y0.min(p[1]);
+            x1 = x1.max(p[0]);
+            y1 = y1.max(p[1]);
+        }
+        if x0 > x1 {
+            (x0, y0, x1, y1) = (0.0, 0.0, 1.0, 1.0);
+        }
+        let span = (x1 - x0).max(y1 - y0).max(1e-6);
+        let scale = (SIZE - 2.0 * MARGIN) / span;
+        let width = (x1 - x0) * scale + 2.0 * MARGIN;
+        let height = (y1 - y0) * scale + 2.0 * MARGIN + LEGEND;
+        let sx = |x: f64| MARGIN + (x - x0) * scale;
+        let sy = |y: f64| MARGIN + (y1 - y) * scale;
+        let pos = |i: u32| {
+            self.vertices
+                .iter()
+                .find(|v| v.index == i)
+                .map(|v| v.position)
+        };
+
+        let mut s = String::new();
+        let _ = writeln!(
+            s,
+            r#"<svg xmlns="http://www.w3.org/2000/svg" width="{width:.0}" height="{height:.0}" viewBox="0 0 {width:.1} {height:.1}" font-family="sans-serif" font-size="11">"#
+        );
+        let _ = writeln!(s, r#"<rect width="100%" height="100%" fill="white"/>"#);
+        let _ = writeln!(
+            s,
+            r#"<text x="{MARGIN}" y="22" font-size="14">{}</text>"#,
+            escape(&self.title)
+        );
+        if let Some(w) = self.world {
+            for poly in std::iter::once(&w.boundary).chain(&w.islands) {
+                let p: Vec<String> = poly
+                    .vertices
+                    .iter()
+                    .map(|v| format!("{:.1},{:.1}", sx(v[0]), sy(v[1])))
+                    .collect();
+                let _ = writeln!(
+                    s,
+                    r##"<polygon points="{}" fill="#f4f4f4" stroke="black" stroke-width="3"/>"##,
+                    p.join(" ")
+                );
+            }
+        }
+        let line = |s: &mut String, pts: &[[f64; 2]], colour: &str, width: f64| {
+            if pts.len() < 2 {
+                return;
+            }
+            let p: Vec<String> = pts
+                .iter()
+                .map(|v| format!("{:.1},{:.1}", sx(v[0]), sy(v[1])))
+                .collect();
+            let _ = writeln!(
+                s,
+                r#"<polyline points="{}" fill="none" stroke="{colour}" stroke-width="{width}"/>"#,
+                p.join(" ")
+            );
+        };
+        line(&mut s, &self.truth, "#2ca02c", 1.5);
+        line(&mut s, &self.odometry, "#1f77b4", 1.5);
+        for &(k, v0) in &self.hypotheses {
+            if let (Some(a), Some(b)) = (pos(k), pos(v0)) {
+                let _ = writeln!(
+                    s,
+                    r##"<line x1="{:.1}" y1="{:.1}" x2="{:.1}" y2="{:.1}" stroke="#ff7f0e" stroke-width="1.5" stroke-dasharray="6,4"/>"##,
+                    sx(a[0]),
+                    sy(a[1]),
+                    sx(b[0]),
+                    sy(b[1])
+                );
+            }
+        }
+        if let Some(((k, v0), correct)) = self.accepted {
+            if let (Some(a), Some(b)) = (pos(k), pos(v0)) {
+                let colour = if correct { "#2ca02c" } else { "#d62728" };
+                let _ = writeln!(
+                    s,
+                    r#"<line x1="{:.1}" y1="{:.1}" x2="{:.1}" y2="{:.1}" stroke="{colour}" stroke-width="4"/>"#,
+                    sx(a[0]),
+                    sy(a[1]),
+                    sx(b[0]),
+                    sy(b[1])
+                );
+            }
+        }
+        for v in &self.vertices {
+            let (x, y) = (sx(v.position[0]), sy(v.position[1]));
+            match v.kind {
+                CornerKind::Interior => {
+                    let _ = writeln!(
+                        s,
+                        r##"<circle cx="{x:.1}" cy="{y:.1}" r="4" fill="#1f77b4"/>"##
+                    );
+                }
+                CornerKind::Exterior => {
+                    let _ = writeln!(
+                        s,
+                        r##"<rect x="{:.1}" y="{:.1}" width="8" height="8" fill="white" stroke="#1f77b4" stroke-width="2"/>"##,
+                        x - 4.0,
+                        y - 4.0
+                    );
+                }
+            }
+            let _ = writeln!(
+                s,
+                r##"<text x="{:.1}" y="{:.1}" fill="#333">v{}</text>"##,
+                x + 5.0,
+                y - 5.0,
+                v.index
+            );
+        }
+        // Legend.
+        let ly = height - LEGEND + 20.0;
+        let items: [(&str, &str); 5] = [
+            ("#2ca02c", "true trajectory"),
+            (
+                "#1f77b4",
+                "odometry trajectory and map vertices (● interior, □ exterior)",
+            ),
+            ("#ff7f0e", "hypothesis made (v_k = v_0), dashed"),
+            (
+                "#2ca02c",
+                "accepted closure (green: correct, red: false alarm)",
+            ),
+            ("black", "true walls"),
+        ];
+        for (i, (colour, label)) in items.iter().enumerate() {
+            let y = ly + 14.0 * i as f64;
+            let _ = writeln!(
+                s,
+                r#"<line x1="{MARGIN}" y1="{y:.1}" x2="{:.1}" y2="{y:.1}" stroke="{colour}" stroke-width="3"/><text x="{:.1}" y="{:.1}">{}</text>"#,
+                MARGIN + 20.0,
+                MARGIN + 26.0,
+                y + 4.0,
+                escape(label)
+            );
+        }
+        s.push_str("</svg>\n");
+        s
+    }
+}
+
+fn escape(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn draws_every_element() {
+        let world = World::from_ron_str(
+            "World(name: \"t\", description: \"\", boundary: [(0.0, 0.0), (4.0, 0.0), (4.0, 3.0), (0.0, 3.0)])",
+            "t.ron",
+        )
+        .unwrap();
+        let pic = MapPicture {
+            title: "a <run>".into(),
+            world: Some(&world),
+            truth: vec![[0.2, 0.2], [3.8, 0.2]],
+            odometry: vec![[0.2, 0.2], [3.7, 0.3]],
+            vertices: vec![
+                MapVertex {
+                    index: 0,
+                    kind: CornerKind::Interior,
+                    position: [0.2, 0.2],
+                },
+                MapVertex {
+                    index: 1,
+                    kind: CornerKind::Exterior,
+                    position: [3.7, 0.3],
+                },
+            ],
+            hypotheses: vec![(1, 0)],
+            accepted: Some(((1, 0), false)),
+        };
+        let svg = pic.to_svg();
+        assert!(svg.contains("a &lt;run&gt;"));
+        assert_eq!(svg.matches("<polygon").count(), 1);
+        assert_eq!(svg.matches("<polyline").count(), 2);
+        assert!(svg.contains("stroke-dasharray=\"6,4\""));
+        assert!(svg.contains("#d62728"), "a false alarm is drawn red");
+        assert!(svg.contains(">v1<"));
+        assert_eq!(svg, pic.to_svg());
+    }
+}
