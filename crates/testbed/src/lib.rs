@@ -4,18 +4,27 @@
 //!
 //! - [`ideal_run`]: one run of the paper's simulated experiment (idealised traversal → mapper).
 //! - [`sweep`]: the Fig. 3 experiment — worlds × σ% × runs × variants, in parallel, deterministic.
+//! - [`physics_sweep`]: the Fig. 3 table through the physics pipeline (noise profiles × scenarios).
+//! - [`compare`]: one scenario under several noise profiles, side by side.
+//! - [`shard`]: sweeps split for a batch scheduler (`--shard K/N`) and merged back.
 //! - [`report`]: the Fig. 3 table (markdown) and CSV.
 //! - [`trace`]: one run with every mapper event (JSON lines) and its belief chart.
 #![warn(missing_docs)]
 
+pub mod compare;
 pub mod ideal_run;
 pub mod map_svg;
 pub mod outcome;
 pub mod physics_run;
+pub mod physics_sweep;
 pub mod plot;
+pub mod record;
+pub mod replay;
 pub mod report;
+pub mod robot_run;
 pub mod scenario;
 pub mod seed;
+pub mod shard;
 pub mod sweep;
 pub mod trace;
 pub mod variant;
@@ -25,6 +34,8 @@ pub mod world_files;
 use std::path::PathBuf;
 
 pub use mapper::MapperParams;
+/// The crates a run is built from, re-exported so the command line needs only this one.
+pub use {behaviors, firmware_bridge, hal, mapper, sim};
 pub use outcome::{Outcome, OutcomeCounts};
 /// Run logs (MCAP), re-exported for the command line.
 pub use runlog;

@@ -1,6 +1,12 @@
 //! One physics run wired end to end: a [`Scenario`] → the rapier2d [`PhysicsRobot`] → the
-//! behaviours ([`behaviors::WallFollower`]) → the [`Mapper`], until the loop is closed (plus a
+//! behaviours ([`behaviors::WallFollower`]) → the [`mapper::Mapper`], until the loop is closed (plus a
 //! margin of extra corners) or a limit is reached; then scored against the world's ground truth.
+//!
+//! The loop itself (frames → behaviours → commands, corners → mapper, the closing stop rule) is
+//! the one every back end shares, [`crate::robot_run`]; this module adds the physics back end's
+//! ground truth: corner matching, lap limit, r* from the world, trajectory and scores. An
+//! observer ([`run_physics_observed`], e.g. [`crate::record::RunRecorder`]) sees the run without
+//! changing it.
 //!
 //! # The start vertex
 //! The robot starts on a wall, not at a corner, so the first edge it measures is partial and would
@@ -31,13 +37,16 @@
 //! degree). r* is half the distance from the start corner to the nearest other corner of its kind
 //! (as the sweeps do, [`RStar`]).
 
-use behaviors::{BehaviorParams, Phase, Side, WallFollower};
-use hal::{CornerEvent, CornerKind, Error as _, ErrorKind, Pose2, Robot};
-use mapper::{Mapper, MapperParams, OdometryModel};
+use behaviors::{BehaviorParams, Phase, Side, Step};
+use hal::{CornerEvent, CornerKind, Pose2};
+use mapper::{MapperParams, OdometryModel};
 use serde::{Deserialize, Serialize};
-use sim::physics::{BuildError, NoiseParams, PhysicsError, PhysicsRobot};
+use sim::physics::{BuildError, NoiseParams, PhysicsError, PhysicsRobot, Truth};
 use world::{Circuit, WorldError};
 
+use crate::robot_run::{
+    Core, Limits, NoObserver, Referee, RunEnd, RunError, RunObserver, StartVertex,
+};
 use crate::scenario::{Scenario, StartPose};
 use crate::sweep::RStar;
 use crate::Outcome;
@@ -112,6 +121,9 @@ pub enum PhysicsRunError {
         /// What is wrong.
         reason: String,
     },
+    /// The run's observer failed (e.g. writing the log).
+    #[error("{0}")]
+    Observer(crate::robot_run::ObserverError),
 }
 
 /// Why the run ended.
@@ -377,10 +389,130 @@ impl Matcher<'_> {
     }
 }
 
+/// The physics runner's scoring, hooked into the shared loop ([`crate::robot_run`]).
+struct PhysicsReferee<'a> {
+    matcher: Matcher<'a>,
+    circuit: &'a Circuit,
+    n: usize,
+    explicit_mapper: Option<MapperParams>,
+    model: OdometryModel,
+    max_laps: Option<u32>,
+    start: Pose2,
+    trajectory_hz: f64,
+    corners: Vec<DetectedCorner>,
+    detection: Option<(f64, Pose2)>,
+    last_event_path: f64,
+    accepted_at: Option<(f64, f64)>,
+    trajectory: Vec<TrajectoryPoint>,
+    next_sample: f64,
+}
+
+impl Referee<PhysicsRobot> for PhysicsReferee<'_> {
+    fn truth(&mut self, robot: &PhysicsRobot) -> Option<Truth> {
+        Some(robot.truth())
+    }
+
+    fn corner(&mut self, event: &CornerEvent, truth: Option<&Truth>) {
+        let Some(truth) = truth else { return };
+        let (detected_at_s, true_pose) =
+            self.detection.take().unwrap_or((truth.time_s, truth.pose));
+        let (true_corner, match_distance, duplicate, missed_before) =
+            self.matcher.matched(event.kind, true_pose);
+        let vertex = self.corners.len() as u32;
+        self.corners.push(DetectedCorner {
+            event: *event,
+            vertex,
+            detected_at_s,
+            true_pose,
+            true_corner,
+            match_distance,
+            duplicate,
+            missed_before,
+            true_path: truth.path_length - self.last_event_path,
+        });
+        self.last_event_path = truth.path_length;
+    }
+
+    fn mapper_params(&mut self) -> MapperParams {
+        if let Some(p) = &self.explicit_mapper {
+            return p.clone();
+        }
+        let mut p = MapperParams {
+            odometry: self.model,
+            ..MapperParams::default()
+        };
+        // r* from the true corner of v_0 (the testbed knows the world, module docs).
+        let from = self
+            .corners
+            .first()
+            .and_then(|c| c.true_corner)
+            .unwrap_or(1 % self.n.max(1));
+        let r = RStar::default().for_circuit(&rotated(self.circuit, from));
+        if r.is_finite() {
+            p.r_star = r;
+        }
+        p
+    }
+
+    fn accepted(&mut self, truth: Option<&Truth>) {
+        if let Some(t) = truth {
+            self.accepted_at = Some((t.time_s, t.path_length));
+        }
+    }
+
+    fn stop(&mut self) -> Option<RunEnd> {
+        match (self.max_laps, self.matcher.last) {
+            (Some(laps), Some(last)) if last >= u64::from(laps) * self.n as u64 => {
+                Some(RunEnd::LapLimit)
+            }
+            _ => None,
+        }
+    }
+
+    fn frame(&mut self, step: &Step, truth: Option<&Truth>, odometry: &Pose2) {
+        let Some(truth) = truth else { return };
+        if self.trajectory_hz > 0.0 && truth.time_s + 1e-9 >= self.next_sample {
+            self.trajectory.push(TrajectoryPoint {
+                t: truth.time_s,
+                truth: truth.pose,
+                odometry: self.start.compose(odometry),
+                phase: step.phase,
+            });
+            self.next_sample += 1.0 / self.trajectory_hz;
+        }
+        if step.detected.is_some() {
+            self.detection = Some((truth.time_s, truth.pose));
+        }
+    }
+}
+
 /// Run one scenario end to end. See the [module docs](self).
 pub fn run_physics(
     scenario: &Scenario,
     params: &PhysicsRunParams,
+) -> Result<PhysicsRunResult, PhysicsRunError> {
+    run_physics_observed(scenario, params, &mut NoObserver)
+}
+
+/// The behaviour parameters a physics run of `scenario` uses: `params` with the side of the
+/// scenario's circuit.
+#[must_use]
+pub fn scenario_behavior(scenario: &Scenario, params: &BehaviorParams) -> BehaviorParams {
+    BehaviorParams {
+        side: match scenario.circuit.side {
+            world::Side::Left => Side::Left,
+            world::Side::Right => Side::Right,
+        },
+        ..*params
+    }
+}
+
+/// [`run_physics`] with an observer that sees every frame, corner and mapper event (with ground
+/// truth), e.g. a [`crate::record::RunRecorder`]. The observer does not change the result.
+pub fn run_physics_observed(
+    scenario: &Scenario,
+    params: &PhysicsRunParams,
+    observer: &mut dyn RunObserver,
 ) -> Result<PhysicsRunResult, PhysicsRunError> {
     if !(params.match_tolerance.is_finite() && params.match_tolerance > 0.0) {
         return Err(PhysicsRunError::Params {
@@ -400,146 +532,66 @@ pub fn run_physics(
     let circuit = scenario.world.circuit(&scenario.circuit)?;
     let n = circuit.corners.len();
     let mut robot: PhysicsRobot = scenario.physics_robot()?;
-    let behavior = BehaviorParams {
-        side: match scenario.circuit.side {
-            world::Side::Left => Side::Left,
-            world::Side::Right => Side::Right,
-        },
-        ..params.behavior
-    };
-    let mut follower = WallFollower::new(&scenario.robot, behavior)?;
-    let max_laps = params.max_laps.or(scenario.limits.max_laps);
-    let explicit_mapper = params.mapper.clone().or_else(|| scenario.mapper.clone());
+    let behavior = scenario_behavior(scenario, &params.behavior);
+    let mut core = Core::new(
+        &scenario.robot,
+        behavior,
+        StartVertex::FirstCorner,
+        Some(params.extra_corners),
+    )?;
     let noise = scenario.noise.params();
     let model = error_model(&noise, scenario.robot.wheels.base, rms_edge(&circuit));
 
-    let mut matcher = Matcher {
+    let mut referee = PhysicsReferee {
+        matcher: Matcher {
+            circuit: &circuit,
+            tolerance: params.match_tolerance,
+            // With the automatic start the robot leaves corner 0: misses count from there.
+            last: matches!(scenario.start_rule, StartPose::Auto { .. }).then_some(0),
+            score: DetectionScore::default(),
+        },
         circuit: &circuit,
-        tolerance: params.match_tolerance,
-        // With the automatic start the robot leaves corner 0: misses count from there.
-        last: matches!(scenario.start_rule, StartPose::Auto { .. }).then_some(0),
-        score: DetectionScore::default(),
+        n,
+        explicit_mapper: params.mapper.clone().or_else(|| scenario.mapper.clone()),
+        model,
+        max_laps: params.max_laps.or(scenario.limits.max_laps),
+        start: scenario.start,
+        trajectory_hz: params.trajectory_hz,
+        corners: Vec::new(),
+        detection: None,
+        last_event_path: 0.0,
+        accepted_at: None,
+        trajectory: Vec::new(),
+        next_sample: 0.0,
     };
-    let start = scenario.start;
-    let mut mapper: Option<Mapper> = None;
-    let mut mapper_params_used: Option<MapperParams> = None;
-    let mut corners: Vec<DetectedCorner> = Vec::new();
-    let mut detection: Option<(f64, Pose2)> = None;
-    let mut last_event_path = 0.0;
-    let mut accepted_at: Option<(u32, f64, f64)> = None;
-    let mut extra = 0u32;
-    let mut trajectory = Vec::new();
-    let mut next_sample = 0.0;
-    let mut frames = 0u64;
-    let end;
-
-    loop {
-        let frame = match robot.next_frame() {
-            Ok(f) => f,
-            Err(e) if e.kind() == ErrorKind::EndOfStream => {
-                end = EndReason::TimeLimit;
-                break;
-            }
-            Err(e) => return Err(PhysicsRunError::Physics(e)),
-        };
-        frames += 1;
-        let truth = robot.truth();
-        let step = follower.step(&frame);
-        robot
-            .apply(&step.command)
-            .map_err(PhysicsRunError::Physics)?;
-        if params.trajectory_hz > 0.0 && truth.time_s + 1e-9 >= next_sample {
-            trajectory.push(TrajectoryPoint {
-                t: truth.time_s,
-                truth: truth.pose,
-                odometry: start.compose(&follower.odometry().pose()),
-                phase: step.phase,
-            });
-            next_sample += 1.0 / params.trajectory_hz;
+    let end = match core.drive(&mut robot, &mut referee, Limits::default(), observer) {
+        Ok(RunEnd::Closed) => EndReason::Closed,
+        Ok(RunEnd::LapLimit) => EndReason::LapLimit,
+        // The physics back end ends its stream at the scenario's time limit.
+        Ok(_) => EndReason::TimeLimit,
+        Err(RunError::Robot(e)) => return Err(PhysicsRunError::Physics(e)),
+        Err(RunError::Behavior(e)) => return Err(PhysicsRunError::Behavior(e)),
+        Err(RunError::Mapper(e)) => return Err(PhysicsRunError::Mapper(e)),
+        Err(RunError::Params { field, reason }) => {
+            return Err(PhysicsRunError::Params { field, reason })
         }
-
-        let mut stop = None;
-        if let Some(event) = step.corner {
-            let (detected_at_s, true_pose) = detection.take().unwrap_or((truth.time_s, truth.pose));
-            let (true_corner, match_distance, duplicate, missed_before) =
-                matcher.matched(event.kind, true_pose);
-            let vertex = corners.len() as u32;
-            corners.push(DetectedCorner {
-                event,
-                vertex,
-                detected_at_s,
-                true_pose,
-                true_corner,
-                match_distance,
-                duplicate,
-                missed_before,
-                true_path: truth.path_length - last_event_path,
-            });
-            last_event_path = truth.path_length;
-            match mapper.as_mut() {
-                None => {
-                    // v_0: the first corner reached (module docs).
-                    let p = match &explicit_mapper {
-                        Some(p) => p.clone(),
-                        None => {
-                            let mut p = MapperParams {
-                                odometry: model,
-                                ..MapperParams::default()
-                            };
-                            let from = true_corner.unwrap_or(1 % n.max(1));
-                            let r = RStar::default().for_circuit(&rotated(&circuit, from));
-                            if r.is_finite() {
-                                p.r_star = r;
-                            }
-                            p
-                        }
-                    };
-                    mapper = Some(
-                        Mapper::with_start_kind(p.clone(), event.kind)
-                            .map_err(PhysicsRunError::Mapper)?,
-                    );
-                    mapper_params_used = Some(p);
-                }
-                Some(m) => {
-                    // Events from the behaviours are valid by construction (positive length,
-                    // finite heading); the mapper reports otherwise as InputRejected.
-                    let mut sink = Vec::new();
-                    m.observe(&event, &mut sink);
-                    if accepted_at.is_none() {
-                        if let Some(a) = m.accepted() {
-                            accepted_at = Some((a.vertex.0, truth.time_s, truth.path_length));
-                        }
-                    } else {
-                        extra += 1;
-                    }
-                }
-            }
-            if accepted_at.is_some() && extra >= params.extra_corners {
-                stop = Some(EndReason::Closed);
-            }
-            if let (Some(laps), Some(last)) = (max_laps, matcher.last) {
-                if last >= u64::from(laps) * n as u64 {
-                    stop = stop.or(Some(EndReason::LapLimit));
-                }
-            }
-        }
-        if step.detected.is_some() {
-            detection = Some((truth.time_s, truth.pose));
-        }
-        if let Some(reason) = stop {
-            end = reason;
-            break;
-        }
-    }
+        Err(RunError::Observer(e)) => return Err(PhysicsRunError::Observer(e)),
+    };
 
     let truth = robot.truth();
+    let PhysicsReferee {
+        matcher,
+        corners,
+        accepted_at,
+        trajectory,
+        ..
+    } = referee;
     let truth_of = |v: u32| corners.get(v as usize).and_then(|c| c.true_corner);
     let start_corner = corners.first().and_then(|c| c.true_corner);
-    let (accepted, made, correct_made) = match &mapper {
+    let (accepted, made, correct_made) = match &core.mapper {
         Some(m) => {
             let accepted = m.accepted().map(|a| {
-                let (_, time_s, distance_m) =
-                    accepted_at.unwrap_or((a.vertex.0, truth.time_s, truth.path_length));
+                let (time_s, distance_m) = accepted_at.unwrap_or((truth.time_s, truth.path_length));
                 PhysicsClosure {
                     vertex: a.vertex.0,
                     true_corner: truth_of(a.vertex.0),
@@ -575,6 +627,7 @@ pub fn run_physics(
         f64::from(score.correct) / f64::from(due)
     };
     let laps = matcher.last.map_or(0.0, |l| l as f64 / n.max(1) as f64);
+    let mapper_params_used = core.mapper_start.as_ref().map(|s| &s.params);
 
     Ok(PhysicsRunResult {
         scenario: scenario.name.clone(),
@@ -595,9 +648,9 @@ pub fn run_physics(
         contact_time_s: truth.contact_time_s,
         time_s: truth.time_s,
         distance_m: truth.path_length,
-        frames,
-        mapper_model: mapper_params_used.as_ref().map_or(model, |p| p.odometry),
-        r_star: mapper_params_used.as_ref().map(|p| p.r_star),
+        frames: core.frames,
+        mapper_model: mapper_params_used.map_or(model, |p| p.odometry),
+        r_star: mapper_params_used.map(|p| p.r_star),
         trajectory,
     })
 }

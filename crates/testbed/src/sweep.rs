@@ -13,7 +13,7 @@ use world::Circuit;
 
 use crate::ideal_run::{run_ideal, IdealRun, RunLimits};
 use crate::seed::run_seed;
-use crate::{OutcomeCounts, TestbedError, Variant};
+use crate::{Outcome, OutcomeCounts, TestbedError, Variant};
 
 /// A world taking part in a sweep.
 #[derive(Clone, Debug)]
@@ -232,11 +232,134 @@ pub struct SweepResult {
     pub variant_totals: Vec<Total>,
 }
 
-struct Job {
+/// What a cell's statistics need of one run. A shard of a sweep stores these (see
+/// [`crate::shard`]), so that merged shards give exactly the unsharded [`SweepResult`].
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RunSummary {
+    /// How the run ended.
+    pub outcome: Outcome,
+    /// Corner events fed to the mapper.
+    pub steps: u32,
+    /// Hypotheses made.
+    pub hypotheses_made: u32,
+    /// Self-similarity (total entropy, bits) of what was seen when the run ended.
+    pub entropy_bits: f64,
+    /// The measurement at which a hypothesis was accepted, if one was.
+    pub accepted_at_vertex: Option<u32>,
+}
+
+impl From<&IdealRun> for RunSummary {
+    fn from(r: &IdealRun) -> Self {
+        Self {
+            outcome: r.outcome,
+            steps: r.steps,
+            hypotheses_made: r.hypotheses_made,
+            entropy_bits: r.self_similarity.total_bits,
+            accepted_at_vertex: r.accepted.map(|a| a.at_vertex),
+        }
+    }
+}
+
+/// One run of a sweep, by its place in the table.
+pub(crate) struct Job {
     variant: usize,
     world: usize,
     sigma: usize,
     run: u32,
+}
+
+impl SweepConfig {
+    /// Check the configuration and every parameter set once, before any work.
+    pub(crate) fn validate(&self) -> Result<(), TestbedError> {
+        if self.worlds.is_empty() {
+            return Err(TestbedError::EmptySweep("no worlds"));
+        }
+        if self.sigmas.is_empty() {
+            return Err(TestbedError::EmptySweep("no σ% values"));
+        }
+        if self.variants.is_empty() {
+            return Err(TestbedError::EmptySweep("no variants"));
+        }
+        if let Some(s) = self.sigmas.iter().find(|s| !(s.is_finite() && **s >= 0.0)) {
+            return Err(TestbedError::BadSigma(*s));
+        }
+        for w in &self.worlds {
+            for &v in &self.variants {
+                for &s in &self.sigmas {
+                    self.params_for(w, v, s)
+                        .validate()
+                        .map_err(TestbedError::Params)?;
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Every run, laid out variant → world → σ% → run (the order of the cells).
+    pub(crate) fn jobs(&self) -> Vec<Job> {
+        let mut jobs = Vec::with_capacity(self.total_runs() as usize);
+        for variant in 0..self.variants.len() {
+            for world in 0..self.worlds.len() {
+                for sigma in 0..self.sigmas.len() {
+                    for run in 0..self.runs {
+                        jobs.push(Job {
+                            variant,
+                            world,
+                            sigma,
+                            run,
+                        });
+                    }
+                }
+            }
+        }
+        jobs
+    }
+
+    /// Do one run. Its seed depends on the run's identity only (see [`crate::seed`]).
+    pub(crate) fn run_job(&self, job: &Job) -> Result<RunSummary, TestbedError> {
+        let world = &self.worlds[job.world];
+        let sigma = self.sigmas[job.sigma];
+        let params = self.params_for(world, self.variants[job.variant], sigma);
+        let seed = run_seed(
+            self.seed,
+            &world.name,
+            (sigma * 100.0).round() as u64,
+            u64::from(job.run),
+        );
+        run_ideal(
+            &world.circuit,
+            error_model(sigma, self.turn_scale),
+            &params,
+            seed,
+            self.limits,
+            None,
+        )
+        .map(|r| RunSummary::from(&r))
+    }
+
+    /// The result's description of the sweep, with no cells or totals yet.
+    pub(crate) fn header(&self) -> SweepResult {
+        SweepResult {
+            seed: self.seed,
+            runs: self.runs,
+            sigmas: self.sigmas.clone(),
+            worlds: self.worlds.iter().map(|w| w.name.clone()).collect(),
+            variants: self.variants.clone(),
+            max_laps: self.limits.max_laps,
+            params: self.params_for(&self.worlds[0], self.variants[0], self.sigmas[0]),
+            r_star: self.r_star,
+            turn_scale: self.turn_scale,
+            r_star_per_world: self
+                .worlds
+                .iter()
+                .map(|w| self.params_for(w, self.variants[0], self.sigmas[0]).r_star)
+                .collect(),
+            cells: Vec::new(),
+            world_totals: Vec::new(),
+            variant_totals: Vec::new(),
+        }
+    }
 }
 
 /// Run a sweep. `progress` is called once per finished run, from worker threads.
@@ -244,84 +367,27 @@ pub fn run_sweep(
     config: &SweepConfig,
     progress: &(dyn Fn() + Sync),
 ) -> Result<SweepResult, TestbedError> {
-    if config.worlds.is_empty() {
-        return Err(TestbedError::EmptySweep("no worlds"));
-    }
-    if config.sigmas.is_empty() {
-        return Err(TestbedError::EmptySweep("no σ% values"));
-    }
-    if config.variants.is_empty() {
-        return Err(TestbedError::EmptySweep("no variants"));
-    }
-    if let Some(s) = config
-        .sigmas
-        .iter()
-        .find(|s| !(s.is_finite() && **s >= 0.0))
-    {
-        return Err(TestbedError::BadSigma(*s));
-    }
-    // Validate every parameter set once, before any work.
-    for w in &config.worlds {
-        for &v in &config.variants {
-            for &s in &config.sigmas {
-                config
-                    .params_for(w, v, s)
-                    .validate()
-                    .map_err(TestbedError::Params)?;
-            }
-        }
-    }
-
-    let mut jobs = Vec::with_capacity(config.total_runs() as usize);
-    for variant in 0..config.variants.len() {
-        for world in 0..config.worlds.len() {
-            for sigma in 0..config.sigmas.len() {
-                for run in 0..config.runs {
-                    jobs.push(Job {
-                        variant,
-                        world,
-                        sigma,
-                        run,
-                    });
-                }
-            }
-        }
-    }
-
-    let results: Vec<IdealRun> = jobs
+    config.validate()?;
+    let jobs = config.jobs();
+    let results: Vec<RunSummary> = jobs
         .par_iter()
         .map(|job| {
-            let world = &config.worlds[job.world];
-            let sigma = config.sigmas[job.sigma];
-            let params = config.params_for(world, config.variants[job.variant], sigma);
-            let seed = run_seed(
-                config.seed,
-                &world.name,
-                (sigma * 100.0).round() as u64,
-                u64::from(job.run),
-            );
-            let r = run_ideal(
-                &world.circuit,
-                error_model(sigma, config.turn_scale),
-                &params,
-                seed,
-                config.limits,
-                None,
-            );
+            let r = config.run_job(job);
             progress();
             r
         })
         .collect::<Result<_, _>>()?;
-
-    Ok(aggregate(config, &jobs, &results))
+    Ok(assemble(config.header(), &results))
 }
 
-fn aggregate(config: &SweepConfig, jobs: &[Job], results: &[IdealRun]) -> SweepResult {
-    let runs = config.runs as usize;
+/// Fill in the cells and totals of `header` (from [`SweepConfig::header`]) from the summaries of
+/// every run, in job order (variant → world → σ% → run).
+pub(crate) fn assemble(mut header: SweepResult, results: &[RunSummary]) -> SweepResult {
+    let runs = header.runs as usize;
+    let per_variant = header.worlds.len() * header.sigmas.len();
     let mut cells = Vec::new();
-    // Jobs are laid out variant → world → σ% → run, so each cell is one contiguous chunk.
-    for (chunk_jobs, chunk) in jobs.chunks(runs.max(1)).zip(results.chunks(runs.max(1))) {
-        let job = &chunk_jobs[0];
+    // Each cell is one contiguous chunk of runs.
+    for (index, chunk) in results.chunks(runs.max(1)).enumerate() {
         let mut counts = OutcomeCounts::default();
         let mut steps = 0.0;
         let mut accept_steps = Vec::new();
@@ -331,16 +397,17 @@ fn aggregate(config: &SweepConfig, jobs: &[Job], results: &[IdealRun]) -> SweepR
             counts.add(r.outcome);
             steps += f64::from(r.steps);
             hyps += f64::from(r.hypotheses_made);
-            entropy += r.self_similarity.total_bits;
-            if let Some(a) = r.accepted {
-                accept_steps.push(f64::from(a.at_vertex));
+            entropy += r.entropy_bits;
+            if let Some(a) = r.accepted_at_vertex {
+                accept_steps.push(f64::from(a));
             }
         }
         let k = chunk.len().max(1) as f64;
+        let in_variant = index % per_variant.max(1);
         cells.push(Cell {
-            variant: config.variants[job.variant],
-            world: config.worlds[job.world].name.clone(),
-            sigma_percent: config.sigmas[job.sigma],
+            variant: header.variants[index / per_variant.max(1)],
+            world: header.worlds[in_variant / header.sigmas.len()].clone(),
+            sigma_percent: header.sigmas[in_variant % header.sigmas.len()],
             counts,
             mean_steps: steps / k,
             mean_steps_to_accept: (!accept_steps.is_empty())
@@ -352,42 +419,22 @@ fn aggregate(config: &SweepConfig, jobs: &[Job], results: &[IdealRun]) -> SweepR
 
     let mut world_totals = Vec::new();
     let mut variant_totals = Vec::new();
-    for &variant in &config.variants {
+    for &variant in &header.variants {
         let of_variant: Vec<&Cell> = cells.iter().filter(|c| c.variant == variant).collect();
-        for w in &config.worlds {
+        for w in &header.worlds {
             let group: Vec<&Cell> = of_variant
                 .iter()
                 .copied()
-                .filter(|c| c.world == w.name)
+                .filter(|c| &c.world == w)
                 .collect();
-            world_totals.push(total(variant, Some(w.name.clone()), &group));
+            world_totals.push(total(variant, Some(w.clone()), &group));
         }
         variant_totals.push(total(variant, None, &of_variant));
     }
-
-    SweepResult {
-        seed: config.seed,
-        runs: config.runs,
-        sigmas: config.sigmas.clone(),
-        worlds: config.worlds.iter().map(|w| w.name.clone()).collect(),
-        variants: config.variants.clone(),
-        max_laps: config.limits.max_laps,
-        params: config.params_for(&config.worlds[0], config.variants[0], config.sigmas[0]),
-        r_star: config.r_star,
-        turn_scale: config.turn_scale,
-        r_star_per_world: config
-            .worlds
-            .iter()
-            .map(|w| {
-                config
-                    .params_for(w, config.variants[0], config.sigmas[0])
-                    .r_star
-            })
-            .collect(),
-        cells,
-        world_totals,
-        variant_totals,
-    }
+    header.cells = cells;
+    header.world_totals = world_totals;
+    header.variant_totals = variant_totals;
+    header
 }
 
 fn total(variant: Variant, world: Option<String>, cells: &[&Cell]) -> Total {

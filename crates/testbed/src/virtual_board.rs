@@ -28,10 +28,11 @@
 //!   (and after the handshake's `Hello(accepted)`), the board's clock stands still until the host
 //!   sends a Motor or Stop, then jumps to the next frame's due time. So the run is deterministic
 //!   whatever the machine's speed, provided the host answers each frame within
-//!   `reply_timeout_ms`. If it does not, the clock moves on by the wall time waited (at least one
-//!   frame), and [`VirtualBoardReport::replies_missed`] counts it: a silent host thus sees the
-//!   200 ms command watchdog and the 1 s session timeout in about real time. Outside a session
-//!   the clock follows the wall clock (beacons every 500 ms).
+//!   `reply_timeout_ms`. If it does not, the clock moves on by the wall time waited, in whole
+//!   frame periods and at least to the next frame, and [`VirtualBoardReport::replies_missed`]
+//!   counts it: a silent host thus sees the 200 ms command watchdog and the 1 s session timeout
+//!   in about real time (with `reply_timeout_ms` ≥ the frame period). Outside a session the clock
+//!   follows the wall clock (beacons every 500 ms).
 //!
 //! # Ending
 //! [`VirtualBoard::serve`] returns when the stop flag is set, after the wall-clock time limit,
@@ -113,7 +114,8 @@ impl Default for VirtualBoardOptions {
 impl VirtualBoardOptions {
     /// Check the settings; on failure the field and the reason.
     pub fn validate(&self) -> Result<(), VirtualBoardError> {
-        let bad = |field: &'static str, reason: String| VirtualBoardError::Options { field, reason };
+        let bad =
+            |field: &'static str, reason: String| VirtualBoardError::Options { field, reason };
         for (field, v) in [
             ("time_limit_s", self.time_limit_s),
             ("host_gone_s", self.host_gone_s),
@@ -141,7 +143,10 @@ impl VirtualBoardOptions {
             ("faults.burst_rate", f.burst_rate),
         ] {
             if !(0.0..=1.0).contains(&v) {
-                return Err(bad(field, format!("must be a probability in [0, 1], got {v}")));
+                return Err(bad(
+                    field,
+                    format!("must be a probability in [0, 1], got {v}"),
+                ));
             }
         }
         Ok(())
@@ -275,6 +280,8 @@ pub fn identity_for(
 pub struct VirtualBoard {
     sim: PhysicsRobot,
     board: Board,
+    /// The board's frame period, µs.
+    frame_us: u64,
     cmd_seq: u32,
 }
 
@@ -301,6 +308,7 @@ impl VirtualBoard {
         Self {
             sim,
             board: Board::new(identity),
+            frame_us: u64::from(identity.caps.frame_period_ms.max(1)) * 1000,
             cmd_seq: 0,
         }
     }
@@ -407,14 +415,21 @@ impl VirtualBoard {
 
             // Host → board.
             let wait = match (options.pacing, waiting_since) {
-                (Pacing::LockStep { reply_timeout_ms }, Some(since)) => {
-                    (since + Duration::from_millis(reply_timeout_ms))
-                        .saturating_duration_since(wall)
-                        .min(POLL)
-                }
+                (Pacing::LockStep { reply_timeout_ms }, Some(since)) => (since
+                    + Duration::from_millis(reply_timeout_ms))
+                .saturating_duration_since(wall)
+                .min(POLL),
                 // A session in lock-step with no wait pending: a frame is due now.
                 (Pacing::LockStep { .. }, None) if self.board.in_session() => Duration::ZERO,
-                _ => Duration::from_millis(1),
+                // Real time: the board's step must run at least once a millisecond, and on time.
+                (Pacing::RealTime, _) => match self.board.next_frame_due_us() {
+                    Some(due) => Duration::from_micros(
+                        due.saturating_sub(wall.duration_since(start).as_micros() as u64),
+                    )
+                    .min(Duration::from_millis(1)),
+                    None => Duration::from_millis(1),
+                },
+                (Pacing::LockStep { .. }, None) => Duration::from_millis(1),
             };
             let n = match transport.read(&mut buf, wait) {
                 Ok(n) => n,
@@ -471,8 +486,11 @@ impl VirtualBoard {
                 } else if waited >= Duration::from_millis(reply_timeout_ms) {
                     waiting_since = None;
                     replies_missed += 1;
+                    // Let the wall time waited pass, in whole frame periods (the schedule keeps
+                    // its grid), at least up to the frame due.
                     let due = self.board.next_frame_due_us().unwrap_or(now_us);
-                    now_us = due.max(now_us + waited.as_micros() as u64);
+                    let lag = (now_us + waited.as_micros() as u64).saturating_sub(due);
+                    now_us = now_us.max(due + lag / self.frame_us * self.frame_us);
                 } else {
                     step = false;
                 }

@@ -16,14 +16,124 @@ pub struct Cli {
 
 #[derive(Debug, Subcommand)]
 pub enum Command {
-    /// Regenerate the paper's Fig. 3: worlds × σ% × runs of the idealised traversal simulator.
+    /// Regenerate the paper's Fig. 3: worlds × σ% × runs of the idealised traversal simulator
+    /// (or, with --physics, scenarios × noise profiles × runs of the physics pipeline).
     Sweep(SweepArgs),
+    /// One physics scenario under several noise profiles, side by side.
+    Compare(CompareArgs),
+    /// Combine the part files of a sharded sweep or comparison (--shard K/N) into one table.
+    Merge(MergeArgs),
     /// One idealised run with every mapper event, as JSON lines, and its belief chart (SVG).
     Trace(TraceArgs),
     /// Summarise a run log (MCAP): duration, channels with message counts and rates, metadata.
     Inspect(InspectArgs),
     /// Write a valid, indexed MCAP from the complete chunks of a truncated or damaged log.
     Recover(RecoverArgs),
+    /// Run a scenario headless in physics: behaviours, mapper, scoring; writes map.svg,
+    /// belief.svg, result.json and an MCAP log into an output folder.
+    Run(RunArgs),
+    /// Run behaviours and mapper again on a log's recorded frames and check they reproduce it; or,
+    /// with --mapper, re-evaluate loop closing on the recorded corner events with other parameters.
+    Replay(ReplayArgs),
+    /// Drive the real board (or a virtual one) over a serial port: the same behaviours, mapper
+    /// and MCAP recording as `run`. Ctrl-C stops the motors before closing.
+    Board(BoardArgs),
+    /// Serve a scenario's physics simulation behind the board's serial protocol on a
+    /// pseudo-terminal; `cornerbot board --port PATH` (or any host) can drive it.
+    VirtualBoard(VirtualBoardArgs),
+}
+
+#[derive(Debug, Args)]
+pub struct RunArgs {
+    /// The scenario file (e.g. scenarios/physics/corridor.ron).
+    pub scenario: PathBuf,
+    /// Override the scenario's seed.
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Override the scenario's noise profile: ideal, paper[:SIGMA%], hard-floor, carpet.
+    #[arg(long)]
+    pub noise: Option<String>,
+    /// Output folder. Default: out/run-SCENARIO-seedN.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Write the MCAP log here instead of OUT/run.mcap.
+    #[arg(long, conflicts_with = "no_log")]
+    pub log: Option<PathBuf>,
+    /// Do not record an MCAP log.
+    #[arg(long)]
+    pub no_log: bool,
+    /// Print the full result as JSON on standard output.
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Debug, Args)]
+pub struct ReplayArgs {
+    /// The log file (MCAP) of a run.
+    pub log: PathBuf,
+    /// Re-evaluate loop closing with mapper parameters changed, KEY=VALUE (repeatable):
+    /// alpha, beta, r_star, eta=paper|renormalised, dof=n|n-minus-1, max_frame, …
+    #[arg(long = "mapper", value_name = "KEY=VALUE")]
+    pub mapper: Vec<String>,
+    /// Print the report as JSON.
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Debug, Args)]
+pub struct BoardArgs {
+    /// Serial port of the board (e.g. /dev/ttyUSB0, or the path `cornerbot virtual-board` prints).
+    #[arg(long)]
+    pub port: String,
+    /// Robot description.
+    #[arg(long, default_value = "assets/robots/paper.ron")]
+    pub robot: PathBuf,
+    /// Baud rate.
+    #[arg(long, default_value_t = 115_200)]
+    pub baud: u32,
+    /// Which side the followed wall is on: left or right.
+    #[arg(long, default_value = "right")]
+    pub side: String,
+    /// The mapper's odometry error model, σ% of each length and turn.
+    #[arg(long, default_value_t = 10.0)]
+    pub sigma: f64,
+    /// Stop after this many seconds of board time.
+    #[arg(long)]
+    pub max_time: Option<f64>,
+    /// Output folder. Default: out/board.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Write the MCAP log here instead of OUT/board.mcap.
+    #[arg(long, conflicts_with = "no_log")]
+    pub log: Option<PathBuf>,
+    /// Do not record an MCAP log.
+    #[arg(long)]
+    pub no_log: bool,
+}
+
+#[derive(Debug, Args)]
+pub struct VirtualBoardArgs {
+    /// The scenario file (scenarios/physics/…).
+    pub scenario: PathBuf,
+    /// Run the board's clock on simulated time, as fast as the host answers each frame, instead
+    /// of a real 50 Hz board.
+    #[arg(long)]
+    pub lock_step: bool,
+    /// Stop after this many wall-clock seconds.
+    #[arg(long)]
+    pub time_limit: Option<f64>,
+    /// Stop when the host has been gone this many seconds (0: serve until Ctrl-C).
+    #[arg(long, default_value_t = 5.0)]
+    pub host_gone: f64,
+    /// Also make this symlink point at the pseudo-terminal (a stable device name).
+    #[arg(long)]
+    pub link: Option<PathBuf>,
+    /// Override the scenario's seed.
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Print the final report as JSON.
+    #[arg(long)]
+    pub json: bool,
 }
 
 #[derive(Debug, Args)]
@@ -49,8 +159,9 @@ pub struct RecoverArgs {
 
 #[derive(Debug, Args)]
 pub struct SweepArgs {
-    /// World files, folders of them, or bundled world names (w1, w7-comb, …).
-    #[arg(default_value = testbed::world_files::PAPER_WORLDS)]
+    /// World files, folders of them, or bundled world names (w1, w7-comb, …) [default:
+    /// scenarios/paper]. With --physics: scenario files, folders, or bundled scenario names
+    /// [default: scenarios/physics/w*.ron].
     pub worlds: Vec<PathBuf>,
     /// Odometry error levels σ% (percent of each measured length), comma separated.
     #[arg(long, value_delimiter = ',', default_value = "4,6,8,10,12,14,16")]
@@ -65,15 +176,28 @@ pub struct SweepArgs {
     /// renormalised-n-minus-1 (comma separated).
     #[arg(long, value_delimiter = ',', default_value = "paper")]
     pub variant: Vec<String>,
-    /// Laps after which a run with nothing accepted ends (undecided or correct never made).
-    #[arg(long, default_value_t = 10)]
-    pub max_laps: u32,
+    /// Laps after which a run with nothing accepted ends (undecided or correct never made)
+    /// [default: 10; with --physics: each scenario's own limit].
+    #[arg(long)]
+    pub max_laps: Option<u32>,
     /// Acceptance threshold β on Bel({H}).
     #[arg(long)]
     pub beta: Option<f64>,
     /// Confidence level α of the hypothesis regions.
     #[arg(long)]
     pub alpha: Option<f64>,
+    /// Run the table through the physics pipeline (rapier2d robot → behaviours → mapper): rows
+    /// are noise profiles, columns physics scenarios.
+    #[arg(long)]
+    pub physics: bool,
+    /// With --physics: the noise profiles (rows), comma separated: ideal, paper, paper:<σ%>,
+    /// hard-floor, carpet [default: paper:σ for each --sigma].
+    #[arg(long, value_delimiter = ',', requires = "physics")]
+    pub noise: Option<Vec<String>>,
+    /// Run only shard K of N (0 <= K < N): the jobs whose index i has i mod N = K. Writes a part
+    /// file (--json) for `cornerbot merge`.
+    #[arg(long, value_name = "K/N")]
+    pub shard: Option<testbed::shard::Shard>,
     /// Radius r* of eq. 6 in metres, or "auto": half the distance from the start corner to the
     /// nearest other corner of its kind ("auto:F" for the fraction F of that distance).
     #[arg(long, default_value = "auto")]
@@ -82,7 +206,8 @@ pub struct SweepArgs {
     /// 0 models length errors only, as in the caption of Fig. 3.
     #[arg(long, default_value_t = 1.0)]
     pub turn_scale: f64,
-    /// Write the full result as JSON to this file.
+    /// Write the full result as JSON to this file ("-": standard output, instead of the table).
+    /// With --shard: the part file.
     #[arg(long)]
     pub json: Option<PathBuf>,
     /// Write one CSV row per cell to this file.
@@ -94,6 +219,55 @@ pub struct SweepArgs {
     /// No progress bar.
     #[arg(long, short)]
     pub quiet: bool,
+}
+
+#[derive(Debug, Args)]
+pub struct CompareArgs {
+    /// A physics scenario file or a bundled scenario name (w1, w5-corridor-loop, corridor, …).
+    pub scenario: PathBuf,
+    /// Noise profiles, comma separated: ideal, paper, paper:<σ%>, hard-floor, carpet.
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "ideal,paper,hard-floor,carpet"
+    )]
+    pub noise: Vec<String>,
+    /// Runs per profile.
+    #[arg(long, default_value_t = 10)]
+    pub runs: u32,
+    /// Seed: every run's seed is derived from it, the scenario name, the profile and the run.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Laps after which a run with nothing accepted ends [default: the scenario's].
+    #[arg(long)]
+    pub max_laps: Option<u32>,
+    /// Run only shard K of N (see `sweep --help`); writes a part file (--json).
+    #[arg(long, value_name = "K/N")]
+    pub shard: Option<testbed::shard::Shard>,
+    /// Write the result as JSON to this file ("-": standard output, instead of the table).
+    /// With --shard: the part file.
+    #[arg(long)]
+    pub json: Option<PathBuf>,
+    /// Worker threads (default: all cores). Results do not depend on it.
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// No progress bar.
+    #[arg(long, short)]
+    pub quiet: bool,
+}
+
+#[derive(Debug, Args)]
+pub struct MergeArgs {
+    /// The part files written by `--shard K/N --json FILE`, one per shard, in any order.
+    #[arg(required = true)]
+    pub parts: Vec<PathBuf>,
+    /// Write the merged result as JSON to this file ("-": standard output, instead of the
+    /// table). It equals the JSON of the unsharded run.
+    #[arg(long)]
+    pub json: Option<PathBuf>,
+    /// For an idealised sweep: write one CSV row per cell to this file.
+    #[arg(long)]
+    pub csv: Option<PathBuf>,
 }
 
 #[derive(Debug, Args)]

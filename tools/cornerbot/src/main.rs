@@ -1,12 +1,19 @@
 //! `cornerbot` — the command-line program: parse, run, map the error chain to an exit code.
 //! All the work is in the `testbed` crate; this binary only presents it.
 
+mod board;
 mod cli;
+mod compare;
 mod log;
+mod merge;
 mod output;
+mod physics_sweep;
 mod progress;
+mod replay;
+mod run;
 mod sweep;
 mod trace;
+mod virtual_board;
 
 use clap::Parser;
 
@@ -15,8 +22,14 @@ fn main() -> std::process::ExitCode {
     let result = match cli.command {
         cli::Command::Sweep(args) => sweep::run(args),
         cli::Command::Trace(args) => trace::run(args),
+        cli::Command::Compare(args) => compare::run(args),
+        cli::Command::Merge(args) => merge::run(args),
         cli::Command::Inspect(args) => log::inspect(args),
         cli::Command::Recover(args) => log::recover(args),
+        cli::Command::VirtualBoard(args) => virtual_board::run(args),
+        cli::Command::Run(args) => run::run(args),
+        cli::Command::Board(args) => board::run(args),
+        cli::Command::Replay(args) => replay::run(args),
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,

@@ -2,13 +2,22 @@
 
 use anyhow::{Context, Result};
 use testbed::ideal_run::RunLimits;
+use testbed::shard::run_sweep_shard;
 use testbed::sweep::{run_sweep, SweepConfig};
 use testbed::{report, world_files, Variant};
 
 use crate::cli::SweepArgs;
 
 pub fn run(args: SweepArgs) -> Result<()> {
-    let files = world_files::expand(&args.worlds, world_files::PAPER_WORLDS.as_ref())?;
+    if args.physics {
+        return crate::physics_sweep::run(args);
+    }
+    let paths = if args.worlds.is_empty() {
+        vec![std::path::PathBuf::from(world_files::PAPER_WORLDS)]
+    } else {
+        args.worlds.clone()
+    };
+    let files = world_files::expand(&paths, world_files::PAPER_WORLDS.as_ref())?;
     let worlds = world_files::load(&files)?;
     let variants = args
         .variant
@@ -33,17 +42,22 @@ pub fn run(args: SweepArgs) -> Result<()> {
         r_star: crate::cli::parse_r_star(&args.r_star).map_err(anyhow::Error::msg)?,
         turn_scale: args.turn_scale,
         limits: RunLimits {
-            max_laps: args.max_laps,
+            max_laps: args.max_laps.unwrap_or(RunLimits::default().max_laps),
         },
     };
     let pool = rayon_pool(args.threads)?;
+    if let Some(shard) = args.shard {
+        return run_shard(&config, shard, &args, &pool);
+    }
     let bar = crate::progress::bar(config.total_runs(), "sweep", args.quiet);
     let started = std::time::Instant::now();
     let result = pool.install(|| run_sweep(&config, &|| bar.inc(1)))?;
     bar.finish_and_clear();
     let elapsed = started.elapsed();
 
-    crate::output::print(&report::markdown(&result))?;
+    if !crate::merge::is_stdout(args.json.as_deref()) {
+        crate::output::print(&report::markdown(&result))?;
+    }
     eprintln!(
         "{} runs in {:.2} s ({} threads)",
         config.total_runs(),
@@ -51,9 +65,7 @@ pub fn run(args: SweepArgs) -> Result<()> {
         pool.current_num_threads()
     );
     if let Some(path) = &args.json {
-        let text = serde_json::to_string_pretty(&result)?;
-        std::fs::write(path, text + "\n").with_context(|| format!("writing {}", path.display()))?;
-        eprintln!("wrote {}", path.display());
+        crate::merge::write_json(path, &serde_json::to_string_pretty(&result)?)?;
     }
     if let Some(path) = &args.csv {
         std::fs::write(path, report::csv(&result))
@@ -61,6 +73,33 @@ pub fn run(args: SweepArgs) -> Result<()> {
         eprintln!("wrote {}", path.display());
     }
     Ok(())
+}
+
+/// One shard of the idealised sweep, written as a part file for `cornerbot merge`.
+fn run_shard(
+    config: &SweepConfig,
+    shard: testbed::shard::Shard,
+    args: &SweepArgs,
+    pool: &rayon::ThreadPool,
+) -> Result<()> {
+    let path = crate::merge::part_path(args.json.as_ref())?;
+    anyhow::ensure!(
+        args.csv.is_none(),
+        "--csv: a shard has no table; `cornerbot merge --csv` writes the merged one"
+    );
+    let bar = crate::progress::bar(shard.len(config.total_runs()), "sweep shard", args.quiet);
+    let started = std::time::Instant::now();
+    let part = pool.install(|| run_sweep_shard(config, shard, &|| bar.inc(1)))?;
+    bar.finish_and_clear();
+    eprintln!(
+        "shard {shard}: {} of {} runs in {:.2} s ({} threads)",
+        part.runs.len(),
+        config.total_runs(),
+        started.elapsed().as_secs_f64(),
+        pool.current_num_threads()
+    );
+    let part = testbed::shard::Part::Sweep(part);
+    crate::merge::write_json(path, &serde_json::to_string_pretty(&part)?)
 }
 
 pub fn rayon_pool(threads: Option<usize>) -> Result<rayon::ThreadPool> {

@@ -1,0 +1,104 @@
+//! Speed of recording and replay, side by side in one process (release build):
+//! `cargo run --release -p cornerbot-testbed --example record_replay_speed [SCENARIO…]`.
+//!
+//! For each scenario (default: the bundled L-room and corridor, run to closure or 5 laps), the
+//! median over REPS (default 7) interleaved repetitions of: the physics run without a recorder,
+//! the same run recorded to a file (creation, every message and `finish` included), `replay_log`
+//! of that file (reading and checking the file included), and `reevaluate` with `beta=0.999`.
+//! Targets: recording adds ≤ 10 % to the run's wall time; replay ≥ 20× faster than the recording
+//! run.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use cornerbot_testbed::physics_run::{run_physics, run_physics_observed, PhysicsRunParams};
+use cornerbot_testbed::record::{RecordSetup, RunRecorder};
+use cornerbot_testbed::replay::{reevaluate, replay_log, ReplayOptions};
+use cornerbot_testbed::scenario::Scenario;
+
+fn median(v: &mut [f64]) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+fn main() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/physics");
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let names = if args.is_empty() {
+        vec!["w2-l-room.ron".to_owned(), "corridor.ron".to_owned()]
+    } else {
+        args
+    };
+    let reps: usize = std::env::var("REPS")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(7);
+    let out = std::env::temp_dir().join("cornerbot-record-replay-speed.mcap");
+    println!("| scenario | frames | sim s | run ms | recorded run ms | overhead % | log MB | replay ms | replay speed-up | reevaluate ms |");
+    println!("|---|---|---|---|---|---|---|---|---|---|");
+    for name in names {
+        let path: PathBuf = if Path::new(&name).is_file() {
+            PathBuf::from(&name)
+        } else {
+            root.join(&name)
+        };
+        let s = Scenario::load(&path).unwrap_or_else(|e| panic!("{e}"));
+        let p = PhysicsRunParams {
+            max_laps: Some(5),
+            ..PhysicsRunParams::default()
+        };
+        let view_period: u32 = std::env::var("VIEW_PERIOD")
+            .ok()
+            .and_then(|s| s.parse().ok())
+            .unwrap_or(cornerbot_testbed::record::DEFAULT_VIEW_PERIOD);
+        let (mut plain, mut recorded, mut replay, mut reeval) = (vec![], vec![], vec![], vec![]);
+        let mut result = None;
+        for _ in 0..reps {
+            let t = Instant::now();
+            let a = run_physics(&s, &p).unwrap();
+            plain.push(t.elapsed().as_secs_f64());
+
+            let t = Instant::now();
+            let mut setup =
+                RecordSetup::for_scenario_file(&path, &s, &p, vec!["bench".into()]).unwrap();
+            setup.view_period = view_period;
+            let mut rec = RunRecorder::create(&out, setup).unwrap();
+            let b = run_physics_observed(&s, &p, &mut rec).unwrap();
+            rec.finish().unwrap();
+            recorded.push(t.elapsed().as_secs_f64());
+            assert_eq!(a, b);
+
+            let t = Instant::now();
+            let r = replay_log(&out, &ReplayOptions::default()).unwrap();
+            replay.push(t.elapsed().as_secs_f64());
+            assert!(r.matches(), "{r}");
+
+            let t = Instant::now();
+            let e = reevaluate(&out, &["beta=0.999".into()]).unwrap();
+            reeval.push(t.elapsed().as_secs_f64());
+            result = Some((a, e));
+        }
+        let (a, e) = result.unwrap();
+        let (pl, rc, rp, re) = (
+            median(&mut plain),
+            median(&mut recorded),
+            median(&mut replay),
+            median(&mut reeval),
+        );
+        let size = std::fs::metadata(&out).map(|m| m.len()).unwrap_or(0) as f64 / 1e6;
+        println!(
+            "| {} | {} | {:.0} | {:.1} | {:.1} | {:+.0} | {:.1} | {:.1} | {:.1}× | {:.2} |",
+            s.name,
+            a.frames,
+            a.time_s,
+            pl * 1e3,
+            rc * 1e3,
+            100.0 * (rc - pl) / pl,
+            size,
+            rp * 1e3,
+            rc / rp,
+            re * 1e3
+        );
+        eprintln!("  reevaluate beta=0.999: {e}");
+    }
+}

@@ -1,0 +1,128 @@
+//! One scenario under several slip and noise profiles, side by side: odometry error per metre,
+//! corner detection precision and recall, loop outcomes, time and distance to close, wall
+//! contacts — one row per profile ([`PhysicsStats`]).
+//!
+//! A comparison is a physics sweep of one scenario ([`crate::physics_sweep`]), presented by
+//! profile: its runs and seeds are those of the sweep's column for that scenario, so the two agree
+//! and a comparison shards and merges the same way ([`crate::shard`]).
+
+use std::fmt::Write as _;
+
+use serde::{Deserialize, Serialize};
+use sim::physics::NoiseProfile;
+
+use crate::physics_run::PhysicsRunParams;
+use crate::physics_sweep::{
+    run_physics_sweep, stats_table, PhysicsStats, PhysicsSweepConfig, PhysicsSweepError,
+    PhysicsSweepHeader, PhysicsSweepResult,
+};
+use crate::scenario::Scenario;
+
+/// What to compare.
+#[derive(Clone, Debug)]
+pub struct CompareConfig {
+    /// The scenario; its seed and noise are replaced per run.
+    pub scenario: Scenario,
+    /// The profiles, in row order.
+    pub noises: Vec<NoiseProfile>,
+    /// Runs per profile.
+    pub runs: u32,
+    /// Seed of the comparison.
+    pub seed: u64,
+    /// Settings of every run.
+    pub params: PhysicsRunParams,
+}
+
+impl CompareConfig {
+    /// The comparison as a one-scenario physics sweep.
+    #[must_use]
+    pub fn as_sweep(&self) -> PhysicsSweepConfig {
+        PhysicsSweepConfig {
+            scenarios: vec![self.scenario.clone()],
+            noises: self.noises.clone(),
+            runs: self.runs,
+            seed: self.seed,
+            params: self.params.clone(),
+        }
+    }
+}
+
+/// One profile's row.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct CompareRow {
+    /// Noise profile name.
+    pub noise: String,
+    /// Statistics of its runs.
+    pub stats: PhysicsStats,
+}
+
+/// The comparison.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct CompareResult {
+    /// Scenario name.
+    pub scenario: String,
+    /// What was run (a one-scenario physics sweep).
+    pub header: PhysicsSweepHeader,
+    /// One row per profile, in the order asked for.
+    pub rows: Vec<CompareRow>,
+}
+
+impl CompareResult {
+    /// Present a one-scenario physics sweep by profile.
+    #[must_use]
+    pub fn from_sweep(sweep: PhysicsSweepResult) -> Self {
+        Self {
+            scenario: sweep
+                .header
+                .scenarios
+                .first()
+                .map(|s| s.name.clone())
+                .unwrap_or_default(),
+            rows: sweep
+                .noise_totals
+                .into_iter()
+                .map(|t| CompareRow {
+                    noise: t.name,
+                    stats: t.stats,
+                })
+                .collect(),
+            header: sweep.header,
+        }
+    }
+}
+
+/// Run a comparison. `progress` is called once per finished run, from worker threads.
+pub fn run_compare(
+    config: &CompareConfig,
+    progress: &(dyn Fn() + Sync),
+) -> Result<CompareResult, PhysicsSweepError> {
+    run_physics_sweep(&config.as_sweep(), progress).map(CompareResult::from_sweep)
+}
+
+/// The markdown report: one row per profile.
+#[must_use]
+pub fn markdown(result: &CompareResult) -> String {
+    let h = &result.header;
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        "### {} — {} runs a profile, seed {}{}\n",
+        result.scenario,
+        h.runs,
+        h.seed,
+        h.params
+            .max_laps
+            .map_or(String::new(), |l| format!(", lap limit {l}"))
+    );
+    out.push_str(&stats_table(
+        "noise",
+        result.rows.iter().map(|r| (r.noise.as_str(), &r.stats)),
+    ));
+    out.push_str(
+        "\nc/i/n/u: correct / incorrect accepted / correct never made / undecided. Odometry error: \
+         RMS relative error of the measured edge lengths; drift: dead-reckoning position error at \
+         the end over the distance travelled; time and distance to close: mean over correct \
+         closings.\n",
+    );
+    out
+}

@@ -1,0 +1,676 @@
+//! The Fig. 3 experiment through the physics pipeline: scenarios × noise profiles × runs, each run
+//! a full [`run_physics`] (rapier2d robot → behaviours → mapper), in parallel with rayon.
+//!
+//! The noise profile plays the role of the paper's σ%: the rows of the table are profiles
+//! (`paper:4` … `paper:16`, or `ideal`, `hard-floor`, `carpet`), the columns the scenarios, and a
+//! cell counts the four loop-closing outcomes. Alongside, each cell keeps what only a physical run
+//! has: corner detection precision and recall, odometry error per metre, time and distance to
+//! close, wall contacts ([`PhysicsStats`]).
+//!
+//! Jobs are laid out scenario → profile → run. Run `r` of a scenario under a profile has the seed
+//! [`physics_run_seed`] (sweep seed, scenario name, profile name, `r`) — never its place in a queue
+//! — and results are gathered in job order, so the table does not depend on the thread count or
+//! on sharding ([`crate::shard`]). The scenario file's own `seed` and `noise` are replaced.
+
+use std::fmt::Write as _;
+
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+/// The physics back end's noise profiles (the rows), re-exported for the command line.
+pub use sim::physics::{NoiseParams, NoiseProfile};
+
+use crate::physics_run::{
+    run_physics, DetectionScore, EdgeErrors, EndReason, PhysicsRunError, PhysicsRunParams,
+    PhysicsRunResult,
+};
+use crate::scenario::{Limits, PhysicsTiming, Scenario};
+use crate::seed::{name_hash, run_seed};
+use crate::{Outcome, OutcomeCounts};
+
+/// Where the bundled physics scenarios live, relative to the repository root.
+pub const PHYSICS_SCENARIOS: &str = "scenarios/physics";
+
+/// Seed of run `run` of `scenario` under the noise profile named `noise`.
+#[must_use]
+pub fn physics_run_seed(sweep_seed: u64, scenario: &str, noise: &str, run: u64) -> u64 {
+    run_seed(sweep_seed, scenario, name_hash(noise), run)
+}
+
+/// What to sweep.
+#[derive(Clone, Debug)]
+pub struct PhysicsSweepConfig {
+    /// The scenarios (columns), in table order; their seed and noise are replaced per run.
+    pub scenarios: Vec<Scenario>,
+    /// The noise profiles (rows).
+    pub noises: Vec<NoiseProfile>,
+    /// Runs per cell.
+    pub runs: u32,
+    /// Sweep seed.
+    pub seed: u64,
+    /// Settings of every run (lap limit, behaviours, mapper, matching).
+    pub params: PhysicsRunParams,
+}
+
+/// Why a physics sweep could not be done.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum PhysicsSweepError {
+    /// The sweep was asked to do nothing.
+    #[error("nothing to sweep: {0}")]
+    Empty(&'static str),
+    /// Two scenarios share a name (names are part of every run seed and label the columns).
+    #[error("two scenarios are named `{0}`; scenario names must differ")]
+    DuplicateScenario(String),
+    /// Two noise profiles share a name.
+    #[error("the noise profile `{0}` is given twice")]
+    DuplicateNoise(String),
+    /// A noise profile with invalid parameters.
+    #[error("noise profile `{name}`: `{field}`: {reason}")]
+    Noise {
+        /// The profile.
+        name: String,
+        /// The parameter.
+        field: &'static str,
+        /// What is wrong.
+        reason: String,
+    },
+    /// One run failed.
+    #[error("scenario {scenario}, noise {noise}, run {run} (seed {seed}): {source}")]
+    Run {
+        /// Scenario name.
+        scenario: String,
+        /// Noise profile name.
+        noise: String,
+        /// Run number within the cell.
+        run: u32,
+        /// The run's seed.
+        seed: u64,
+        /// The cause.
+        source: Box<PhysicsRunError>,
+    },
+}
+
+/// What identifies a scenario in a sweep's header.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ScenarioInfo {
+    /// Name (column label, part of every run seed).
+    pub name: String,
+    /// Its limits.
+    pub limits: Limits,
+    /// Its physics timing.
+    pub physics: PhysicsTiming,
+}
+
+/// A physics sweep's description: what every shard must agree on.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PhysicsSweepHeader {
+    /// Sweep seed.
+    pub seed: u64,
+    /// Runs per cell.
+    pub runs: u32,
+    /// The scenarios, in column order.
+    pub scenarios: Vec<ScenarioInfo>,
+    /// Noise profile names, in row order.
+    pub noises: Vec<String>,
+    /// Their parameters.
+    pub noise_params: Vec<NoiseParams>,
+    /// Settings of every run.
+    pub params: PhysicsRunParams,
+}
+
+/// What the table needs of one physics run (a shard stores these).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PhysicsRunSummary {
+    /// The run's seed.
+    pub seed: u64,
+    /// Loop-closing outcome.
+    pub outcome: Outcome,
+    /// Why the run ended.
+    pub end: EndReason,
+    /// Corner detection scores.
+    pub detection: DetectionScore,
+    /// Odometry error over the edges.
+    pub edges: EdgeErrors,
+    /// Distance between the true and the dead-reckoned position at the last trajectory sample,
+    /// metres (`None` without a trajectory).
+    pub final_drift_m: Option<f64>,
+    /// Times the chassis began touching a wall.
+    pub wall_contacts: u64,
+    /// Time spent touching walls, seconds.
+    pub contact_time_s: f64,
+    /// Simulated time at the end, seconds.
+    pub time_s: f64,
+    /// True distance travelled, metres.
+    pub distance_m: f64,
+    /// Laps completed.
+    pub laps: f64,
+    /// Simulated time of acceptance, seconds (if a hypothesis was accepted).
+    pub accepted_time_s: Option<f64>,
+    /// True distance travelled by acceptance, metres.
+    pub accepted_distance_m: Option<f64>,
+}
+
+impl From<&PhysicsRunResult> for PhysicsRunSummary {
+    fn from(r: &PhysicsRunResult) -> Self {
+        Self {
+            seed: r.seed,
+            outcome: r.outcome,
+            end: r.end,
+            detection: r.detection,
+            edges: r.edges,
+            final_drift_m: r
+                .trajectory
+                .last()
+                .map(|p| (p.truth.x - p.odometry.x).hypot(p.truth.y - p.odometry.y)),
+            wall_contacts: r.wall_contacts,
+            contact_time_s: r.contact_time_s,
+            time_s: r.time_s,
+            distance_m: r.distance_m,
+            laps: r.laps,
+            accepted_time_s: r.accepted.map(|a| a.time_s),
+            accepted_distance_m: r.accepted.map(|a| a.distance_m),
+        }
+    }
+}
+
+/// Statistics over a group of physics runs (a cell, a scenario, a profile, or everything).
+///
+/// Detection and odometry scores are pooled over the group's corners and edges (not averages of
+/// per-run ratios), so runs with more corners weigh more.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PhysicsStats {
+    /// Runs.
+    pub runs: u32,
+    /// Loop-closing outcomes.
+    pub counts: OutcomeCounts,
+    /// Percentage closed correctly.
+    pub percent_correct: f64,
+    /// Its 95 % Wilson interval.
+    pub percent_correct_ci95: (f64, f64),
+    /// Percentage that accepted an incorrect hypothesis.
+    pub percent_false_alarm: f64,
+    /// Corner events reported.
+    pub detected: u32,
+    /// Of them matched to the next true corner(s).
+    pub correct_detections: u32,
+    /// Unmatched or duplicate detections.
+    pub spurious: u32,
+    /// True corners passed undetected.
+    pub missed: u32,
+    /// Σ correct / Σ detected (1 when nothing was detected).
+    pub precision: f64,
+    /// Σ correct / Σ (correct + missed) (1 when nothing was due).
+    pub recall: f64,
+    /// Odometry error per metre: root mean square, over every scored edge, of the relative error
+    /// of the measured edge length ((measured − true travel) / true travel, m per m).
+    pub odometry_error_per_m: f64,
+    /// Mean relative edge-length error (the bias), m per m.
+    pub odometry_bias_per_m: f64,
+    /// RMS heading-change error over the scored corners, degrees.
+    pub turn_error_rms_deg: f64,
+    /// Mean over runs of the dead-reckoning position error at the end divided by the distance
+    /// travelled, m per m (`None` if no run had a trajectory).
+    pub drift_per_m: Option<f64>,
+    /// Runs that accepted a hypothesis (correctly or not).
+    pub accepted: u32,
+    /// Mean simulated time to a correct closing, seconds (over correct runs).
+    pub mean_time_to_close_s: Option<f64>,
+    /// Mean true distance travelled to a correct closing, metres (over correct runs).
+    pub mean_distance_to_close_m: Option<f64>,
+    /// Wall contacts per run.
+    pub wall_contacts_per_run: f64,
+    /// Time touching walls per run, seconds.
+    pub contact_time_per_run_s: f64,
+    /// Simulated time per run, seconds.
+    pub mean_time_s: f64,
+    /// True distance per run, metres.
+    pub mean_distance_m: f64,
+}
+
+fn mean(sum: f64, n: usize) -> Option<f64> {
+    (n > 0).then(|| sum / n as f64)
+}
+
+fn ratio(k: u32, n: u32) -> f64 {
+    if n == 0 {
+        1.0
+    } else {
+        f64::from(k) / f64::from(n)
+    }
+}
+
+impl PhysicsStats {
+    /// Statistics of `runs`, accumulated in the order given.
+    #[must_use]
+    pub fn of<'a>(runs: impl IntoIterator<Item = &'a PhysicsRunSummary>) -> Self {
+        let mut counts = OutcomeCounts::default();
+        let (mut detected, mut correct, mut spurious, mut missed) = (0u32, 0u32, 0u32, 0u32);
+        let (mut edges, mut rel_sum, mut rel_sq) = (0u32, 0.0, 0.0);
+        let (mut turns, mut turn_sq) = (0u32, 0.0);
+        let (mut drift, mut drift_n) = (0.0, 0usize);
+        let (mut close_t, mut close_d, mut close_n) = (0.0, 0.0, 0usize);
+        let (mut accepted, mut contacts, mut contact_t) = (0u32, 0u64, 0.0);
+        let (mut time, mut dist, mut n) = (0.0, 0.0, 0usize);
+        for r in runs {
+            n += 1;
+            counts.add(r.outcome);
+            detected += r.detection.detected;
+            correct += r.detection.correct;
+            spurious += r.detection.spurious;
+            missed += r.detection.missed;
+            let e = f64::from(r.edges.edges);
+            edges += r.edges.edges;
+            rel_sum += r.edges.mean_relative * e;
+            rel_sq += r.edges.rms_relative.powi(2) * e;
+            turns += r.edges.turns;
+            turn_sq += r.edges.turn_rms_deg.powi(2) * f64::from(r.edges.turns);
+            if let (Some(d), true) = (r.final_drift_m, r.distance_m > 0.0) {
+                drift += d / r.distance_m;
+                drift_n += 1;
+            }
+            if r.accepted_time_s.is_some() {
+                accepted += 1;
+            }
+            if let (Outcome::Correct, Some(t), Some(d)) =
+                (r.outcome, r.accepted_time_s, r.accepted_distance_m)
+            {
+                close_t += t;
+                close_d += d;
+                close_n += 1;
+            }
+            contacts += r.wall_contacts;
+            contact_t += r.contact_time_s;
+            time += r.time_s;
+            dist += r.distance_m;
+        }
+        let (lo, hi) = counts.wilson_correct();
+        let per_run = |x: f64| mean(x, n).unwrap_or(0.0);
+        Self {
+            runs: n as u32,
+            counts,
+            percent_correct: 100.0 * counts.fraction_correct(),
+            percent_correct_ci95: (100.0 * lo, 100.0 * hi),
+            percent_false_alarm: 100.0 * counts.fraction_incorrect(),
+            detected,
+            correct_detections: correct,
+            spurious,
+            missed,
+            precision: ratio(correct, detected),
+            recall: ratio(correct, correct + missed),
+            odometry_error_per_m: mean(rel_sq, edges as usize).map_or(0.0, f64::sqrt),
+            odometry_bias_per_m: mean(rel_sum, edges as usize).unwrap_or(0.0),
+            turn_error_rms_deg: mean(turn_sq, turns as usize).map_or(0.0, f64::sqrt),
+            drift_per_m: mean(drift, drift_n),
+            accepted,
+            mean_time_to_close_s: mean(close_t, close_n),
+            mean_distance_to_close_m: mean(close_d, close_n),
+            wall_contacts_per_run: per_run(contacts as f64),
+            contact_time_per_run_s: per_run(contact_t),
+            mean_time_s: per_run(time),
+            mean_distance_m: per_run(dist),
+        }
+    }
+}
+
+/// One cell: a scenario under one noise profile.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PhysicsCell {
+    /// Scenario name.
+    pub scenario: String,
+    /// Noise profile name.
+    pub noise: String,
+    /// Statistics of the cell's runs.
+    pub stats: PhysicsStats,
+}
+
+/// Totals over one scenario or one profile.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PhysicsTotal {
+    /// The scenario or profile name.
+    pub name: String,
+    /// Statistics of its runs.
+    pub stats: PhysicsStats,
+}
+
+/// Everything a physics sweep produced.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PhysicsSweepResult {
+    /// What was swept.
+    pub header: PhysicsSweepHeader,
+    /// Every cell, ordered scenario → noise profile.
+    pub cells: Vec<PhysicsCell>,
+    /// Totals per scenario, in column order.
+    pub scenario_totals: Vec<PhysicsTotal>,
+    /// Totals per noise profile, in row order.
+    pub noise_totals: Vec<PhysicsTotal>,
+    /// Totals over every run.
+    pub overall: PhysicsStats,
+}
+
+impl PhysicsSweepResult {
+    /// The table from every run's summary in job order (scenario → profile → run).
+    #[must_use]
+    pub fn assemble(header: PhysicsSweepHeader, runs: &[PhysicsRunSummary]) -> Self {
+        let (k, m) = (header.runs as usize, header.noises.len());
+        let cell_runs = |s: usize, p: usize| &runs[(s * m + p) * k..(s * m + p + 1) * k];
+        let mut cells = Vec::new();
+        for (s, info) in header.scenarios.iter().enumerate() {
+            for (p, noise) in header.noises.iter().enumerate() {
+                cells.push(PhysicsCell {
+                    scenario: info.name.clone(),
+                    noise: noise.clone(),
+                    stats: PhysicsStats::of(cell_runs(s, p)),
+                });
+            }
+        }
+        let scenario_totals = header
+            .scenarios
+            .iter()
+            .enumerate()
+            .map(|(s, info)| PhysicsTotal {
+                name: info.name.clone(),
+                stats: PhysicsStats::of((0..m).flat_map(|p| cell_runs(s, p))),
+            })
+            .collect();
+        let noise_totals = header
+            .noises
+            .iter()
+            .enumerate()
+            .map(|(p, noise)| PhysicsTotal {
+                name: noise.clone(),
+                stats: PhysicsStats::of((0..header.scenarios.len()).flat_map(|s| cell_runs(s, p))),
+            })
+            .collect();
+        Self {
+            overall: PhysicsStats::of(runs),
+            header,
+            cells,
+            scenario_totals,
+            noise_totals,
+        }
+    }
+
+    /// The cell of a scenario and a profile.
+    #[must_use]
+    pub fn cell(&self, scenario: &str, noise: &str) -> Option<&PhysicsCell> {
+        self.cells
+            .iter()
+            .find(|c| c.scenario == scenario && c.noise == noise)
+    }
+}
+
+impl PhysicsSweepConfig {
+    /// Total number of runs.
+    #[must_use]
+    pub fn total_runs(&self) -> u64 {
+        self.scenarios.len() as u64 * self.noises.len() as u64 * u64::from(self.runs)
+    }
+
+    /// Check the sweep before any work.
+    pub(crate) fn validate(&self) -> Result<(), PhysicsSweepError> {
+        if self.scenarios.is_empty() {
+            return Err(PhysicsSweepError::Empty("no scenarios"));
+        }
+        if self.noises.is_empty() {
+            return Err(PhysicsSweepError::Empty("no noise profiles"));
+        }
+        for (i, s) in self.scenarios.iter().enumerate() {
+            if self.scenarios[..i].iter().any(|o| o.name == s.name) {
+                return Err(PhysicsSweepError::DuplicateScenario(s.name.clone()));
+            }
+        }
+        for (i, p) in self.noises.iter().enumerate() {
+            let name = p.name();
+            if self.noises[..i].iter().any(|o| o.name() == name) {
+                return Err(PhysicsSweepError::DuplicateNoise(name));
+            }
+            if let Err((field, reason)) = p.params().validate() {
+                return Err(PhysicsSweepError::Noise {
+                    name,
+                    field,
+                    reason,
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// The sweep's description.
+    #[must_use]
+    pub fn header(&self) -> PhysicsSweepHeader {
+        PhysicsSweepHeader {
+            seed: self.seed,
+            runs: self.runs,
+            scenarios: self
+                .scenarios
+                .iter()
+                .map(|s| ScenarioInfo {
+                    name: s.name.clone(),
+                    limits: s.limits,
+                    physics: s.physics,
+                })
+                .collect(),
+            noises: self.noises.iter().map(NoiseProfile::name).collect(),
+            noise_params: self.noises.iter().map(NoiseProfile::params).collect(),
+            params: self.params.clone(),
+        }
+    }
+
+    /// Do job `job` (scenario → profile → run order).
+    pub(crate) fn run_job(&self, job: u64) -> Result<PhysicsRunSummary, PhysicsSweepError> {
+        let runs = u64::from(self.runs);
+        let m = self.noises.len() as u64;
+        let run = (job % runs) as u32;
+        let noise = self.noises[((job / runs) % m) as usize];
+        let base = &self.scenarios[(job / runs / m) as usize];
+        let seed = physics_run_seed(self.seed, &base.name, &noise.name(), u64::from(run));
+        let scenario = base.clone().with_seed(seed).with_noise(noise);
+        run_physics(&scenario, &self.params)
+            .map(|r| PhysicsRunSummary::from(&r))
+            .map_err(|source| PhysicsSweepError::Run {
+                scenario: base.name.clone(),
+                noise: noise.name(),
+                run,
+                seed,
+                source: Box::new(source),
+            })
+    }
+}
+
+/// Run a physics sweep. `progress` is called once per finished run, from worker threads.
+pub fn run_physics_sweep(
+    config: &PhysicsSweepConfig,
+    progress: &(dyn Fn() + Sync),
+) -> Result<PhysicsSweepResult, PhysicsSweepError> {
+    config.validate()?;
+    let runs = (0..config.total_runs())
+        .into_par_iter()
+        .map(|job| {
+            let r = config.run_job(job);
+            progress();
+            r
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    Ok(PhysicsSweepResult::assemble(config.header(), &runs))
+}
+
+/// The markdown report: the Fig. 3 table (rows noise profiles, columns scenarios, cells
+/// `correct/incorrect/not made[/undecided]`), then one line of physical scores per profile.
+#[must_use]
+pub fn markdown(result: &PhysicsSweepResult) -> String {
+    let h = &result.header;
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        "### Physics sweep — {} runs a cell, seed {}{}\n",
+        h.runs,
+        h.seed,
+        h.params
+            .max_laps
+            .map_or(String::new(), |l| format!(", lap limit {l}"))
+    );
+    out.push_str("| noise |");
+    for s in &h.scenarios {
+        let _ = write!(out, " {} |", s.name);
+    }
+    out.push_str(" **all** |\n|---|");
+    for _ in &h.scenarios {
+        out.push_str(":---:|");
+    }
+    out.push_str(":---:|\n");
+    for (noise, total) in h.noises.iter().zip(&result.noise_totals) {
+        let _ = write!(out, "| {noise} |");
+        for s in &h.scenarios {
+            let cell = result.cell(&s.name, noise);
+            let _ = write!(
+                out,
+                " {} |",
+                cell.map_or("–".into(), |c| c.stats.counts.cell())
+            );
+        }
+        let _ = writeln!(
+            out,
+            " {} ({:.1} %) |",
+            total.stats.counts.cell(),
+            total.stats.percent_correct
+        );
+    }
+    out.push_str("| **all** |");
+    for t in &result.scenario_totals {
+        let _ = write!(
+            out,
+            " {} ({:.1} %) |",
+            t.stats.counts.cell(),
+            t.stats.percent_correct
+        );
+    }
+    let _ = writeln!(
+        out,
+        " {} ({:.1} %) |\n",
+        result.overall.counts.cell(),
+        result.overall.percent_correct
+    );
+    out.push_str(
+        "Cells: correct / incorrect accepted / correct never made[ / undecided at the limit].\n\n",
+    );
+    out.push_str(&stats_table(
+        "noise",
+        result
+            .noise_totals
+            .iter()
+            .map(|t| (t.name.as_str(), &t.stats))
+            .chain(std::iter::once(("**overall**", &result.overall))),
+    ));
+    out
+}
+
+/// A table of [`PhysicsStats`], one row per `(label, stats)`.
+#[must_use]
+pub fn stats_table<'a>(
+    label: &str,
+    rows: impl IntoIterator<Item = (&'a str, &'a PhysicsStats)>,
+) -> String {
+    let mut out = format!(
+        "| {label} | runs | c/i/n/u | % correct (95 % CI) | precision | recall | odometry error (% per m) | bias (% per m) | turn error (° rms) | drift (% per m) | time to close (s) | distance to close (m) | wall contacts/run | sim time/run (s) |\n"
+    );
+    out.push_str("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
+    let opt = |x: Option<f64>, scale: f64, digits: usize| {
+        x.map_or("–".to_string(), |v| format!("{:.*}", digits, v * scale))
+    };
+    for (name, s) in rows {
+        let _ = writeln!(
+            out,
+            "| {name} | {} | {} | {:.1} ({:.1}–{:.1}) | {:.3} | {:.3} | {:.2} | {:+.2} | {:.2} | {} | {} | {} | {:.2} | {:.0} |",
+            s.runs,
+            s.counts.cell(),
+            s.percent_correct,
+            s.percent_correct_ci95.0,
+            s.percent_correct_ci95.1,
+            s.precision,
+            s.recall,
+            100.0 * s.odometry_error_per_m,
+            100.0 * s.odometry_bias_per_m,
+            s.turn_error_rms_deg,
+            opt(s.drift_per_m, 100.0, 2),
+            opt(s.mean_time_to_close_s, 1.0, 0),
+            opt(s.mean_distance_to_close_m, 1.0, 1),
+            s.wall_contacts_per_run,
+            s.mean_time_s,
+        );
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn summary(outcome: Outcome, edges: u32, rms: f64) -> PhysicsRunSummary {
+        PhysicsRunSummary {
+            seed: 0,
+            outcome,
+            end: EndReason::Closed,
+            detection: DetectionScore {
+                detected: 10,
+                correct: 9,
+                spurious: 1,
+                missed: 1,
+                precision: 0.9,
+                recall: 0.9,
+            },
+            edges: EdgeErrors {
+                edges,
+                mean_relative: rms,
+                rms_relative: rms,
+                max_abs_m: 0.0,
+                turns: edges,
+                turn_rms_deg: 2.0,
+            },
+            final_drift_m: Some(1.0),
+            wall_contacts: 3,
+            contact_time_s: 1.0,
+            time_s: 100.0,
+            distance_m: 20.0,
+            laps: 2.0,
+            accepted_time_s: (outcome == Outcome::Correct).then_some(50.0),
+            accepted_distance_m: (outcome == Outcome::Correct).then_some(10.0),
+        }
+    }
+
+    #[test]
+    fn stats_pool_over_edges_and_corners() {
+        let runs = [
+            summary(Outcome::Correct, 1, 0.1),
+            summary(Outcome::CorrectNeverMade, 3, 0.2),
+        ];
+        let s = PhysicsStats::of(&runs);
+        assert_eq!(s.runs, 2);
+        assert_eq!(s.counts.correct, 1);
+        assert!((s.precision - 0.9).abs() < 1e-12 && (s.recall - 0.9).abs() < 1e-12);
+        // Pooled: sqrt((1·0.01 + 3·0.04) / 4).
+        assert!((s.odometry_error_per_m - (0.13f64 / 4.0).sqrt()).abs() < 1e-12);
+        assert!((s.odometry_bias_per_m - 0.7 / 4.0).abs() < 1e-12);
+        assert!((s.turn_error_rms_deg - 2.0).abs() < 1e-12);
+        assert_eq!(s.drift_per_m, Some(0.05));
+        assert_eq!(s.mean_time_to_close_s, Some(50.0));
+        assert_eq!(s.accepted, 1);
+        assert!((s.wall_contacts_per_run - 3.0).abs() < 1e-12);
+        // An empty group is well defined.
+        let e = PhysicsStats::of(&[]);
+        assert_eq!(e.runs, 0);
+        assert_eq!((e.precision, e.recall), (1.0, 1.0));
+        assert_eq!(e.mean_time_to_close_s, None);
+    }
+
+    #[test]
+    fn seeds_differ_by_profile_and_run() {
+        let a = physics_run_seed(1, "w1-room", "paper:8", 0);
+        assert_eq!(a, physics_run_seed(1, "w1-room", "paper:8", 0));
+        assert_ne!(a, physics_run_seed(1, "w1-room", "paper:10", 0));
+        assert_ne!(a, physics_run_seed(1, "w1-room", "paper:8", 1));
+        assert_ne!(a, physics_run_seed(1, "w2-l-room", "paper:8", 0));
+    }
+}

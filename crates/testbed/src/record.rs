@@ -1,0 +1,467 @@
+//! Recording a run: [`RunRecorder`] is a [`RunObserver`] that writes everything the control loop
+//! does to an MCAP log with [`runlog::Recorder`] — raw frames, commands, corner events, mapper
+//! events, the odometry pose and frame tree, ground truth when the back end has it, the world's
+//! walls once at the start, the map at every corner — after the run's metadata (scenario text,
+//! robot description, seed, software version, command line) and the scenario, robot and world
+//! files as attachments. It only reads what the loop gives it, so a run's results are the same
+//! with or without it.
+//!
+//! # What a replay needs, beyond runlog's channels (see `crates/runlog/FORMAT.md`)
+//! - Metadata record `cornerbot.extra`, key [`extra::BEHAVIOR`]: the behaviour parameters used
+//!   (JSON, `side` resolved), and for physics runs [`extra::PHYSICS_RUN_PARAMS`] and
+//!   [`extra::NOISE`].
+//! - Channel [`MAPPER_START_TOPIC`] (schema [`MAPPER_START_SCHEMA`]): one message when the mapper
+//!   is created, a [`MapperStart`] — v_0's rule and kind and the mapper parameters (decided at
+//!   v_0 in physics runs, where r* comes from the world).
+
+use std::path::{Path, PathBuf};
+
+use behaviors::{BehaviorParams, Step};
+use hal::{CornerEvent, Pose2, RobotSpec, SensorFrame};
+use mapper::{Mapper, MapperEvent};
+use runlog::foxglove::LogLevel;
+use runlog::scene::{HypothesisView, MapView, VertexView};
+use runlog::{
+    ChunkPolicy, FileAttachment, Point2, RecordError, Recorder, RecorderConfig, RunMetadata,
+    Segment, SensorMount,
+};
+use sim::physics::Truth;
+
+use crate::physics_run::{scenario_behavior, PhysicsRunParams};
+use crate::robot_run::{MapperStart, ObserverError, RunObserver};
+use crate::scenario::Scenario;
+
+/// Topic of the mapper's start message.
+pub const MAPPER_START_TOPIC: &str = "/cornerbot/mapper_start";
+/// Schema name of the mapper's start message.
+pub const MAPPER_START_SCHEMA: &str = "cornerbot.MapperStart";
+/// JSON Schema of the mapper's start message (a [`MapperStart`]).
+pub const MAPPER_START_SCHEMA_JSON: &str = r#"{"$schema":"https://json-schema.org/draft/2020-12/schema","title":"cornerbot.MapperStart","description":"How the mapper was started: v_0's rule and kind, and the mapper parameters (testbed::robot_run::MapperStart).","type":"object","properties":{"start":{"description":"\"first_corner\" or {\"known\": kind}"},"start_kind":{"enum":["interior","exterior"]},"params":{"type":"object","description":"mapper::MapperParams"}},"required":["start","start_kind","params"]}"#;
+
+/// Keys of the `cornerbot.extra` metadata record written by [`RecordSetup`].
+pub mod extra {
+    /// Behaviour parameters used (JSON `behaviors::BehaviorParams`, side resolved).
+    pub const BEHAVIOR: &str = "behavior";
+    /// Physics run parameters (JSON `PhysicsRunParams`), physics runs only.
+    pub const PHYSICS_RUN_PARAMS: &str = "physics_run_params";
+    /// Noise profile name, physics runs only.
+    pub const NOISE: &str = "noise";
+}
+
+/// Why a recording could not be set up.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum RecordSetupError {
+    /// A file to describe or attach could not be read.
+    #[error("{}: {source}", path.display())]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The cause.
+        source: std::io::Error,
+    },
+    /// Parameters could not be written as JSON.
+    #[error("{what}: {source}")]
+    Json {
+        /// What was being written.
+        what: &'static str,
+        /// serde_json's error.
+        source: serde_json::Error,
+    },
+}
+
+/// Everything a [`RunRecorder`] needs at the start.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RecordSetup {
+    /// Metadata (with the `cornerbot.extra` keys of [`extra`]).
+    pub metadata: RunMetadata,
+    /// Files carried in the log.
+    pub attachments: Vec<FileAttachment>,
+    /// The robot description (sensor mounts, ADC conversion for the scans).
+    pub robot: RobotSpec,
+    /// The world's walls, drawn once at the start (empty: none known, e.g. on the board).
+    pub walls: Vec<Segment>,
+    /// Chunking and flushing.
+    pub chunk_policy: ChunkPolicy,
+    /// Record the Foxglove views of the robot (`/tf`, `/odom`, `/ground_truth`, `/scan/*`) on
+    /// every n-th frame (≥ 1; 1: every frame). The project channels — frames, commands, corner
+    /// and mapper events — are always recorded in full. Default [`DEFAULT_VIEW_PERIOD`].
+    pub view_period: u32,
+}
+
+/// Default [`RecordSetup::view_period`]: the views at 10 Hz for 50 Hz frames, smooth in
+/// Foxglove; they are ~85 % of a log's bytes and of its recording cost at 50 Hz.
+pub const DEFAULT_VIEW_PERIOD: u32 = 5;
+
+fn read_text(path: &Path) -> Result<String, RecordSetupError> {
+    std::fs::read_to_string(path).map_err(|source| RecordSetupError::Io {
+        path: path.to_owned(),
+        source,
+    })
+}
+
+/// `path` relative to the working directory when it is under it (shorter, and the same on every
+/// machine for a checkout-relative run), else as it is.
+fn display_name(path: &Path) -> String {
+    std::env::current_dir()
+        .ok()
+        .and_then(|cwd| path.strip_prefix(cwd).ok().map(Path::to_path_buf))
+        .unwrap_or_else(|| path.to_path_buf())
+        .display()
+        .to_string()
+}
+
+fn json<T: serde::Serialize>(what: &'static str, v: &T) -> Result<String, RecordSetupError> {
+    serde_json::to_string(v).map_err(|source| RecordSetupError::Json { what, source })
+}
+
+impl RecordSetup {
+    /// The setup of a physics run of `scenario`, loaded from `scenario_file`: its text, the robot
+    /// description and world file it references, `params`, and the caller's `command_line`.
+    pub fn for_scenario_file(
+        scenario_file: &Path,
+        scenario: &Scenario,
+        params: &PhysicsRunParams,
+        command_line: Vec<String>,
+    ) -> Result<Self, RecordSetupError> {
+        let text = read_text(scenario_file)?;
+        Self::for_scenario(
+            &display_name(scenario_file),
+            text,
+            scenario,
+            params,
+            command_line,
+        )
+    }
+
+    /// As [`Self::for_scenario_file`], for scenario text already read; `name` names its
+    /// attachment.
+    pub fn for_scenario(
+        name: &str,
+        scenario_text: String,
+        scenario: &Scenario,
+        params: &PhysicsRunParams,
+        command_line: Vec<String>,
+    ) -> Result<Self, RecordSetupError> {
+        let robot_text = read_text(&scenario.robot_path)?;
+        let mut attachments = vec![
+            FileAttachment::ron(name, scenario_text.clone()),
+            FileAttachment::ron(display_name(&scenario.robot_path), robot_text.clone()),
+        ];
+        if let Some(w) = &scenario.world_path {
+            attachments.push(FileAttachment::ron(display_name(w), read_text(w)?));
+        }
+        let behavior = scenario_behavior(scenario, &params.behavior);
+        let metadata = RunMetadata {
+            backend: "sim".into(),
+            scenario_name: scenario.name.clone(),
+            scenario: scenario_text,
+            robot_name: scenario.robot.name.clone(),
+            robot: robot_text,
+            seed: scenario.seed,
+            software_version: env!("CARGO_PKG_VERSION").into(),
+            command_line,
+            extra: [
+                (extra::BEHAVIOR, json("behaviour parameters", &behavior)?),
+                (
+                    extra::PHYSICS_RUN_PARAMS,
+                    json("physics run parameters", params)?,
+                ),
+                (extra::NOISE, scenario.noise.name()),
+            ]
+            .into_iter()
+            .map(|(k, v)| (k.to_owned(), v))
+            .collect(),
+        };
+        let walls = scenario
+            .world
+            .walls()
+            .map(|(a, b)| Segment {
+                a: Point2::new(a[0], a[1]),
+                b: Point2::new(b[0], b[1]),
+            })
+            .collect();
+        Ok(Self {
+            metadata,
+            attachments,
+            robot: scenario.robot.clone(),
+            walls,
+            chunk_policy: ChunkPolicy::default(),
+            view_period: DEFAULT_VIEW_PERIOD,
+        })
+    }
+
+    /// The setup of a run on another back end (`backend`: `board`, `virtual-board`, …) with the
+    /// robot description `robot` read from `robot_file` and the behaviour parameters `behavior`.
+    pub fn for_robot(
+        backend: &str,
+        robot_file: &Path,
+        robot: &RobotSpec,
+        behavior: &BehaviorParams,
+        command_line: Vec<String>,
+    ) -> Result<Self, RecordSetupError> {
+        let robot_text = read_text(robot_file)?;
+        Ok(Self {
+            metadata: RunMetadata {
+                backend: backend.into(),
+                robot_name: robot.name.clone(),
+                robot: robot_text.clone(),
+                software_version: env!("CARGO_PKG_VERSION").into(),
+                command_line,
+                extra: [(
+                    extra::BEHAVIOR.to_owned(),
+                    json("behaviour parameters", behavior)?,
+                )]
+                .into(),
+                ..RunMetadata::default()
+            },
+            attachments: vec![FileAttachment::ron(display_name(robot_file), robot_text)],
+            robot: robot.clone(),
+            walls: Vec::new(),
+            chunk_policy: ChunkPolicy::default(),
+            view_period: DEFAULT_VIEW_PERIOD,
+        })
+    }
+}
+
+/// Records a run (see the [module docs](self)). Call [`RunRecorder::finish`] after the run to
+/// write the log's index and see any error; dropping it finishes the file best-effort.
+pub struct RunRecorder {
+    rec: Recorder,
+    robot: RobotSpec,
+    walls: Option<Vec<Segment>>,
+    /// Odometry pose at the last frame (the frame a corner event fires on comes first).
+    odometry: Pose2,
+    /// Odometry pose at v_0: the map's vertices are drawn in `odom` from there.
+    map_origin: Option<Pose2>,
+    view_period: u64,
+    frames: u64,
+}
+
+impl RunRecorder {
+    /// Create (truncate) the log at `path` and write the metadata and attachments.
+    pub fn create(path: impl AsRef<Path>, setup: RecordSetup) -> Result<Self, RecordError> {
+        let RecordSetup {
+            metadata,
+            attachments,
+            robot,
+            walls,
+            chunk_policy,
+            view_period,
+        } = setup;
+        let config = RecorderConfig {
+            metadata,
+            attachments,
+            sensors: SensorMount::all_from(&robot),
+            mapper_schema: None,
+            chunk_policy,
+        };
+        Ok(Self {
+            rec: Recorder::create(path, config)?,
+            robot,
+            walls: (!walls.is_empty()).then_some(walls),
+            odometry: Pose2::default(),
+            map_origin: None,
+            view_period: u64::from(view_period.max(1)),
+            frames: 0,
+        })
+    }
+
+    /// Write the summary and index; the log is complete.
+    pub fn finish(self) -> Result<(), RecordError> {
+        self.rec.finish().map(drop)
+    }
+
+    fn record_map(&mut self, t_ns: u64, mapper: &Mapper) -> Result<(), RecordError> {
+        let origin = self.map_origin.unwrap_or_default();
+        let map = mapper.map();
+        let vertices = map
+            .vertices()
+            .iter()
+            .map(|v| {
+                let [x, y] = origin.transform_point([v.pose.mean[0], v.pose.mean[1]]);
+                VertexView {
+                    position: Point2::new(x, y),
+                    // v_0's kind is always known here (the mapper is started with it).
+                    kind: v
+                        .kind
+                        .or(mapper.start_kind())
+                        .unwrap_or(hal::CornerKind::Interior),
+                }
+            })
+            .collect();
+        let edges = map
+            .edges()
+            .iter()
+            .map(|e| (e.from.index(), e.to.index()))
+            .collect();
+        let hypotheses = mapper
+            .hypotheses()
+            .iter()
+            .map(|h| HypothesisView {
+                index: h.hypothesis.0,
+                vertex: h.vertex.index(),
+                same_as: 0,
+                belief: h.bel,
+            })
+            .collect();
+        let accepted = mapper.accepted().map(|a| HypothesisView {
+            index: a.hypothesis.0,
+            vertex: a.vertex.index(),
+            same_as: 0,
+            belief: a.belief,
+        });
+        let view = MapView {
+            frame_id: runlog::topic::frame::ODOM.to_owned(),
+            vertices,
+            edges,
+            hypotheses,
+            accepted,
+        };
+        self.rec.record_map(t_ns, &view)
+    }
+}
+
+/// A one-line description of the mapper events worth a `/log` line (decisions, not evidence).
+fn log_line(event: &MapperEvent) -> Option<(LogLevel, String)> {
+    Some(match event {
+        MapperEvent::HypothesisMade {
+            hypothesis,
+            vertex,
+            mahalanobis2,
+            initial_support,
+            ..
+        } => (
+            LogLevel::Info,
+            format!(
+                "hypothesis {hypothesis} made at v{}: d² = {mahalanobis2:.3}, m({{H}}) = {initial_support:.3}",
+                vertex.0
+            ),
+        ),
+        MapperEvent::Rejected {
+            hypothesis, vertex, ..
+        } => (
+            LogLevel::Info,
+            format!("hypothesis {hypothesis} rejected at v{}", vertex.0),
+        ),
+        MapperEvent::Merged { from, into, vertex } => (
+            LogLevel::Info,
+            format!("hypothesis {from} merged into {into} at v{}", vertex.0),
+        ),
+        MapperEvent::Dropped {
+            hypothesis, vertex, ..
+        } => (
+            LogLevel::Warning,
+            format!("hypothesis {hypothesis} dropped at v{} (frame limit)", vertex.0),
+        ),
+        MapperEvent::Accepted {
+            hypothesis,
+            vertex,
+            at_vertex,
+            belief,
+        } => (
+            LogLevel::Info,
+            format!(
+                "loop closed: {hypothesis} accepted at v{} (v{} = v0), Bel = {belief:.4}",
+                at_vertex.0, vertex.0
+            ),
+        ),
+        MapperEvent::InputRejected { index, reason } => (
+            LogLevel::Error,
+            format!("corner event #{index} ignored: {reason}"),
+        ),
+        _ => return None,
+    })
+}
+
+impl RunObserver for RunRecorder {
+    fn frame(
+        &mut self,
+        t_ns: u64,
+        frame: &SensorFrame,
+        step: &Step,
+        odometry: &Pose2,
+        truth: Option<&Truth>,
+    ) -> Result<(), ObserverError> {
+        if let Some(walls) = self.walls.take() {
+            self.rec.record_walls(t_ns, &walls)?;
+        }
+        self.odometry = *odometry;
+        self.rec.record_frame(t_ns, frame)?;
+        self.rec.record_command(t_ns, &step.command)?;
+        if self.frames % self.view_period == 0 {
+            let truth_pose = truth.map(|t| t.pose);
+            self.rec
+                .record_transforms(t_ns, odometry, truth_pose.as_ref())?;
+            self.rec.record_odometry(t_ns, odometry)?;
+            if let Some(p) = &truth_pose {
+                self.rec.record_ground_truth(t_ns, p)?;
+            }
+            self.rec
+                .record_readings(t_ns, &self.robot.readings(frame))?;
+        }
+        self.frames += 1;
+        if let Some(kind) = step.detected {
+            self.rec.record_log(
+                t_ns,
+                LogLevel::Debug,
+                "behaviors",
+                &format!("{kind:?} corner detected; manoeuvre starts"),
+            )?;
+        }
+        Ok(())
+    }
+
+    fn corner(&mut self, t_ns: u64, event: &CornerEvent) -> Result<(), ObserverError> {
+        self.rec.record_corner(t_ns, event)?;
+        self.rec.record_log(
+            t_ns,
+            LogLevel::Info,
+            "behaviors",
+            &format!(
+                "corner event: {:?}, edge {:.3} m, turn {:.1}°",
+                event.kind,
+                event.path_length,
+                event.heading_change.to_degrees()
+            ),
+        )?;
+        Ok(())
+    }
+
+    fn mapper_started(&mut self, t_ns: u64, start: &MapperStart) -> Result<(), ObserverError> {
+        self.rec.record_json(
+            MAPPER_START_TOPIC,
+            MAPPER_START_SCHEMA,
+            MAPPER_START_SCHEMA_JSON,
+            t_ns,
+            start,
+        )?;
+        self.map_origin = Some(self.odometry);
+        self.rec.record_log(
+            t_ns,
+            LogLevel::Info,
+            "mapper",
+            &format!(
+                "mapper started: v0 is a {:?} corner, alpha {}, beta {}, r* {:.3} m",
+                start.start_kind, start.params.alpha, start.params.beta, start.params.r_star
+            ),
+        )?;
+        Ok(())
+    }
+
+    fn mapper(
+        &mut self,
+        t_ns: u64,
+        mapper: &Mapper,
+        events: &[MapperEvent],
+    ) -> Result<(), ObserverError> {
+        for e in events {
+            self.rec.record_mapper(t_ns, e)?;
+        }
+        for (level, line) in events.iter().filter_map(log_line) {
+            self.rec.record_log(t_ns, level, "mapper", &line)?;
+        }
+        self.record_map(t_ns, mapper)?;
+        Ok(())
+    }
+}

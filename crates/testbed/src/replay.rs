@@ -1,0 +1,821 @@
+//! Running the robot's software again on a recorded run.
+//!
+//! - [`replay_log`]: the behaviours and the mapper run on the log's sensor frames (through
+//!   [`runlog::ReplayRobot`] and the shared loop, [`crate::robot_run`]), with the recorded
+//!   behaviour and mapper parameters; the commands must equal the recorded ones bit for bit, the
+//!   corner events too, and the mapper events as JSON values. The first difference is reported:
+//!   channel, log time, expected, got.
+//! - [`reevaluate`]: the recorded corner events go to a fresh mapper with other parameters
+//!   ([`apply_overrides`], `key=value`), without re-running the behaviours; the new loop-closing
+//!   outcome is reported beside the recorded one.
+//!
+//! A damaged (truncated, corrupt) log is read as far as it is whole
+//! ([`runlog::LogReader::open_partial`]); the readable part is replayed and the result comes back
+//! inside [`ReplayLogError::Damaged`], which names the byte offset of the damage.
+
+use std::fmt;
+use std::path::{Path, PathBuf};
+
+use behaviors::{BehaviorParams, Step};
+use hal::{CornerEvent, MotorCommand, Pose2, RobotSpec, SensorFrame};
+use mapper::{Mapper, MapperEvent, MapperParams};
+use runlog::{LogReader, ReadError, ReplayRobot, RunMetadata, Stamped};
+use serde::{Deserialize, Serialize};
+use serde_json::Value;
+use sim::physics::Truth;
+
+use crate::record::{extra, MAPPER_START_SCHEMA, MAPPER_START_TOPIC};
+use crate::robot_run::{
+    run_robot, MapperStart, ObserverError, RobotRunParams, RunObserver, StartVertex,
+};
+
+/// Why a log could not be replayed (completely).
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum ReplayLogError {
+    /// The file could not be read, or is not a run log at all.
+    #[error(transparent)]
+    Open(ReadError),
+    /// The log lacks something a replay needs, or it is malformed.
+    #[error("{}: {}{reason}", path.display(), offset.map(|o| format!("byte {o}: ")).unwrap_or_default())]
+    Setup {
+        /// The log file.
+        path: PathBuf,
+        /// Byte offset of the record at fault, if known.
+        offset: Option<u64>,
+        /// What is missing or wrong.
+        reason: String,
+    },
+    /// A mapper override (`key=value`) is not valid.
+    #[error("--mapper {given}: {reason}")]
+    Override {
+        /// The override as given.
+        given: String,
+        /// What is wrong.
+        reason: String,
+    },
+    /// The replay itself failed (bad parameters).
+    #[error("{}: replay: {reason}", path.display())]
+    Run {
+        /// The log file.
+        path: PathBuf,
+        /// What went wrong.
+        reason: String,
+    },
+    /// The log is damaged: everything before the damage was used, with this result.
+    #[error("{error}; the readable part was used: {partial}")]
+    Damaged {
+        /// Where and how the log is damaged (names the byte offset).
+        error: ReadError,
+        /// What the readable part gave.
+        partial: Partial,
+    },
+}
+
+impl ReplayLogError {
+    /// The byte offset the error is about, if any.
+    pub fn offset(&self) -> Option<u64> {
+        match self {
+            ReplayLogError::Open(e) | ReplayLogError::Damaged { error: e, .. } => e.offset(),
+            ReplayLogError::Setup { offset, .. } => *offset,
+            _ => None,
+        }
+    }
+}
+
+/// The result on the readable part of a damaged log.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Partial {
+    /// Of [`replay_log`].
+    Replay(Box<ReplayReport>),
+    /// Of [`reevaluate`].
+    Reevaluation(Box<ReevaluationReport>),
+}
+
+impl fmt::Display for Partial {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Partial::Replay(r) => r.fmt(f),
+            Partial::Reevaluation(r) => r.fmt(f),
+        }
+    }
+}
+
+/// What a replay needs from a log besides its frames: how the run was set up.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ReplaySetup {
+    /// The run's metadata.
+    pub metadata: RunMetadata,
+    /// The robot description (from the metadata's `robot` text).
+    pub robot: RobotSpec,
+    /// The behaviour parameters used (metadata `cornerbot.extra` key `behavior`).
+    pub behavior: BehaviorParams,
+    /// How the mapper was started (`None`: the run reached no corner).
+    pub mapper: Option<Stamped<MapperStart>>,
+}
+
+impl ReplaySetup {
+    /// Read the setup from `log`.
+    pub fn from_log(log: &LogReader) -> Result<Self, ReplayLogError> {
+        let path = log.path().to_owned();
+        let run_offset = log
+            .metadata()
+            .iter()
+            .find(|m| m.name == runlog::metadata::RUN_RECORD)
+            .map(|m| m.offset);
+        let extra_offset = log
+            .metadata()
+            .iter()
+            .find(|m| m.name == runlog::metadata::EXTRA_RECORD)
+            .map(|m| m.offset);
+        let metadata = log.run_metadata().map_err(|e| ReplayLogError::Setup {
+            path: path.clone(),
+            offset: e.offset(),
+            reason: e.to_string(),
+        })?;
+        let robot = RobotSpec::from_ron_str(&metadata.robot, "metadata `robot`").map_err(|e| {
+            ReplayLogError::Setup {
+                path: path.clone(),
+                offset: run_offset,
+                reason: format!("the recorded robot description does not load: {e}"),
+            }
+        })?;
+        let behavior = match metadata.extra.get(extra::BEHAVIOR) {
+            Some(text) => serde_json::from_str(text).map_err(|e| ReplayLogError::Setup {
+                path: path.clone(),
+                offset: extra_offset,
+                reason: format!(
+                    "metadata `cornerbot.extra` key `{}` is not behaviour parameters: {e}",
+                    extra::BEHAVIOR
+                ),
+            })?,
+            None => {
+                return Err(ReplayLogError::Setup {
+                    path,
+                    offset: extra_offset,
+                    reason: format!(
+                        "metadata `cornerbot.extra` has no key `{}` (the behaviour parameters \
+                         of the run); was it written by `testbed::record`?",
+                        extra::BEHAVIOR
+                    ),
+                })
+            }
+        };
+        let mapper = match log
+            .json::<MapperStart>(MAPPER_START_TOPIC, Some(MAPPER_START_SCHEMA))
+            .next()
+        {
+            None => None,
+            Some(Ok(s)) => Some(s),
+            Some(Err(e)) => {
+                return Err(ReplayLogError::Setup {
+                    path,
+                    offset: e.offset(),
+                    reason: e.to_string(),
+                })
+            }
+        };
+        Ok(Self {
+            metadata,
+            robot,
+            behavior,
+            mapper,
+        })
+    }
+}
+
+/// Changes to a replay (to see whether a change of the software changes the run).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct ReplayOptions {
+    /// Behaviour parameters instead of the recorded ones.
+    pub behavior: Option<BehaviorParams>,
+    /// Mapper parameters instead of the recorded ones.
+    pub mapper: Option<MapperParams>,
+}
+
+/// The first difference between a replay and its recording.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Divergence {
+    /// The channel: `/cornerbot/commands`, `/cornerbot/corners` or `/cornerbot/mapper`.
+    pub channel: String,
+    /// Index of the message on its channel (0 = first).
+    pub index: usize,
+    /// Log time of the differing message, nanoseconds (the recorded one's if there is one).
+    pub log_time_ns: u64,
+    /// The recorded message (`None`: the recording has no more).
+    pub expected: Option<Value>,
+    /// The replayed message (`None`: the replay produced no more).
+    pub got: Option<Value>,
+}
+
+impl fmt::Display for Divergence {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let show = |v: &Option<Value>| v.as_ref().map_or("(nothing)".to_owned(), Value::to_string);
+        write!(
+            f,
+            "{} message {} at t = {:.3} s: expected {}, got {}",
+            self.channel,
+            self.index,
+            self.log_time_ns as f64 * 1e-9,
+            show(&self.expected),
+            show(&self.got)
+        )
+    }
+}
+
+/// Messages compared on one channel.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
+pub struct ChannelCount {
+    /// Recorded messages (in the part replayed).
+    pub recorded: usize,
+    /// Messages the replay produced.
+    pub replayed: usize,
+}
+
+/// The result of [`replay_log`].
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ReplayReport {
+    /// The log file.
+    pub log: PathBuf,
+    /// Frames in the log (the readable part).
+    pub frames_recorded: usize,
+    /// Frames replayed (fewer when the replay stopped at a divergence).
+    pub frames_replayed: u64,
+    /// Log time replayed, seconds.
+    pub time_s: f64,
+    /// Commands.
+    pub commands: ChannelCount,
+    /// Corner events.
+    pub corners: ChannelCount,
+    /// Mapper events.
+    pub mapper_events: ChannelCount,
+    /// The first difference; `None`: the replay reproduced the recording.
+    pub divergence: Option<Divergence>,
+}
+
+impl ReplayReport {
+    /// Whether the replay reproduced the recording exactly.
+    pub fn matches(&self) -> bool {
+        self.divergence.is_none()
+    }
+}
+
+impl fmt::Display for ReplayReport {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "{} frames of {} replayed ({:.1} s); commands {}/{}, corners {}/{}, mapper events {}/{} (replayed/recorded): ",
+            self.frames_replayed,
+            self.frames_recorded,
+            self.time_s,
+            self.commands.replayed,
+            self.commands.recorded,
+            self.corners.replayed,
+            self.corners.recorded,
+            self.mapper_events.replayed,
+            self.mapper_events.recorded,
+        )?;
+        match &self.divergence {
+            None => f.write_str("identical"),
+            Some(d) => write!(f, "first difference: {d}"),
+        }
+    }
+}
+
+/// One channel's recorded messages and the replay's progress through them.
+struct Expect<T> {
+    channel: &'static str,
+    recorded: Vec<Stamped<T>>,
+    next: usize,
+}
+
+impl<T> Expect<T> {
+    fn new(channel: &'static str, recorded: Vec<Stamped<T>>) -> Self {
+        Self {
+            channel,
+            recorded,
+            next: 0,
+        }
+    }
+
+    /// Compare the next replayed message; a divergence if it differs or is one too many.
+    fn check(
+        &mut self,
+        t_ns: u64,
+        got: &T,
+        same: impl Fn(&T, &T) -> bool,
+        json: impl Fn(&T) -> Value,
+    ) -> Option<Divergence> {
+        let index = self.next;
+        self.next += 1;
+        match self.recorded.get(index) {
+            Some(r) if same(&r.value, got) => None,
+            r => Some(Divergence {
+                channel: self.channel.to_owned(),
+                index,
+                log_time_ns: r.map_or(t_ns, |r| r.log_time_ns),
+                expected: r.map(|r| json(&r.value)),
+                got: Some(json(got)),
+            }),
+        }
+    }
+
+    /// After the replay: a recorded message the replay did not produce.
+    fn missing(&self, json: impl Fn(&T) -> Value) -> Option<Divergence> {
+        self.recorded.get(self.next).map(|r| Divergence {
+            channel: self.channel.to_owned(),
+            index: self.next,
+            log_time_ns: r.log_time_ns,
+            expected: Some(json(&r.value)),
+            got: None,
+        })
+    }
+
+    fn count(&self) -> ChannelCount {
+        ChannelCount {
+            recorded: self.recorded.len(),
+            replayed: self.next,
+        }
+    }
+}
+
+fn to_json<T: Serialize>(v: &T) -> Value {
+    // Serialising plain data to a Value cannot fail (no maps with non-string keys here).
+    serde_json::to_value(v).unwrap_or(Value::Null)
+}
+
+/// Bit-exact equality of commands (`-0.0 ≠ 0.0`).
+fn same_command(a: &MotorCommand, b: &MotorCommand) -> bool {
+    a.seq == b.seq
+        && a.wheels
+            .iter()
+            .zip(&b.wheels)
+            .all(|(x, y)| x.to_bits() == y.to_bits())
+}
+
+/// Bit-exact equality of corner events.
+fn same_corner(a: &CornerEvent, b: &CornerEvent) -> bool {
+    a.kind == b.kind
+        && a.path_length.to_bits() == b.path_length.to_bits()
+        && a.heading_change.to_bits() == b.heading_change.to_bits()
+        && a.time.to_bits() == b.time.to_bits()
+}
+
+/// Compares the replay with the recording as it goes; stops the run at the first difference.
+struct Comparer {
+    commands: Expect<MotorCommand>,
+    corners: Expect<CornerEvent>,
+    mapper: Expect<Value>,
+    divergence: Option<Divergence>,
+}
+
+impl RunObserver for Comparer {
+    fn frame(
+        &mut self,
+        t_ns: u64,
+        _frame: &SensorFrame,
+        step: &Step,
+        _odometry: &Pose2,
+        _truth: Option<&Truth>,
+    ) -> Result<(), ObserverError> {
+        if self.divergence.is_none() {
+            self.divergence = self
+                .commands
+                .check(t_ns, &step.command, same_command, to_json);
+        }
+        Ok(())
+    }
+
+    fn corner(&mut self, t_ns: u64, event: &CornerEvent) -> Result<(), ObserverError> {
+        if self.divergence.is_none() {
+            self.divergence = self.corners.check(t_ns, event, same_corner, to_json);
+        }
+        Ok(())
+    }
+
+    fn mapper(
+        &mut self,
+        t_ns: u64,
+        _mapper: &Mapper,
+        events: &[MapperEvent],
+    ) -> Result<(), ObserverError> {
+        for e in events {
+            if self.divergence.is_some() {
+                break;
+            }
+            let got = to_json(e);
+            self.divergence = self.mapper.check(t_ns, &got, |a, b| a == b, Clone::clone);
+        }
+        Ok(())
+    }
+
+    fn should_stop(&mut self) -> bool {
+        self.divergence.is_some()
+    }
+}
+
+/// Decode a channel of `log`; a decoding error names the message's offset.
+fn collect<T>(
+    it: impl Iterator<Item = Result<Stamped<T>, ReadError>>,
+) -> Result<Vec<Stamped<T>>, ReplayLogError> {
+    it.collect::<Result<Vec<_>, _>>().map_err(|e| {
+        let path = match &e {
+            ReadError::Decode { path, .. } => path.clone(),
+            _ => PathBuf::new(),
+        };
+        ReplayLogError::Setup {
+            path,
+            offset: e.offset(),
+            reason: e.to_string(),
+        }
+    })
+}
+
+/// Open `path`, keeping what is readable; `Err` only when nothing is.
+fn open(path: &Path) -> Result<(LogReader, Option<ReadError>), ReplayLogError> {
+    let partial = LogReader::open_partial(path).map_err(ReplayLogError::Open)?;
+    Ok((partial.log, partial.error))
+}
+
+/// Of a damaged log, keep the messages before the last frame's log time: the messages of the
+/// last frame (and of whatever followed it) may be cut.
+fn cut<T>(v: &mut Vec<Stamped<T>>, end_ns: Option<u64>) {
+    if let Some(end) = end_ns {
+        v.retain(|m| m.log_time_ns < end);
+    }
+}
+
+/// Replay the log at `path` (see the [module docs](self)).
+///
+/// `Ok` whether or not the replay matches (see [`ReplayReport::divergence`]); `Err` when the log
+/// cannot be replayed, or is damaged ([`ReplayLogError::Damaged`], with the report of the
+/// readable part).
+pub fn replay_log(path: &Path, options: &ReplayOptions) -> Result<ReplayReport, ReplayLogError> {
+    let (log, damage) = open(path)?;
+    let setup = ReplaySetup::from_log(&log)?;
+    let mut frames = collect(log.frames())?;
+    let mut commands = collect(log.commands())?;
+    let mut corners = collect(log.corners())?;
+    let mut mapper_events = collect(log.mapper_events())?;
+    if damage.is_some() {
+        let end = frames.last().map(|f| f.log_time_ns);
+        cut(&mut frames, end);
+        cut(&mut commands, end);
+        cut(&mut corners, end);
+        cut(&mut mapper_events, end);
+    }
+    let frames_recorded = frames.len();
+    let (start, mapper) = match (&options.mapper, &setup.mapper) {
+        (Some(p), s) => (
+            s.as_ref()
+                .map_or(StartVertex::FirstCorner, |s| s.value.start),
+            p.clone(),
+        ),
+        (None, Some(s)) => (s.value.start, s.value.params.clone()),
+        // The run reached no corner; a replay that does would need parameters: the defaults.
+        (None, None) => (StartVertex::FirstCorner, MapperParams::default()),
+    };
+    let params = RobotRunParams {
+        behavior: options.behavior.unwrap_or(setup.behavior),
+        mapper,
+        start,
+        extra_corners: None,
+        max_time_s: None,
+        max_frames: None,
+    };
+    let mut robot = ReplayRobot::new(frames, Vec::new());
+    let mut comparer = Comparer {
+        commands: Expect::new(runlog::topic::COMMANDS, commands),
+        corners: Expect::new(runlog::topic::CORNERS, corners),
+        mapper: Expect::new(runlog::topic::MAPPER, mapper_events),
+        divergence: None,
+    };
+    let run = run_robot(&mut robot, &setup.robot, &params, &mut comparer).map_err(|e| {
+        ReplayLogError::Run {
+            path: path.to_owned(),
+            reason: e.to_string(),
+        }
+    })?;
+    let divergence = comparer.divergence.clone().or_else(|| {
+        [
+            comparer.commands.missing(to_json),
+            comparer.corners.missing(to_json),
+            comparer.mapper.missing(Clone::clone),
+        ]
+        .into_iter()
+        .flatten()
+        .min_by_key(|d| d.log_time_ns)
+    });
+    let report = ReplayReport {
+        log: path.to_owned(),
+        frames_recorded,
+        frames_replayed: run.frames,
+        time_s: run.time_s,
+        commands: comparer.commands.count(),
+        corners: comparer.corners.count(),
+        mapper_events: comparer.mapper.count(),
+        divergence,
+    };
+    match damage {
+        None => Ok(report),
+        Some(error) => Err(ReplayLogError::Damaged {
+            error,
+            partial: Partial::Replay(Box::new(report)),
+        }),
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Re-evaluating loop closing.
+
+/// Keys [`apply_overrides`] accepts besides dotted field paths of `MapperParams`, with the field
+/// they set.
+const ALIASES: [(&str, &str); 7] = [
+    ("r*", "r_star"),
+    ("rstar", "r_star"),
+    ("sigma_length", "odometry.sigma_length"),
+    ("sigma_turn", "odometry.sigma_turn"),
+    ("sigma_length_floor", "odometry.sigma_length_floor"),
+    ("sigma_turn_floor", "odometry.sigma_turn_floor"),
+    ("nth_lap", "nth_lap.enabled"),
+];
+
+/// Spellings of enum values accepted besides their serde names.
+const VALUE_ALIASES: [(&str, &str); 4] = [
+    ("n-minus-1", "n-minus-one"),
+    ("n_minus_1", "n-minus-one"),
+    ("n_minus_one", "n-minus-one"),
+    ("renormalized", "renormalised"),
+];
+
+/// Dotted paths of every leaf of a JSON object, for error messages.
+fn leaves(v: &Value, prefix: &str, out: &mut Vec<String>) {
+    if let Value::Object(m) = v {
+        for (k, v) in m {
+            let p = if prefix.is_empty() {
+                k.clone()
+            } else {
+                format!("{prefix}.{k}")
+            };
+            if v.is_object() {
+                leaves(v, &p, out);
+            } else {
+                out.push(p);
+            }
+        }
+    }
+}
+
+/// `base` with `overrides` applied, each `key=value`: `key` a field of `MapperParams` (dotted for
+/// nested ones: `odometry.sigma_length`, `nth_lap.enabled`; aliases `r*`, `sigma_length`, …),
+/// `value` a number, `true`/`false`, or an enum name (`eta=paper|renormalised`,
+/// `dof=n|n-minus-1`). The result is validated.
+pub fn apply_overrides(
+    base: &MapperParams,
+    overrides: &[String],
+) -> Result<MapperParams, ReplayLogError> {
+    let mut v = to_json(base);
+    for given in overrides {
+        let bad = |reason: String| ReplayLogError::Override {
+            given: given.clone(),
+            reason,
+        };
+        let Some((key, value)) = given.split_once('=') else {
+            return Err(bad("expected key=value, e.g. beta=0.999".into()));
+        };
+        let key = key.trim();
+        let key = ALIASES
+            .iter()
+            .find(|(a, _)| *a == key)
+            .map_or(key, |(_, k)| k);
+        let value = value.trim();
+        let value = VALUE_ALIASES
+            .iter()
+            .find(|(a, _)| *a == value)
+            .map_or(value, |(_, k)| k);
+        let mut slot = &mut v;
+        for part in key.split('.') {
+            match slot.get_mut(part) {
+                Some(s) if !part.is_empty() => slot = s,
+                _ => {
+                    let mut keys = Vec::new();
+                    leaves(&to_json(base), "", &mut keys);
+                    return Err(bad(format!(
+                        "no mapper parameter `{key}`; known: {}",
+                        keys.join(", ")
+                    )));
+                }
+            }
+        }
+        if slot.is_object() {
+            return Err(bad(format!(
+                "`{key}` is a group of parameters; set one of its fields (`{key}.…`)"
+            )));
+        }
+        *slot = serde_json::from_str(value).unwrap_or_else(|_| Value::String(value.to_owned()));
+    }
+    let params: MapperParams = serde_json::from_value(v).map_err(|e| ReplayLogError::Override {
+        given: overrides.join(" "),
+        reason: e.to_string(),
+    })?;
+    params.validate().map_err(|e| ReplayLogError::Override {
+        given: overrides.join(" "),
+        reason: e.to_string(),
+    })?;
+    Ok(params)
+}
+
+/// A hypothesis that was made, with its fate as far as the events tell.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct MadeHypothesis {
+    /// Its id (H_k: "v_k = v_0").
+    pub hypothesis: u32,
+    /// Squared Mahalanobis distance of v_0 at v_k.
+    pub mahalanobis2: f64,
+    /// m({H_k}) of eq. 6.
+    pub initial_support: f64,
+    /// Bel({H_k}) after the last corner (0 when no longer live).
+    pub final_belief: f64,
+}
+
+/// A loop-closing outcome, read from a stream of mapper events.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct ClosingOutcome {
+    /// The accepted vertex v_k (v_k = v_0), if any.
+    pub accepted_vertex: Option<u32>,
+    /// Bel({H_k}) at acceptance.
+    pub belief: Option<f64>,
+    /// The vertex at which the decision was taken.
+    pub at_vertex: Option<u32>,
+    /// Log time of the decision, seconds.
+    pub at_time_s: Option<f64>,
+    /// Every hypothesis made, in order.
+    pub hypotheses: Vec<MadeHypothesis>,
+    /// Corner events the mapper observed (v_0's not included).
+    pub corners_observed: usize,
+}
+
+impl ClosingOutcome {
+    fn add(&mut self, t_ns: u64, e: &MapperEvent) {
+        match e {
+            MapperEvent::HypothesisMade {
+                hypothesis,
+                mahalanobis2,
+                initial_support,
+                ..
+            } => self.hypotheses.push(MadeHypothesis {
+                hypothesis: hypothesis.0,
+                mahalanobis2: *mahalanobis2,
+                initial_support: *initial_support,
+                final_belief: 0.0,
+            }),
+            MapperEvent::Belief { hypotheses, .. } => {
+                for h in &mut self.hypotheses {
+                    h.final_belief = hypotheses
+                        .iter()
+                        .find(|b| b.hypothesis.0 == h.hypothesis)
+                        .map_or(0.0, |b| b.bel);
+                }
+            }
+            MapperEvent::Accepted {
+                vertex,
+                at_vertex,
+                belief,
+                ..
+            } if self.accepted_vertex.is_none() => {
+                self.accepted_vertex = Some(vertex.0);
+                self.at_vertex = Some(at_vertex.0);
+                self.belief = Some(*belief);
+                self.at_time_s = Some(t_ns as f64 * 1e-9);
+            }
+            MapperEvent::Vertex { .. } => self.corners_observed += 1,
+            _ => {}
+        }
+    }
+}
+
+impl fmt::Display for ClosingOutcome {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match (self.accepted_vertex, self.at_vertex, self.belief) {
+            (Some(v), Some(at), Some(b)) => write!(
+                f,
+                "accepted v{v} = v0 at v{at} (Bel {b:.4}, t = {:.1} s)",
+                self.at_time_s.unwrap_or(0.0)
+            )?,
+            _ => write!(f, "not accepted")?,
+        }
+        write!(
+            f,
+            ", {} hypotheses made over {} corners",
+            self.hypotheses.len(),
+            self.corners_observed
+        )
+    }
+}
+
+/// The result of [`reevaluate`].
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ReevaluationReport {
+    /// The log file.
+    pub log: PathBuf,
+    /// The overrides applied.
+    pub overrides: Vec<String>,
+    /// Corner events in the log (v_0's included).
+    pub corners: usize,
+    /// The recorded mapper parameters.
+    pub recorded_params: MapperParams,
+    /// The parameters of the re-evaluation.
+    pub params: MapperParams,
+    /// The recorded outcome (from the recorded mapper events).
+    pub recorded: ClosingOutcome,
+    /// The outcome with `params`.
+    pub reevaluated: ClosingOutcome,
+}
+
+impl fmt::Display for ReevaluationReport {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "{} corner events; recorded: {}; with {}: {}",
+            self.corners,
+            self.recorded,
+            if self.overrides.is_empty() {
+                "the recorded parameters".to_owned()
+            } else {
+                self.overrides.join(" ")
+            },
+            self.reevaluated
+        )
+    }
+}
+
+/// Feed the recorded corner events of the log at `path` to a fresh mapper with the recorded
+/// parameters changed by `overrides` ([`apply_overrides`]) and report its outcome beside the
+/// recorded one. The behaviours are not run again; v_0 is started as recorded.
+pub fn reevaluate(path: &Path, overrides: &[String]) -> Result<ReevaluationReport, ReplayLogError> {
+    let (log, damage) = open(path)?;
+    let setup = ReplaySetup::from_log(&log)?;
+    let corners = collect(log.corners())?;
+    let recorded_events = collect(log.mapper_events())?;
+    let Some(start) = setup.mapper else {
+        return Err(ReplayLogError::Setup {
+            path: path.to_owned(),
+            offset: None,
+            reason: format!(
+                "no mapper start on {MAPPER_START_TOPIC}: the run reached no corner ({} corner events)",
+                corners.len()
+            ),
+        });
+    };
+    let params = apply_overrides(&start.value.params, overrides)?;
+
+    let mut recorded = ClosingOutcome::default();
+    for m in &recorded_events {
+        let e: MapperEvent =
+            serde_json::from_value(m.value.clone()).map_err(|e| ReplayLogError::Setup {
+                path: path.to_owned(),
+                offset: Some(m.offset),
+                reason: format!(
+                    "{} message is not a mapper event: {e}",
+                    runlog::topic::MAPPER
+                ),
+            })?;
+        recorded.add(m.log_time_ns, &e);
+    }
+
+    let mut mapper =
+        Mapper::with_start_kind(params.clone(), start.value.start_kind).map_err(|e| {
+            ReplayLogError::Override {
+                given: overrides.join(" "),
+                reason: e.to_string(),
+            }
+        })?;
+    // Under FirstCorner the first corner event is v_0 itself (robot_run module docs).
+    let skip = usize::from(start.value.start == StartVertex::FirstCorner);
+    let mut reevaluated = ClosingOutcome::default();
+    let mut events = Vec::new();
+    for c in corners.iter().skip(skip) {
+        events.clear();
+        mapper.observe(&c.value, &mut events);
+        for e in &events {
+            reevaluated.add(c.log_time_ns, e);
+        }
+    }
+    let report = ReevaluationReport {
+        log: path.to_owned(),
+        overrides: overrides.to_vec(),
+        corners: corners.len(),
+        recorded_params: start.value.params,
+        params,
+        recorded,
+        reevaluated,
+    };
+    match damage {
+        None => Ok(report),
+        Some(error) => Err(ReplayLogError::Damaged {
+            error,
+            partial: Partial::Reevaluation(Box::new(report)),
+        }),
+    }
+}

@@ -1,0 +1,558 @@
+//! Splitting sweeps and comparisons for a cluster's batch scheduler, and merging the pieces.
+//!
+//! A sweep is a list of runs in a fixed order (its *jobs*). Shard `K/N` (0 ≤ K < N) does the jobs
+//! whose index `i` has `i mod N = K` — round robin, so each shard gets a share of every world and
+//! every noise level, and long worlds spread over the shards. Run seeds depend only on a run's
+//! identity ([`crate::seed`]), never on the shard, so a shard's runs are exactly the runs of the
+//! unsharded sweep. A shard writes a [`Part`]: the sweep's description (its *header*) and one
+//! summary per run done. [`merge`] checks that the parts belong to one sweep and cover every job
+//! exactly once, puts the runs back in job order and computes the table as the unsharded sweep
+//! does, so the merged result is equal to it, field for field.
+//!
+//! No scheduler of our own: a Slurm job array or a Kubernetes indexed job runs the shards
+//! (`docs/sharding.md`).
+
+use std::fmt;
+use std::str::FromStr;
+
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use crate::compare::CompareResult;
+use crate::physics_sweep::{
+    PhysicsRunSummary, PhysicsSweepConfig, PhysicsSweepError, PhysicsSweepHeader,
+    PhysicsSweepResult,
+};
+use crate::sweep::{assemble, RunSummary, SweepConfig, SweepResult};
+use crate::TestbedError;
+
+/// Version of the part file format; [`merge`] refuses other versions.
+pub const PART_FORMAT: u32 = 1;
+
+/// A share of a sweep's jobs: those whose index `i` has `i mod count = index`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Shard {
+    /// K, 0-based (as `SLURM_ARRAY_TASK_ID` with `--array=0-(N-1)` and Kubernetes'
+    /// `JOB_COMPLETION_INDEX`).
+    pub index: u32,
+    /// N, the number of shards (≥ 1).
+    pub count: u32,
+}
+
+impl Shard {
+    /// The whole sweep as a single shard, `0/1`.
+    pub const WHOLE: Shard = Shard { index: 0, count: 1 };
+
+    /// Shard `index/count`; `None` unless `count ≥ 1` and `index < count`.
+    #[must_use]
+    pub fn new(index: u32, count: u32) -> Option<Shard> {
+        (count >= 1 && index < count).then_some(Shard { index, count })
+    }
+
+    /// Whether job `job` belongs to this shard.
+    #[must_use]
+    pub fn contains(&self, job: u64) -> bool {
+        job % u64::from(self.count) == u64::from(self.index)
+    }
+
+    /// The indices of this shard's jobs among `total`, in order.
+    pub fn jobs(&self, total: u64) -> impl Iterator<Item = u64> + '_ {
+        (u64::from(self.index)..total).step_by(self.count as usize)
+    }
+
+    /// How many of `total` jobs belong to this shard.
+    #[must_use]
+    pub fn len(&self, total: u64) -> u64 {
+        let (k, n) = (u64::from(self.index), u64::from(self.count));
+        if total > k {
+            (total - k).div_ceil(n)
+        } else {
+            0
+        }
+    }
+}
+
+impl fmt::Display for Shard {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}/{}", self.index, self.count)
+    }
+}
+
+/// A `--shard` value that is not `K/N` with 0 ≤ K < N.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("shard {given:?}: {reason} (expected K/N with 0 <= K < N, e.g. 0/4)")]
+pub struct ShardParseError {
+    /// What was given.
+    pub given: String,
+    /// What is wrong with it.
+    pub reason: &'static str,
+}
+
+impl FromStr for Shard {
+    type Err = ShardParseError;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        let err = |reason| ShardParseError {
+            given: s.to_string(),
+            reason,
+        };
+        let (k, n) = s.split_once('/').ok_or_else(|| err("no `/`"))?;
+        let k: u32 = k
+            .trim()
+            .parse()
+            .map_err(|_| err("K is not a whole number"))?;
+        let n: u32 = n
+            .trim()
+            .parse()
+            .map_err(|_| err("N is not a whole number"))?;
+        if n == 0 {
+            return Err(err("N must be at least 1"));
+        }
+        Shard::new(k, n).ok_or_else(|| err("K must be less than N"))
+    }
+}
+
+/// One finished run of a shard: its job index and what the table needs of it.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ShardRun<R> {
+    /// Index of the run in the sweep's job order.
+    pub job: u64,
+    /// The run's summary.
+    pub summary: R,
+}
+
+/// What one shard produced: the sweep's header, the shard, and its runs in job order.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ShardPart<H, R> {
+    /// [`PART_FORMAT`] of the writer.
+    pub format: u32,
+    /// Which share of the jobs this is.
+    pub shard: Shard,
+    /// Number of jobs in the whole sweep.
+    pub total_jobs: u64,
+    /// The sweep's description; equal in every part of one sweep.
+    pub header: H,
+    /// The runs done, in job order.
+    pub runs: Vec<ShardRun<R>>,
+}
+
+/// A part file: a shard of an idealised sweep, a physics sweep or a comparison.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum Part {
+    /// A shard of `cornerbot sweep` (the idealised Fig. 3 sweep).
+    Sweep(ShardPart<SweepResult, RunSummary>),
+    /// A shard of `cornerbot sweep --physics`.
+    PhysicsSweep(ShardPart<PhysicsSweepHeader, PhysicsRunSummary>),
+    /// A shard of `cornerbot compare`.
+    Compare(ShardPart<PhysicsSweepHeader, PhysicsRunSummary>),
+}
+
+impl Part {
+    /// `sweep`, `physics_sweep` or `compare`, as in the file.
+    #[must_use]
+    pub fn kind(&self) -> &'static str {
+        match self {
+            Part::Sweep(_) => "sweep",
+            Part::PhysicsSweep(_) => "physics_sweep",
+            Part::Compare(_) => "compare",
+        }
+    }
+
+    /// The shard the part holds.
+    #[must_use]
+    pub fn shard(&self) -> Shard {
+        match self {
+            Part::Sweep(p) => p.shard,
+            Part::PhysicsSweep(p) | Part::Compare(p) => p.shard,
+        }
+    }
+
+    /// Runs in the part.
+    #[must_use]
+    pub fn len(&self) -> usize {
+        match self {
+            Part::Sweep(p) => p.runs.len(),
+            Part::PhysicsSweep(p) | Part::Compare(p) => p.runs.len(),
+        }
+    }
+
+    /// Whether the part holds no run.
+    #[must_use]
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+}
+
+/// A merged table.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum Merged {
+    /// The idealised Fig. 3 sweep.
+    Sweep(Box<SweepResult>),
+    /// The physics sweep.
+    PhysicsSweep(Box<PhysicsSweepResult>),
+    /// A comparison of noise profiles.
+    Compare(Box<CompareResult>),
+}
+
+/// Why parts do not merge. `origin` names the part (its file).
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum MergeError {
+    /// Nothing to merge.
+    #[error("no parts to merge")]
+    NoParts,
+    /// A part written by another version of the format.
+    #[error("{origin}: part format {found}, this program reads format {PART_FORMAT}")]
+    Format {
+        /// The part.
+        origin: String,
+        /// Its format.
+        found: u32,
+    },
+    /// Parts of different kinds of work.
+    #[error("{origin}: a `{found}` part, but {first} is a `{expected}` part")]
+    Kind {
+        /// The part.
+        origin: String,
+        /// Its kind.
+        found: &'static str,
+        /// The first part.
+        first: String,
+        /// The first part's kind.
+        expected: &'static str,
+    },
+    /// Parts of different sweeps (seed, runs, worlds, σ%, variants, profiles or parameters
+    /// differ).
+    #[error(
+        "{origin}: not the same sweep as {first} (the seed, runs, worlds or scenarios, σ% or noise \
+         profiles, variants or parameters differ)"
+    )]
+    Header {
+        /// The part.
+        origin: String,
+        /// The first part.
+        first: String,
+    },
+    /// Parts split the work differently.
+    #[error("{origin}: shard {found} does not split the work as {first} (shard {expected}) does")]
+    ShardCount {
+        /// The part.
+        origin: String,
+        /// Its shard.
+        found: Shard,
+        /// The first part.
+        first: String,
+        /// The first part's shard.
+        expected: Shard,
+    },
+    /// The same shard twice.
+    #[error("{origin}: shard {shard} is also in {other}")]
+    Duplicate {
+        /// The part.
+        origin: String,
+        /// The shard.
+        shard: Shard,
+        /// The other part holding it.
+        other: String,
+    },
+    /// Shards missing.
+    #[error("shards missing: {} of {count} (indices {missing:?})", missing.len())]
+    Missing {
+        /// Number of shards.
+        count: u32,
+        /// The missing indices K.
+        missing: Vec<u32>,
+    },
+    /// A part's runs are not exactly its shard's jobs.
+    #[error("{origin}: {reason}")]
+    Runs {
+        /// The part.
+        origin: String,
+        /// What is wrong.
+        reason: String,
+    },
+}
+
+/// Merge parts (each with the name of its source, for errors) into the table of the whole.
+pub fn merge(parts: Vec<(String, Part)>) -> Result<Merged, MergeError> {
+    let Some((first_origin, first)) = parts.first() else {
+        return Err(MergeError::NoParts);
+    };
+    let (first_origin, kind) = (first_origin.clone(), first.kind());
+    macro_rules! collect {
+        ($variant:path) => {
+            parts
+                .into_iter()
+                .map(|(origin, part)| match part {
+                    $variant(p) => Ok((origin, p)),
+                    other => Err(MergeError::Kind {
+                        origin,
+                        found: other.kind(),
+                        first: first_origin.clone(),
+                        expected: kind,
+                    }),
+                })
+                .collect::<Result<Vec<_>, _>>()?
+        };
+    }
+    // The header fixes the number of jobs; a part claiming another total is not of this sweep.
+    let sized = |n: usize, expected: u64| {
+        if n as u64 == expected {
+            Ok(())
+        } else {
+            Err(MergeError::Runs {
+                origin: first_origin.clone(),
+                reason: format!(
+                    "the parts hold {n} jobs, but the sweep they describe has {expected}"
+                ),
+            })
+        }
+    };
+    match first {
+        Part::Sweep(_) => {
+            let parts = collect!(Part::Sweep);
+            let (header, runs) = merge_runs(parts)?;
+            sized(
+                runs.len(),
+                (header.variants.len() * header.worlds.len() * header.sigmas.len()) as u64
+                    * u64::from(header.runs),
+            )?;
+            Ok(Merged::Sweep(Box::new(assemble(header, &runs))))
+        }
+        Part::PhysicsSweep(_) => {
+            let parts = collect!(Part::PhysicsSweep);
+            let (header, runs) = merge_runs(parts)?;
+            sized(runs.len(), physics_jobs(&header))?;
+            Ok(Merged::PhysicsSweep(Box::new(
+                PhysicsSweepResult::assemble(header, &runs),
+            )))
+        }
+        Part::Compare(_) => {
+            let parts = collect!(Part::Compare);
+            let (header, runs) = merge_runs(parts)?;
+            sized(runs.len(), physics_jobs(&header))?;
+            Ok(Merged::Compare(Box::new(CompareResult::from_sweep(
+                PhysicsSweepResult::assemble(header, &runs),
+            ))))
+        }
+    }
+}
+
+fn physics_jobs(h: &PhysicsSweepHeader) -> u64 {
+    (h.scenarios.len() * h.noises.len()) as u64 * u64::from(h.runs)
+}
+
+/// Check that parts form one complete sweep; return its header and every run in job order.
+pub fn merge_runs<H: PartialEq, R>(
+    parts: Vec<(String, ShardPart<H, R>)>,
+) -> Result<(H, Vec<R>), MergeError> {
+    let Some((first_origin, first)) = parts.first() else {
+        return Err(MergeError::NoParts);
+    };
+    let first_origin = first_origin.clone();
+    let (count, total) = (first.shard.count, first.total_jobs);
+    let first_shard = first.shard;
+    let mut by_index: Vec<Option<usize>> = vec![None; count as usize];
+    for (i, (origin, p)) in parts.iter().enumerate() {
+        if p.format != PART_FORMAT {
+            return Err(MergeError::Format {
+                origin: origin.clone(),
+                found: p.format,
+            });
+        }
+        if i > 0 && p.header != first.header {
+            return Err(MergeError::Header {
+                origin: origin.clone(),
+                first: first_origin,
+            });
+        }
+        if p.shard.count != count || p.shard.index >= count || p.total_jobs != total {
+            return Err(MergeError::ShardCount {
+                origin: origin.clone(),
+                found: p.shard,
+                first: first_origin,
+                expected: first_shard,
+            });
+        }
+        let slot = &mut by_index[p.shard.index as usize];
+        if let Some(other) = *slot {
+            return Err(MergeError::Duplicate {
+                origin: origin.clone(),
+                shard: p.shard,
+                other: parts[other].0.clone(),
+            });
+        }
+        *slot = Some(i);
+        let expected = p.shard.len(total);
+        let in_order = p.runs.iter().map(|r| r.job).eq(p.shard.jobs(total));
+        if !in_order {
+            return Err(MergeError::Runs {
+                origin: origin.clone(),
+                reason: format!(
+                    "holds {} runs, but shard {} of {total} jobs is the {expected} jobs i with \
+                     i mod {count} = {}, in order",
+                    p.runs.len(),
+                    p.shard,
+                    p.shard.index
+                ),
+            });
+        }
+    }
+    let missing: Vec<u32> = (0..count)
+        .filter(|&k| by_index[k as usize].is_none())
+        .collect();
+    if !missing.is_empty() {
+        return Err(MergeError::Missing { count, missing });
+    }
+
+    // Interleave the shards back into job order: job i is run i / N of shard i mod N.
+    let mut header = None;
+    let mut runs_of: Vec<std::vec::IntoIter<ShardRun<R>>> = Vec::with_capacity(count as usize);
+    let mut parts: Vec<Option<ShardPart<H, R>>> = parts.into_iter().map(|(_, p)| Some(p)).collect();
+    for slot in &by_index {
+        let p = parts[slot.expect("every shard present")]
+            .take()
+            .expect("each part used once");
+        header.get_or_insert(p.header);
+        runs_of.push(p.runs.into_iter());
+    }
+    let mut runs = Vec::with_capacity(total as usize);
+    for job in 0..total {
+        let r = runs_of[(job % u64::from(count)) as usize]
+            .next()
+            .expect("checked: each shard holds its jobs");
+        runs.push(r.summary);
+    }
+    Ok((header.expect("at least one part"), runs))
+}
+
+/// Run one shard of an idealised sweep ([`crate::sweep::run_sweep`]'s jobs with index
+/// `i mod N = K`). `progress` is called once per finished run, from worker threads.
+pub fn run_sweep_shard(
+    config: &SweepConfig,
+    shard: Shard,
+    progress: &(dyn Fn() + Sync),
+) -> Result<ShardPart<SweepResult, RunSummary>, TestbedError> {
+    config.validate()?;
+    let jobs = config.jobs();
+    let total = jobs.len() as u64;
+    let mine: Vec<u64> = shard.jobs(total).collect();
+    let runs = mine
+        .par_iter()
+        .map(|&job| {
+            let r = config.run_job(&jobs[job as usize]);
+            progress();
+            r.map(|summary| ShardRun { job, summary })
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    Ok(ShardPart {
+        format: PART_FORMAT,
+        shard,
+        total_jobs: total,
+        header: config.header(),
+        runs,
+    })
+}
+
+/// Run one shard of a physics sweep (see [`crate::physics_sweep`]).
+pub fn run_physics_sweep_shard(
+    config: &PhysicsSweepConfig,
+    shard: Shard,
+    progress: &(dyn Fn() + Sync),
+) -> Result<ShardPart<PhysicsSweepHeader, PhysicsRunSummary>, PhysicsSweepError> {
+    config.validate()?;
+    let total = config.total_runs();
+    let mine: Vec<u64> = shard.jobs(total).collect();
+    let runs = mine
+        .par_iter()
+        .map(|&job| {
+            let r = config.run_job(job);
+            progress();
+            r.map(|summary| ShardRun { job, summary })
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    Ok(ShardPart {
+        format: PART_FORMAT,
+        shard,
+        total_jobs: total,
+        header: config.header(),
+        runs,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn shards_parse_and_partition_the_jobs() {
+        assert_eq!("2/5".parse::<Shard>().unwrap(), Shard::new(2, 5).unwrap());
+        for bad in ["", "3", "5/5", "1/0", "-1/3", "a/b", "1/2/3"] {
+            assert!(bad.parse::<Shard>().is_err(), "{bad}");
+        }
+        assert_eq!(Shard::new(2, 5).unwrap().to_string(), "2/5");
+        // Every job in exactly one shard, and `len` agrees with `jobs`.
+        for total in [0u64, 1, 7, 30, 31] {
+            for n in 1..=8u32 {
+                let mut seen = vec![0u32; total as usize];
+                for k in 0..n {
+                    let s = Shard::new(k, n).unwrap();
+                    let jobs: Vec<u64> = s.jobs(total).collect();
+                    assert_eq!(jobs.len() as u64, s.len(total));
+                    for j in jobs {
+                        assert!(s.contains(j));
+                        seen[j as usize] += 1;
+                    }
+                }
+                assert!(seen.iter().all(|&c| c == 1), "total {total}, n {n}");
+            }
+        }
+    }
+
+    fn part(k: u32, n: u32, total: u64, header: u8) -> (String, ShardPart<u8, u64>) {
+        let shard = Shard::new(k, n).unwrap();
+        (
+            format!("part-{k}"),
+            ShardPart {
+                format: PART_FORMAT,
+                shard,
+                total_jobs: total,
+                header,
+                runs: shard
+                    .jobs(total)
+                    .map(|job| ShardRun {
+                        job,
+                        summary: job * 10,
+                    })
+                    .collect(),
+            },
+        )
+    }
+
+    #[test]
+    fn merge_interleaves_and_checks() {
+        let parts = vec![part(2, 3, 10, 7), part(0, 3, 10, 7), part(1, 3, 10, 7)];
+        let (h, runs) = merge_runs(parts).unwrap();
+        assert_eq!(h, 7);
+        assert_eq!(runs, (0..10).map(|j| j * 10).collect::<Vec<_>>());
+
+        let err = merge_runs(vec![part(0, 3, 10, 7), part(2, 3, 10, 7)]).unwrap_err();
+        assert!(matches!(err, MergeError::Missing { ref missing, .. } if missing == &[1]));
+        let err = merge_runs(vec![part(0, 2, 10, 7), part(0, 2, 10, 7)]).unwrap_err();
+        assert!(matches!(err, MergeError::Duplicate { .. }), "{err}");
+        let err = merge_runs(vec![part(0, 2, 10, 7), part(1, 2, 10, 8)]).unwrap_err();
+        assert!(matches!(err, MergeError::Header { .. }), "{err}");
+        let err = merge_runs(vec![part(0, 2, 10, 7), part(1, 3, 10, 7)]).unwrap_err();
+        assert!(matches!(err, MergeError::ShardCount { .. }), "{err}");
+        let mut short = part(1, 2, 10, 7);
+        short.1.runs.pop();
+        let err = merge_runs(vec![part(0, 2, 10, 7), short]).unwrap_err();
+        assert!(matches!(err, MergeError::Runs { .. }), "{err}");
+        assert!(err.to_string().starts_with("part-1: "), "{err}");
+    }
+}

@@ -1,0 +1,69 @@
+//! `cornerbot compare`: one physics scenario under several noise profiles, side by side.
+
+use std::path::PathBuf;
+
+use anyhow::{bail, Result};
+use testbed::compare::{markdown, run_compare, CompareConfig};
+use testbed::physics_run::PhysicsRunParams;
+use testbed::physics_sweep::PHYSICS_SCENARIOS;
+use testbed::shard::{run_physics_sweep_shard, Part};
+use testbed::world_files;
+
+use crate::cli::CompareArgs;
+use crate::merge::{part_path, present, write_json};
+use crate::physics_sweep::{load_scenarios, parse_noises};
+
+pub fn run(args: CompareArgs) -> Result<()> {
+    let files = world_files::expand(
+        std::slice::from_ref(&args.scenario),
+        PHYSICS_SCENARIOS.as_ref(),
+    )?;
+    let [file]: [PathBuf; 1] = match files.try_into() {
+        Ok(one) => one,
+        Err(many) => bail!(
+            "{}: compare takes one scenario, this names {}",
+            args.scenario.display(),
+            Vec::len(&many)
+        ),
+    };
+    let scenario = load_scenarios(&[file])?.remove(0);
+    let config = CompareConfig {
+        scenario,
+        noises: parse_noises(&args.noise)?,
+        runs: args.runs,
+        seed: args.seed,
+        params: PhysicsRunParams {
+            max_laps: args.max_laps,
+            ..PhysicsRunParams::default()
+        },
+    };
+    let pool = crate::sweep::rayon_pool(args.threads)?;
+    let total = config.as_sweep().total_runs();
+    let started = std::time::Instant::now();
+    if let Some(shard) = args.shard {
+        let path = part_path(args.json.as_ref())?;
+        let bar = crate::progress::bar(shard.len(total), "compare shard", args.quiet);
+        let part =
+            pool.install(|| run_physics_sweep_shard(&config.as_sweep(), shard, &|| bar.inc(1)))?;
+        bar.finish_and_clear();
+        eprintln!(
+            "{} physics runs in {:.2} s",
+            part.runs.len(),
+            started.elapsed().as_secs_f64()
+        );
+        return write_json(path, &serde_json::to_string_pretty(&Part::Compare(part))?);
+    }
+    let bar = crate::progress::bar(total, "compare", args.quiet);
+    let result = pool.install(|| run_compare(&config, &|| bar.inc(1)))?;
+    bar.finish_and_clear();
+    eprintln!(
+        "{total} physics runs in {:.2} s ({} threads)",
+        started.elapsed().as_secs_f64(),
+        pool.current_num_threads()
+    );
+    present(
+        &markdown(&result),
+        &serde_json::to_string_pretty(&result)?,
+        args.json.as_deref(),
+    )
+}

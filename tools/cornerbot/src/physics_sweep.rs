@@ -1,0 +1,135 @@
+//! `cornerbot sweep --physics`: the Fig. 3 table through the physics pipeline, rows noise
+//! profiles, columns physics scenarios.
+
+use std::path::PathBuf;
+
+use anyhow::{bail, Context, Result};
+use testbed::physics_run::PhysicsRunParams;
+use testbed::physics_sweep::{
+    markdown, run_physics_sweep, NoiseProfile, PhysicsSweepConfig, PHYSICS_SCENARIOS,
+};
+use testbed::scenario::Scenario;
+use testbed::shard::{run_physics_sweep_shard, Part};
+use testbed::world_files;
+
+use crate::cli::SweepArgs;
+use crate::merge::{part_path, present, write_json};
+
+pub fn run(args: SweepArgs) -> Result<()> {
+    // Options of the idealised sweep only: refuse rather than ignore them.
+    let idealised_only = [
+        ("--variant", args.variant != ["paper"]),
+        ("--beta", args.beta.is_some()),
+        ("--alpha", args.alpha.is_some()),
+        ("--r-star", args.r_star != "auto"),
+        ("--turn-scale", args.turn_scale != 1.0),
+        ("--csv", args.csv.is_some()),
+    ];
+    if let Some((flag, _)) = idealised_only.iter().find(|(_, given)| *given) {
+        bail!(
+            "{flag} applies to the idealised sweep only; with --physics the mapper's error model \
+             follows each noise profile"
+        );
+    }
+    let files = if args.worlds.is_empty() {
+        default_scenarios()?
+    } else {
+        world_files::expand(&args.worlds, PHYSICS_SCENARIOS.as_ref())?
+    };
+    let scenarios = load_scenarios(&files)?;
+    let noises = match &args.noise {
+        Some(names) => parse_noises(names)?,
+        None => args
+            .sigma
+            .iter()
+            .map(|&sigma_percent| {
+                anyhow::ensure!(
+                    sigma_percent.is_finite() && sigma_percent >= 0.0,
+                    "--sigma: σ% must be a non-negative number, got {sigma_percent}"
+                );
+                Ok(NoiseProfile::Paper { sigma_percent })
+            })
+            .collect::<Result<_>>()?,
+    };
+    let config = PhysicsSweepConfig {
+        scenarios,
+        noises,
+        runs: args.runs,
+        seed: args.seed,
+        params: PhysicsRunParams {
+            max_laps: args.max_laps,
+            ..PhysicsRunParams::default()
+        },
+    };
+    let pool = crate::sweep::rayon_pool(args.threads)?;
+    let started = std::time::Instant::now();
+    if let Some(shard) = args.shard {
+        let path = part_path(args.json.as_ref())?;
+        let bar = crate::progress::bar(shard.len(config.total_runs()), "physics shard", args.quiet);
+        let part = pool.install(|| run_physics_sweep_shard(&config, shard, &|| bar.inc(1)))?;
+        bar.finish_and_clear();
+        report_time(part.runs.len() as u64, started, &pool);
+        return write_json(
+            path,
+            &serde_json::to_string_pretty(&Part::PhysicsSweep(part))?,
+        );
+    }
+    let bar = crate::progress::bar(config.total_runs(), "physics sweep", args.quiet);
+    let result = pool.install(|| run_physics_sweep(&config, &|| bar.inc(1)))?;
+    bar.finish_and_clear();
+    report_time(config.total_runs(), started, &pool);
+    present(
+        &markdown(&result),
+        &serde_json::to_string_pretty(&result)?,
+        args.json.as_deref(),
+    )
+}
+
+fn report_time(runs: u64, started: std::time::Instant, pool: &rayon::ThreadPool) {
+    eprintln!(
+        "{runs} physics runs in {:.2} s ({} threads)",
+        started.elapsed().as_secs_f64(),
+        pool.current_num_threads()
+    );
+}
+
+/// `scenarios/physics/w*.ron`: the physics versions of the paper worlds.
+fn default_scenarios() -> Result<Vec<PathBuf>> {
+    let all = world_files::expand(
+        &[PathBuf::from(PHYSICS_SCENARIOS)],
+        PHYSICS_SCENARIOS.as_ref(),
+    )?;
+    let paper: Vec<PathBuf> = all
+        .into_iter()
+        .filter(|p| {
+            p.file_stem().and_then(|s| s.to_str()).is_some_and(|s| {
+                s.starts_with('w') && s[1..].starts_with(|c: char| c.is_ascii_digit())
+            })
+        })
+        .collect();
+    if paper.is_empty() {
+        bail!("{PHYSICS_SCENARIOS}: no w*.ron scenario files (run from the repository root)");
+    }
+    Ok(paper)
+}
+
+pub fn load_scenarios(files: &[PathBuf]) -> Result<Vec<Scenario>> {
+    files
+        .iter()
+        .map(|f| Scenario::load(f).with_context(|| format!("loading scenario {}", f.display())))
+        .collect()
+}
+
+pub fn parse_noises(names: &[String]) -> Result<Vec<NoiseProfile>> {
+    names
+        .iter()
+        .map(|n| {
+            NoiseProfile::from_name(n.trim()).with_context(|| {
+                format!(
+                    "--noise: unknown profile {n:?} (expected one of {}, or paper:<σ%>)",
+                    NoiseProfile::NAMES.join(", ")
+                )
+            })
+        })
+        .collect()
+}

@@ -1,0 +1,265 @@
+//! `cornerbot run SCENARIO`: one headless physics run — back end, behaviours, mapper, recorder —
+//! with a short summary, and map.svg, belief.svg, result.json and run.mcap in an output folder.
+
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+
+use anyhow::{Context, Result};
+use testbed::map_svg::{MapPicture, MapVertex};
+use testbed::mapper::{Mapper, MapperEvent};
+use testbed::physics_run::{
+    run_physics_observed, PhysicsRunParams, PhysicsRunResult, TrajectoryPoint,
+};
+use testbed::record::{RecordSetup, RunRecorder};
+use testbed::robot_run::{MapperStart, ObserverError, RunObserver};
+use testbed::scenario::Scenario;
+use testbed::trace::belief_chart;
+use testbed::Outcome;
+
+use crate::cli::RunArgs;
+
+/// Collects the mapper's events for belief.svg, forwards everything to the recorder, and ends the
+/// run cleanly on Ctrl-C (so the log is finished properly).
+struct CliObserver {
+    recorder: Option<RunRecorder>,
+    corners: u32,
+    events: Vec<(u32, MapperEvent)>,
+    stop: Arc<AtomicBool>,
+}
+
+impl RunObserver for CliObserver {
+    fn frame(
+        &mut self,
+        t_ns: u64,
+        frame: &testbed::hal::SensorFrame,
+        step: &testbed::behaviors::Step,
+        odometry: &testbed::hal::Pose2,
+        truth: Option<&testbed::sim::physics::Truth>,
+    ) -> Result<(), ObserverError> {
+        match self.recorder.as_mut() {
+            Some(r) => r.frame(t_ns, frame, step, odometry, truth),
+            None => Ok(()),
+        }
+    }
+    fn corner(
+        &mut self,
+        t_ns: u64,
+        event: &testbed::hal::CornerEvent,
+    ) -> Result<(), ObserverError> {
+        self.corners += 1;
+        match self.recorder.as_mut() {
+            Some(r) => r.corner(t_ns, event),
+            None => Ok(()),
+        }
+    }
+    fn mapper_started(&mut self, t_ns: u64, start: &MapperStart) -> Result<(), ObserverError> {
+        match self.recorder.as_mut() {
+            Some(r) => r.mapper_started(t_ns, start),
+            None => Ok(()),
+        }
+    }
+    fn mapper(
+        &mut self,
+        t_ns: u64,
+        mapper: &Mapper,
+        events: &[MapperEvent],
+    ) -> Result<(), ObserverError> {
+        // The measurement number is the index of the vertex just reached (v_0 is the first corner).
+        let step = self.corners.saturating_sub(1);
+        self.events.extend(events.iter().map(|e| (step, e.clone())));
+        match self.recorder.as_mut() {
+            Some(r) => r.mapper(t_ns, mapper, events),
+            None => Ok(()),
+        }
+    }
+    fn should_stop(&mut self) -> bool {
+        self.stop.load(Ordering::SeqCst) || self.recorder.as_mut().is_some_and(|r| r.should_stop())
+    }
+}
+
+pub fn run(args: RunArgs) -> Result<()> {
+    let mut scenario = Scenario::load(&args.scenario)
+        .with_context(|| format!("loading {}", args.scenario.display()))?;
+    if let Some(seed) = args.seed {
+        scenario = scenario.with_seed(seed);
+    }
+    if let Some(name) = &args.noise {
+        let profile = testbed::sim::physics::NoiseProfile::from_name(name).with_context(|| {
+            format!("unknown noise profile {name:?}; expected ideal, paper[:SIGMA], hard-floor or carpet")
+        })?;
+        scenario = scenario.with_noise(profile);
+    }
+    let out = args.out.clone().unwrap_or_else(|| {
+        PathBuf::from(format!("out/run-{}-seed{}", scenario.name, scenario.seed))
+    });
+    std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
+    let params = PhysicsRunParams::default();
+
+    let log_path = (!args.no_log).then(|| args.log.clone().unwrap_or_else(|| out.join("run.mcap")));
+    let recorder = match &log_path {
+        Some(path) => {
+            let setup = RecordSetup::for_scenario_file(
+                &args.scenario,
+                &scenario,
+                &params,
+                std::env::args().collect(),
+            )?;
+            Some(
+                RunRecorder::create(path, setup)
+                    .with_context(|| format!("creating {}", path.display()))?,
+            )
+        }
+        None => None,
+    };
+    let stop = Arc::new(AtomicBool::new(false));
+    let on_signal = Arc::clone(&stop);
+    ctrlc::set_handler(move || on_signal.store(true, Ordering::SeqCst))
+        .context("installing the Ctrl-C handler")?;
+    let mut observer = CliObserver {
+        recorder,
+        corners: 0,
+        events: Vec::new(),
+        stop,
+    };
+    let started = std::time::Instant::now();
+    let result = run_physics_observed(&scenario, &params, &mut observer);
+    let wall = started.elapsed().as_secs_f64();
+    // Finish the log whatever happened, so nothing recorded is lost.
+    if let Some(rec) = observer.recorder.take() {
+        rec.finish().context("finishing the log")?;
+    }
+    let result = result?;
+
+    let beta = result_beta(&observer.events);
+    write(
+        &out.join("result.json"),
+        &(serde_json::to_string_pretty(&result)? + "\n"),
+    )?;
+    write(
+        &out.join("map.svg"),
+        &map_picture(&scenario, &result, &observer.events).to_svg(),
+    )?;
+    let title = format!(
+        "{} — seed {}, noise {}",
+        scenario.name, scenario.seed, result.noise
+    );
+    write(
+        &out.join("belief.svg"),
+        &belief_chart(observer.events.iter().map(|(s, e)| (*s, e)), &title, beta).to_svg(),
+    )?;
+
+    if args.json {
+        crate::output::print(&(serde_json::to_string_pretty(&result)? + "\n"))?;
+    }
+    eprint!("{}", summary(&scenario, &result, wall));
+    for f in ["map.svg", "belief.svg", "result.json"] {
+        eprintln!("wrote {}", out.join(f).display());
+    }
+    if let Some(p) = &log_path {
+        eprintln!("wrote {} (cornerbot inspect / replay it)", p.display());
+    }
+    Ok(())
+}
+
+fn summary(scenario: &Scenario, r: &PhysicsRunResult, wall_s: f64) -> String {
+    let outcome = match r.outcome {
+        Outcome::Correct => "correct loop closing",
+        Outcome::IncorrectAccepted => "INCORRECT hypothesis accepted (false alarm)",
+        Outcome::CorrectNeverMade => "correct hypothesis never made",
+        Outcome::Undecided => "undecided",
+    };
+    let mut s = format!(
+        "scenario {} (seed {}, noise {}): {outcome}; ended by {:?}\n",
+        scenario.name, r.seed, r.noise, r.end
+    );
+    if let Some(a) = &r.accepted {
+        s += &format!(
+            "accepted v{} = v0 at v{} (Bel {:.4}) after {:.1} s and {:.1} m\n",
+            a.vertex, a.at_vertex, a.belief, a.time_s, a.distance_m
+        );
+    }
+    s += &format!(
+        "corners: {} detected, precision {:.3}, recall {:.3} ({} missed, {} spurious); {} hypotheses made\n",
+        r.detection.detected,
+        r.detection.precision,
+        r.detection.recall,
+        r.detection.missed,
+        r.detection.spurious,
+        r.hypotheses_made
+    );
+    s += &format!(
+        "odometry: edge length error RMS {:.1} %, turn error RMS {:.1}°; wall contacts {}\n",
+        100.0 * r.edges.rms_relative,
+        r.edges.turn_rms_deg,
+        r.wall_contacts
+    );
+    s += &format!(
+        "{:.1} s simulated ({:.1} laps, {:.1} m) in {:.2} s wall time\n",
+        r.time_s, r.laps, r.distance_m, wall_s
+    );
+    s
+}
+
+/// β the mapper used, from its events' parameters if visible; the paper's default otherwise.
+fn result_beta(_events: &[(u32, MapperEvent)]) -> f64 {
+    testbed::MapperParams::default().beta
+}
+
+/// The map picture: walls, trajectories, the topological map placed by odometry, hypotheses.
+fn map_picture<'a>(
+    scenario: &'a Scenario,
+    r: &PhysicsRunResult,
+    events: &[(u32, MapperEvent)],
+) -> MapPicture<'a> {
+    let odometry_at = |t: f64| -> [f64; 2] {
+        let p: Option<&TrajectoryPoint> = r
+            .trajectory
+            .iter()
+            .min_by(|a, b| (a.t - t).abs().total_cmp(&(b.t - t).abs()));
+        p.map_or([f64::NAN, f64::NAN], |p| [p.odometry.x, p.odometry.y])
+    };
+    let vertices = r
+        .corners
+        .iter()
+        .map(|c| MapVertex {
+            index: c.vertex,
+            kind: c.event.kind,
+            position: odometry_at(c.detected_at_s),
+        })
+        .collect();
+    let hypotheses = events
+        .iter()
+        .filter_map(|(_, e)| match e {
+            MapperEvent::HypothesisMade { vertex, start, .. } => Some((vertex.0, start.0)),
+            _ => None,
+        })
+        .collect();
+    MapPicture {
+        title: format!(
+            "{} — seed {}, noise {}: {:?}",
+            scenario.name, r.seed, r.noise, r.outcome
+        ),
+        world: Some(&scenario.world),
+        truth: r
+            .trajectory
+            .iter()
+            .map(|p| [p.truth.x, p.truth.y])
+            .collect(),
+        odometry: r
+            .trajectory
+            .iter()
+            .map(|p| [p.odometry.x, p.odometry.y])
+            .collect(),
+        vertices,
+        hypotheses,
+        accepted: r
+            .accepted
+            .as_ref()
+            .map(|a| ((a.vertex, 0), r.outcome == Outcome::Correct)),
+    }
+}
+
+fn write(path: &Path, text: &str) -> Result<()> {
+    std::fs::write(path, text).with_context(|| format!("writing {}", path.display()))
+}

@@ -1,0 +1,59 @@
+//! `cornerbot virtual-board SCENARIO`: the physics simulation behind the board protocol on a
+//! pseudo-terminal. Prints the device path, serves until the host is gone, a time limit, or Ctrl-C.
+
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+
+use anyhow::{Context, Result};
+use testbed::scenario::Scenario;
+use testbed::virtual_board::{run_virtual_board, Pacing, VirtualBoardOptions};
+
+use crate::cli::VirtualBoardArgs;
+
+pub fn run(args: VirtualBoardArgs) -> Result<()> {
+    let mut scenario = Scenario::load(&args.scenario)
+        .with_context(|| format!("loading {}", args.scenario.display()))?;
+    if let Some(seed) = args.seed {
+        scenario = scenario.with_seed(seed);
+    }
+    let options = VirtualBoardOptions {
+        pacing: if args.lock_step {
+            Pacing::LockStep {
+                reply_timeout_ms: 200,
+            }
+        } else {
+            Pacing::RealTime
+        },
+        time_limit_s: args.time_limit,
+        host_gone_s: (args.host_gone > 0.0).then_some(args.host_gone),
+        link: args.link.clone(),
+        ..VirtualBoardOptions::default()
+    };
+    let stop = Arc::new(AtomicBool::new(false));
+    let on_signal = Arc::clone(&stop);
+    ctrlc::set_handler(move || on_signal.store(true, Ordering::SeqCst))
+        .context("installing the Ctrl-C handler")?;
+    let report = run_virtual_board(&scenario, &options, &stop, |path| {
+        // The one line a host needs; flushed at once so scripts can read it.
+        let _ = crate::output::print(&format!("{path}\n"));
+        eprintln!(
+            "virtual board for scenario {} on {path} (Ctrl-C to stop); drive it with: cornerbot board --port {path}",
+            scenario.name
+        );
+    })?;
+    if args.json {
+        crate::output::print(&(serde_json::to_string_pretty(&report)? + "\n"))?;
+    } else {
+        eprintln!(
+            "virtual board ended ({:?}): {} frames, {} sessions, {} commands, {} watchdog stops, {} CRC errors, {:.1} s simulated",
+            report.end,
+            report.frames,
+            report.sessions,
+            report.commands_received,
+            report.watchdog_stops,
+            report.crc_errors,
+            report.sim_time_s
+        );
+    }
+    Ok(())
+}
