@@ -9,6 +9,12 @@
 //! - [`shard`]: sweeps split for a batch scheduler (`--shard K/N`) and merged back.
 //! - [`report`]: the Fig. 3 table (markdown) and CSV.
 //! - [`trace`]: one run with every mapper event (JSON lines) and its belief chart.
+//! - [`scenario`]: scenario files (RON), validated into a [`scenario::Scenario`].
+//! - [`robot_run`]: the run loop over any `hal::Robot` (frames → behaviours → mapper), with an
+//!   observer hook; [`physics_run`] wraps it for physics with ground-truth scoring.
+//! - [`record`] / [`replay`]: runs recorded to MCAP, replayed and re-evaluated.
+//! - [`virtual_board`]: the physics simulation behind the board protocol on a pseudo-terminal.
+//! - [`map_svg`] / [`plot`]: pictures of runs (map.svg, belief.svg).
 #![warn(missing_docs)]
 
 pub mod compare;
@@ -34,12 +40,12 @@ pub mod world_files;
 use std::path::PathBuf;
 
 pub use mapper::MapperParams;
-/// The crates a run is built from, re-exported so the command line needs only this one.
-pub use {behaviors, firmware_bridge, hal, mapper, sim};
 pub use outcome::{Outcome, OutcomeCounts};
 /// Run logs (MCAP), re-exported for the command line.
 pub use runlog;
 pub use variant::Variant;
+/// The crates a run is built from, re-exported so the command line needs only this one.
+pub use {behaviors, firmware_bridge, hal, mapper, sim};
 
 /// Errors of the testbed.
 #[derive(Debug, thiserror::Error)]

@@ -167,3 +167,110 @@ fn hal_frame(i: u32) -> hal::SensorFrame {
         encoders: [i as i32, i as i32],
     }
 }
+
+#[test]
+fn flagship_run_closes_correctly_and_its_log_replays() {
+    let out = tmp("run-w2");
+    let o = cornerbot(&[
+        "run",
+        "scenarios/physics/corridor.ron",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let (_, err) = text(&o);
+    assert!(o.status.success(), "{err}");
+    assert!(err.contains("correct loop closing"), "{err}");
+    for f in ["map.svg", "belief.svg", "result.json", "run.mcap"] {
+        assert!(out.join(f).exists(), "{f} missing; {err}");
+    }
+    let result: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("result.json")).unwrap()).unwrap();
+    assert_eq!(result["outcome"], "correct");
+    assert_eq!(result["detection"]["recall"], 1.0);
+
+    let log = out.join("run.mcap");
+    let o = cornerbot(&["replay", log.to_str().unwrap()]);
+    let (stdout, err) = text(&o);
+    assert!(o.status.success(), "{stdout}{err}");
+    assert!(stdout.contains("identical"), "{stdout}");
+
+    let o = cornerbot(&[
+        "replay",
+        log.to_str().unwrap(),
+        "--mapper",
+        "beta=0.999",
+        "--json",
+    ]);
+    let (stdout, err) = text(&o);
+    assert!(o.status.success(), "{err}");
+    let v: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+    assert!(v.is_object());
+
+    let o = cornerbot(&["replay", log.to_str().unwrap(), "--mapper", "bogus=1"]);
+    assert!(!o.status.success());
+    assert!(text(&o).1.contains("bogus"));
+
+    // Same scenario, same seed, same command line: a byte-identical log. (The command line is
+    // part of the log's metadata, so the second run writes to the same folder.)
+    let first = std::fs::read(&log).unwrap();
+    let o = cornerbot(&[
+        "run",
+        "scenarios/physics/corridor.ron",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success());
+    let second = std::fs::read(&log).unwrap();
+    assert!(
+        first == second,
+        "logs of the same run differ ({} vs {} bytes)",
+        first.len(),
+        second.len()
+    );
+}
+
+#[cfg(unix)]
+#[test]
+fn board_drives_a_virtual_board_and_closes_the_loop() {
+    use std::io::{BufRead, BufReader};
+    use std::process::Stdio;
+    let mut vb = Command::new(env!("CARGO_BIN_EXE_cornerbot"))
+        .args([
+            "virtual-board",
+            "scenarios/physics/w2-l-room.ron",
+            "--lock-step",
+            "--host-gone",
+            "2",
+        ])
+        .current_dir(root())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let mut port = String::new();
+    BufReader::new(vb.stdout.take().unwrap())
+        .read_line(&mut port)
+        .unwrap();
+    let port = port.trim().to_string();
+    assert!(port.starts_with("/dev/"), "{port:?}");
+    let out = tmp("board");
+    let o = cornerbot(&[
+        "board",
+        "--port",
+        &port,
+        "--sigma",
+        "8",
+        "--max-time",
+        "400",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let (_, err) = text(&o);
+    let _ = vb.kill();
+    let _ = vb.wait();
+    assert!(o.status.success(), "{err}");
+    assert!(err.contains("loop closed: v6 = v0"), "{err}");
+    assert!(err.contains("0 CRC-rejected, 0 missed"), "{err}");
+    let o = cornerbot(&["replay", out.join("board.mcap").to_str().unwrap()]);
+    assert!(o.status.success(), "{}", text(&o).1);
+}
