@@ -8,6 +8,8 @@ use std::fmt::Write as _;
 use hal::CornerKind;
 use world::World;
 
+use crate::plot::escape;
+
 /// A vertex of the topological map, placed in world coordinates.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct MapVertex {
@@ -200,12 +202,6 @@ impl MapPicture<'_> {
         s.push_str("</svg>\n");
         s
     }
-}
-
-fn escape(s: &str) -> String {
-    s.replace('&', "&amp;")
-        .replace('<', "&lt;")
-        .replace('>', "&gt;")
 }
 
 #[cfg(test)]

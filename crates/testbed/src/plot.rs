@@ -190,7 +190,8 @@ fn fmt_tick(t: f64) -> String {
     }
 }
 
-fn escape(s: &str) -> String {
+/// Escape text for SVG/XML content.
+pub(crate) fn escape(s: &str) -> String {
     s.replace('&', "&amp;")
         .replace('<', "&lt;")
         .replace('>', "&gt;")

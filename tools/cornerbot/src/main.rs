@@ -6,6 +6,7 @@ mod cli;
 mod compare;
 mod log;
 mod merge;
+mod observer;
 mod output;
 mod physics_sweep;
 mod progress;

@@ -2,81 +2,20 @@
 //! with a short summary, and map.svg, belief.svg, result.json and run.mcap in an output folder.
 
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::Arc;
 
 use anyhow::{Context, Result};
 use testbed::map_svg::{MapPicture, MapVertex};
-use testbed::mapper::{Mapper, MapperEvent};
+use testbed::mapper::MapperEvent;
 use testbed::physics_run::{
     run_physics_observed, PhysicsRunParams, PhysicsRunResult, TrajectoryPoint,
 };
 use testbed::record::{RecordSetup, RunRecorder};
-use testbed::robot_run::{MapperStart, ObserverError, RunObserver};
 use testbed::scenario::Scenario;
 use testbed::trace::belief_chart;
 use testbed::Outcome;
 
 use crate::cli::RunArgs;
-
-/// Collects the mapper's events for belief.svg, forwards everything to the recorder, and ends the
-/// run cleanly on Ctrl-C (so the log is finished properly).
-struct CliObserver {
-    recorder: Option<RunRecorder>,
-    corners: u32,
-    events: Vec<(u32, MapperEvent)>,
-    stop: Arc<AtomicBool>,
-}
-
-impl RunObserver for CliObserver {
-    fn frame(
-        &mut self,
-        t_ns: u64,
-        frame: &testbed::hal::SensorFrame,
-        step: &testbed::behaviors::Step,
-        odometry: &testbed::hal::Pose2,
-        truth: Option<&testbed::sim::physics::Truth>,
-    ) -> Result<(), ObserverError> {
-        match self.recorder.as_mut() {
-            Some(r) => r.frame(t_ns, frame, step, odometry, truth),
-            None => Ok(()),
-        }
-    }
-    fn corner(
-        &mut self,
-        t_ns: u64,
-        event: &testbed::hal::CornerEvent,
-    ) -> Result<(), ObserverError> {
-        self.corners += 1;
-        match self.recorder.as_mut() {
-            Some(r) => r.corner(t_ns, event),
-            None => Ok(()),
-        }
-    }
-    fn mapper_started(&mut self, t_ns: u64, start: &MapperStart) -> Result<(), ObserverError> {
-        match self.recorder.as_mut() {
-            Some(r) => r.mapper_started(t_ns, start),
-            None => Ok(()),
-        }
-    }
-    fn mapper(
-        &mut self,
-        t_ns: u64,
-        mapper: &Mapper,
-        events: &[MapperEvent],
-    ) -> Result<(), ObserverError> {
-        // The measurement number is the index of the vertex just reached (v_0 is the first corner).
-        let step = self.corners.saturating_sub(1);
-        self.events.extend(events.iter().map(|e| (step, e.clone())));
-        match self.recorder.as_mut() {
-            Some(r) => r.mapper(t_ns, mapper, events),
-            None => Ok(()),
-        }
-    }
-    fn should_stop(&mut self) -> bool {
-        self.stop.load(Ordering::SeqCst) || self.recorder.as_mut().is_some_and(|r| r.should_stop())
-    }
-}
+use crate::observer::CliObserver;
 
 pub fn run(args: RunArgs) -> Result<()> {
     let mut scenario = Scenario::load(&args.scenario)
@@ -112,23 +51,12 @@ pub fn run(args: RunArgs) -> Result<()> {
         }
         None => None,
     };
-    let stop = Arc::new(AtomicBool::new(false));
-    let on_signal = Arc::clone(&stop);
-    ctrlc::set_handler(move || on_signal.store(true, Ordering::SeqCst))
-        .context("installing the Ctrl-C handler")?;
-    let mut observer = CliObserver {
-        recorder,
-        corners: 0,
-        events: Vec::new(),
-        stop,
-    };
+    let mut observer = CliObserver::new(recorder, false)?;
     let started = std::time::Instant::now();
     let result = run_physics_observed(&scenario, &params, &mut observer);
     let wall = started.elapsed().as_secs_f64();
     // Finish the log whatever happened, so nothing recorded is lost.
-    if let Some(rec) = observer.recorder.take() {
-        rec.finish().context("finishing the log")?;
-    }
+    observer.finish()?;
     let result = result?;
 
     let beta = result_beta(&observer.events);

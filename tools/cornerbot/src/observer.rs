@@ -1,0 +1,120 @@
+//! What `run` and `board` watch a run with: everything goes to the recorder (if any), the mapper's
+//! events are kept for belief.svg, progress can be narrated on stderr, and Ctrl-C ends the run
+//! cleanly so the log is finished and nothing recorded is lost.
+
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+
+use anyhow::{Context, Result};
+use testbed::behaviors::Step;
+use testbed::hal::{CornerEvent, Pose2, SensorFrame};
+use testbed::mapper::{Mapper, MapperEvent};
+use testbed::record::RunRecorder;
+use testbed::robot_run::{MapperStart, ObserverError, RunObserver};
+use testbed::sim::physics::Truth;
+
+pub struct CliObserver {
+    pub recorder: Option<RunRecorder>,
+    /// Mapper events with the measurement (vertex) number they belong to.
+    pub events: Vec<(u32, MapperEvent)>,
+    /// Print corners and decisions on stderr as they happen (for the board).
+    narrate: bool,
+    corners: u32,
+    stop: Arc<AtomicBool>,
+}
+
+impl CliObserver {
+    /// An observer whose run Ctrl-C stops.
+    pub fn new(recorder: Option<RunRecorder>, narrate: bool) -> Result<Self> {
+        let stop = Arc::new(AtomicBool::new(false));
+        let on_signal = Arc::clone(&stop);
+        ctrlc::set_handler(move || on_signal.store(true, Ordering::SeqCst))
+            .context("installing the Ctrl-C handler")?;
+        Ok(Self {
+            recorder,
+            events: Vec::new(),
+            narrate,
+            corners: 0,
+            stop,
+        })
+    }
+
+    /// Finish the log, if one is being written.
+    pub fn finish(&mut self) -> Result<()> {
+        if let Some(rec) = self.recorder.take() {
+            rec.finish().context("finishing the log")?;
+        }
+        Ok(())
+    }
+}
+
+impl RunObserver for CliObserver {
+    fn frame(
+        &mut self,
+        t_ns: u64,
+        frame: &SensorFrame,
+        step: &Step,
+        odometry: &Pose2,
+        truth: Option<&Truth>,
+    ) -> Result<(), ObserverError> {
+        match self.recorder.as_mut() {
+            Some(r) => r.frame(t_ns, frame, step, odometry, truth),
+            None => Ok(()),
+        }
+    }
+
+    fn corner(&mut self, t_ns: u64, event: &CornerEvent) -> Result<(), ObserverError> {
+        self.corners += 1;
+        if self.narrate {
+            eprintln!(
+                "corner: {:?}, edge {:.3} m, turn {:.1}°",
+                event.kind,
+                event.path_length,
+                event.heading_change.to_degrees()
+            );
+        }
+        match self.recorder.as_mut() {
+            Some(r) => r.corner(t_ns, event),
+            None => Ok(()),
+        }
+    }
+
+    fn mapper_started(&mut self, t_ns: u64, start: &MapperStart) -> Result<(), ObserverError> {
+        match self.recorder.as_mut() {
+            Some(r) => r.mapper_started(t_ns, start),
+            None => Ok(()),
+        }
+    }
+
+    fn mapper(
+        &mut self,
+        t_ns: u64,
+        mapper: &Mapper,
+        events: &[MapperEvent],
+    ) -> Result<(), ObserverError> {
+        // The measurement number is the index of the vertex just reached (v_0 is the first corner).
+        let step = self.corners.saturating_sub(1);
+        for e in events {
+            if self.narrate {
+                match e {
+                    MapperEvent::HypothesisMade { vertex, .. } => {
+                        eprintln!("hypothesis: v{} = v0", vertex.0);
+                    }
+                    MapperEvent::Accepted { vertex, belief, .. } => {
+                        eprintln!("loop closed: v{} = v0 (Bel {belief:.4})", vertex.0);
+                    }
+                    _ => {}
+                }
+            }
+            self.events.push((step, e.clone()));
+        }
+        match self.recorder.as_mut() {
+            Some(r) => r.mapper(t_ns, mapper, events),
+            None => Ok(()),
+        }
+    }
+
+    fn should_stop(&mut self) -> bool {
+        self.stop.load(Ordering::SeqCst) || self.recorder.as_mut().is_some_and(|r| r.should_stop())
+    }
+}
