@@ -141,3 +141,38 @@ fn measure_all_bundled_scenarios() {
         );
     }
 }
+
+/// Every bundled physics scenario, at its own seed and limits, end to end: the outcome is pinned
+/// (so a change in behaviours, physics or mapper that moves it is deliberate), corner detection is
+/// perfect and the robot never touches a wall. w1 and w2 end undecided at their 3-lap limit: the
+/// symmetric rooms the mapper is slow to decide (README, "Where the gap comes from").
+#[test]
+fn every_bundled_scenario_end_to_end() {
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/physics");
+    let expected = [
+        ("corridor.ron", Outcome::Correct),
+        ("w1-room.ron", Outcome::Undecided),
+        ("w2-l-room.ron", Outcome::Undecided),
+        ("w3-t-room.ron", Outcome::Correct),
+        ("w4-spiral.ron", Outcome::Correct),
+        ("w5-corridor-loop.ron", Outcome::Correct),
+        ("w6-repeated.ron", Outcome::Correct),
+        ("w7-comb.ron", Outcome::Correct),
+    ];
+    let mut files: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().into_string().unwrap())
+        .filter(|f| f.ends_with(".ron"))
+        .collect();
+    files.sort();
+    let names: Vec<_> = expected.iter().map(|(f, _)| f.to_string()).collect();
+    assert_eq!(files, names, "a bundled scenario without a pinned outcome");
+    for (file, outcome) in expected {
+        let scenario = Scenario::load(dir.join(file)).unwrap();
+        let r = run_physics(&scenario, &PhysicsRunParams::default()).unwrap();
+        assert_eq!(r.outcome, outcome, "{file}");
+        assert_eq!(r.detection.precision, 1.0, "{file}");
+        assert_eq!(r.detection.recall, 1.0, "{file}");
+        assert_eq!(r.wall_contacts, 0, "{file}");
+    }
+}
