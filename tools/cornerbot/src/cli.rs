@@ -180,9 +180,9 @@ pub struct SweepArgs {
     /// [default: 10; with --physics: each scenario's own limit].
     #[arg(long)]
     pub max_laps: Option<u32>,
-    /// Acceptance threshold β on Bel({H}).
-    #[arg(long)]
-    pub beta: Option<f64>,
+    /// The mapper and error-model settings of idealised runs.
+    #[command(flatten)]
+    pub model: IdealModelArgs,
     /// Confidence level α of the hypothesis regions.
     #[arg(long)]
     pub alpha: Option<f64>,
@@ -198,14 +198,6 @@ pub struct SweepArgs {
     /// file (--json) for `cornerbot merge`.
     #[arg(long, value_name = "K/N")]
     pub shard: Option<testbed::shard::Shard>,
-    /// Radius r* of eq. 6 in metres, or "auto": half the distance from the start corner to the
-    /// nearest other corner of its kind ("auto:F" for the fraction F of that distance).
-    #[arg(long, default_value = "auto")]
-    pub r_star: String,
-    /// Turn error as a multiple of σ%: σ_θ = SCALE · σ% · |turn| (simulator and mapper alike).
-    /// 0 models length errors only, as in the caption of Fig. 3.
-    #[arg(long, default_value_t = 1.0)]
-    pub turn_scale: f64,
     /// Write the full result as JSON to this file ("-": standard output, instead of the table).
     /// With --shard: the part file.
     #[arg(long)]
@@ -270,6 +262,22 @@ pub struct MergeArgs {
     pub csv: Option<PathBuf>,
 }
 
+/// Settings shared by the idealised `sweep` and `trace`.
+#[derive(Debug, Args)]
+pub struct IdealModelArgs {
+    /// Acceptance threshold β on Bel({H}).
+    #[arg(long)]
+    pub beta: Option<f64>,
+    /// Radius r* of eq. 6 in metres, or "auto": half the distance from the start corner to the
+    /// nearest other corner of its kind ("auto:F" for the fraction F of that distance).
+    #[arg(long, default_value = "auto")]
+    pub r_star: String,
+    /// Turn error as a multiple of σ%: σ_θ = SCALE · σ% · |turn| (simulator and mapper alike).
+    /// 0 models length errors only, as in the caption of Fig. 3.
+    #[arg(long, default_value_t = 1.0)]
+    pub turn_scale: f64,
+}
+
 #[derive(Debug, Args)]
 pub struct TraceArgs {
     /// A world file or a bundled world name (w1, w7-comb, …).
@@ -286,16 +294,9 @@ pub struct TraceArgs {
     /// Laps after which the run ends if nothing is accepted.
     #[arg(long, default_value_t = 10)]
     pub max_laps: u32,
-    /// Acceptance threshold β.
-    #[arg(long)]
-    pub beta: Option<f64>,
-    /// Radius r* of eq. 6 in metres, or "auto" (see `sweep --help`).
-    #[arg(long, default_value = "auto")]
-    pub r_star: String,
-    /// Turn error as a multiple of σ%: σ_θ = SCALE · σ% · |turn| (simulator and mapper alike).
-    /// 0 models length errors only, as in the caption of Fig. 3.
-    #[arg(long, default_value_t = 1.0)]
-    pub turn_scale: f64,
+    /// The mapper and error-model settings.
+    #[command(flatten)]
+    pub model: IdealModelArgs,
     /// Write the JSON-lines trace to this file ("-" for standard output).
     /// Default: OUT/trace.jsonl.
     #[arg(long)]

@@ -12,11 +12,14 @@ use testbed::mapper::{Mapper, MapperEvent};
 use testbed::record::RunRecorder;
 use testbed::robot_run::{MapperStart, ObserverError, RunObserver};
 use testbed::sim::physics::Truth;
+use testbed::MapperParams;
 
 pub struct CliObserver {
     pub recorder: Option<RunRecorder>,
     /// Mapper events with the measurement (vertex) number they belong to.
     pub events: Vec<(u32, MapperEvent)>,
+    /// The mapper's parameters, once it has started.
+    pub mapper_params: Option<MapperParams>,
     /// Print corners and decisions on stderr as they happen (for the board).
     narrate: bool,
     corners: u32,
@@ -33,6 +36,7 @@ impl CliObserver {
         Ok(Self {
             recorder,
             events: Vec::new(),
+            mapper_params: None,
             narrate,
             corners: 0,
             stop,
@@ -80,6 +84,7 @@ impl RunObserver for CliObserver {
     }
 
     fn mapper_started(&mut self, t_ns: u64, start: &MapperStart) -> Result<(), ObserverError> {
+        self.mapper_params = Some(start.params.clone());
         match self.recorder.as_mut() {
             Some(r) => r.mapper_started(t_ns, start),
             None => Ok(()),

@@ -19,10 +19,10 @@ pub fn run(args: SweepArgs) -> Result<()> {
     // Options of the idealised sweep only: refuse rather than ignore them.
     let idealised_only = [
         ("--variant", args.variant != ["paper"]),
-        ("--beta", args.beta.is_some()),
+        ("--beta", args.model.beta.is_some()),
         ("--alpha", args.alpha.is_some()),
-        ("--r-star", args.r_star != "auto"),
-        ("--turn-scale", args.turn_scale != 1.0),
+        ("--r-star", args.model.r_star != "auto"),
+        ("--turn-scale", args.model.turn_scale != 1.0),
         ("--csv", args.csv.is_some()),
     ];
     if let Some((flag, _)) = idealised_only.iter().find(|(_, given)| *given) {

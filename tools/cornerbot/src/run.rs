@@ -59,7 +59,11 @@ pub fn run(args: RunArgs) -> Result<()> {
     observer.finish()?;
     let result = result?;
 
-    let beta = result_beta(&observer.events);
+    // β the mapper actually ran with (scenario or profile may set it).
+    let beta = observer
+        .mapper_params
+        .as_ref()
+        .map_or(testbed::MapperParams::default().beta, |p| p.beta);
     write(
         &out.join("result.json"),
         &(serde_json::to_string_pretty(&result)? + "\n"),
@@ -127,11 +131,6 @@ fn summary(scenario: &Scenario, r: &PhysicsRunResult, wall_s: f64) -> String {
         r.time_s, r.laps, r.distance_m, wall_s
     );
     s
-}
-
-/// β the mapper used, from its events' parameters if visible; the paper's default otherwise.
-fn result_beta(_events: &[(u32, MapperEvent)]) -> f64 {
-    testbed::MapperParams::default().beta
 }
 
 /// The map picture: walls, trajectories, the topological map placed by odometry, hypotheses.

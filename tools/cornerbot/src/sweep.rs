@@ -26,7 +26,7 @@ pub fn run(args: SweepArgs) -> Result<()> {
         .collect::<Result<Vec<_>, _>>()
         .map_err(anyhow::Error::msg)?;
     let mut base_params = testbed::MapperParams::default();
-    if let Some(b) = args.beta {
+    if let Some(b) = args.model.beta {
         base_params.beta = b;
     }
     if let Some(a) = args.alpha {
@@ -39,8 +39,8 @@ pub fn run(args: SweepArgs) -> Result<()> {
         seed: args.seed,
         variants,
         base_params,
-        r_star: crate::cli::parse_r_star(&args.r_star).map_err(anyhow::Error::msg)?,
-        turn_scale: args.turn_scale,
+        r_star: crate::cli::parse_r_star(&args.model.r_star).map_err(anyhow::Error::msg)?,
+        turn_scale: args.model.turn_scale,
         limits: RunLimits {
             max_laps: args.max_laps.unwrap_or(RunLimits::default().max_laps),
         },

@@ -20,17 +20,17 @@ pub fn run(args: TraceArgs) -> Result<()> {
         .context("no world loaded")?;
     let variant = Variant::parse(&args.variant).map_err(anyhow::Error::msg)?;
     let mut params = testbed::MapperParams::default();
-    if let Some(b) = args.beta {
+    if let Some(b) = args.model.beta {
         params.beta = b;
     }
     let trace = trace_ideal(&TraceSpec {
         world: &world.name,
         circuit: &world.circuit,
         sigma_percent: args.sigma,
-        turn_scale: args.turn_scale,
+        turn_scale: args.model.turn_scale,
         variant,
         base_params: params.clone(),
-        r_star: crate::cli::parse_r_star(&args.r_star).map_err(anyhow::Error::msg)?,
+        r_star: crate::cli::parse_r_star(&args.model.r_star).map_err(anyhow::Error::msg)?,
         seed: args.seed,
         limits: RunLimits {
             max_laps: args.max_laps,
