@@ -194,6 +194,17 @@ pub struct SweepArgs {
     /// hard-floor, carpet [default: paper:σ for each --sigma].
     #[arg(long, value_delimiter = ',', requires = "physics")]
     pub noise: Option<Vec<String>>,
+    /// Write one CSV row per cell to this file.
+    #[arg(long)]
+    pub csv: Option<PathBuf>,
+    /// Output, sharding, threads and progress.
+    #[command(flatten)]
+    pub batch: BatchArgs,
+}
+
+/// Flags every batch command (sweeps, comparisons) shares.
+#[derive(Debug, Args)]
+pub struct BatchArgs {
     /// Run only shard K of N (0 <= K < N): the jobs whose index i has i mod N = K. Writes a part
     /// file (--json) for `cornerbot merge`.
     #[arg(long, value_name = "K/N")]
@@ -202,9 +213,6 @@ pub struct SweepArgs {
     /// With --shard: the part file.
     #[arg(long)]
     pub json: Option<PathBuf>,
-    /// Write one CSV row per cell to this file.
-    #[arg(long)]
-    pub csv: Option<PathBuf>,
     /// Worker threads (default: all cores). Results do not depend on it.
     #[arg(long)]
     pub threads: Option<usize>,
@@ -233,19 +241,9 @@ pub struct CompareArgs {
     /// Laps after which a run with nothing accepted ends [default: the scenario's].
     #[arg(long)]
     pub max_laps: Option<u32>,
-    /// Run only shard K of N (see `sweep --help`); writes a part file (--json).
-    #[arg(long, value_name = "K/N")]
-    pub shard: Option<testbed::shard::Shard>,
-    /// Write the result as JSON to this file ("-": standard output, instead of the table).
-    /// With --shard: the part file.
-    #[arg(long)]
-    pub json: Option<PathBuf>,
-    /// Worker threads (default: all cores). Results do not depend on it.
-    #[arg(long)]
-    pub threads: Option<usize>,
-    /// No progress bar.
-    #[arg(long, short)]
-    pub quiet: bool,
+    /// Output, sharding, threads and progress.
+    #[command(flatten)]
+    pub batch: BatchArgs,
 }
 
 #[derive(Debug, Args)]

@@ -37,12 +37,12 @@ pub fn run(args: CompareArgs) -> Result<()> {
             ..PhysicsRunParams::default()
         },
     };
-    let pool = crate::sweep::rayon_pool(args.threads)?;
+    let pool = crate::sweep::rayon_pool(args.batch.threads)?;
     let total = config.as_sweep().total_runs();
     let started = std::time::Instant::now();
-    if let Some(shard) = args.shard {
-        let path = part_path(args.json.as_ref())?;
-        let bar = crate::progress::bar(shard.len(total), "compare shard", args.quiet);
+    if let Some(shard) = args.batch.shard {
+        let path = part_path(args.batch.json.as_ref())?;
+        let bar = crate::progress::bar(shard.len(total), "compare shard", args.batch.quiet);
         let part =
             pool.install(|| run_physics_sweep_shard(&config.as_sweep(), shard, &|| bar.inc(1)))?;
         bar.finish_and_clear();
@@ -53,7 +53,7 @@ pub fn run(args: CompareArgs) -> Result<()> {
         );
         return write_json(path, &serde_json::to_string_pretty(&Part::Compare(part))?);
     }
-    let bar = crate::progress::bar(total, "compare", args.quiet);
+    let bar = crate::progress::bar(total, "compare", args.batch.quiet);
     let result = pool.install(|| run_compare(&config, &|| bar.inc(1)))?;
     bar.finish_and_clear();
     eprintln!(
@@ -64,6 +64,6 @@ pub fn run(args: CompareArgs) -> Result<()> {
     present(
         &markdown(&result),
         &serde_json::to_string_pretty(&result)?,
-        args.json.as_deref(),
+        args.batch.json.as_deref(),
     )
 }

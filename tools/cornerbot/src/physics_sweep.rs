@@ -61,11 +61,15 @@ pub fn run(args: SweepArgs) -> Result<()> {
             ..PhysicsRunParams::default()
         },
     };
-    let pool = crate::sweep::rayon_pool(args.threads)?;
+    let pool = crate::sweep::rayon_pool(args.batch.threads)?;
     let started = std::time::Instant::now();
-    if let Some(shard) = args.shard {
-        let path = part_path(args.json.as_ref())?;
-        let bar = crate::progress::bar(shard.len(config.total_runs()), "physics shard", args.quiet);
+    if let Some(shard) = args.batch.shard {
+        let path = part_path(args.batch.json.as_ref())?;
+        let bar = crate::progress::bar(
+            shard.len(config.total_runs()),
+            "physics shard",
+            args.batch.quiet,
+        );
         let part = pool.install(|| run_physics_sweep_shard(&config, shard, &|| bar.inc(1)))?;
         bar.finish_and_clear();
         report_time(part.runs.len() as u64, started, &pool);
@@ -74,14 +78,14 @@ pub fn run(args: SweepArgs) -> Result<()> {
             &serde_json::to_string_pretty(&Part::PhysicsSweep(part))?,
         );
     }
-    let bar = crate::progress::bar(config.total_runs(), "physics sweep", args.quiet);
+    let bar = crate::progress::bar(config.total_runs(), "physics sweep", args.batch.quiet);
     let result = pool.install(|| run_physics_sweep(&config, &|| bar.inc(1)))?;
     bar.finish_and_clear();
     report_time(config.total_runs(), started, &pool);
     present(
         &markdown(&result),
         &serde_json::to_string_pretty(&result)?,
-        args.json.as_deref(),
+        args.batch.json.as_deref(),
     )
 }
 

@@ -45,17 +45,17 @@ pub fn run(args: SweepArgs) -> Result<()> {
             max_laps: args.max_laps.unwrap_or(RunLimits::default().max_laps),
         },
     };
-    let pool = rayon_pool(args.threads)?;
-    if let Some(shard) = args.shard {
+    let pool = rayon_pool(args.batch.threads)?;
+    if let Some(shard) = args.batch.shard {
         return run_shard(&config, shard, &args, &pool);
     }
-    let bar = crate::progress::bar(config.total_runs(), "sweep", args.quiet);
+    let bar = crate::progress::bar(config.total_runs(), "sweep", args.batch.quiet);
     let started = std::time::Instant::now();
     let result = pool.install(|| run_sweep(&config, &|| bar.inc(1)))?;
     bar.finish_and_clear();
     let elapsed = started.elapsed();
 
-    if !crate::merge::is_stdout(args.json.as_deref()) {
+    if !crate::merge::is_stdout(args.batch.json.as_deref()) {
         crate::output::print(&report::markdown(&result))?;
     }
     eprintln!(
@@ -64,7 +64,7 @@ pub fn run(args: SweepArgs) -> Result<()> {
         elapsed.as_secs_f64(),
         pool.current_num_threads()
     );
-    if let Some(path) = &args.json {
+    if let Some(path) = &args.batch.json {
         crate::merge::write_json(path, &serde_json::to_string_pretty(&result)?)?;
     }
     if let Some(path) = &args.csv {
@@ -82,12 +82,16 @@ fn run_shard(
     args: &SweepArgs,
     pool: &rayon::ThreadPool,
 ) -> Result<()> {
-    let path = crate::merge::part_path(args.json.as_ref())?;
+    let path = crate::merge::part_path(args.batch.json.as_ref())?;
     anyhow::ensure!(
         args.csv.is_none(),
         "--csv: a shard has no table; `cornerbot merge --csv` writes the merged one"
     );
-    let bar = crate::progress::bar(shard.len(config.total_runs()), "sweep shard", args.quiet);
+    let bar = crate::progress::bar(
+        shard.len(config.total_runs()),
+        "sweep shard",
+        args.batch.quiet,
+    );
     let started = std::time::Instant::now();
     let part = pool.install(|| run_sweep_shard(config, shard, &|| bar.inc(1)))?;
     bar.finish_and_clear();
