@@ -7,8 +7,27 @@ use std::path::{Path, PathBuf};
 use crate::sweep::SweepWorld;
 use crate::TestbedError;
 
-/// Where bundled paper worlds live, relative to the working directory (the repository root).
+/// Where bundled paper worlds live, relative to the repository root (see [`bundled`]).
 pub const PAPER_WORLDS: &str = "scenarios/paper";
+
+/// A bundled folder (`scenarios/paper`, `scenarios/physics`): relative to the working directory
+/// when it exists there (the repository root, as the README runs it); otherwise in the source
+/// checkout this program was built from, so `cargo run` works from any folder of the checkout;
+/// otherwise the relative path, whose absence the caller reports.
+pub fn bundled(relative: &str) -> PathBuf {
+    let here = PathBuf::from(relative);
+    if here.is_dir() {
+        return here;
+    }
+    let checkout = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../..")
+        .join(relative);
+    if checkout.is_dir() {
+        checkout
+    } else {
+        here
+    }
+}
 
 /// Expand paths into world files: folders become their `*.ron` files in name order; a
 /// non-existent path without a separator is looked up as a world name in `bundled`.

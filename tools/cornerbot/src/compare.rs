@@ -16,7 +16,7 @@ use crate::physics_sweep::{load_scenarios, parse_noises};
 pub fn run(args: CompareArgs) -> Result<()> {
     let files = world_files::expand(
         std::slice::from_ref(&args.scenario),
-        PHYSICS_SCENARIOS.as_ref(),
+        &world_files::bundled(PHYSICS_SCENARIOS),
     )?;
     let [file]: [PathBuf; 1] = match files.try_into() {
         Ok(one) => one,

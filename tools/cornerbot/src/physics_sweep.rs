@@ -34,7 +34,7 @@ pub fn run(args: SweepArgs) -> Result<()> {
     let files = if args.worlds.is_empty() {
         default_scenarios()?
     } else {
-        world_files::expand(&args.worlds, PHYSICS_SCENARIOS.as_ref())?
+        world_files::expand(&args.worlds, &world_files::bundled(PHYSICS_SCENARIOS))?
     };
     let scenarios = load_scenarios(&files)?;
     let noises = match &args.noise {
@@ -99,10 +99,8 @@ fn report_time(runs: u64, started: std::time::Instant, pool: &rayon::ThreadPool)
 
 /// `scenarios/physics/w*.ron`: the physics versions of the paper worlds.
 fn default_scenarios() -> Result<Vec<PathBuf>> {
-    let all = world_files::expand(
-        &[PathBuf::from(PHYSICS_SCENARIOS)],
-        PHYSICS_SCENARIOS.as_ref(),
-    )?;
+    let bundled = world_files::bundled(PHYSICS_SCENARIOS);
+    let all = world_files::expand(std::slice::from_ref(&bundled), &bundled)?;
     let paper: Vec<PathBuf> = all
         .into_iter()
         .filter(|p| {

@@ -12,12 +12,13 @@ pub fn run(args: SweepArgs) -> Result<()> {
     if args.physics {
         return crate::physics_sweep::run(args);
     }
+    let bundled = world_files::bundled(world_files::PAPER_WORLDS);
     let paths = if args.worlds.is_empty() {
-        vec![std::path::PathBuf::from(world_files::PAPER_WORLDS)]
+        vec![bundled.clone()]
     } else {
         args.worlds.clone()
     };
-    let files = world_files::expand(&paths, world_files::PAPER_WORLDS.as_ref())?;
+    let files = world_files::expand(&paths, &bundled)?;
     let worlds = world_files::load(&files)?;
     let variants = args
         .variant

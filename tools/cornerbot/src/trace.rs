@@ -13,7 +13,7 @@ use crate::cli::TraceArgs;
 pub fn run(args: TraceArgs) -> Result<()> {
     let files = world_files::expand(
         std::slice::from_ref(&args.world),
-        world_files::PAPER_WORLDS.as_ref(),
+        &world_files::bundled(world_files::PAPER_WORLDS),
     )?;
     let world = world_files::load(&files)?
         .pop()
