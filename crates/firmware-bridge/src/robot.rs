@@ -246,9 +246,12 @@ impl<C: Connector> BoardRobot<C> {
             self.stats.bytes_received += n as u64;
             let mut hello = None;
             let mut foreign = None;
+            // What follows the hello in the same read is the new session's first traffic (the
+            // board sends frame 0 right after its hello): kept, not dropped.
+            let mut after_hello = Vec::new();
             let stats = &mut self.stats;
             self.deframer.push_all(&buf[..n], |r| match r {
-                Ok(Message::Hello(h)) => {
+                Ok(Message::Hello(h)) if hello.is_none() => {
                     stats.frames_accepted += 1;
                     if h.reason == HelloReason::Accepted {
                         hello = Some(h);
@@ -257,6 +260,10 @@ impl<C: Connector> BoardRobot<C> {
                 Ok(Message::ForeignHello { version }) => {
                     stats.frames_accepted += 1;
                     foreign = Some(version);
+                }
+                Ok(m) if hello.is_some() => {
+                    stats.frames_accepted += 1;
+                    after_hello.push(m);
                 }
                 // Frames of a session the board still thinks is open: not ours yet.
                 Ok(_) => stats.frames_accepted += 1,
@@ -276,7 +283,15 @@ impl<C: Connector> BoardRobot<C> {
                 self.link = Some(link);
                 self.last_rx = Instant::now();
                 self.stats.stops_sent += 1;
-                return self.send(&Message::Stop { seq: 0 });
+                self.send(&Message::Stop { seq: 0 })?;
+                for m in after_hello {
+                    match m {
+                        Message::Sensor(s) => self.accept_sensor(s),
+                        Message::Status(s) => self.status = Some(s),
+                        _ => {}
+                    }
+                }
+                return Ok(());
             }
         }
     }
@@ -305,7 +320,10 @@ impl<C: Connector> BoardRobot<C> {
                 // host's view continuous so odometry sees no jump (counts during the reset are lost).
                 self.stats.board_resets += 1;
                 if let Some(last) = self.last_frame {
-                    self.time_offset_us = last.board_time_us;
+                    // The new board's frame 0 (time 0) comes at least one frame period after
+                    // the old board's last frame, so time keeps increasing strictly.
+                    let period_us = u64::from(h.caps.frame_period_ms.max(1)) * 1000;
+                    self.time_offset_us = last.board_time_us.saturating_add(period_us);
                     self.encoder_offset = last.encoders;
                 }
                 self.last_seq = None;

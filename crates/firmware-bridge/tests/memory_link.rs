@@ -184,3 +184,69 @@ fn a_board_restart_keeps_time_and_encoders_continuous() {
     stop2.store(true, Ordering::Relaxed);
     b2.join().unwrap();
 }
+
+#[test]
+fn the_frame_sent_with_the_hello_is_not_lost() {
+    use cornerbot_firmware_bridge::message::{Hello, HelloReason, SensorMsg};
+    use hal::SensorFrame;
+    let hub = MemoryHub::new();
+    let mut link = hub.plug();
+    let done = Arc::new(AtomicBool::new(false));
+    let board_done = done.clone();
+    let t = std::thread::spawn(move || {
+        // A board that answers Connect with its hello and frames 0 and 1 in ONE write, as a real
+        // board's UART buffer delivers them when the host reads late.
+        let mut d = Deframer::new();
+        let mut buf = [0u8; 64];
+        let deadline = Instant::now() + Duration::from_secs(2);
+        while Instant::now() < deadline {
+            let Ok(n) = link.read(&mut buf, Duration::from_millis(10)) else {
+                return;
+            };
+            let mut connect = false;
+            d.push_all(&buf[..n], |r| {
+                connect |= matches!(r, Ok(Message::Connect { .. }));
+            });
+            if connect {
+                let mut out = Vec::new();
+                encode_frame(
+                    &Message::Hello(Hello {
+                        version: 1,
+                        reason: HelloReason::Accepted,
+                        caps: Capabilities::REFERENCE,
+                        boot_count: 1,
+                        reset_cause: 1,
+                    }),
+                    &mut out,
+                );
+                for seq in 0..2 {
+                    encode_frame(
+                        &Message::Sensor(SensorMsg {
+                            frame: SensorFrame {
+                                seq,
+                                board_time_us: u64::from(seq) * 20_000,
+                                ranges: [1, 2, 3, 4, 5],
+                                encoders: [0, 0],
+                            },
+                            applied_cmd_seq: 0,
+                            flags: 0,
+                        }),
+                        &mut out,
+                    );
+                }
+                let _ = link.write_all(&out);
+                // Keep the link open (it is read, not answered) until the host is done.
+                while !board_done.load(Ordering::Relaxed) {
+                    let _ = link.read(&mut buf, Duration::from_millis(10));
+                }
+                return;
+            }
+        }
+    });
+    let mut robot = BoardRobot::open(hub, BoardConfig::default()).unwrap();
+    assert_eq!(robot.next_frame().unwrap().seq, 0);
+    assert_eq!(robot.next_frame().unwrap().seq, 1);
+    assert_eq!(robot.stats().frames_missed, 0);
+    done.store(true, Ordering::Relaxed);
+    t.join().unwrap();
+}
