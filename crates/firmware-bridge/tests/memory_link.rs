@@ -52,6 +52,34 @@ fn spawn_board(
     })
 }
 
+/// A scripted board on `link`: every message it receives goes to `reply`, whose bytes (if any)
+/// are written back; it runs until `done` is set, the link closes, or 2 s pass.
+fn fake_board(
+    mut link: MemoryTransport,
+    done: Arc<AtomicBool>,
+    mut reply: impl FnMut(&Message) -> Option<Vec<u8>> + Send + 'static,
+) -> JoinHandle<()> {
+    std::thread::spawn(move || {
+        let mut d = Deframer::new();
+        let mut buf = [0u8; 64];
+        let deadline = Instant::now() + Duration::from_secs(2);
+        while Instant::now() < deadline && !done.load(Ordering::Relaxed) {
+            let Ok(n) = link.read(&mut buf, Duration::from_millis(10)) else {
+                return;
+            };
+            let mut out = Vec::new();
+            d.push_all(&buf[..n], |r| {
+                if let Some(bytes) = r.ok().as_ref().and_then(&mut reply) {
+                    out.extend(bytes);
+                }
+            });
+            if !out.is_empty() && link.write_all(&out).is_err() {
+                return;
+            }
+        }
+    })
+}
+
 #[test]
 fn frames_flow_and_commands_reach_the_board() {
     let hub = MemoryHub::new();
@@ -103,25 +131,12 @@ fn silence_is_a_handshake_timeout() {
 #[test]
 fn a_board_of_another_version_is_a_clear_protocol_error() {
     let hub = MemoryHub::new();
-    let mut link = hub.plug();
-    let t = std::thread::spawn(move || {
-        // A v2 board: answers any frame with a hello whose version byte is 2 and whose layout
-        // we cannot know.
-        let mut d = Deframer::new();
-        let mut buf = [0u8; 64];
-        let deadline = Instant::now() + Duration::from_secs(2);
-        while Instant::now() < deadline {
-            let Ok(n) = link.read(&mut buf, Duration::from_millis(10)) else {
-                return;
-            };
-            let mut got = false;
-            d.push_all(&buf[..n], |r| got |= r.is_ok());
-            if got {
-                let mut out = Vec::new();
-                encode_frame(&Message::ForeignHello { version: 2 }, &mut out);
-                let _ = link.write_all(&out);
-            }
-        }
+    // A v2 board: answers any frame with a hello whose version byte is 2 and whose layout we
+    // cannot know.
+    let t = fake_board(hub.plug(), Arc::new(AtomicBool::new(false)), |_| {
+        let mut out = Vec::new();
+        encode_frame(&Message::ForeignHello { version: 2 }, &mut out);
+        Some(out)
     });
     let err = BoardRobot::open(hub, BoardConfig::default())
         .err()
@@ -190,58 +205,40 @@ fn the_frame_sent_with_the_hello_is_not_lost() {
     use cornerbot_firmware_bridge::message::{Hello, HelloReason, SensorMsg};
     use hal::SensorFrame;
     let hub = MemoryHub::new();
-    let mut link = hub.plug();
     let done = Arc::new(AtomicBool::new(false));
-    let board_done = done.clone();
-    let t = std::thread::spawn(move || {
-        // A board that answers Connect with its hello and frames 0 and 1 in ONE write, as a real
-        // board's UART buffer delivers them when the host reads late.
-        let mut d = Deframer::new();
-        let mut buf = [0u8; 64];
-        let deadline = Instant::now() + Duration::from_secs(2);
-        while Instant::now() < deadline {
-            let Ok(n) = link.read(&mut buf, Duration::from_millis(10)) else {
-                return;
-            };
-            let mut connect = false;
-            d.push_all(&buf[..n], |r| {
-                connect |= matches!(r, Ok(Message::Connect { .. }));
-            });
-            if connect {
-                let mut out = Vec::new();
-                encode_frame(
-                    &Message::Hello(Hello {
-                        version: 1,
-                        reason: HelloReason::Accepted,
-                        caps: Capabilities::REFERENCE,
-                        boot_count: 1,
-                        reset_cause: 1,
-                    }),
-                    &mut out,
-                );
-                for seq in 0..2 {
-                    encode_frame(
-                        &Message::Sensor(SensorMsg {
-                            frame: SensorFrame {
-                                seq,
-                                board_time_us: u64::from(seq) * 20_000,
-                                ranges: [1, 2, 3, 4, 5],
-                                encoders: [0, 0],
-                            },
-                            applied_cmd_seq: 0,
-                            flags: 0,
-                        }),
-                        &mut out,
-                    );
-                }
-                let _ = link.write_all(&out);
-                // Keep the link open (it is read, not answered) until the host is done.
-                while !board_done.load(Ordering::Relaxed) {
-                    let _ = link.read(&mut buf, Duration::from_millis(10));
-                }
-                return;
-            }
+    // A board that answers Connect with its hello and frames 0 and 1 in ONE write, as a real
+    // board's UART buffer delivers them when the host reads late; then it only listens.
+    let t = fake_board(hub.plug(), done.clone(), |m| {
+        if !matches!(m, Message::Connect { .. }) {
+            return None;
         }
+        let mut out = Vec::new();
+        encode_frame(
+            &Message::Hello(Hello {
+                version: 1,
+                reason: HelloReason::Accepted,
+                caps: Capabilities::REFERENCE,
+                boot_count: 1,
+                reset_cause: 1,
+            }),
+            &mut out,
+        );
+        for seq in 0..2 {
+            encode_frame(
+                &Message::Sensor(SensorMsg {
+                    frame: SensorFrame {
+                        seq,
+                        board_time_us: u64::from(seq) * 20_000,
+                        ranges: [1, 2, 3, 4, 5],
+                        encoders: [0, 0],
+                    },
+                    applied_cmd_seq: 0,
+                    flags: 0,
+                }),
+                &mut out,
+            );
+        }
+        Some(out)
     });
     let mut robot = BoardRobot::open(hub, BoardConfig::default()).unwrap();
     assert_eq!(robot.next_frame().unwrap().seq, 0);
