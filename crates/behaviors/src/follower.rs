@@ -45,6 +45,7 @@
 //! Pure: the state machine sees only the frames it is given and its own state — no clock, no
 //! I/O — so the same frames always give the same commands and events (replay depends on it).
 
+use hal::gp2d12::ReadingTable;
 use hal::{CornerEvent, CornerKind, MotorCommand, Odometry, Reading, RobotSpec, SensorFrame};
 use serde::{Deserialize, Serialize};
 
@@ -133,6 +134,8 @@ pub struct WallFollower {
     params: BehaviorParams,
     spec: RobotSpec,
     geometry: Geometry,
+    /// `spec.reading` of the side, diagonal and front rangers, tabulated per ADC count.
+    tables: [ReadingTable; 3],
     odometry: Odometry,
     state: State,
     interior: Confirm,
@@ -152,10 +155,21 @@ impl WallFollower {
     /// of the first edge.
     pub fn new(spec: &RobotSpec, params: BehaviorParams) -> Result<Self, ParamError> {
         params.validate()?;
+        let geometry = Geometry::new(spec, params.side);
+        let table = |i: usize| match spec.sensors.get(i) {
+            Some(s) => ReadingTable::new(&s.calibration, &spec.adc),
+            // What `RobotSpec::reading` says of a sensor past the list.
+            None => ReadingTable::constant(Reading::OutOfRange),
+        };
         Ok(Self {
             params,
             spec: spec.clone(),
-            geometry: Geometry::new(spec, params.side),
+            geometry,
+            tables: [
+                table(geometry.side_index),
+                table(geometry.diag_index),
+                table(FRONT),
+            ],
             odometry: Odometry::new(spec.wheels),
             state: State::settle(None),
             interior: Confirm::default(),
@@ -195,9 +209,10 @@ impl WallFollower {
         let theta = self.odometry.pose().theta;
         let p = self.params;
         let g = self.geometry;
-        let side = self.spec.reading(g.side_index, frame.ranges[g.side_index]);
-        let diag = self.spec.reading(g.diag_index, frame.ranges[g.diag_index]);
-        let front = self.spec.reading(FRONT, frame.ranges[FRONT]);
+        let [side_table, diag_table, front_table] = &self.tables;
+        let side = side_table.get(frame.ranges[g.side_index]);
+        let diag = diag_table.get(frame.ranges[g.diag_index]);
+        let front = front_table.get(frame.ranges[FRONT]);
         let estimate = wall::estimate(&g, side, diag, p.lost_reading);
         let blocked = match front {
             Reading::TooCloseOrAmbiguous => true,

@@ -28,23 +28,30 @@ pub(crate) struct Mount {
     pub x: f64,
     pub y: f64,
     pub heading: f64,
+    /// `heading.cos()` and `heading.sin()`, computed once (the mount is fixed; the same values
+    /// as computing them per reading).
+    cos: f64,
+    sin: f64,
 }
 
 impl Mount {
-    fn from_spec(m: &SensorMount, mirror: f64) -> Self {
+    fn new(x: f64, y: f64, heading: f64) -> Self {
         Self {
-            x: m.x,
-            y: mirror * m.y,
-            heading: mirror * m.heading(),
+            x,
+            y,
+            heading,
+            cos: heading.cos(),
+            sin: heading.sin(),
         }
+    }
+
+    fn from_spec(m: &SensorMount, mirror: f64) -> Self {
+        Self::new(m.x, mirror * m.y, mirror * m.heading())
     }
 
     /// The point a reading of `r` metres hits.
     fn point(&self, r: f64) -> [f64; 2] {
-        [
-            self.x + r * self.heading.cos(),
-            self.y + r * self.heading.sin(),
-        ]
+        [self.x + r * self.cos, self.y + r * self.sin]
     }
 }
 
@@ -69,14 +76,9 @@ impl Geometry {
             Side::Left => (-1.0, 0, 1),
         };
         let mount = |i: usize| {
-            spec.sensors.get(i).map_or(
-                Mount {
-                    x: 0.0,
-                    y: 0.0,
-                    heading: 0.0,
-                },
-                |m| Mount::from_spec(m, mirror),
-            )
+            spec.sensors
+                .get(i)
+                .map_or(Mount::new(0.0, 0.0, 0.0), |m| Mount::from_spec(m, mirror))
         };
         Self {
             mirror,

@@ -186,6 +186,11 @@ impl Calibration {
     /// `[V(80 cm), V(10 cm)]`.
     pub fn distance(&self, v: f64) -> Option<f64> {
         let (vmin, vmax) = (self.voltage_at_max_range(), self.voltage_at_min_range());
+        self.distance_in_band(v, vmin, vmax)
+    }
+
+    /// [`Self::distance`] with the band's voltages `vmin = V(80 cm)`, `vmax = V(10 cm)` given.
+    fn distance_in_band(&self, v: f64, vmin: f64, vmax: f64) -> Option<f64> {
         if !(vmin..=vmax).contains(&v) {
             return None;
         }
@@ -328,10 +333,109 @@ pub fn classify(count: u16, calibration: &Calibration, adc: &Adc) -> Reading {
     }
 }
 
+/// Number of distinct ADC counts (10 bits).
+const COUNTS: usize = 1 << ADC_BITS;
+
+/// [`classify`] of every count for one sensor, computed once: classifying a count is then one
+/// table lookup instead of several interpolations. The readings are those of [`classify`] bit
+/// for bit (the same steps on the same numbers; a test compares every count); counts above
+/// [`ADC_MAX`] read as `ADC_MAX` does, as in [`Adc::voltage`].
+#[derive(Clone, PartialEq)]
+pub struct ReadingTable {
+    readings: Box<[Reading; COUNTS]>,
+}
+
+impl ReadingTable {
+    /// The table of a sensor with `calibration`, read through `adc`.
+    pub fn new(calibration: &Calibration, adc: &Adc) -> Self {
+        // `classify`, with the band's voltages computed once instead of per count.
+        let v10 = calibration.voltage_at_min_range();
+        let v80 = calibration.voltage_at_max_range();
+        Self {
+            readings: Box::new(std::array::from_fn(|count| {
+                // `count < COUNTS = 1024`, so the cast is exact.
+                let v = adc.voltage(count as u16);
+                if v > v10 {
+                    Reading::TooCloseOrAmbiguous
+                } else if v < v80 {
+                    Reading::OutOfRange
+                } else {
+                    calibration
+                        .distance_in_band(v, v80, v10)
+                        .map_or(Reading::OutOfRange, Reading::Valid)
+                }
+            })),
+        }
+    }
+
+    /// A table that reads every count as `reading` (e.g. [`Reading::OutOfRange`] for a sensor
+    /// the robot does not have).
+    pub fn constant(reading: Reading) -> Self {
+        Self {
+            readings: Box::new([reading; COUNTS]),
+        }
+    }
+
+    /// The reading of a raw count: `classify(count, calibration, adc)`.
+    #[inline]
+    pub fn get(&self, count: u16) -> Reading {
+        self.readings[usize::from(count.min(ADC_MAX))]
+    }
+}
+
+impl std::fmt::Debug for ReadingTable {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        // 1024 entries say nothing useful; show the band the valid readings cover.
+        let valid: Vec<f64> = self.readings.iter().filter_map(|r| r.distance()).collect();
+        f.debug_struct("ReadingTable")
+            .field("valid_counts", &valid.len())
+            .field("nearest", &valid.iter().copied().reduce(f64::min))
+            .field("farthest", &valid.iter().copied().reduce(f64::max))
+            .finish()
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use proptest::prelude::*;
+
+    /// Bit-exact equality of readings (distances compared as bits).
+    fn same(a: Reading, b: Reading) -> bool {
+        match (a, b) {
+            (Reading::Valid(x), Reading::Valid(y)) => x.to_bits() == y.to_bits(),
+            _ => a == b,
+        }
+    }
+
+    #[test]
+    fn table_is_classify_bit_for_bit() {
+        let table: Vec<[f64; 2]> = DATASHEET.iter().map(|&[d, v]| [d, v * 0.97]).collect();
+        let calibrations = [
+            Calibration::Datasheet,
+            Calibration::Table(table),
+            Calibration::Fit {
+                k: 0.332,
+                d0: 0.04,
+                v0: 0.015,
+            },
+        ];
+        for cal in &calibrations {
+            for reference_voltage in [5.0, 3.3, 2.56] {
+                let adc = Adc { reference_voltage };
+                let t = ReadingTable::new(cal, &adc);
+                for count in 0..=u16::MAX {
+                    let (got, want) = (t.get(count), classify(count, cal, &adc));
+                    assert!(
+                        same(got, want),
+                        "{cal:?} {adc:?} {count}: {got:?} vs {want:?}"
+                    );
+                }
+            }
+        }
+        let none = ReadingTable::constant(Reading::OutOfRange);
+        assert!((0..=u16::MAX).all(|c| none.get(c) == Reading::OutOfRange));
+    }
 
     const ADC: Adc = Adc {
         reference_voltage: 5.0,

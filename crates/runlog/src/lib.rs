@@ -5,10 +5,12 @@
 //! - [`recorder`]: [`Recorder`] writes the project channels (raw sensor frames, motor commands,
 //!   corner events, mapper events — bit-exact JSON) and Foxglove views of them (transforms, poses,
 //!   single-beam laser scans, scene entities, log lines), chunked and flushed every second of log
-//!   time so a killed process loses at most the last second.
+//!   time so a killed process loses about the last second. Encoding and writing happen on a
+//!   writer thread; the caller's thread only hands over typed messages.
 //! - [`reader`]: [`LogReader`] checks a log record by record (framing, CRCs, indexes) and gives
 //!   typed iterators in log-time order; damage is a [`ReadError`] naming the byte offset, after
-//!   whatever was readable.
+//!   whatever was readable. [`LogReader::open_channels`] reads only the chunks of the channels
+//!   wanted (a replay's), through the summary.
 //! - [`replay`]: [`ReplayRobot`] is a `hal::Robot` that yields a log's frames.
 //! - [`recover`](mod@recover): rebuilds a valid, indexed file from the complete chunks of a
 //!   truncated one.
@@ -29,8 +31,13 @@ pub mod scene;
 pub mod schema;
 pub mod topic;
 
+mod decode;
+mod encode;
+mod mcap_writer;
 mod records;
+mod worker;
 
+pub use encode::motor_command as motor_command_json;
 pub use geometry::{Point2, Segment, SensorMount};
 pub use hal::Pose2;
 pub use inspect::{summarize, LogSummary};

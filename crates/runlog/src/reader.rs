@@ -6,15 +6,16 @@
 //! readable — whole chunks before the damage — and returns the error beside it, which is what
 //! `inspect` and `replay` of a crashed run want. Nothing here panics on bad input.
 
-use std::marker::PhantomData;
+use std::io::{Read, Seek, SeekFrom};
 use std::path::{Path, PathBuf};
 
 use hal::{CornerEvent, MotorCommand, SensorFrame};
 use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 
+use crate::decode;
 use crate::metadata::{FileAttachment, MetadataRecord, RunMetadata, EXTRA_RECORD, RUN_RECORD};
-use crate::records::{scan, MessageRef, Scan};
+use crate::records::{self, scan, MessageRef, Scan};
 pub use crate::records::{Damage, Problem};
 use crate::schema::{self, MESSAGE_ENCODING};
 use crate::topic;
@@ -168,6 +169,54 @@ impl LogReader {
         Self::from_bytes_partial(path, bytes)
     }
 
+    /// Read the log at `path` as far as the channels whose topic `wanted` accepts need: through
+    /// the summary's chunk indexes, only the chunks holding their messages (and chunks whose
+    /// channels the index does not say), plus the header, metadata records and attachments.
+    /// What is read is checked as [`Self::open_partial`] checks it (framing, CRCs, references),
+    /// the summary's CRC, and the statistics' message counts of the wanted channels against what
+    /// was read. Chunks not read are not checked: damage there is not seen (use `open` for
+    /// that); nor is a changed value in a metadata record, which MCAP covers only by the
+    /// data-section CRC of the whole file (record names are checked against the index). The reader holds only what was read — `messages`, `channels`, counts and
+    /// [`Self::chunk_count`] cover those chunks.
+    ///
+    /// A file without a usable summary (unfinished, damaged there, or anything unexpected on
+    /// the way) is read whole, exactly as by [`Self::open_partial`]: the result then says where
+    /// the damage is.
+    ///
+    /// Recorder logs keep the `/cornerbot/*` channels in chunks of their own (`FORMAT.md`), so
+    /// `open_channels(path, |t| t.starts_with("/cornerbot/"))` reads about a fifth of a
+    /// simulated run's file.
+    pub fn open_channels(
+        path: impl AsRef<Path>,
+        wanted: impl Fn(&str) -> bool,
+    ) -> Result<PartialLog, ReadError> {
+        let path = path.as_ref();
+        let io = |source| ReadError::Io {
+            path: path.to_owned(),
+            source,
+        };
+        let mut file = std::fs::File::open(path).map_err(io)?;
+        let len = file.metadata().map_err(io)?.len();
+        if let Some(scan) = read_indexed(&mut file, len, &wanted).map_err(io)? {
+            return Ok(PartialLog {
+                log: Self::from_scan(path.to_owned(), scan.0, scan.1),
+                error: None,
+            });
+        }
+        Self::open_partial(path)
+    }
+
+    fn from_scan(path: PathBuf, bytes: Vec<u8>, scan: Scan) -> Self {
+        let mut order: Vec<usize> = (0..scan.messages.len()).collect();
+        order.sort_by_key(|&i| scan.messages[i].log_time);
+        LogReader {
+            path,
+            bytes,
+            scan,
+            order,
+        }
+    }
+
     /// Check a log held in memory (`path` is only used in messages); any damage is an error.
     pub fn from_bytes(path: impl Into<PathBuf>, bytes: Vec<u8>) -> Result<Self, ReadError> {
         Self::from_bytes_partial(path, bytes)?.into_complete()
@@ -197,15 +246,8 @@ impl LogReader {
                 return Err(error.expect("matched above"));
             }
         }
-        let mut order: Vec<usize> = (0..scan.messages.len()).collect();
-        order.sort_by_key(|&i| scan.messages[i].log_time);
         Ok(PartialLog {
-            log: LogReader {
-                path,
-                bytes,
-                scan,
-                order,
-            },
+            log: Self::from_scan(path, bytes, scan),
             error,
         })
     }
@@ -400,8 +442,38 @@ impl LogReader {
         topic: &str,
         schema_name: Option<&str>,
     ) -> Decoded<'a, T> {
+        self.decoded(topic, schema_name, |_| None)
+    }
+
+    /// [`Self::json`], trying `fast` on each message first (serde_json where it says `None`).
+    fn decoded<'a, T: DeserializeOwned>(
+        &'a self,
+        topic: &str,
+        schema_name: Option<&str>,
+        fast: fn(&[u8]) -> Option<T>,
+    ) -> Decoded<'a, T> {
+        let (ids, pending) = match self.checked_channels(topic, schema_name) {
+            Ok(ids) => (ids, None),
+            Err(e) => (Vec::new(), Some(e)),
+        };
+        Decoded {
+            log: self,
+            next: 0,
+            ids,
+            topic: topic.to_owned(),
+            pending,
+            fast,
+        }
+    }
+
+    /// The ids of the channels on `topic`, each checked to carry JSON (with schema
+    /// `schema_name`, if given).
+    fn checked_channels(
+        &self,
+        topic: &str,
+        schema_name: Option<&str>,
+    ) -> Result<Vec<u16>, ReadError> {
         let ids = self.channel_ids(topic);
-        let mut first_error = None;
         for id in &ids {
             let c = &self.scan.channels[id];
             let schema = self.scan.schemas.get(&c.schema_id).map(|s| s.name.as_str());
@@ -428,37 +500,61 @@ impl LogReader {
                     .iter()
                     .find(|m| m.channel_id == *id)
                     .map_or(0, |m| m.offset);
-                first_error = Some(ReadError::Decode {
+                return Err(ReadError::Decode {
                     path: self.path.clone(),
                     offset,
                     topic: topic.to_owned(),
                     reason,
                 });
-                break;
             }
         }
-        Decoded {
-            log: self,
-            next: 0,
-            ids: if first_error.is_some() {
-                Vec::new()
-            } else {
-                ids
-            },
-            topic: topic.to_owned(),
-            pending: first_error,
-            _value: PhantomData,
-        }
+        Ok(ids)
+    }
+
+    /// The JSON text of the messages on `topic`, undecoded, in log-time order; the channel is
+    /// checked as by [`Self::json`].
+    pub fn payloads<'a>(
+        &'a self,
+        topic: &str,
+        schema_name: Option<&str>,
+    ) -> Result<Vec<Stamped<&'a [u8]>>, ReadError> {
+        let ids = self.checked_channels(topic, schema_name)?;
+        Ok(self
+            .order
+            .iter()
+            .map(|&i| &self.scan.messages[i])
+            .filter(|m| ids.contains(&m.channel_id))
+            .map(|m| Stamped {
+                log_time_ns: m.log_time,
+                offset: m.offset,
+                value: &self.bytes[m.data.clone()],
+            })
+            .collect())
+    }
+
+    /// The motor commands of `/cornerbot/commands` as stored: JSON text, to compare with
+    /// [`crate::motor_command_json`] of a command without decoding (equal texts are the same
+    /// command, bit for bit).
+    pub fn command_payloads(&self) -> Result<Vec<Stamped<&[u8]>>, ReadError> {
+        self.payloads(topic::COMMANDS, Some(&schema::MOTOR_COMMAND.name))
     }
 
     /// Raw sensor frames from `/cornerbot/frames`.
     pub fn frames(&self) -> Decoded<'_, SensorFrame> {
-        self.json(topic::FRAMES, Some(&schema::SENSOR_FRAME.name))
+        self.decoded(
+            topic::FRAMES,
+            Some(&schema::SENSOR_FRAME.name),
+            decode::sensor_frame,
+        )
     }
 
     /// Motor commands from `/cornerbot/commands`.
     pub fn commands(&self) -> Decoded<'_, MotorCommand> {
-        self.json(topic::COMMANDS, Some(&schema::MOTOR_COMMAND.name))
+        self.decoded(
+            topic::COMMANDS,
+            Some(&schema::MOTOR_COMMAND.name),
+            decode::motor_command,
+        )
     }
 
     /// Corner events from `/cornerbot/corners`.
@@ -470,6 +566,86 @@ impl LogReader {
     pub fn mapper_events(&self) -> Decoded<'_, serde_json::Value> {
         self.json(topic::MAPPER, None)
     }
+}
+
+/// The indexed read of [`LogReader::open_channels`]: the parts of the file read, one after the
+/// other, and what they hold. `Ok(None)`: the file cannot be read through its summary.
+fn read_indexed<R: Read + Seek>(
+    file: &mut R,
+    len: u64,
+    wanted: &dyn Fn(&str) -> bool,
+) -> std::io::Result<Option<(Vec<u8>, Scan)>> {
+    let Ok(len) = usize::try_from(len) else {
+        return Ok(None);
+    };
+    let magic = records::MAGIC.len();
+    if len < magic + records::FOOTER_LEN {
+        return Ok(None);
+    }
+    let mut read = |start: usize, end: usize, out: &mut Vec<u8>| -> std::io::Result<()> {
+        file.seek(SeekFrom::Start(start as u64))?;
+        let at = out.len();
+        out.resize(at + (end - start), 0);
+        file.read_exact(&mut out[at..])
+    };
+    let mut tail = Vec::new();
+    read(len - records::FOOTER_LEN, len, &mut tail)?;
+    let Some(start) = records::summary_start(&tail, len) else {
+        return Ok(None);
+    };
+    // The data end record, the summary, the footer and the magic.
+    tail.clear();
+    read(start - 13, len, &mut tail)?;
+    let Some(index) = records::index(&tail, start, len) else {
+        return Ok(None);
+    };
+    drop(tail);
+
+    let ids = index.channels(wanted);
+    let mut wanted_parts: Vec<(usize, usize)> = index
+        .chunks
+        .iter()
+        .filter(|(_, _, has)| has.is_empty() || has.iter().any(|c| ids.contains(c)))
+        .map(|&(offset, length, _)| (offset, length))
+        .chain(index.records.iter().copied())
+        .collect();
+    wanted_parts.sort_unstable();
+    // Parts must not overlap (a corrupt index could say so): then they fit in the file.
+    if wanted_parts.windows(2).any(|w| w[0].0 + w[0].1 > w[1].0) {
+        return Ok(None);
+    }
+    let total: usize = wanted_parts.iter().map(|p| p.1).sum();
+    // Magic and header first: 9 bytes of the header record tell its length.
+    let mut bytes = Vec::with_capacity(total + 4096);
+    let head = (magic + 9).min(start);
+    read(0, head, &mut bytes)?;
+    let mut n = [0u8; 8];
+    n.copy_from_slice(&bytes[head - 8..head]);
+    let Some(head_end) = usize::try_from(u64::from_le_bytes(n))
+        .ok()
+        .and_then(|n| head.checked_add(n))
+        .filter(|&e| e <= start)
+    else {
+        return Ok(None);
+    };
+    read(head, head_end, &mut bytes)?;
+    let mut pieces = vec![records::Piece {
+        file: 0,
+        at: 0,
+        len: head_end,
+    }];
+    for (offset, length) in wanted_parts {
+        if offset < head_end {
+            return Ok(None);
+        }
+        pieces.push(records::Piece {
+            file: offset,
+            at: bytes.len(),
+            len: length,
+        });
+        read(offset, offset + length, &mut bytes)?;
+    }
+    Ok(records::scan_indexed(&bytes, len, &index, &pieces, &ids).map(|scan| (bytes, scan)))
 }
 
 impl PartialLog {
@@ -489,7 +665,8 @@ pub struct Decoded<'a, T> {
     ids: Vec<u16>,
     topic: String,
     pending: Option<ReadError>,
-    _value: PhantomData<fn() -> T>,
+    /// A decoder for the recorder's own form of `T` (`None`: ask serde_json).
+    fast: fn(&[u8]) -> Option<T>,
 }
 
 impl<T: DeserializeOwned> Iterator for Decoded<'_, T> {
@@ -506,6 +683,13 @@ impl<T: DeserializeOwned> Iterator for Decoded<'_, T> {
                 continue;
             }
             let data = &self.log.bytes[m.data.clone()];
+            if let Some(value) = (self.fast)(data) {
+                return Some(Ok(Stamped {
+                    log_time_ns: m.log_time,
+                    offset: m.offset,
+                    value,
+                }));
+            }
             return Some(match serde_json::from_slice(data) {
                 Ok(value) => Ok(Stamped {
                     log_time_ns: m.log_time,
@@ -521,5 +705,133 @@ impl<T: DeserializeOwned> Iterator for Decoded<'_, T> {
             });
         }
         None
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::recorder::{Recorder, RecorderConfig};
+    use crate::{ChunkPolicy, SensorMount};
+    use hal::{CornerEvent, CornerKind, MotorCommand, Pose2, SensorFrame};
+    use std::io::Cursor;
+
+    fn project(topic: &str) -> bool {
+        topic.starts_with("/cornerbot/")
+    }
+
+    /// A small log: 2 s of frames, commands, views and a few events, a chunk per 200 ms.
+    fn small_log() -> Vec<u8> {
+        let config = RecorderConfig {
+            sensors: vec![SensorMount {
+                name: "front".into(),
+                pose: Pose2::new(0.1, 0.0, 0.0),
+            }],
+            chunk_policy: ChunkPolicy {
+                flush_period_ns: 200_000_000,
+                ..ChunkPolicy::default()
+            },
+            ..RecorderConfig::default()
+        };
+        let mut rec = Recorder::new(Cursor::new(Vec::new()), config).unwrap();
+        for i in 0..100u32 {
+            let t = u64::from(i) * 20_000_000;
+            let frame = SensorFrame {
+                seq: i,
+                board_time_us: t / 1000,
+                ranges: [i as u16; 5],
+                encoders: [i as i32, -(i as i32)],
+            };
+            rec.record_frame(t, &frame).unwrap();
+            let wheels = [i as f32 * 0.01, -0.5];
+            rec.record_command(t, &MotorCommand { seq: i, wheels })
+                .unwrap();
+            let pose = Pose2::new(f64::from(i) * 0.01, 0.0, 0.1);
+            rec.record_odometry(t, &pose).unwrap();
+            rec.record_transforms(t, &pose, None).unwrap();
+            rec.record_ranges(t, &[Some(0.3)]).unwrap();
+            if i % 30 == 29 {
+                let e = CornerEvent {
+                    kind: CornerKind::Interior,
+                    path_length: 1.0,
+                    heading_change: 1.5,
+                    time: t as f64 * 1e-9,
+                };
+                rec.record_corner(t, &e).unwrap();
+                rec.record_mapper(t, &serde_json::json!({"vertex": i}))
+                    .unwrap();
+            }
+        }
+        rec.finish().unwrap().into_inner()
+    }
+
+    type Keys = Vec<(u16, u64, Vec<u8>)>;
+
+    fn keys(log: &LogReader, wanted: impl Fn(&str) -> bool) -> Keys {
+        log.messages()
+            .filter(|m| wanted(m.topic))
+            .map(|m| (m.channel_id, m.log_time_ns, m.data.to_vec()))
+            .collect()
+    }
+
+    fn indexed(bytes: &[u8]) -> Option<LogReader> {
+        let (bytes, scan) =
+            read_indexed(&mut Cursor::new(bytes), bytes.len() as u64, &project).unwrap()?;
+        Some(LogReader::from_scan("mem.mcap".into(), bytes, scan))
+    }
+
+    #[test]
+    fn reads_the_project_chunks_only_and_the_same_messages() {
+        let bytes = small_log();
+        let full = LogReader::from_bytes("mem.mcap", bytes.clone()).unwrap();
+        let log = indexed(&bytes).expect("read through the summary");
+        assert_eq!(keys(&log, project), keys(&full, project));
+        assert_eq!(keys(&log, |t| !project(t)), Vec::new(), "views not read");
+        assert!(log.chunk_count() * 2 <= full.chunk_count() + 1);
+        assert_eq!(log.metadata(), full.metadata());
+        assert_eq!(log.library(), full.library());
+        let frames: Vec<_> = log.frames().map(|f| f.unwrap().value).collect();
+        assert_eq!(frames.len(), 100);
+    }
+
+    #[test]
+    fn any_damage_it_reads_makes_it_read_the_file_whole() {
+        // Every bit flip is either seen (so `open_channels` falls back to the whole, strict read)
+        // or outside what it reads (so what it reads is what was written) — but for the values
+        // of metadata records, which MCAP does not checksum (only the data-section CRC covers
+        // them, and that needs the whole file).
+        let bytes = small_log();
+        let full = LogReader::from_bytes("mem.mcap", bytes.clone()).unwrap();
+        let want = keys(&full, project);
+        let metadata_values: Vec<std::ops::Range<usize>> = full
+            .metadata()
+            .iter()
+            .map(|m| {
+                let at = m.offset as usize;
+                let mut n = [0u8; 8];
+                n.copy_from_slice(&bytes[at + 1..at + 9]);
+                // After opcode, length and the name (u32 length + text).
+                at + 9 + 4 + m.name.len()..at + 9 + u64::from_le_bytes(n) as usize
+            })
+            .collect();
+        let mut fell_back = 0;
+        for i in 0..bytes.len() {
+            let mut bad = bytes.clone();
+            bad[i] ^= 1 << (i % 8);
+            match indexed(&bad) {
+                None => fell_back += 1,
+                Some(log) => {
+                    assert_eq!(keys(&log, project), want, "flip at {i}");
+                    if !metadata_values.iter().any(|r| r.contains(&i)) {
+                        assert_eq!(log.metadata(), full.metadata(), "flip at {i}");
+                    }
+                }
+            }
+        }
+        assert!(fell_back > 0);
+        // Cut anywhere: no summary to use.
+        for k in (0..bytes.len()).step_by(7) {
+            assert!(indexed(&bytes[..k]).is_none(), "cut at {k}");
+        }
     }
 }

@@ -2,38 +2,80 @@
 //!
 //! A [`Recorder`] registers every channel in a fixed order when it is created, writes the run's
 //! metadata and attachments, then takes messages stamped with *log time* — simulated or board
-//! time in nanoseconds, given by the caller. Nothing reads a clock, so the same inputs give a
-//! byte-identical file.
+//! time in nanoseconds, given by the caller. Nothing reads a clock, and nothing in the file
+//! depends on how the work is split between threads, so the same inputs give a byte-identical
+//! file.
+//!
+//! # Threads
+//! Encoding and writing happen on a writer thread the recorder starts (the standard design of
+//! robot loggers: rosbag2 does the same). A `record_*` call checks its input, copies it — owned
+//! and unencoded — into the current batch and returns; the batch is handed to the writer thread
+//! over a bounded channel at each flush boundary (and every [`BATCH_MESSAGES`] messages), so the
+//! calling thread (the simulation or control loop) pays for a copy, not for JSON and I/O. When
+//! the writer falls behind by [`QUEUED_BATCHES`] batches, a call waits for it. Mapper events,
+//! `record_json` values and log lines are serialised by the caller's thread (their type is the
+//! caller's); everything else is encoded by the writer thread. [`Recorder::record_step`] and
+//! [`Recorder::record_poses`] hand over what a control loop records every frame in fewer, larger
+//! messages. The writer thread writes the header, the channel definitions, the metadata and the
+//! attachments first, then the messages; it polls its queue every 200 µs while batches keep
+//! coming (handing a batch to a thread that is not waiting costs the caller no wake-up) and
+//! sleeps until woken when the run is quiet.
+//!
+//! # Errors
+//! Bad values are rejected synchronously, by the call that gives them: non-finite numbers
+//! ([`RecordError::BadValue`]), a value that is not a JSON object, a schema mismatch, too many
+//! ranges; so is a bad configuration at creation, and [`Recorder::create`] fails at once when the
+//! file cannot be created. I/O errors after that (disk full, a failing writer — including while
+//! writing the header and metadata) happen on the writer thread and are *deferred*: they are
+//! returned by the first `record_*`, [`Recorder::flush`] or [`Recorder::finish`] call after the
+//! writer thread stopped (at the latest by `finish`), and every later call returns
+//! [`RecordError::WriterFailed`] with the same reason. A writer thread that panicked becomes
+//! [`RecordError::WriterPanicked`]. No call blocks on a writer thread that has stopped.
 //!
 //! # Faults
-//! Messages go into uncompressed chunks that are assembled in memory and written whole. When a
-//! message's log time reaches the next [`ChunkPolicy::flush_period_ns`] boundary (every second by
-//! default), the current chunk is finished and the file flushed to the operating system, so a
-//! process killed with SIGKILL leaves a file whose complete chunks are all readable: at most the
-//! last period of log time is lost, and [`crate::recover()`] rebuilds an indexed file from the
-//! rest. (Flushing hands the bytes to the kernel; it does not `fsync`, so a power cut may lose
-//! more.) [`Recorder::finish`] writes the summary and index. Dropping a recorder without
-//! `finish` tries to finish it and ignores errors; call `finish` to see them.
+//! Messages go into uncompressed chunks that are assembled in memory and written whole: one chunk
+//! sequence for the `/cornerbot/*` channels a replay needs and one for the Foxglove views (see
+//! `FORMAT.md`). When a message's log time reaches the next [`ChunkPolicy::flush_period_ns`]
+//! boundary (every second by default), the batch is handed over and the writer thread finishes
+//! the current chunks and flushes the file to the operating system — the lag is only the queue,
+//! normally well under a second of wall time. So a process killed with SIGKILL leaves a file whose
+//! complete chunks are all readable: about the last period of log time is lost (plus what is
+//! still queued), and [`crate::recover()`] rebuilds an indexed file from the rest. (Flushing
+//! hands the bytes to the kernel; it does not `fsync`, so a power cut may lose more.)
+//! [`Recorder::finish`] hands over the rest, waits for the writer thread and writes the summary
+//! and index. Dropping a recorder without `finish` does the same and ignores errors (the Ctrl-C
+//! path); call `finish` to see them.
 
 use std::collections::BTreeMap;
 use std::fs::File;
-use std::io::{self, BufWriter, Seek, Write};
+use std::io::{self, BufWriter, Write};
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::mpsc::{self, Receiver, SyncSender};
+use std::sync::Arc;
+use std::thread::JoinHandle;
 
 use hal::{CornerEvent, MotorCommand, SensorFrame};
-use mcap::records::MessageHeader;
 use serde::{Deserialize, Serialize};
 
-use crate::foxglove::{
-    self, FrameTransform, FrameTransforms, LaserScan, Log, LogLevel, PoseInFrame,
-};
+use crate::foxglove::{self, Log, LogLevel};
 use crate::geometry::{self, Segment, SensorMount};
+use crate::mcap_writer::Lane;
 use crate::metadata::{FileAttachment, RunMetadata, EXTRA_RECORD, RUN_RECORD};
 use crate::scene::{self, MapView};
-use crate::schema::{self, JsonSchema, MESSAGE_ENCODING, SCHEMA_ENCODING};
+use crate::schema::{self, JsonSchema};
 use crate::topic::{self, frame};
+use crate::worker::{self, Definition, Message, Start, SCANS_PER_MESSAGE};
 use hal::gp2d12::Reading;
 use hal::Pose2;
+
+/// Messages per batch at most: a batch is also handed over when it holds this many, so memory
+/// stays bounded whatever the flush period.
+pub const BATCH_MESSAGES: usize = 1024;
+/// Batches queued for the writer thread at most before a `record_*` call waits for it: room for
+/// the batches (seconds of log time) a fast simulation hands over while the writer thread is
+/// busy with the kernel or sleeps between looks.
+pub const QUEUED_BATCHES: usize = 64;
 
 /// When chunks are finished and the file flushed.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -74,21 +116,30 @@ pub struct RecorderConfig {
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum RecordError {
-    /// The log file could not be created or written.
+    /// The log file could not be created or written (or the writer thread not started).
     #[error("{}: {source}", path.display())]
     Io {
-        /// The log file.
+        /// The log file (empty for in-memory writers).
         path: PathBuf,
         /// What the operating system said.
         source: io::Error,
     },
-    /// The MCAP writer failed (usually an I/O error underneath).
-    #[error("{}: writing MCAP: {source}", path.display())]
-    Mcap {
+    /// The writer thread stopped after an error, which an earlier call returned; nothing more
+    /// is recorded.
+    #[error("{}: the log writer stopped after an earlier error: {reason}", path.display())]
+    WriterFailed {
         /// The log file (empty for in-memory writers).
         path: PathBuf,
-        /// The writer's error.
-        source: mcap::McapError,
+        /// The earlier error.
+        reason: String,
+    },
+    /// The writer thread panicked (a bug); the file is not finished.
+    #[error("{}: the log writer thread panicked: {reason}", path.display())]
+    WriterPanicked {
+        /// The log file (empty for in-memory writers).
+        path: PathBuf,
+        /// The panic message.
+        reason: String,
     },
     /// The configuration cannot be recorded.
     #[error("recorder configuration: {0}")]
@@ -121,47 +172,47 @@ pub enum RecordError {
     },
 }
 
-/// `foxglove.FrameTransforms` over a borrowed slice (the moving part of the tree).
-#[derive(Serialize)]
-struct TransformsRef<'a> {
-    transforms: &'a [FrameTransform],
-}
-
+/// What the recorder knows of a channel (the writer thread knows the rest).
 struct Slot {
     topic: String,
     schema_name: String,
     schema_json: String,
-    id: u16,
-    sequence: u32,
 }
 
-// Fixed slot indices of the channels registered first (see `Recorder::new`).
-const FRAMES: usize = 0;
-const COMMANDS: usize = 1;
-const CORNERS: usize = 2;
-const MAPPER: usize = 3;
-const TF: usize = 4;
-const ODOM: usize = 5;
-const GROUND_TRUTH: usize = 6;
-const SCENE_WALLS: usize = 7;
-const SCENE_MAP: usize = 8;
-const LOG: usize = 9;
-const SCANS: usize = 10;
+/// The lane of a channel: the `/cornerbot/*` channels are what a replay reads.
+fn lane_of(topic: &str) -> Lane {
+    if topic.starts_with("/cornerbot/") {
+        Lane::Project
+    } else {
+        Lane::Views
+    }
+}
 
-/// Writes one run to an MCAP file. See the module docs for timing and fault behaviour.
-pub struct Recorder<W: Write + Seek = BufWriter<File>> {
-    writer: Option<mcap::Writer<W>>,
+/// The recorder's side of the writer thread.
+struct Link<W> {
+    batches: SyncSender<Vec<Message>>,
+    spare: Receiver<Vec<Message>>,
+    ack: Receiver<()>,
+    failed: Arc<AtomicBool>,
+    thread: JoinHandle<Result<W, RecordError>>,
+}
+
+/// The MCAP header's `library` field: fixed per build, so files stay reproducible.
+pub(crate) const LIBRARY: &str = concat!("cornerbot-runlog ", env!("CARGO_PKG_VERSION"));
+
+/// Writes one run to an MCAP file. See the module docs for threads, timing and faults.
+pub struct Recorder<W: Write + Send + 'static = BufWriter<File>> {
     path: PathBuf,
     slots: Vec<Slot>,
     by_topic: BTreeMap<String, usize>,
     sensors: Vec<SensorMount>,
     policy: ChunkPolicy,
     next_flush_ns: u64,
-    buf: Vec<u8>,
-    tf: FrameTransforms,
-    /// Flush period (log time / period) in which the sensor transforms were last written.
-    tf_sensors_period: Option<u64>,
-    scan: LaserScan,
+    batch: Vec<Message>,
+    /// `None` once finished or once the writer thread's end was collected.
+    link: Option<Link<W>>,
+    /// The writer thread's error, once returned to the caller.
+    failure: Option<String>,
 }
 
 impl Recorder<BufWriter<File>> {
@@ -176,21 +227,7 @@ impl Recorder<BufWriter<File>> {
     }
 }
 
-/// The MCAP header's `library` field: fixed per build, so files stay reproducible.
-pub(crate) const LIBRARY: &str = concat!("cornerbot-runlog ", env!("CARGO_PKG_VERSION"));
-
-/// Writer options shared by the recorder and `recover`: uncompressed, CRCs on, chunks assembled
-/// in memory (`disable_seeking`) so a chunk reaches the file only when complete.
-pub(crate) fn write_options(library: &str, max_chunk_bytes: Option<u64>) -> mcap::WriteOptions {
-    mcap::WriteOptions::new()
-        .compression(None)
-        .profile("")
-        .library(library)
-        .chunk_size(max_chunk_bytes)
-        .disable_seeking(true)
-}
-
-impl<W: Write + Seek> Recorder<W> {
+impl<W: Write + Send + 'static> Recorder<W> {
     /// Start recording into `writer` (e.g. a `Cursor<Vec<u8>>`).
     pub fn new(writer: W, config: RecorderConfig) -> Result<Self, RecordError> {
         Self::with_path(writer, Path::new(""), config)
@@ -231,28 +268,28 @@ impl<W: Write + Seek> Recorder<W> {
                 )));
             }
         }
-        let opts = write_options(LIBRARY, Some(chunk_policy.max_chunk_bytes));
-        let writer = opts.create(writer).map_err(|source| RecordError::Mcap {
-            path: path.to_owned(),
-            source,
-        })?;
+        if sensors.len() > usize::from(u16::MAX - worker::SCANS) {
+            return Err(RecordError::Config(format!(
+                "{} sensors; at most {} can be recorded",
+                sensors.len(),
+                u16::MAX - worker::SCANS
+            )));
+        }
         let mut rec = Recorder {
-            writer: Some(writer),
             path: path.to_owned(),
             slots: Vec::new(),
             by_topic: BTreeMap::new(),
             sensors,
             policy: chunk_policy,
             next_flush_ns: chunk_policy.flush_period_ns,
-            buf: Vec::with_capacity(4096),
-            tf: FrameTransforms::default(),
-            tf_sensors_period: None,
-            scan: LaserScan::default(),
+            batch: Vec::with_capacity(BATCH_MESSAGES),
+            link: None,
+            failure: None,
         };
 
-        // Fixed registration order: the slot constants above depend on it.
+        // Fixed registration order: the slot constants of `worker` depend on it.
         let mapper_schema = mapper_schema.unwrap_or(schema::MAPPER_EVENT);
-        let fixed: [(&str, &JsonSchema); SCANS] = [
+        let fixed: [(&str, &JsonSchema); worker::SCANS as usize] = [
             (topic::FRAMES, &schema::SENSOR_FRAME),
             (topic::COMMANDS, &schema::MOTOR_COMMAND),
             (topic::CORNERS, &schema::CORNER_EVENT),
@@ -264,154 +301,157 @@ impl<W: Write + Seek> Recorder<W> {
             (topic::SCENE_MAP, &schema::SCENE_UPDATE),
             (topic::LOG, &schema::LOG),
         ];
-        for (t, s) in fixed {
-            rec.register(t, &s.name, &s.json)?;
-        }
         let scan_topics: Vec<String> = rec.sensors.iter().map(|s| topic::scan(&s.name)).collect();
-        for t in &scan_topics {
-            rec.register(t, &schema::LASER_SCAN.name, &schema::LASER_SCAN.json)?;
+        let laser_scan = schema::LASER_SCAN;
+        let definitions = fixed
+            .into_iter()
+            .chain(scan_topics.iter().map(|t| (t.as_str(), &laser_scan)));
+        let mut channels = Vec::new();
+        for (t, s) in definitions {
+            rec.add_slot(t, &s.name, &s.json);
+            channels.push(Definition {
+                topic: t.to_owned(),
+                schema_name: s.name.to_string(),
+                schema_json: s.json.to_string(),
+                lane: lane_of(t),
+            });
         }
-        // Put the definitions in a chunk of their own, so a crash at any later point leaves
-        // them readable.
-        rec.mcap(|w| w.flush())?;
-
-        let run = mcap::records::Metadata {
-            name: RUN_RECORD.to_owned(),
-            metadata: metadata.run_record(),
+        // The writer thread writes the header, definitions, metadata and attachments first.
+        let start = Start {
+            writer,
+            library: LIBRARY,
+            max_chunk_bytes: chunk_policy.max_chunk_bytes,
+            channels,
+            metadata: vec![
+                (RUN_RECORD.to_owned(), metadata.run_record()),
+                (EXTRA_RECORD.to_owned(), metadata.extra),
+            ],
+            attachments,
+            sensors: rec.sensors.clone(),
+            flush_period_ns: chunk_policy.flush_period_ns,
+            path: path.to_owned(),
         };
-        let extra = mcap::records::Metadata {
-            name: EXTRA_RECORD.to_owned(),
-            metadata: metadata.extra.clone(),
-        };
-        rec.mcap(|w| w.write_metadata(&run))?;
-        rec.mcap(|w| w.write_metadata(&extra))?;
-        for a in &attachments {
-            let attachment = mcap::Attachment {
-                log_time: 0,
-                create_time: 0,
-                name: a.name.clone(),
-                media_type: a.media_type.clone(),
-                data: std::borrow::Cow::Borrowed(&a.data),
-            };
-            rec.mcap(|w| w.attach(&attachment))?;
-        }
-        rec.mcap(|w| w.flush())?;
-
-        rec.tf = FrameTransforms {
-            transforms: [(frame::WORLD, frame::ODOM), (frame::ODOM, frame::BASE_LINK)]
-                .into_iter()
-                .chain(
-                    rec.sensors
-                        .iter()
-                        .map(|s| (frame::BASE_LINK, s.name.as_str())),
-                )
-                .map(|(parent, child)| FrameTransform {
-                    parent_frame_id: parent.to_owned(),
-                    child_frame_id: child.to_owned(),
-                    ..FrameTransform::default()
-                })
-                .collect(),
-        };
-        for (t, s) in rec.tf.transforms[2..].iter_mut().zip(&rec.sensors) {
-            let p = geometry::to_foxglove(&s.pose);
-            t.translation = p.position;
-            t.rotation = p.orientation;
-        }
+        let (batches, batches_rx) = mpsc::sync_channel(QUEUED_BATCHES);
+        let (spare_tx, spare) = mpsc::sync_channel(8);
+        let (ack_tx, ack) = mpsc::sync_channel(1);
+        let failed = Arc::new(AtomicBool::new(false));
+        let thread_failed = Arc::clone(&failed);
+        let thread = std::thread::Builder::new()
+            .name("runlog-writer".into())
+            .spawn(move || worker::run(start, batches_rx, spare_tx, ack_tx, thread_failed))
+            .map_err(|source| RecordError::Io {
+                path: path.to_owned(),
+                source,
+            })?;
+        rec.link = Some(Link {
+            batches,
+            spare,
+            ack,
+            failed,
+            thread,
+        });
         Ok(rec)
     }
 
-    fn mcap<T>(
-        &mut self,
-        f: impl FnOnce(&mut mcap::Writer<W>) -> mcap::McapResult<T>,
-    ) -> Result<T, RecordError> {
-        let Some(w) = self.writer.as_mut() else {
-            // Unreachable through the public API: `finish` consumes the recorder.
-            return Err(RecordError::Config("recorder already finished".into()));
-        };
-        f(w).map_err(|source| RecordError::Mcap {
-            path: self.path.clone(),
-            source,
-        })
-    }
-
-    fn register(
-        &mut self,
-        topic: &str,
-        schema_name: &str,
-        json: &str,
-    ) -> Result<usize, RecordError> {
-        let schema_id =
-            self.mcap(|w| w.add_schema(schema_name, SCHEMA_ENCODING, json.as_bytes()))?;
-        let id =
-            self.mcap(|w| w.add_channel(schema_id, topic, MESSAGE_ENCODING, &BTreeMap::new()))?;
+    fn add_slot(&mut self, topic: &str, schema_name: &str, json: &str) -> usize {
         self.slots.push(Slot {
             topic: topic.to_owned(),
             schema_name: schema_name.to_owned(),
             schema_json: json.to_owned(),
-            id,
-            sequence: 0,
         });
         self.by_topic.insert(topic.to_owned(), self.slots.len() - 1);
-        Ok(self.slots.len() - 1)
+        self.slots.len() - 1
     }
 
-    /// Serialise `value` into the scratch buffer.
-    fn encode<T: Serialize + ?Sized>(&mut self, slot: usize, value: &T) -> Result<(), RecordError> {
-        self.buf.clear();
-        serde_json::to_writer(&mut self.buf, value).map_err(|source| RecordError::Serialize {
-            topic: self.slots[slot].topic.clone(),
-            source,
-        })?;
-        if self.buf.first() != Some(&b'{') {
-            return Err(RecordError::BadValue {
-                topic: self.slots[slot].topic.clone(),
-                reason: "message is not a JSON object".into(),
-            });
+    /// The error of a writer thread that has stopped: the first time its own error (or panic),
+    /// then [`RecordError::WriterFailed`].
+    fn stopped(&mut self) -> RecordError {
+        let path = self.path.clone();
+        if let Some(reason) = &self.failure {
+            return RecordError::WriterFailed {
+                path,
+                reason: reason.clone(),
+            };
+        }
+        let Some(link) = self.link.take() else {
+            return RecordError::Config("recorder already finished".into());
+        };
+        drop(link.batches);
+        link.thread.thread().unpark();
+        let error = match link.thread.join() {
+            Ok(Err(e)) => e,
+            // Stopped without an error: only when the channel closed, which only we do.
+            Ok(Ok(_)) => RecordError::WriterFailed {
+                path,
+                reason: "the writer thread ended early".into(),
+            },
+            Err(panic) => RecordError::WriterPanicked {
+                path,
+                reason: panic_message(&*panic),
+            },
+        };
+        self.failure = Some(error.to_string());
+        error
+    }
+
+    /// Hand the current batch to the writer thread.
+    fn send(&mut self) -> Result<(), RecordError> {
+        let Some(link) = &self.link else {
+            return Err(self.stopped());
+        };
+        let next = link
+            .spare
+            .try_recv()
+            .unwrap_or_else(|_| Vec::with_capacity(BATCH_MESSAGES));
+        let batch = std::mem::replace(&mut self.batch, next);
+        if link.batches.send(batch).is_err() {
+            return Err(self.stopped());
         }
         Ok(())
     }
 
-    /// Write the scratch buffer as the next message of `slot` at `log_time_ns`.
-    fn emit(&mut self, slot: usize, log_time_ns: u64) -> Result<(), RecordError> {
+    /// Queue `m`, stamped `log_time_ns`, for the writer thread: after a flush marker if it is the
+    /// first message past a flush boundary.
+    fn push(&mut self, log_time_ns: u64, m: Message) -> Result<(), RecordError> {
+        match &self.link {
+            Some(link) if !link.failed.load(Ordering::Acquire) => {}
+            _ => return Err(self.stopped()),
+        }
         if log_time_ns >= self.next_flush_ns {
-            // Finish the chunk holding the previous period and hand it to the OS.
-            self.mcap(|w| w.flush())?;
+            // Finish the chunks holding the previous period and hand them to the OS.
+            self.batch.push(Message::Flush { ack: false });
             let period = self.policy.flush_period_ns;
             self.next_flush_ns = (log_time_ns / period)
                 .saturating_add(1)
                 .saturating_mul(period);
+            self.send()?;
         }
-        let s = &mut self.slots[slot];
-        let header = MessageHeader {
-            channel_id: s.id,
-            sequence: s.sequence,
-            log_time: log_time_ns,
-            publish_time: log_time_ns,
-        };
-        s.sequence = s.sequence.wrapping_add(1);
-        let Some(w) = self.writer.as_mut() else {
-            return Err(RecordError::Config("recorder already finished".into()));
-        };
-        w.write_to_known_channel(&header, &self.buf)
-            .map_err(|source| RecordError::Mcap {
-                path: self.path.clone(),
-                source,
-            })
+        self.batch.push(m);
+        if self.batch.len() >= BATCH_MESSAGES {
+            self.send()?;
+        }
+        Ok(())
     }
 
-    fn record<T: Serialize + ?Sized>(
-        &mut self,
-        slot: usize,
-        log_time_ns: u64,
-        value: &T,
-    ) -> Result<(), RecordError> {
-        self.encode(slot, value)?;
-        self.emit(slot, log_time_ns)
+    /// `value` as JSON text; it must be an object.
+    fn json<T: Serialize + ?Sized>(&self, slot: usize, value: &T) -> Result<Vec<u8>, RecordError> {
+        let topic = || self.slots[slot].topic.clone();
+        let data = serde_json::to_vec(value).map_err(|source| RecordError::Serialize {
+            topic: topic(),
+            source,
+        })?;
+        if data.first() != Some(&b'{') {
+            return Err(RecordError::BadValue {
+                topic: topic(),
+                reason: "message is not a JSON object".into(),
+            });
+        }
+        Ok(data)
     }
 
-    fn non_finite(&self, slot: usize, what: &str) -> RecordError {
+    fn non_finite(&self, slot: u16, what: &str) -> RecordError {
         RecordError::BadValue {
-            topic: self.slots[slot].topic.clone(),
+            topic: self.slots[usize::from(slot)].topic.clone(),
             reason: format!("{what} is not finite; JSON cannot carry it"),
         }
     }
@@ -422,7 +462,13 @@ impl<W: Write + Seek> Recorder<W> {
         log_time_ns: u64,
         frame: &SensorFrame,
     ) -> Result<(), RecordError> {
-        self.record(FRAMES, log_time_ns, frame)
+        self.push(
+            log_time_ns,
+            Message::Frame {
+                t: log_time_ns,
+                frame: *frame,
+            },
+        )
     }
 
     /// Record a motor command on `/cornerbot/commands`. Wheel values must be finite.
@@ -432,9 +478,59 @@ impl<W: Write + Seek> Recorder<W> {
         command: &MotorCommand,
     ) -> Result<(), RecordError> {
         if !command.wheels.iter().all(|w| w.is_finite()) {
-            return Err(self.non_finite(COMMANDS, "a wheel set-point"));
+            return Err(self.non_finite(worker::COMMANDS, "a wheel set-point"));
         }
-        self.record(COMMANDS, log_time_ns, command)
+        self.push(
+            log_time_ns,
+            Message::Command {
+                t: log_time_ns,
+                command: *command,
+            },
+        )
+    }
+
+    /// Record a control step: the raw frame on `/cornerbot/frames` and the command sent for it
+    /// on `/cornerbot/commands` — [`Self::record_frame`] then [`Self::record_command`], handed
+    /// over as one message (half the recording thread's work).
+    pub fn record_step(
+        &mut self,
+        log_time_ns: u64,
+        frame: &SensorFrame,
+        command: &MotorCommand,
+    ) -> Result<(), RecordError> {
+        if !command.wheels.iter().all(|w| w.is_finite()) {
+            return Err(self.non_finite(worker::COMMANDS, "a wheel set-point"));
+        }
+        self.push(
+            log_time_ns,
+            Message::Step {
+                t: log_time_ns,
+                frame: *frame,
+                command: *command,
+            },
+        )
+    }
+
+    /// Record where the robot is: [`Self::record_transforms`], [`Self::record_odometry`] and,
+    /// when known, [`Self::record_ground_truth`], in that order, handed over as one message.
+    pub fn record_poses(
+        &mut self,
+        log_time_ns: u64,
+        odom: &Pose2,
+        ground_truth: Option<&Pose2>,
+    ) -> Result<(), RecordError> {
+        if !geometry::is_finite(odom) || !ground_truth.is_none_or(geometry::is_finite) {
+            return Err(self.non_finite(worker::TF, "a pose"));
+        }
+        self.push(
+            log_time_ns,
+            Message::Poses {
+                t: log_time_ns,
+                odom: *odom,
+                truth: ground_truth.copied().unwrap_or_default(),
+                has_truth: ground_truth.is_some(),
+            },
+        )
     }
 
     /// Record a corner event on `/cornerbot/corners`. Its numbers must be finite.
@@ -447,9 +543,15 @@ impl<W: Write + Seek> Recorder<W> {
             .iter()
             .all(|v| v.is_finite())
         {
-            return Err(self.non_finite(CORNERS, "a corner event field"));
+            return Err(self.non_finite(worker::CORNERS, "a corner event field"));
         }
-        self.record(CORNERS, log_time_ns, event)
+        self.push(
+            log_time_ns,
+            Message::Corner {
+                t: log_time_ns,
+                event: *event,
+            },
+        )
     }
 
     /// Record a mapper event on `/cornerbot/mapper`. It must serialise to a JSON object; note
@@ -459,12 +561,21 @@ impl<W: Write + Seek> Recorder<W> {
         log_time_ns: u64,
         event: &T,
     ) -> Result<(), RecordError> {
-        self.record(MAPPER, log_time_ns, event)
+        let data = self.json(usize::from(worker::MAPPER), event)?;
+        self.push(
+            log_time_ns,
+            Message::Json {
+                slot: worker::MAPPER,
+                t: log_time_ns,
+                data,
+            },
+        )
     }
 
     /// Record `value` on the channel `channel_name`, registering it (with `schema_name` and the
     /// JSON Schema text `schema_json`) on first use. Calling again with the same topic and a
-    /// different schema is an error. `value` must serialise to a JSON object.
+    /// different schema is an error. `value` must serialise to a JSON object. Topics under
+    /// `/cornerbot/` go with the project channels (read by a replay), others with the views.
     pub fn record_json<T: Serialize + ?Sized>(
         &mut self,
         channel_name: &str,
@@ -491,10 +602,33 @@ impl<W: Write + Seek> Recorder<W> {
                         "{channel_name}: schema `{schema_name}` is not JSON"
                     )));
                 }
-                self.register(channel_name, schema_name, schema_json)?
+                if self.slots.len() >= usize::from(u16::MAX) {
+                    return Err(RecordError::Config(format!(
+                        "{channel_name}: too many channels"
+                    )));
+                }
+                self.push(
+                    log_time_ns,
+                    Message::Define(Box::new(Definition {
+                        topic: channel_name.to_owned(),
+                        schema_name: schema_name.to_owned(),
+                        schema_json: schema_json.to_owned(),
+                        lane: lane_of(channel_name),
+                    })),
+                )?;
+                self.add_slot(channel_name, schema_name, schema_json)
             }
         };
-        self.record(slot, log_time_ns, value)
+        let data = self.json(slot, value)?;
+        self.push(
+            log_time_ns,
+            Message::Json {
+                // `slot < u16::MAX`, checked at registration.
+                slot: slot as u16,
+                t: log_time_ns,
+                data,
+            },
+        )
     }
 
     /// Record the frame tree on `/tf`: `world → odom` (from `ground_truth` when known, else the
@@ -509,58 +643,41 @@ impl<W: Write + Seek> Recorder<W> {
         ground_truth: Option<&Pose2>,
     ) -> Result<(), RecordError> {
         if !geometry::is_finite(odom) || !ground_truth.is_none_or(geometry::is_finite) {
-            return Err(self.non_finite(TF, "a pose"));
+            return Err(self.non_finite(worker::TF, "a pose"));
         }
-        let world_to_odom = match ground_truth {
-            // world→base = world→odom ∘ odom→base, so world→odom = truth ∘ odom⁻¹.
-            Some(truth) => truth.compose(&geometry::inverse(odom)),
-            None => Pose2::default(),
-        };
-        let stamp = foxglove::Timestamp::from_nanos(log_time_ns);
-        let mut tf = std::mem::take(&mut self.tf);
-        for (t, p) in tf.transforms.iter_mut().zip([world_to_odom, *odom]) {
-            let p = geometry::to_foxglove(&p);
-            t.translation = p.position;
-            t.rotation = p.orientation;
-        }
-        for t in &mut tf.transforms {
-            t.timestamp = stamp;
-        }
-        let period = log_time_ns / self.policy.flush_period_ns;
-        let result = if self.tf_sensors_period == Some(period) {
-            let moving = TransformsRef {
-                transforms: &tf.transforms[..2],
-            };
-            self.record(TF, log_time_ns, &moving)
-        } else {
-            self.tf_sensors_period = Some(period);
-            self.record(TF, log_time_ns, &tf)
-        };
-        self.tf = tf;
-        result
+        self.push(
+            log_time_ns,
+            Message::Transforms {
+                t: log_time_ns,
+                odom: *odom,
+                truth: ground_truth.copied().unwrap_or_default(),
+                has_truth: ground_truth.is_some(),
+            },
+        )
     }
 
     fn record_pose(
         &mut self,
-        slot: usize,
-        frame_id: &str,
+        slot: u16,
         log_time_ns: u64,
         pose: &Pose2,
     ) -> Result<(), RecordError> {
         if !geometry::is_finite(pose) {
             return Err(self.non_finite(slot, "the pose"));
         }
-        let msg = PoseInFrame {
-            timestamp: foxglove::Timestamp::from_nanos(log_time_ns),
-            frame_id: frame_id.to_owned(),
-            pose: geometry::to_foxglove(pose),
-        };
-        self.record(slot, log_time_ns, &msg)
+        self.push(
+            log_time_ns,
+            Message::Pose {
+                slot,
+                t: log_time_ns,
+                pose: *pose,
+            },
+        )
     }
 
     /// Record the odometry estimate (pose of `base_link` in `odom`) on `/odom`.
     pub fn record_odometry(&mut self, log_time_ns: u64, pose: &Pose2) -> Result<(), RecordError> {
-        self.record_pose(ODOM, frame::ODOM, log_time_ns, pose)
+        self.record_pose(worker::ODOM, log_time_ns, pose)
     }
 
     /// Record the true pose (of `base_link` in `world`, simulation only) on `/ground_truth`.
@@ -569,7 +686,7 @@ impl<W: Write + Seek> Recorder<W> {
         log_time_ns: u64,
         pose: &Pose2,
     ) -> Result<(), RecordError> {
-        self.record_pose(GROUND_TRUTH, frame::WORLD, log_time_ns, pose)
+        self.record_pose(worker::GROUND_TRUTH, log_time_ns, pose)
     }
 
     /// Record one single-beam `foxglove.LaserScan` per ranger on `/scan/<name>`, in the
@@ -581,33 +698,9 @@ impl<W: Write + Seek> Recorder<W> {
         log_time_ns: u64,
         ranges_m: &[Option<f64>],
     ) -> Result<(), RecordError> {
-        if ranges_m.len() > self.sensors.len() {
-            return Err(RecordError::BadValue {
-                topic: topic::SCAN_PREFIX.to_owned(),
-                reason: format!(
-                    "{} ranges given, the robot has {} sensors",
-                    ranges_m.len(),
-                    self.sensors.len()
-                ),
-            });
-        }
-        let mut scan = std::mem::take(&mut self.scan);
-        scan.timestamp = foxglove::Timestamp::from_nanos(log_time_ns);
-        let mut result = Ok(());
-        for i in 0..self.sensors.len() {
-            scan.frame_id.clear();
-            scan.frame_id.push_str(&self.sensors[i].name);
-            scan.ranges.clear();
-            if let Some(r) = ranges_m.get(i).copied().flatten().filter(|r| r.is_finite()) {
-                scan.ranges.push(r);
-            }
-            result = self.record(SCANS + i, log_time_ns, &scan);
-            if result.is_err() {
-                break;
-            }
-        }
-        self.scan = scan;
-        result
+        self.scans(log_time_ns, ranges_m.len(), |i| {
+            ranges_m.get(i).copied().flatten()
+        })
     }
 
     /// [`Self::record_ranges`] from classified raw counts (`RobotSpec::readings(&frame)`):
@@ -617,8 +710,48 @@ impl<W: Write + Seek> Recorder<W> {
         log_time_ns: u64,
         readings: &[Reading],
     ) -> Result<(), RecordError> {
-        let ranges: Vec<Option<f64>> = readings.iter().map(|r| r.distance()).collect();
-        self.record_ranges(log_time_ns, &ranges)
+        self.scans(log_time_ns, readings.len(), |i| {
+            readings.get(i).and_then(|r| r.distance())
+        })
+    }
+
+    /// One scan per sensor, sensor `i`'s range `range(i)`, of `given` ranges.
+    fn scans(
+        &mut self,
+        log_time_ns: u64,
+        given: usize,
+        range: impl Fn(usize) -> Option<f64>,
+    ) -> Result<(), RecordError> {
+        if given > self.sensors.len() {
+            return Err(RecordError::BadValue {
+                topic: topic::SCAN_PREFIX.to_owned(),
+                reason: format!(
+                    "{given} ranges given, the robot has {} sensors",
+                    self.sensors.len()
+                ),
+            });
+        }
+        for first in (0..self.sensors.len()).step_by(SCANS_PER_MESSAGE) {
+            let count = (self.sensors.len() - first).min(SCANS_PER_MESSAGE);
+            let mut ranges = [f64::NAN; SCANS_PER_MESSAGE];
+            for (i, r) in ranges.iter_mut().take(count).enumerate() {
+                // No reading (or a non-finite one): NaN.
+                *r = range(first + i)
+                    .filter(|r| r.is_finite())
+                    .unwrap_or(f64::NAN);
+            }
+            self.push(
+                log_time_ns,
+                Message::Scans {
+                    t: log_time_ns,
+                    // Fewer than u16::MAX − SCANS sensors (checked at creation).
+                    first: first as u16,
+                    count: count as u8,
+                    ranges,
+                },
+            )?;
+        }
+        Ok(())
     }
 
     /// Record the world's walls (in `world`) on `/scene/walls`; typically once, at the start.
@@ -628,13 +761,27 @@ impl<W: Write + Seek> Recorder<W> {
             frame::WORLD,
             walls,
         );
-        self.record(SCENE_WALLS, log_time_ns, &update)
+        self.push(
+            log_time_ns,
+            Message::Scene {
+                slot: worker::SCENE_WALLS,
+                t: log_time_ns,
+                update: Box::new(update),
+            },
+        )
     }
 
     /// Record the topological map, its hypotheses and accepted closure on `/scene/map`.
     pub fn record_map(&mut self, log_time_ns: u64, map: &MapView) -> Result<(), RecordError> {
         let update = scene::map_update(foxglove::Timestamp::from_nanos(log_time_ns), map);
-        self.record(SCENE_MAP, log_time_ns, &update)
+        self.push(
+            log_time_ns,
+            Message::Scene {
+                slot: worker::SCENE_MAP,
+                t: log_time_ns,
+                update: Box::new(update),
+            },
+        )
     }
 
     /// Record any scene update on `/scene/map`.
@@ -643,7 +790,14 @@ impl<W: Write + Seek> Recorder<W> {
         log_time_ns: u64,
         update: &foxglove::SceneUpdate,
     ) -> Result<(), RecordError> {
-        self.record(SCENE_MAP, log_time_ns, update)
+        self.push(
+            log_time_ns,
+            Message::Scene {
+                slot: worker::SCENE_MAP,
+                t: log_time_ns,
+                update: Box::new(update.clone()),
+            },
+        )
     }
 
     /// Record a log line (a behaviour or mapper event) on `/log`.
@@ -662,12 +816,34 @@ impl<W: Write + Seek> Recorder<W> {
             file: String::new(),
             line: 0,
         };
-        self.record(LOG, log_time_ns, &msg)
+        let data = self.json(usize::from(worker::LOG), &msg)?;
+        self.push(
+            log_time_ns,
+            Message::Json {
+                slot: worker::LOG,
+                t: log_time_ns,
+                data,
+            },
+        )
     }
 
-    /// Finish the current chunk and flush the file now.
+    /// Finish the current chunks and flush the file now; returns when the writer thread has.
     pub fn flush(&mut self) -> Result<(), RecordError> {
-        self.mcap(|w| w.flush())
+        match &self.link {
+            Some(link) if !link.failed.load(Ordering::Acquire) => {}
+            _ => return Err(self.stopped()),
+        }
+        self.batch.push(Message::Flush { ack: true });
+        self.send()?;
+        if let Some(link) = &self.link {
+            link.thread.thread().unpark();
+        }
+        let acked = self.link.as_ref().is_some_and(|l| l.ack.recv().is_ok());
+        if acked {
+            Ok(())
+        } else {
+            Err(self.stopped())
+        }
     }
 
     /// The sensors the recorder was created with.
@@ -675,25 +851,51 @@ impl<W: Write + Seek> Recorder<W> {
         &self.sensors
     }
 
-    /// Write the summary section (schemas, channels, statistics, chunk and metadata indexes)
-    /// and the footer, flush, and return the underlying writer.
+    /// Hand over what is queued, wait for the writer thread to write it, the summary section
+    /// (schemas, channels, statistics, chunk and metadata indexes) and the footer, and return
+    /// the underlying writer.
     pub fn finish(mut self) -> Result<W, RecordError> {
-        let Some(mut w) = self.writer.take() else {
-            return Err(RecordError::Config("recorder already finished".into()));
+        if self.failure.is_some() {
+            return Err(self.stopped());
+        }
+        if !self.batch.is_empty() {
+            self.send()?;
+        }
+        let Some(link) = self.link.take() else {
+            return Err(self.stopped());
         };
-        w.finish().map_err(|source| RecordError::Mcap {
-            path: self.path.clone(),
-            source,
-        })?;
-        Ok(w.into_inner())
+        drop(link.batches);
+        link.thread.thread().unpark();
+        match link.thread.join() {
+            Ok(result) => result,
+            Err(panic) => Err(RecordError::WriterPanicked {
+                path: self.path.clone(),
+                reason: panic_message(&*panic),
+            }),
+        }
     }
 }
 
-impl<W: Write + Seek> Drop for Recorder<W> {
-    /// Best effort: finish the file so it is indexed; errors are ignored (use `finish`).
+/// The text of a panic payload.
+fn panic_message(panic: &(dyn std::any::Any + Send)) -> String {
+    panic
+        .downcast_ref::<&str>()
+        .map(|s| (*s).to_owned())
+        .or_else(|| panic.downcast_ref::<String>().cloned())
+        .unwrap_or_else(|| "(no message)".to_owned())
+}
+
+impl<W: Write + Send + 'static> Drop for Recorder<W> {
+    /// Best effort: hand over what is queued and let the writer thread finish the file, so it
+    /// is indexed; errors are ignored (use `finish`).
     fn drop(&mut self) {
-        if let Some(mut w) = self.writer.take() {
-            let _ = w.finish();
+        if let Some(link) = self.link.take() {
+            if !self.batch.is_empty() {
+                let _ = link.batches.send(std::mem::take(&mut self.batch));
+            }
+            drop(link.batches);
+            link.thread.thread().unpark();
+            let _ = link.thread.join();
         }
     }
 }

@@ -6,6 +6,10 @@
 //! whole chunks only, so a damaged chunk contributes nothing. Written against the MCAP
 //! specification (mcap.dev/spec) rather than the `mcap` crate's readers so that offsets are
 //! exact and no input can make it panic.
+//!
+//! For a finished file there is also an indexed read ([`index`], [`scan_indexed`]): the summary
+//! says where the chunks holding some channels are, and only those (with the metadata and
+//! attachment records) are walked, each checked as in the full walk.
 
 use std::collections::BTreeMap;
 use std::ops::Range;
@@ -70,7 +74,7 @@ pub enum Problem {
 
 pub(crate) const MAGIC: &[u8; 8] = b"\x89MCAP0\r\n";
 
-mod op {
+pub(crate) mod op {
     pub const HEADER: u8 = 0x01;
     pub const FOOTER: u8 = 0x02;
     pub const SCHEMA: u8 = 0x03;
@@ -187,6 +191,7 @@ struct Fields<'a> {
 }
 
 impl<'a> Fields<'a> {
+    #[inline]
     fn new(body: &'a [u8], record: &'static str) -> Self {
         Self {
             body,
@@ -202,27 +207,36 @@ impl<'a> Fields<'a> {
         }
     }
 
+    #[inline]
     fn take(&mut self, n: usize, field: &str) -> Result<&'a [u8], Problem> {
-        let end = self
-            .pos
-            .checked_add(n)
-            .filter(|&e| e <= self.body.len())
-            .ok_or_else(|| self.bad(format!("field `{field}` runs past the end of the record")))?;
-        let s = &self.body[self.pos..end];
-        self.pos = end;
-        Ok(s)
+        match self.pos.checked_add(n).filter(|&e| e <= self.body.len()) {
+            Some(end) => {
+                let s = &self.body[self.pos..end];
+                self.pos = end;
+                Ok(s)
+            }
+            None => Err(self.past_end(field)),
+        }
     }
 
+    #[cold]
+    fn past_end(&self, field: &str) -> Problem {
+        self.bad(format!("field `{field}` runs past the end of the record"))
+    }
+
+    #[inline]
     fn u16(&mut self, field: &str) -> Result<u16, Problem> {
         let b = self.take(2, field)?;
         Ok(u16::from_le_bytes([b[0], b[1]]))
     }
 
+    #[inline]
     fn u32(&mut self, field: &str) -> Result<u32, Problem> {
         let b = self.take(4, field)?;
         Ok(u32::from_le_bytes([b[0], b[1], b[2], b[3]]))
     }
 
+    #[inline]
     fn u64(&mut self, field: &str) -> Result<u64, Problem> {
         let b = self.take(8, field)?;
         let mut a = [0u8; 8];
@@ -289,6 +303,7 @@ struct Frame {
 }
 
 /// Frame the record at `pos` of `bytes` (which ends at `limit`).
+#[inline]
 fn frame(bytes: &[u8], pos: usize, limit: usize) -> Result<Frame, Problem> {
     let available = (limit - pos) as u64;
     if available < 9 {
@@ -403,8 +418,8 @@ impl Walker<'_> {
         let sequence = f.u32("sequence")?;
         let log_time = f.u64("log_time")?;
         let publish_time = f.u64("publish_time")?;
-        if !self.out.channels.contains_key(&channel_id)
-            && !staged.channels.contains_key(&channel_id)
+        if !staged.channels.contains_key(&channel_id)
+            && !self.out.channels.contains_key(&channel_id)
         {
             return Err(f.bad(format!("message on unknown channel {channel_id}")));
         }
@@ -849,4 +864,268 @@ pub(crate) fn scan(bytes: &[u8]) -> Scan {
         Err(d) => w.out.damage = Some(d),
     }
     w.out
+}
+
+// ---------------------------------------------------------------------------------------------
+// Indexed reading: only the parts of a finished file a reader wants, found through its summary.
+
+/// Bytes of the footer record and the closing magic.
+pub(crate) const FOOTER_LEN: usize = 9 + 20 + MAGIC.len();
+/// Bytes of the data end record.
+const DATA_END_LEN: usize = 9 + 4;
+
+/// What the summary of a finished file says: definitions, where the chunks and the metadata and
+/// attachment records are, and the statistics' message counts.
+pub(crate) struct Index {
+    /// Start of the summary section (end of the data section).
+    pub summary_start: usize,
+    /// Chunks in file order: offset, length, and the channels with a message index there
+    /// (empty: not known).
+    pub chunks: Vec<(usize, usize, Vec<u16>)>,
+    /// Metadata and attachment records: offset, length.
+    pub records: Vec<(usize, usize)>,
+    /// Names of the metadata records, by offset (MCAP gives metadata no CRC: the index is
+    /// the one thing to check a record against without reading the whole data section).
+    metadata_names: BTreeMap<usize, String>,
+    defs: Staged,
+    /// Messages per channel, from the statistics record.
+    counts: Option<BTreeMap<u16, u64>>,
+}
+
+impl Index {
+    /// The channel ids whose topic `wanted` accepts.
+    pub fn channels(&self, wanted: &dyn Fn(&str) -> bool) -> Vec<u16> {
+        self.defs
+            .channels
+            .iter()
+            .filter(|(_, c)| wanted(&c.topic))
+            .map(|(&id, _)| id)
+            .collect()
+    }
+}
+
+/// The summary start a file of `len` bytes gives in its footer, `tail` being its last
+/// [`FOOTER_LEN`] bytes; `None` if it has no usable footer.
+pub(crate) fn summary_start(tail: &[u8], len: usize) -> Option<usize> {
+    if tail.len() != FOOTER_LEN || !tail.ends_with(MAGIC) || tail[0] != op::FOOTER {
+        return None;
+    }
+    let mut f = Fields::new(&tail[1..29], "footer");
+    let body_len = f.u64("length").ok()?;
+    let start = usize::try_from(f.u64("summary_start").ok()?).ok()?;
+    let ok = body_len == 20
+        && start >= MAGIC.len() + DATA_END_LEN
+        && start <= len.checked_sub(FOOTER_LEN)?;
+    ok.then_some(start)
+}
+
+/// Read the summary of a file of `len` bytes from `tail`, its bytes from `summary_start − 13`
+/// (the data end record, the summary, the footer, the magic): framing, the summary CRC,
+/// definitions, indexes. `None` on anything unexpected — the caller then reads the file whole.
+pub(crate) fn index(tail: &[u8], summary_start: usize, len: usize) -> Option<Index> {
+    let tail_start = summary_start.checked_sub(DATA_END_LEN)?;
+    if tail_start + tail.len() != len || tail.len() < DATA_END_LEN + FOOTER_LEN {
+        return None;
+    }
+    if tail[0] != op::DATA_END || tail[1..9] != 4u64.to_le_bytes() {
+        return None;
+    }
+    let w = Walker {
+        bytes: tail,
+        out: Scan::default(),
+    };
+    let mut index = Index {
+        summary_start,
+        chunks: Vec::new(),
+        records: Vec::new(),
+        metadata_names: BTreeMap::new(),
+        defs: Staged::default(),
+        counts: None,
+    };
+    let in_data = |offset: u64, length: u64| {
+        let o = usize::try_from(offset).ok()?;
+        let l = usize::try_from(length).ok()?;
+        (o >= MAGIC.len() && o.checked_add(l)? <= tail_start).then_some((o, l))
+    };
+    // Positions below are in `tail`.
+    let mut pos = DATA_END_LEN;
+    loop {
+        let fr = frame(tail, pos, tail.len() - MAGIC.len()).ok()?;
+        let body = &tail[fr.body.clone()];
+        let mut f = Fields::new(body, "summary");
+        match fr.opcode {
+            op::SCHEMA => w.define_schema(&mut index.defs, body).ok()?,
+            op::CHANNEL => w.define_channel(&mut index.defs, body).ok()?,
+            op::CHUNK_INDEX => {
+                f.u64("message_start_time").ok()?;
+                f.u64("message_end_time").ok()?;
+                let offset = f.u64("chunk_start_offset").ok()?;
+                let length = f.u64("chunk_length").ok()?;
+                let n = f.len_u32("message_index_offsets").ok()?;
+                let pairs = f.take(n, "message_index_offsets").ok()?;
+                if n % 10 != 0 {
+                    return None;
+                }
+                let ids = pairs
+                    .chunks_exact(10)
+                    .map(|p| u16::from_le_bytes([p[0], p[1]]))
+                    .collect();
+                let (offset, length) = in_data(offset, length)?;
+                index.chunks.push((offset, length, ids));
+            }
+            op::METADATA_INDEX => {
+                let offset = f.u64("offset").ok()?;
+                let length = f.u64("length").ok()?;
+                let name = f.string("name").ok()?;
+                f.end().ok()?;
+                let at = in_data(offset, length)?;
+                index.records.push(at);
+                index.metadata_names.insert(at.0, name);
+            }
+            op::ATTACHMENT_INDEX => {
+                let offset = f.u64("offset").ok()?;
+                let length = f.u64("length").ok()?;
+                index.records.push(in_data(offset, length)?);
+            }
+            op::STATISTICS => {
+                f.u64("message_count").ok()?;
+                f.u16("schema_count").ok()?;
+                for field in ["channels", "attachments", "metadata", "chunks"] {
+                    f.u32(field).ok()?;
+                }
+                f.u64("message_start_time").ok()?;
+                f.u64("message_end_time").ok()?;
+                let n = f.len_u32("channel_message_counts").ok()?;
+                let pairs = f.take(n, "channel_message_counts").ok()?;
+                f.end().ok()?;
+                if n % 10 != 0 {
+                    return None;
+                }
+                let counts = pairs.chunks_exact(10).map(|p| {
+                    let mut c = [0u8; 8];
+                    c.copy_from_slice(&p[2..]);
+                    (u16::from_le_bytes([p[0], p[1]]), u64::from_le_bytes(c))
+                });
+                index.counts = Some(counts.collect());
+            }
+            op::FOOTER => {
+                let crc_at = fr.body.start + 16;
+                let mut f = Fields::new(body, "footer");
+                let start = f.u64("summary_start").ok()?;
+                f.u64("summary_offset_start").ok()?;
+                let crc = f.u32("summary_crc").ok()?;
+                let ok = start == summary_start as u64
+                    && fr.body.end + MAGIC.len() == tail.len()
+                    && (crc == 0 || crc == crc32fast::hash(&tail[DATA_END_LEN..crc_at]));
+                return ok.then_some(index);
+            }
+            op::SUMMARY_OFFSET => {}
+            o if o >= 0x80 => {}
+            _ => return None,
+        }
+        pos = fr.body.end;
+    }
+}
+
+/// A part of a file loaded for [`scan_indexed`]: `len` bytes from file offset `file`, at
+/// `at` in the buffer of loaded parts.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Piece {
+    pub file: usize,
+    pub at: usize,
+    pub len: usize,
+}
+
+/// Walk the loaded `pieces` of a file as the full walk does, checking each: the first is the
+/// magic and header, the others (in file order) chunk, metadata and attachment records of
+/// `index`; `bytes` holds them one after the other. The channels `wanted` must then hold as many
+/// messages as the statistics say. Offsets in the result are file offsets; data ranges are in
+/// `bytes`. `None` on any problem.
+pub(crate) fn scan_indexed(
+    bytes: &[u8],
+    len: usize,
+    index: &Index,
+    pieces: &[Piece],
+    wanted: &[u16],
+) -> Option<Scan> {
+    let mut w = Walker {
+        bytes,
+        out: Scan {
+            len: len as u64,
+            ..Scan::default()
+        },
+    };
+    let (head, rest) = pieces.split_first()?;
+    if head.file != 0 || head.at != 0 || !bytes[..head.len].starts_with(MAGIC) {
+        return None;
+    }
+    let fr = frame(bytes, MAGIC.len(), head.len).ok()?;
+    if fr.opcode != op::HEADER || fr.body.end != head.len {
+        return None;
+    }
+    let mut f = Fields::new(&bytes[fr.body.clone()], "header");
+    w.out.header = Header {
+        profile: f.string("profile").ok()?,
+        library: f.string("library").ok()?,
+    };
+    f.end().ok()?;
+    w.out.schemas = index.defs.schemas.clone();
+    w.out.channels = index.defs.channels.clone();
+    for p in rest {
+        let fr = frame(bytes, p.at, p.at + p.len).ok()?;
+        if fr.body.end - p.at != p.len {
+            return None;
+        }
+        // File offset = buffer position + shift (pieces are packed in file order).
+        let shift = (p.file - p.at) as u64;
+        match fr.opcode {
+            op::CHUNK => {
+                let mut staged = w.chunk(p.at, fr.body.clone()).ok()?;
+                // The summary defines every channel and schema; a chunk may not contradict it.
+                if staged
+                    .schemas
+                    .keys()
+                    .any(|k| !w.out.schemas.contains_key(k))
+                    || staged
+                        .channels
+                        .keys()
+                        .any(|k| !w.out.channels.contains_key(k))
+                {
+                    return None;
+                }
+                for m in &mut staged.messages {
+                    m.offset += shift;
+                }
+                w.commit(staged);
+                w.out.chunks += 1;
+            }
+            op::METADATA => {
+                w.metadata(p.at, &bytes[fr.body.clone()]).ok()?;
+                let m = w.out.metadata.last_mut()?;
+                m.offset += shift;
+                if Some(&m.name) != index.metadata_names.get(&p.file) {
+                    return None;
+                }
+            }
+            op::ATTACHMENT => {
+                w.attachment(p.at, fr.body.clone()).ok()?;
+                w.out.attachments.last_mut()?.offset += shift;
+            }
+            _ => return None,
+        }
+    }
+    let counts = index.counts.as_ref()?;
+    let mut read = vec![0u64; usize::from(u16::MAX) + 1];
+    for m in &w.out.messages {
+        read[usize::from(m.channel_id)] += 1;
+    }
+    if wanted
+        .iter()
+        .any(|id| counts.get(id).copied().unwrap_or(0) != read[usize::from(*id)])
+    {
+        return None;
+    }
+    w.out.data_complete = true;
+    w.out.good_end = (index.summary_start - DATA_END_LEN) as u64;
+    Some(w.out)
 }

@@ -13,8 +13,18 @@ use std::path::{Path, PathBuf};
 use mcap::records::MessageHeader;
 use serde::Serialize;
 
-use crate::recorder::write_options;
 use crate::records::{scan, Damage, Problem};
+
+/// Writer options of the recovered file: uncompressed, CRCs on, chunks assembled in memory
+/// (`disable_seeking`) so a chunk reaches the file only when complete.
+fn write_options(library: &str) -> mcap::WriteOptions {
+    mcap::WriteOptions::new()
+        .compression(None)
+        .profile("")
+        .library(library)
+        .chunk_size(None)
+        .disable_seeking(true)
+}
 
 /// Name of the metadata record `recover` adds.
 pub const RECOVERY_RECORD: &str = "cornerbot.recovery";
@@ -138,7 +148,7 @@ pub fn recover_bytes(input: &[u8]) -> Result<(Vec<u8>, RecoverReport), RecoverEr
     } else {
         &scan.header.library
     };
-    let mut w = write_options(library, None)
+    let mut w = write_options(library)
         .profile(scan.header.profile.as_str())
         .create(Cursor::new(Vec::new()))
         .map_err(write_err)?;

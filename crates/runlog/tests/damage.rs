@@ -1,5 +1,6 @@
 //! Truncated, bit-flipped and garbage files are rejected cleanly: a typed error naming a byte
-//! offset, never a panic; the readable prefix is kept and `recover` rebuilds a valid file.
+//! offset, never a panic; the whole chunks before the damage are kept and `recover` rebuilds a
+//! valid file from them.
 
 mod common;
 
@@ -55,6 +56,25 @@ fn keys(log: &LogReader) -> Vec<Key> {
         .collect()
 }
 
+/// Whether `got` holds, of every channel, a prefix of that channel's messages in `all` — what
+/// whole chunks give: the project channels and the views are chunked separately, so a cut
+/// between a period's project chunk and its views chunk keeps the one and not the other, and
+/// the kept messages are per-channel prefixes rather than a prefix of the log-time order.
+fn is_per_channel_prefix(got: &[Key], all: &[Key]) -> bool {
+    fn by_channel(keys: &[Key]) -> std::collections::BTreeMap<u16, Vec<&Key>> {
+        let mut m: std::collections::BTreeMap<u16, Vec<&Key>> = Default::default();
+        for k in keys {
+            m.entry(k.0).or_default().push(k);
+        }
+        m
+    }
+    let (got, all) = (by_channel(got), by_channel(all));
+    got.iter().all(|(id, g)| {
+        all.get(id)
+            .is_some_and(|a| a.len() >= g.len() && a[..g.len()] == g[..])
+    })
+}
+
 fn offset_of(e: &ReadError) -> u64 {
     e.offset()
         .unwrap_or_else(|| panic!("error without offset: {e}"))
@@ -77,7 +97,10 @@ fn truncation_at_every_offset_is_a_clean_error_with_the_prefix_kept() {
             Ok(p) => {
                 assert!(p.error.is_some());
                 let got = keys(&p.log);
-                assert_eq!(got[..], all[..got.len()], "cut at {k}: not a prefix");
+                assert!(
+                    is_per_channel_prefix(&got, &all),
+                    "cut at {k}: not a prefix"
+                );
                 assert!(
                     got.len() >= last_count,
                     "cut at {k}: fewer messages than before"
@@ -105,7 +128,7 @@ fn recovery_of_truncated_files_is_valid_and_keeps_every_whole_chunk() {
             .unwrap_or_else(|e| panic!("cut at {k}: recovered file is invalid: {e}"));
         let got = keys(&fixed);
         assert_eq!(got, keys(&partial.log), "cut at {k}");
-        assert_eq!(got[..], all[..got.len()], "cut at {k}");
+        assert!(is_per_channel_prefix(&got, &all), "cut at {k}");
         assert_eq!(report.messages_recovered, got.len() as u64);
         assert_eq!(report.chunks_recovered, partial.log.chunk_count());
         assert_eq!(report.last_log_time, fixed.end_time_ns());

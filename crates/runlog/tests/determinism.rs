@@ -26,3 +26,45 @@ fn different_inputs_give_different_bytes() {
     let (b, _) = run_bytes(2, 100);
     assert_ne!(a, b);
 }
+
+#[test]
+fn step_and_poses_write_what_the_single_calls_write() {
+    use common::synthetic::FRAME_NS;
+    use cornerbot_runlog::Pose2;
+    use hal::MotorCommand;
+    use rand::SeedableRng;
+
+    let run = |combined: bool| {
+        let mut rec =
+            Recorder::new(std::io::Cursor::new(Vec::new()), synthetic::config(21)).unwrap();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(21);
+        for i in 0..300u64 {
+            let t = i * FRAME_NS;
+            let f = synthetic::frame(i, &mut rng);
+            let c = MotorCommand {
+                seq: i as u32,
+                wheels: [synthetic::any_f32(&mut rng), 0.25],
+            };
+            let odom = Pose2::new(0.01 * i as f64, 0.5, 0.003 * i as f64);
+            let truth = (i % 3 != 0).then(|| Pose2::new(odom.x + 0.01, odom.y, odom.theta));
+            if combined {
+                rec.record_step(t, &f, &c).unwrap();
+                rec.record_poses(t, &odom, truth.as_ref()).unwrap();
+            } else {
+                rec.record_frame(t, &f).unwrap();
+                rec.record_command(t, &c).unwrap();
+                rec.record_transforms(t, &odom, truth.as_ref()).unwrap();
+                rec.record_odometry(t, &odom).unwrap();
+                if let Some(truth) = &truth {
+                    rec.record_ground_truth(t, truth).unwrap();
+                }
+            }
+        }
+        rec.finish().unwrap().into_inner()
+    };
+    let (single, combined) = (run(false), run(true));
+    assert!(
+        single == combined,
+        "record_step/record_poses wrote a different file"
+    );
+}

@@ -1,17 +1,20 @@
-//! Chunking and flushing: a chunk per second of log time, whole seconds on disk while the
+//! Chunking and flushing: chunks per second of log time, whole seconds on disk while the
 //! recorder is still running, and a finished file after Drop.
 
 mod common;
+
+use std::time::{Duration, Instant};
 
 use common::synthetic::{self, run_bytes, FRAMES_PER_S};
 use cornerbot_runlog::{LogReader, Problem, ReadError, Recorder};
 
 #[test]
 fn a_chunk_per_second_of_log_time() {
-    // 10 s of log time: one chunk of definitions, then one chunk per second.
+    // 10 s of log time: one chunk of definitions, then per second one chunk of project channels
+    // and one of views.
     let (bytes, _) = run_bytes(4, 10 * FRAMES_PER_S);
     let log = LogReader::from_bytes("mem.mcap", bytes).unwrap();
-    assert_eq!(log.chunk_count(), 1 + 10);
+    assert_eq!(log.chunk_count(), 1 + 2 * 10);
 }
 
 #[test]
@@ -22,9 +25,25 @@ fn whole_seconds_reach_the_file_while_recording() {
     let frames = 3 * FRAMES_PER_S + FRAMES_PER_S / 2;
     synthetic::record(&mut rec, 8, frames, |_| {}).unwrap();
 
-    let partial = LogReader::open_partial(&path).unwrap();
-    let n = partial.log.frames().count() as u64;
-    assert_eq!(n, 3 * FRAMES_PER_S);
+    // The writer thread gets each second at its end and writes it soon after: wait for it (the
+    // lag is the queue), and never see the running half second.
+    let deadline = Instant::now() + Duration::from_secs(30);
+    let partial = loop {
+        // Until the writer thread has written the header, the file is not MCAP yet.
+        let partial = LogReader::open_partial(&path).ok();
+        let n = partial
+            .as_ref()
+            .map_or(0, |p| p.log.frames().count() as u64);
+        assert!(n <= 3 * FRAMES_PER_S, "{n} frames on disk");
+        if let Some(partial) = partial.filter(|_| n == 3 * FRAMES_PER_S) {
+            break partial;
+        }
+        assert!(
+            Instant::now() < deadline,
+            "only {n} frames on disk after 30 s"
+        );
+        std::thread::sleep(Duration::from_millis(5));
+    };
     let Some(ReadError::Damaged { damage, .. }) = &partial.error else {
         panic!(
             "an unfinished file must read as damaged: {:?}",

@@ -179,10 +179,13 @@ fn mcap_crate_reads_the_same_messages_and_summary() {
     assert_eq!(stats.message_count, ours.message_count());
     assert_eq!(stats.chunk_count, ours.chunk_count());
     assert_eq!(summary.chunk_indexes.len() as u32, ours.chunk_count());
-    let theirs: Vec<_> = mcap::MessageStream::new(&bytes)
+    let mut theirs: Vec<_> = mcap::MessageStream::new(&bytes)
         .unwrap()
         .map(|m| m.unwrap())
         .collect();
+    // The stream is in file order (project chunks and view chunks alternate); ours is by log
+    // time, file order among equal times.
+    theirs.sort_by_key(|m| m.log_time);
     let mine: Vec<_> = ours.messages().collect();
     assert_eq!(theirs.len(), mine.len());
     for (t, m) in theirs.iter().zip(&mine) {
@@ -439,4 +442,45 @@ fn schemas_fit_foxglove_json_schema_parser() {
     let bad: serde_json::Value =
         serde_json::json!({"type": "object", "properties": {"k": {"enum": ["a"]}}});
     assert!(foxglove_parsable(&bad, "bad").is_err());
+}
+
+#[test]
+fn chunk_and_message_indexes_point_at_every_message() {
+    // What indexed readers (Foxglove, the mcap crate's `Summary`) rely on: each chunk index
+    // finds its chunk, each message index entry its message.
+    let (bytes, _) = run_bytes(12, 260);
+    let ours = LogReader::from_bytes("mem.mcap", bytes.clone()).unwrap();
+    let summary = mcap::Summary::read(&bytes).unwrap().expect("summary");
+    let mut seen = Vec::new();
+    for index in &summary.chunk_indexes {
+        let streamed: Vec<_> = summary
+            .stream_chunk(&bytes, index)
+            .unwrap()
+            .map(|m| m.unwrap())
+            .collect();
+        assert!(streamed
+            .iter()
+            .all(|m| (index.message_start_time..=index.message_end_time).contains(&m.log_time)));
+        if index.message_index_offsets.is_empty() {
+            assert!(streamed.is_empty(), "messages without an index");
+            continue;
+        }
+        let mut in_chunk = 0;
+        for (channel, entries) in summary.read_message_indexes(&bytes, index).unwrap() {
+            for e in entries {
+                let m = summary.seek_message(&bytes, index, &e).unwrap();
+                assert_eq!((m.channel.id, m.log_time), (channel.id, e.log_time));
+                seen.push((m.log_time, m.channel.id, m.sequence));
+                in_chunk += 1;
+            }
+        }
+        assert_eq!(in_chunk, streamed.len());
+    }
+    seen.sort();
+    let mut want: Vec<_> = ours
+        .messages()
+        .map(|m| (m.log_time_ns, m.channel_id, m.sequence))
+        .collect();
+    want.sort();
+    assert_eq!(seen, want);
 }

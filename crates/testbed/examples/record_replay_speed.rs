@@ -4,17 +4,48 @@
 //! For each scenario (default: the bundled L-room and corridor, run to closure or 5 laps), the
 //! median over REPS (default 7) interleaved repetitions of: the physics run without a recorder,
 //! the same run recorded to a file (creation, every message and `finish` included), `replay_log`
-//! of that file (reading and checking the file included), and `reevaluate` with `beta=0.999`.
-//! Targets: recording adds ≤ 10 % to the run's wall time; replay ≥ 20× faster than the recording
-//! run.
+//! of that file (reading and checking what a replay reads included), `reevaluate` with
+//! `beta=0.999`, and the *floor* of a replay: the behaviours and mapper alone on the frames
+//! already decoded in memory (no reading, decoding or comparing), which bounds any replay's
+//! speed-up from above. Targets: recording adds ≤ 10 % to the run's wall time; replay ≥ 20×
+//! faster than the recording run. `VIEW_PERIOD=n` records the Foxglove views every n-th frame.
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use cornerbot_testbed::physics_run::{run_physics, run_physics_observed, PhysicsRunParams};
 use cornerbot_testbed::record::{RecordSetup, RunRecorder};
-use cornerbot_testbed::replay::{reevaluate, replay_log, ReplayOptions};
+use cornerbot_testbed::replay::{reevaluate, replay_log, ReplayOptions, ReplaySetup};
+use cornerbot_testbed::robot_run::{run_robot, NoObserver, RobotRunParams, StartVertex};
+use cornerbot_testbed::runlog::{LogReader, ReplayRobot};
 use cornerbot_testbed::scenario::Scenario;
+
+/// The floor of a replay: the behaviours and the mapper on the log's frames already decoded in
+/// memory (no reading, no decoding, no comparison), as `replay_log` runs them. Seconds.
+fn floor(log: &Path) -> f64 {
+    let reader = LogReader::open(log).unwrap();
+    let setup = ReplaySetup::from_log(&reader).unwrap();
+    let frames: Vec<_> = reader.frames().map(|f| f.unwrap()).collect();
+    let (start, mapper) = setup
+        .mapper
+        .map_or((StartVertex::FirstCorner, Default::default()), |s| {
+            (s.value.start, s.value.params)
+        });
+    let params = RobotRunParams {
+        behavior: setup.behavior,
+        mapper,
+        start,
+        extra_corners: None,
+        max_time_s: None,
+        max_frames: None,
+    };
+    let mut robot = ReplayRobot::new(frames, Vec::new());
+    let t = Instant::now();
+    let r = run_robot(&mut robot, &setup.robot, &params, &mut NoObserver).unwrap();
+    let dt = t.elapsed().as_secs_f64();
+    std::hint::black_box(r);
+    dt
+}
 
 fn median(v: &mut [f64]) -> f64 {
     v.sort_by(f64::total_cmp);
@@ -34,8 +65,8 @@ fn main() {
         .and_then(|s| s.parse().ok())
         .unwrap_or(7);
     let out = std::env::temp_dir().join("cornerbot-record-replay-speed.mcap");
-    println!("| scenario | frames | sim s | run ms | recorded run ms | overhead % | log MB | replay ms | replay speed-up | reevaluate ms |");
-    println!("|---|---|---|---|---|---|---|---|---|---|");
+    println!("| scenario | frames | sim s | run ms | recorded run ms | overhead % | log MB | replay ms | replay speed-up | reevaluate ms | floor ms | floor speed-up |");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|");
     for name in names {
         let path: PathBuf = if Path::new(&name).is_file() {
             PathBuf::from(&name)
@@ -51,13 +82,17 @@ fn main() {
             .ok()
             .and_then(|s| s.parse().ok())
             .unwrap_or(cornerbot_testbed::record::DEFAULT_VIEW_PERIOD);
-        let (mut plain, mut recorded, mut replay, mut reeval) = (vec![], vec![], vec![], vec![]);
+        let (mut plain, mut recorded, mut replay, mut reeval, mut floors) =
+            (vec![], vec![], vec![], vec![], vec![]);
         let mut result = None;
         for _ in 0..reps {
             let t = Instant::now();
             let a = run_physics(&s, &p).unwrap();
             plain.push(t.elapsed().as_secs_f64());
 
+            // Not timed: dropping the last repetition's file (truncating a file of dirty pages
+            // costs the kernel a few milliseconds, which a new log's path does not).
+            let _ = std::fs::remove_file(&out);
             let t = Instant::now();
             let mut setup =
                 RecordSetup::for_scenario_file(&path, &s, &p, vec!["bench".into()]).unwrap();
@@ -76,18 +111,21 @@ fn main() {
             let t = Instant::now();
             let e = reevaluate(&out, &["beta=0.999".into()]).unwrap();
             reeval.push(t.elapsed().as_secs_f64());
+
+            floors.push(floor(&out));
             result = Some((a, e));
         }
         let (a, e) = result.unwrap();
-        let (pl, rc, rp, re) = (
+        let (pl, rc, rp, re, fl) = (
             median(&mut plain),
             median(&mut recorded),
             median(&mut replay),
             median(&mut reeval),
+            median(&mut floors),
         );
         let size = std::fs::metadata(&out).map(|m| m.len()).unwrap_or(0) as f64 / 1e6;
         println!(
-            "| {} | {} | {:.0} | {:.1} | {:.1} | {:+.0} | {:.1} | {:.1} | {:.1}× | {:.2} |",
+            "| {} | {} | {:.0} | {:.1} | {:.1} | {:+.0} | {:.1} | {:.1} | {:.1}× | {:.2} | {:.2} | {:.1}× |",
             s.name,
             a.frames,
             a.time_s,
@@ -97,7 +135,9 @@ fn main() {
             size,
             rp * 1e3,
             rc / rp,
-            re * 1e3
+            re * 1e3,
+            fl * 1e3,
+            rc / fl
         );
         eprintln!("  reevaluate beta=0.999: {e}");
     }

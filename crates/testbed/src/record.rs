@@ -17,7 +17,8 @@
 use std::path::{Path, PathBuf};
 
 use behaviors::{BehaviorParams, Step};
-use hal::{CornerEvent, Pose2, RobotSpec, SensorFrame};
+use hal::gp2d12::ReadingTable;
+use hal::{CornerEvent, Pose2, Reading, RobotSpec, SensorFrame};
 use mapper::{Mapper, MapperEvent};
 use runlog::foxglove::LogLevel;
 use runlog::scene::{HypothesisView, MapView, VertexView};
@@ -90,7 +91,8 @@ pub struct RecordSetup {
 }
 
 /// Default [`RecordSetup::view_period`]: the views at 10 Hz for 50 Hz frames, smooth in
-/// Foxglove; they are ~85 % of a log's bytes and of its recording cost at 50 Hz.
+/// Foxglove; they are ~60 % of a log's bytes (writing them costs the writer thread, not the
+/// run: 5 Hz views record no faster).
 pub const DEFAULT_VIEW_PERIOD: u32 = 5;
 
 fn read_text(path: &Path) -> Result<String, RecordSetupError> {
@@ -228,14 +230,16 @@ impl RecordSetup {
 /// write the log's index and see any error; dropping it finishes the file best-effort.
 pub struct RunRecorder {
     rec: Recorder,
-    robot: RobotSpec,
+    /// `robot.readings` of each ranger, tabulated per ADC count (drawn as the scans).
+    readings: Vec<ReadingTable>,
     walls: Option<Vec<Segment>>,
     /// Odometry pose at the last frame (the frame a corner event fires on comes first).
     odometry: Pose2,
     /// Odometry pose at v_0: the map's vertices are drawn in `odom` from there.
     map_origin: Option<Pose2>,
-    view_period: u64,
-    frames: u64,
+    view_period: u32,
+    /// Frames until the next one with views (0: this one).
+    until_view: u32,
 }
 
 impl RunRecorder {
@@ -256,14 +260,19 @@ impl RunRecorder {
             mapper_schema: None,
             chunk_policy,
         };
+        let readings = robot
+            .sensors
+            .iter()
+            .map(|s| ReadingTable::new(&s.calibration, &robot.adc))
+            .collect();
         Ok(Self {
             rec: Recorder::create(path, config)?,
-            robot,
+            readings,
             walls: (!walls.is_empty()).then_some(walls),
             odometry: Pose2::default(),
             map_origin: None,
-            view_period: u64::from(view_period.max(1)),
-            frames: 0,
+            view_period: view_period.max(1),
+            until_view: 0,
         })
     }
 
@@ -387,20 +396,20 @@ impl RunObserver for RunRecorder {
             self.rec.record_walls(t_ns, &walls)?;
         }
         self.odometry = *odometry;
-        self.rec.record_frame(t_ns, frame)?;
-        self.rec.record_command(t_ns, &step.command)?;
-        if self.frames % self.view_period == 0 {
+        self.rec.record_step(t_ns, frame, &step.command)?;
+        if self.until_view == 0 {
+            self.until_view = self.view_period - 1;
             let truth_pose = truth.map(|t| t.pose);
-            self.rec
-                .record_transforms(t_ns, odometry, truth_pose.as_ref())?;
-            self.rec.record_odometry(t_ns, odometry)?;
-            if let Some(p) = &truth_pose {
-                self.rec.record_ground_truth(t_ns, p)?;
+            // `/tf`, `/odom` and `/ground_truth`.
+            self.rec.record_poses(t_ns, odometry, truth_pose.as_ref())?;
+            let mut readings = [Reading::OutOfRange; hal::NUM_RANGERS];
+            for ((r, table), &count) in readings.iter_mut().zip(&self.readings).zip(&frame.ranges) {
+                *r = table.get(count);
             }
-            self.rec
-                .record_readings(t_ns, &self.robot.readings(frame))?;
+            self.rec.record_readings(t_ns, &readings)?;
+        } else {
+            self.until_view -= 1;
         }
-        self.frames += 1;
         if let Some(kind) = step.detected {
             self.rec.record_log(
                 t_ns,

@@ -1,32 +1,39 @@
 //! Running the robot's software again on a recorded run.
 //!
-//! - [`replay_log`]: the behaviours and the mapper run on the log's sensor frames (through
-//!   [`runlog::ReplayRobot`] and the shared loop, [`crate::robot_run`]), with the recorded
-//!   behaviour and mapper parameters; the commands must equal the recorded ones bit for bit, the
-//!   corner events too, and the mapper events as JSON values. The first difference is reported:
-//!   channel, log time, expected, got.
+//! - [`replay_log`]: the behaviours and the mapper run on the log's sensor frames (through the
+//!   shared loop, [`crate::robot_run`]), with the recorded behaviour and mapper parameters; the
+//!   commands must equal the recorded ones bit for bit, the corner events too, and the mapper
+//!   events as JSON values. The first difference is reported: channel, log time, expected, got.
+//!   For a whole log the frames are decoded on a second thread while the behaviours run; a
+//!   replayed command is compared with the recorded one as the recorder's exact JSON text (equal
+//!   text is the same command; different text is decoded and compared as numbers). A damaged log
+//!   is replayed through [`runlog::ReplayRobot`].
 //! - [`reevaluate`]: the recorded corner events go to a fresh mapper with other parameters
 //!   ([`apply_overrides`], `key=value`), without re-running the behaviours; the new loop-closing
 //!   outcome is reported beside the recorded one.
 //!
-//! A damaged (truncated, corrupt) log is read as far as it is whole
+//! Both read only the project channels (`/cornerbot/*`, a fifth of a simulated run's file),
+//! through the summary's chunk index ([`runlog::LogReader::open_channels`]): damage in the
+//! Foxglove views, which a replay does not read, is not seen (`cornerbot inspect` reads and checks
+//! everything). A damaged (truncated, corrupt) log is read as far as it is whole
 //! ([`runlog::LogReader::open_partial`]); the readable part is replayed and the result comes back
 //! inside [`ReplayLogError::Damaged`], which names the byte offset of the damage.
 
 use std::fmt;
 use std::path::{Path, PathBuf};
+use std::sync::mpsc;
 
 use behaviors::{BehaviorParams, Step};
 use hal::{CornerEvent, MotorCommand, Pose2, RobotSpec, SensorFrame};
 use mapper::{Mapper, MapperEvent, MapperParams};
-use runlog::{LogReader, ReadError, ReplayRobot, RunMetadata, Stamped};
+use runlog::{LogReader, ReadError, ReplayError, ReplayRobot, RunMetadata, Stamped};
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
 use sim::physics::Truth;
 
 use crate::record::{extra, MAPPER_START_SCHEMA, MAPPER_START_TOPIC};
 use crate::robot_run::{
-    run_robot, MapperStart, ObserverError, RobotRunParams, RunObserver, StartVertex,
+    run_robot, MapperStart, ObserverError, RobotRunParams, RunError, RunObserver, StartVertex,
 };
 
 /// Why a log could not be replayed (completely).
@@ -307,16 +314,33 @@ impl<T> Expect<T> {
         same: impl Fn(&T, &T) -> bool,
         json: impl Fn(&T) -> Value,
     ) -> Option<Divergence> {
+        let same = self
+            .recorded
+            .get(self.next)
+            .is_some_and(|r| same(&r.value, got));
+        self.judged(t_ns, got, same, &json, &json)
+    }
+
+    /// Take the next replayed message `got`, which is (`same`) or is not the recorded one: a
+    /// divergence if it is not, or is one too many.
+    fn judged<G>(
+        &mut self,
+        t_ns: u64,
+        got: &G,
+        same: bool,
+        expected_json: impl Fn(&T) -> Value,
+        got_json: impl Fn(&G) -> Value,
+    ) -> Option<Divergence> {
         let index = self.next;
         self.next += 1;
         match self.recorded.get(index) {
-            Some(r) if same(&r.value, got) => None,
+            Some(_) if same => None,
             r => Some(Divergence {
                 channel: self.channel.to_owned(),
                 index,
                 log_time_ns: r.map_or(t_ns, |r| r.log_time_ns),
-                expected: r.map(|r| json(&r.value)),
-                got: Some(json(got)),
+                expected: r.map(|r| expected_json(&r.value)),
+                got: Some(got_json(got)),
             }),
         }
     }
@@ -362,15 +386,46 @@ fn same_corner(a: &CornerEvent, b: &CornerEvent) -> bool {
         && a.time.to_bits() == b.time.to_bits()
 }
 
+/// A recorded command's JSON text as a value, for a report (its text if it is not JSON).
+fn command_text_json(text: &&[u8]) -> Value {
+    serde_json::from_slice(text)
+        .unwrap_or_else(|_| Value::String(String::from_utf8_lossy(text).into_owned()))
+}
+
 /// Compares the replay with the recording as it goes; stops the run at the first difference.
-struct Comparer {
-    commands: Expect<MotorCommand>,
+struct Comparer<'a> {
+    /// The recorded commands as stored: compared as text with the replayed ones (the text is
+    /// exact, so equal text is the same command), decoded only when the texts differ.
+    commands: Expect<&'a [u8]>,
     corners: Expect<CornerEvent>,
     mapper: Expect<Value>,
     divergence: Option<Divergence>,
+    /// A recorded command that is not a command: (byte offset, reason).
+    bad_command: Option<(u64, String)>,
+    text: Vec<u8>,
 }
 
-impl RunObserver for Comparer {
+impl Comparer<'_> {
+    /// Whether `recorded` (JSON text) is `got`, bit for bit.
+    fn same_command(&mut self, recorded: &[u8], offset: u64, got: &MotorCommand) -> bool {
+        self.text.clear();
+        runlog::motor_command_json(&mut self.text, got);
+        if self.text[..] == *recorded {
+            return true;
+        }
+        // Not the text this recorder writes for `got`: it may still be the same command
+        // written otherwise (another writer), or not a command at all.
+        match serde_json::from_slice::<MotorCommand>(recorded) {
+            Ok(r) => same_command(&r, got),
+            Err(e) => {
+                self.bad_command = Some((offset, format!("not a motor command: {e}")));
+                false
+            }
+        }
+    }
+}
+
+impl RunObserver for Comparer<'_> {
     fn frame(
         &mut self,
         t_ns: u64,
@@ -380,9 +435,16 @@ impl RunObserver for Comparer {
         _truth: Option<&Truth>,
     ) -> Result<(), ObserverError> {
         if self.divergence.is_none() {
-            self.divergence = self
+            let recorded = self
                 .commands
-                .check(t_ns, &step.command, same_command, to_json);
+                .recorded
+                .get(self.commands.next)
+                .map(|r| (r.value, r.offset));
+            let same = recorded
+                .is_some_and(|(text, offset)| self.same_command(text, offset, &step.command));
+            self.divergence =
+                self.commands
+                    .judged(t_ns, &step.command, same, command_text_json, to_json);
         }
         Ok(())
     }
@@ -432,9 +494,12 @@ fn collect<T>(
     })
 }
 
-/// Open `path`, keeping what is readable; `Err` only when nothing is.
+/// Open `path` for a replay: only the project channels (`/cornerbot/*`), read through the
+/// summary's chunk index when the file is whole ([`LogReader::open_channels`]); a damaged file
+/// is read whole, keeping what is readable. `Err` only when nothing is.
 fn open(path: &Path) -> Result<(LogReader, Option<ReadError>), ReplayLogError> {
-    let partial = LogReader::open_partial(path).map_err(ReplayLogError::Open)?;
+    let partial = LogReader::open_channels(path, |topic| topic.starts_with("/cornerbot/"))
+        .map_err(ReplayLogError::Open)?;
     Ok((partial.log, partial.error))
 }
 
@@ -454,18 +519,6 @@ fn cut<T>(v: &mut Vec<Stamped<T>>, end_ns: Option<u64>) {
 pub fn replay_log(path: &Path, options: &ReplayOptions) -> Result<ReplayReport, ReplayLogError> {
     let (log, damage) = open(path)?;
     let setup = ReplaySetup::from_log(&log)?;
-    let mut frames = collect(log.frames())?;
-    let mut commands = collect(log.commands())?;
-    let mut corners = collect(log.corners())?;
-    let mut mapper_events = collect(log.mapper_events())?;
-    if damage.is_some() {
-        let end = frames.last().map(|f| f.log_time_ns);
-        cut(&mut frames, end);
-        cut(&mut commands, end);
-        cut(&mut corners, end);
-        cut(&mut mapper_events, end);
-    }
-    let frames_recorded = frames.len();
     let (start, mapper) = match (&options.mapper, &setup.mapper) {
         (Some(p), s) => (
             s.as_ref()
@@ -484,22 +537,81 @@ pub fn replay_log(path: &Path, options: &ReplayOptions) -> Result<ReplayReport, 
         max_time_s: None,
         max_frames: None,
     };
-    let mut robot = ReplayRobot::new(frames, Vec::new());
-    let mut comparer = Comparer {
-        commands: Expect::new(runlog::topic::COMMANDS, commands),
-        corners: Expect::new(runlog::topic::CORNERS, corners),
-        mapper: Expect::new(runlog::topic::MAPPER, mapper_events),
-        divergence: None,
-    };
-    let run = run_robot(&mut robot, &setup.robot, &params, &mut comparer).map_err(|e| {
-        ReplayLogError::Run {
+    let recorded = |end: Option<u64>| -> Result<Comparer<'_>, ReplayLogError> {
+        let mut commands = log.command_payloads().map_err(|e| ReplayLogError::Setup {
             path: path.to_owned(),
+            offset: e.offset(),
             reason: e.to_string(),
-        }
-    })?;
+        })?;
+        let mut corners = collect(log.corners())?;
+        let mut mapper_events = collect(log.mapper_events())?;
+        cut(&mut commands, end);
+        cut(&mut corners, end);
+        cut(&mut mapper_events, end);
+        Ok(Comparer {
+            commands: Expect::new(runlog::topic::COMMANDS, commands),
+            corners: Expect::new(runlog::topic::CORNERS, corners),
+            mapper: Expect::new(runlog::topic::MAPPER, mapper_events),
+            divergence: None,
+            bad_command: None,
+            text: Vec::new(),
+        })
+    };
+    let run_error = |e: RunError<ReplayError>| ReplayLogError::Run {
+        path: path.to_owned(),
+        reason: e.to_string(),
+    };
+
+    let (frames_recorded, run, mut comparer) = if damage.is_some() {
+        // Of a damaged log, the messages of the last frame (and of whatever followed it) may be
+        // cut: replay up to it.
+        let mut frames = collect(log.frames())?;
+        let end = frames.last().map(|f| f.log_time_ns);
+        cut(&mut frames, end);
+        let mut comparer = recorded(end)?;
+        let frames_recorded = frames.len();
+        let mut robot = ReplayRobot::new(frames, Vec::new());
+        let run = run_robot(&mut robot, &setup.robot, &params, &mut comparer).map_err(run_error)?;
+        (frames_recorded, run, comparer)
+    } else {
+        // A whole log: the frames are decoded on another thread while the behaviours run on
+        // them here (the machine has a core to spare, and decoding costs about what the
+        // behaviours do).
+        let frames_recorded = log.messages_on(runlog::topic::FRAMES).count();
+        std::thread::scope(|scope| {
+            let (tx, rx) = mpsc::channel();
+            let log = &log;
+            let decoder = scope.spawn(move || decode_frames(log, &tx));
+            let mut comparer = recorded(None)?;
+            let mut robot = FrameStream {
+                batches: rx,
+                current: Vec::new().into_iter(),
+            };
+            let run = run_robot(&mut robot, &setup.robot, &params, &mut comparer);
+            // A replay that stopped early needs no more frames: the decoder stops too.
+            drop(robot);
+            // The decoder returns its errors; a panic there is a bug, raised here.
+            let frames = decoder
+                .join()
+                .unwrap_or_else(|panic| std::panic::resume_unwind(panic));
+            frames.map_err(|e| ReplayLogError::Setup {
+                path: path.to_owned(),
+                offset: e.offset(),
+                reason: e.to_string(),
+            })?;
+            Ok::<_, ReplayLogError>((frames_recorded, run.map_err(run_error)?, comparer))
+        })?
+    };
+    if let Some((offset, reason)) = comparer.bad_command.take() {
+        return Err(ReplayLogError::Setup {
+            path: path.to_owned(),
+            offset: Some(offset),
+            reason: format!("message on {}: {reason}", runlog::topic::COMMANDS),
+        });
+    }
     let divergence = comparer.divergence.clone().or_else(|| {
         [
-            comparer.commands.missing(to_json),
+            comparer.commands.missing(command_text_json),
             comparer.corners.missing(to_json),
             comparer.mapper.missing(Clone::clone),
         ]
@@ -523,6 +635,58 @@ pub fn replay_log(path: &Path, options: &ReplayOptions) -> Result<ReplayReport, 
             error,
             partial: Partial::Replay(Box::new(report)),
         }),
+    }
+}
+
+/// Frames per batch handed from the decoding thread to the replay.
+const FRAME_BATCH: usize = 512;
+
+/// Decode the frames of `log` and send them on in batches; the first decoding error ends it.
+/// Stops early when the replay no longer listens.
+fn decode_frames(log: &LogReader, tx: &mpsc::Sender<Vec<SensorFrame>>) -> Result<(), ReadError> {
+    let mut batch = Vec::with_capacity(FRAME_BATCH);
+    for f in log.frames() {
+        batch.push(f?.value);
+        if batch.len() == FRAME_BATCH {
+            let full = std::mem::replace(&mut batch, Vec::with_capacity(FRAME_BATCH));
+            if tx.send(full).is_err() {
+                return Ok(());
+            }
+        }
+    }
+    if !batch.is_empty() {
+        let _ = tx.send(batch);
+    }
+    Ok(())
+}
+
+/// A log's frames as they come from the decoding thread, as a `hal::Robot` (commands given to
+/// it change nothing, as with [`ReplayRobot`]); the stream ends when the decoder is done.
+struct FrameStream {
+    batches: mpsc::Receiver<Vec<SensorFrame>>,
+    current: std::vec::IntoIter<SensorFrame>,
+}
+
+impl hal::ErrorType for FrameStream {
+    type Error = ReplayError;
+}
+
+impl hal::Robot for FrameStream {
+    fn next_frame(&mut self) -> Result<SensorFrame, ReplayError> {
+        loop {
+            if let Some(f) = self.current.next() {
+                return Ok(f);
+            }
+            match self.batches.recv() {
+                Ok(batch) => self.current = batch.into_iter(),
+                // The decoder is done (or failed: the caller reads its result).
+                Err(_) => return Err(ReplayError::EndOfStream),
+            }
+        }
+    }
+
+    fn apply(&mut self, _command: &MotorCommand) -> Result<(), ReplayError> {
+        Ok(())
     }
 }
 

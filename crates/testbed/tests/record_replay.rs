@@ -260,13 +260,26 @@ fn damaged_logs_give_a_clean_error_with_the_offset() {
     let e = reevaluate(&cut, &["beta=0.999".into()]).unwrap_err();
     assert!(matches!(e, ReplayLogError::Damaged { .. }), "{e}");
 
-    // A corrupted byte in a chunk: also an error with the offset, never a panic.
+    // A corrupted byte in a chunk a replay reads (a third of the way through the frames): also
+    // an error with the offset, never a panic.
+    let reader = LogReader::open(log).unwrap();
+    let frame = reader
+        .frames()
+        .nth(recorded.frames as usize / 3)
+        .unwrap()
+        .unwrap();
     let mut corrupt = bytes.clone();
-    let at = bytes.len() / 3;
-    corrupt[at] ^= 0x5a;
+    corrupt[frame.offset as usize + 40] ^= 0x5a;
     let bad = tmp("l-room-corrupt.mcap");
     std::fs::write(&bad, &corrupt).unwrap();
     let e = replay_log(&bad, &ReplayOptions::default()).unwrap_err();
+    assert!(e.offset().is_some(), "{e}");
+    // A replay reads only the project chunks; damage in a Foxglove view is found by a full read
+    // (`inspect`).
+    let scan = reader.messages_on(runlog::topic::ODOM).nth(100).unwrap();
+    let mut corrupt = bytes.clone();
+    corrupt[scan.offset as usize + 40] ^= 0x5a;
+    let e = LogReader::from_bytes("view-corrupt.mcap", corrupt).unwrap_err();
     assert!(e.offset().is_some(), "{e}");
 
     // Far too short, and not a log at all.

@@ -4,7 +4,7 @@
 #![allow(dead_code)]
 
 use std::collections::BTreeMap;
-use std::io::{Seek, Write};
+use std::io::Write;
 
 use cornerbot_runlog::foxglove::LogLevel;
 use cornerbot_runlog::scene::{HypothesisView, MapView, VertexView};
@@ -114,7 +114,7 @@ pub fn any_f32(rng: &mut ChaCha8Rng) -> f32 {
 
 /// Record `frames` frames of the synthetic run (and its other channels) into `rec`.
 /// `pace` is called after every frame (the killed-writer test sleeps there).
-pub fn record<W: Write + Seek>(
+pub fn record<W: Write + Send + 'static>(
     rec: &mut Recorder<W>,
     seed: u64,
     frames: u64,

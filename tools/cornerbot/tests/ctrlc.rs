@@ -1,0 +1,106 @@
+//! Ctrl-C finishes the log (issue 5, "Ctrl-C finishes the file properly"): `cornerbot run` on a
+//! run that would go on for a long time gets SIGINT mid-run, stops at the next frame, and leaves
+//! a complete, indexed log of everything up to there.
+
+#![cfg(unix)]
+
+use std::path::PathBuf;
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+use testbed::runlog::{topic, LogReader};
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("ctrlc");
+    std::fs::create_dir_all(&dir).unwrap();
+    dir.join(name)
+}
+
+/// A run that takes minutes: the corridor ring for 100 laps with a mapper that never accepts a
+/// closure (β so close to 1 that no belief reaches it), so only the time limit would end it.
+fn long_scenario() -> PathBuf {
+    let world = root().join("scenarios/paper/w5-corridor-loop.ron");
+    let robot = root().join("assets/robots/paper.ron");
+    let text = format!(
+        r#"Scenario(
+    name: "ctrlc-long",
+    description: "A run that only Ctrl-C ends.",
+    world: File({world:?}),
+    robot: {robot:?},
+    noise: HardFloor,
+    seed: 5,
+    limits: (max_time_s: 100000.0, max_laps: 100),
+    physics: (physics_hz: 100, frame_period_us: 20000),
+    circuit: (wall: Boundary, corner: 0, side: Right),
+    start: Auto(follow_distance: 0.20, setback: 0.25),
+    mapper: Some((beta: 0.999999999999)),
+)
+"#
+    );
+    let path = tmp("long.ron");
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+#[test]
+fn ctrl_c_finishes_the_log() {
+    let scenario = long_scenario();
+    let out = tmp("run");
+    let log = out.join("run.mcap");
+    let _ = std::fs::remove_file(&log);
+    let mut child = Command::new(env!("CARGO_BIN_EXE_cornerbot"))
+        .args(["run", scenario.to_str().unwrap(), "--out"])
+        .arg(&out)
+        .current_dir(root())
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("cornerbot runs");
+
+    // Wait until the run is well under way: 20 s of log time on disk (flushed every second).
+    let deadline = Instant::now() + Duration::from_secs(120);
+    loop {
+        std::thread::sleep(Duration::from_millis(20));
+        let frames = LogReader::open_partial(&log)
+            .map(|p| p.log.frames().count())
+            .unwrap_or(0);
+        if frames >= 1000 {
+            break;
+        }
+        if let Some(status) = child.try_wait().unwrap() {
+            panic!("the run ended by itself ({status}) before Ctrl-C");
+        }
+        assert!(
+            Instant::now() < deadline,
+            "the run wrote too little in 120 s"
+        );
+    }
+
+    let pid = child.id().to_string();
+    let killed = Command::new("kill").args(["-INT", &pid]).status().unwrap();
+    assert!(killed.success());
+    let done = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&done.stderr);
+    assert!(done.status.success(), "{}: {err}", done.status);
+
+    // A complete log: summary and index present, every message of the data section read.
+    let reader = LogReader::open(&log).unwrap_or_else(|e| panic!("{e}\n{err}"));
+    assert!(reader.is_data_complete());
+    let frames = reader.frames().count();
+    assert!(frames >= 1000, "{frames} frames");
+    // Stopped by Ctrl-C, long before the limits (100 000 s = 5 000 000 frames).
+    assert!(frames < 1_000_000, "{frames} frames");
+    // Every frame's command is in, up to the last frame: nothing recorded was lost.
+    assert_eq!(reader.commands().count(), frames);
+    let last = reader.frames().last().unwrap().unwrap();
+    assert_eq!(reader.end_time_ns(), Some(last.log_time_ns));
+    assert!(reader
+        .channel(topic::TF)
+        .is_some_and(|c| c.message_count > 0));
+    assert_eq!(reader.run_metadata().unwrap().scenario_name, "ctrlc-long");
+    eprintln!("stopped by Ctrl-C after {frames} frames; the log is complete");
+}
