@@ -274,6 +274,11 @@ pub struct IdealModelArgs {
     /// 0 models length errors only, as in the caption of Fig. 3.
     #[arg(long, default_value_t = 1.0)]
     pub turn_scale: f64,
+    /// Other mapper settings, KEY=VALUE (repeatable), as for `replay --mapper`: e.g.
+    /// max_frame=4, nth_lap.window=2, alpha=0.95. The error model, r* and the variant's η and
+    /// dof come from --sigma, --turn-scale, --r-star and --variant.
+    #[arg(long = "mapper", value_name = "KEY=VALUE")]
+    pub mapper: Vec<String>,
 }
 
 #[derive(Debug, Args)]

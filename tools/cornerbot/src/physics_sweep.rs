@@ -23,6 +23,7 @@ pub fn run(args: SweepArgs) -> Result<()> {
         ("--alpha", args.alpha.is_some()),
         ("--r-star", args.model.r_star != "auto"),
         ("--turn-scale", args.model.turn_scale != 1.0),
+        ("--mapper", !args.model.mapper.is_empty()),
         ("--csv", args.csv.is_some()),
     ];
     if let Some((flag, _)) = idealised_only.iter().find(|(_, given)| *given) {

@@ -26,7 +26,7 @@ pub fn run(args: SweepArgs) -> Result<()> {
         .map(|v| Variant::parse(v))
         .collect::<Result<Vec<_>, _>>()
         .map_err(anyhow::Error::msg)?;
-    let mut base_params = testbed::MapperParams::default();
+    let mut base_params = mapper_overrides(&args.model.mapper)?;
     if let Some(b) = args.model.beta {
         base_params.beta = b;
     }
@@ -114,4 +114,38 @@ pub fn rayon_pool(threads: Option<usize>) -> Result<rayon::ThreadPool> {
         b = b.num_threads(n);
     }
     b.build().context("starting worker threads")
+}
+
+/// The default mapper settings with `--mapper KEY=VALUE` overrides applied. Keys the sweep and
+/// trace set themselves per cell (error model, r*, the variant's η and dof) are refused rather
+/// than silently overwritten.
+pub(crate) fn mapper_overrides(overrides: &[String]) -> Result<testbed::MapperParams> {
+    const SET_PER_CELL: [(&str, &str); 9] = [
+        ("odometry", "--sigma and --turn-scale"),
+        ("sigma_length", "--sigma"),
+        ("sigma_turn", "--sigma and --turn-scale"),
+        ("sigma_length_floor", "--sigma"),
+        ("sigma_turn_floor", "--sigma and --turn-scale"),
+        ("r_star", "--r-star"),
+        ("r*", "--r-star"),
+        ("eta", "--variant"),
+        ("dof", "--variant"),
+    ];
+    for given in overrides {
+        let key = given
+            .split_once('=')
+            .map_or(given.as_str(), |(k, _)| k)
+            .trim();
+        let head = key.split('.').next().unwrap_or(key);
+        if let Some((_, flag)) = SET_PER_CELL
+            .iter()
+            .find(|(k, _)| *k == head || *k == key || (*k == "r_star" && key == "rstar"))
+        {
+            anyhow::bail!("--mapper {given}: {key} is set by {flag} here");
+        }
+    }
+    Ok(testbed::replay::apply_overrides(
+        &testbed::MapperParams::default(),
+        overrides,
+    )?)
 }

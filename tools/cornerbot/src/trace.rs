@@ -19,7 +19,7 @@ pub fn run(args: TraceArgs) -> Result<()> {
         .pop()
         .context("no world loaded")?;
     let variant = Variant::parse(&args.variant).map_err(anyhow::Error::msg)?;
-    let mut params = testbed::MapperParams::default();
+    let mut params = crate::sweep::mapper_overrides(&args.model.mapper)?;
     if let Some(b) = args.model.beta {
         params.beta = b;
     }

@@ -274,3 +274,40 @@ fn board_drives_a_virtual_board_and_closes_the_loop() {
     let o = cornerbot(&["replay", out.join("board.mcap").to_str().unwrap()]);
     assert!(o.status.success(), "{}", text(&o).1);
 }
+
+#[test]
+fn sweep_takes_mapper_settings_and_records_them() {
+    let json = tmp("sweep-mapper.json");
+    let o = cornerbot(&[
+        "sweep",
+        "w1",
+        "--sigma",
+        "12",
+        "--runs",
+        "20",
+        "-q",
+        "--mapper",
+        "max_frame=4",
+        "--json",
+        json.to_str().unwrap(),
+    ]);
+    let (_, err) = text(&o);
+    assert!(o.status.success(), "{err}");
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert_eq!(v["params"]["max_frame"], 4, "{}", v["params"]);
+    // What a cell sets itself is refused, not silently overwritten.
+    let o = cornerbot(&["sweep", "w1", "-q", "--mapper", "sigma_turn=0"]);
+    let (_, err) = text(&o);
+    assert!(!o.status.success());
+    assert!(
+        err.contains("sigma_turn is set by --sigma and --turn-scale"),
+        "{err}"
+    );
+    let o = cornerbot(&["sweep", "w1", "-q", "--mapper", "no_such=1"]);
+    let (_, err) = text(&o);
+    assert!(
+        !o.status.success() && err.contains("no mapper parameter `no_such`"),
+        "{err}"
+    );
+}
