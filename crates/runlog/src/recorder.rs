@@ -449,6 +449,15 @@ impl<W: Write + Send + 'static> Recorder<W> {
         Ok(data)
     }
 
+    /// Poses JSON can carry exactly (no NaN or infinity), or `BadValue` on `/tf`.
+    fn check_poses(&self, odom: &Pose2, ground_truth: Option<&Pose2>) -> Result<(), RecordError> {
+        if geometry::is_finite(odom) && ground_truth.is_none_or(geometry::is_finite) {
+            Ok(())
+        } else {
+            Err(self.non_finite(worker::TF, "a pose"))
+        }
+    }
+
     fn non_finite(&self, slot: u16, what: &str) -> RecordError {
         RecordError::BadValue {
             topic: self.slots[usize::from(slot)].topic.clone(),
@@ -519,9 +528,7 @@ impl<W: Write + Send + 'static> Recorder<W> {
         odom: &Pose2,
         ground_truth: Option<&Pose2>,
     ) -> Result<(), RecordError> {
-        if !geometry::is_finite(odom) || !ground_truth.is_none_or(geometry::is_finite) {
-            return Err(self.non_finite(worker::TF, "a pose"));
-        }
+        self.check_poses(odom, ground_truth)?;
         self.push(
             log_time_ns,
             Message::Poses {
@@ -642,9 +649,7 @@ impl<W: Write + Send + 'static> Recorder<W> {
         odom: &Pose2,
         ground_truth: Option<&Pose2>,
     ) -> Result<(), RecordError> {
-        if !geometry::is_finite(odom) || !ground_truth.is_none_or(geometry::is_finite) {
-            return Err(self.non_finite(worker::TF, "a pose"));
-        }
+        self.check_poses(odom, ground_truth)?;
         self.push(
             log_time_ns,
             Message::Transforms {
