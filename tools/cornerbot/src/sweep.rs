@@ -120,32 +120,22 @@ pub fn rayon_pool(threads: Option<usize>) -> Result<rayon::ThreadPool> {
 /// trace set themselves per cell (error model, r*, the variant's η and dof) are refused rather
 /// than silently overwritten.
 pub(crate) fn mapper_overrides(overrides: &[String]) -> Result<testbed::MapperParams> {
-    const SET_PER_CELL: [(&str, &str); 9] = [
-        ("odometry", "--sigma and --turn-scale"),
-        ("sigma_length", "--sigma"),
-        ("sigma_turn", "--sigma and --turn-scale"),
-        ("sigma_length_floor", "--sigma"),
-        ("sigma_turn_floor", "--sigma and --turn-scale"),
-        ("r_star", "--r-star"),
-        ("r*", "--r-star"),
-        ("eta", "--variant"),
-        ("dof", "--variant"),
-    ];
+    let default = testbed::MapperParams::default();
+    // Each override alone, through replay's own key resolution (aliases included): refuse it if
+    // it moves a setting the cell sets.
     for given in overrides {
-        let key = given
-            .split_once('=')
-            .map_or(given.as_str(), |(k, _)| k)
-            .trim();
-        let head = key.split('.').next().unwrap_or(key);
-        if let Some((_, flag)) = SET_PER_CELL
-            .iter()
-            .find(|(k, _)| *k == head || *k == key || (*k == "r_star" && key == "rstar"))
-        {
-            anyhow::bail!("--mapper {given}: {key} is set by {flag} here");
-        }
+        let p = testbed::replay::apply_overrides(&default, std::slice::from_ref(given))?;
+        let flag = if p.odometry != default.odometry {
+            "--sigma and --turn-scale"
+        } else if p.r_star != default.r_star {
+            "--r-star"
+        } else if p.eta != default.eta || p.dof != default.dof {
+            "--variant"
+        } else {
+            continue;
+        };
+        let key = given.split_once('=').map_or(given.as_str(), |(k, _)| k);
+        anyhow::bail!("--mapper {given}: {} is set by {flag} here", key.trim());
     }
-    Ok(testbed::replay::apply_overrides(
-        &testbed::MapperParams::default(),
-        overrides,
-    )?)
+    Ok(testbed::replay::apply_overrides(&default, overrides)?)
 }
