@@ -148,6 +148,10 @@ pub struct WallFollower {
     wall_heading: Option<f64>,
     seq: u32,
     corners: u32,
+    /// The wall estimate of the last frame and the side and diagonal ADC counts it came from:
+    /// the rangers update about every 38 ms, so at 50 Hz most frames repeat the last counts,
+    /// and the estimate (a pure function of them) need not be worked out again.
+    last_estimate: Option<([u16; 2], Option<WallEstimate>)>,
 }
 
 impl WallFollower {
@@ -179,6 +183,7 @@ impl WallFollower {
             wall_heading: None,
             seq: 0,
             corners: 0,
+            last_estimate: None,
         })
     }
 
@@ -210,10 +215,18 @@ impl WallFollower {
         let p = self.params;
         let g = self.geometry;
         let [side_table, diag_table, front_table] = &self.tables;
-        let side = side_table.get(frame.ranges[g.side_index]);
-        let diag = diag_table.get(frame.ranges[g.diag_index]);
+        let counts = [frame.ranges[g.side_index], frame.ranges[g.diag_index]];
+        let side = side_table.get(counts[0]);
+        let diag = diag_table.get(counts[1]);
         let front = front_table.get(frame.ranges[FRONT]);
-        let estimate = wall::estimate(&g, side, diag, p.lost_reading);
+        let estimate = match self.last_estimate {
+            Some((c, e)) if c == counts => e,
+            _ => {
+                let e = wall::estimate(&g, side, diag, p.lost_reading);
+                self.last_estimate = Some((counts, e));
+                e
+            }
+        };
         let blocked = match front {
             Reading::TooCloseOrAmbiguous => true,
             Reading::Valid(r) => g.front.x + r <= p.interior_distance,

@@ -21,7 +21,23 @@ impl<'a> Text<'a> {
     fn literal<const N: usize>(&mut self, lit: &[u8; N]) -> Option<()> {
         let end = self.pos.checked_add(N)?;
         let here: &[u8; N] = self.s.get(self.pos..end)?.try_into().ok()?;
-        (here == lit).then(|| self.pos = end)
+        // Eight bytes at a time (`==` on arrays calls `memcmp`, slow for these short texts).
+        let mut i = 0;
+        while i + 8 <= N {
+            let word = |b: &[u8; N]| u64::from_le_bytes(b[i..i + 8].try_into().unwrap_or([0; 8]));
+            if word(here) != word(lit) {
+                return None;
+            }
+            i += 8;
+        }
+        while i < N {
+            if here[i] != lit[i] {
+                return None;
+            }
+            i += 1;
+        }
+        self.pos = end;
+        Some(())
     }
 
     #[inline]
@@ -36,18 +52,25 @@ impl<'a> Text<'a> {
     /// A non-negative integer without leading zeros.
     #[inline]
     fn unsigned(&mut self) -> Option<u64> {
-        let d = self.digits();
-        if d.is_empty() || (d.len() > 1 && d[0] == b'0') {
+        // One pass: accumulate while scanning (at most 19 digits cannot overflow).
+        let start = self.pos;
+        let mut v: u64 = 0;
+        while let Some(&c) = self.s.get(self.pos) {
+            let d = c.wrapping_sub(b'0');
+            if d > 9 {
+                break;
+            }
+            v = v.wrapping_mul(10).wrapping_add(u64::from(d));
+            self.pos += 1;
+        }
+        let n = self.pos - start;
+        if n == 0 || (n > 1 && self.s[start] == b'0') {
             return None;
         }
-        if d.len() < 20 {
-            // At most 19 digits: below 10^19 < 2^64, no overflow.
-            Some(
-                d.iter()
-                    .fold(0u64, |acc, &c| acc * 10 + u64::from(c - b'0')),
-            )
+        if n < 20 {
+            Some(v)
         } else {
-            d.iter().try_fold(0u64, |acc, &c| {
+            self.s[start..self.pos].iter().try_fold(0u64, |acc, &c| {
                 acc.checked_mul(10)?.checked_add(u64::from(c - b'0'))
             })
         }
@@ -67,21 +90,48 @@ impl<'a> Text<'a> {
     /// A JSON number as `f32`: `-?(0|[1-9][0-9]*)(.[0-9]+)?([eE][+-]?[0-9]+)?`.
     fn float(&mut self) -> Option<f32> {
         let start = self.pos;
-        let _ = self.literal(b"-");
+        let negative = self.literal(b"-").is_some();
         let int = self.digits();
         if int.is_empty() || (int.len() > 1 && int[0] == b'0') {
             return None;
         }
-        if self.literal(b".").is_some() && self.digits().is_empty() {
-            return None;
-        }
+        let frac = if self.literal(b".").is_some() {
+            let f = self.digits();
+            if f.is_empty() {
+                return None;
+            }
+            f
+        } else {
+            &[]
+        };
+        let mut exp: i64 = 0;
+        let mut exp_ok = true;
         if matches!(self.s.get(self.pos), Some(b'e' | b'E')) {
             self.pos += 1;
-            if matches!(self.s.get(self.pos), Some(b'+' | b'-')) {
-                self.pos += 1;
-            }
-            if self.digits().is_empty() {
+            let sign = match self.s.get(self.pos) {
+                Some(b'-') => {
+                    self.pos += 1;
+                    -1
+                }
+                Some(b'+') => {
+                    self.pos += 1;
+                    1
+                }
+                _ => 1,
+            };
+            let e = self.digits();
+            if e.is_empty() {
                 return None;
+            }
+            exp_ok = e.len() <= 4;
+            exp = sign
+                * e.iter()
+                    .take(4)
+                    .fold(0i64, |a, &c| a * 10 + i64::from(c - b'0'));
+        }
+        if exp_ok {
+            if let Some(v) = fast_f32(negative, int, frac, exp) {
+                return Some(v);
             }
         }
         // ASCII by construction.
@@ -97,8 +147,62 @@ impl<'a> Text<'a> {
     }
 }
 
-/// `{"seq":…,"board_time_us":…,"ranges":[…×5],"encoders":[…,…]}`.
-pub(crate) fn sensor_frame(data: &[u8]) -> Option<SensorFrame> {
+/// Powers of ten exact in `f64`.
+const POW10: [f64; 23] = [
+    1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15, 1e16,
+    1e17, 1e18, 1e19, 1e20, 1e21, 1e22,
+];
+
+/// `±int.frac × 10^exp` (decimal digits) correctly rounded to `f32`, when that is quick to get
+/// exactly; `None` otherwise (the caller parses the text).
+///
+/// Why it is exact: with at most 15 significant digits and `|e| ≤ 22` the value `m · 10^e` is
+/// one correctly rounded `f64` operation on exact operands (Clinger's fast path), so
+/// `v = RN64(d)`. Every `f32` and every midpoint between two normal `f32`s is an `f64`, and
+/// rounding is monotone, so unless `v` *is* such a midpoint, `d` and `v` lie on the same side of
+/// every midpoint and round to the same `f32`. Midpoints, subnormal and out-of-range values go
+/// to the slow path.
+#[inline]
+fn fast_f32(negative: bool, int: &[u8], frac: &[u8], exp: i64) -> Option<f32> {
+    let mut m: u64 = 0;
+    let mut digits = 0usize;
+    for &c in int.iter().chain(frac) {
+        if m == 0 && c == b'0' {
+            continue;
+        }
+        digits += 1;
+        if digits > 15 {
+            return None;
+        }
+        m = m * 10 + u64::from(c - b'0');
+    }
+    let e = exp - frac.len() as i64;
+    let v = if m == 0 {
+        0.0
+    } else if (0..=22).contains(&e) {
+        m as f64 * POW10[e as usize]
+    } else if (-22..0).contains(&e) {
+        m as f64 / POW10[(-e) as usize]
+    } else {
+        return None;
+    };
+    if v != 0.0 {
+        if !(f64::from(f32::MIN_POSITIVE)..=f64::from(f32::MAX)).contains(&v) {
+            return None;
+        }
+        // A midpoint between two f32s: the 29 fraction bits below f32's are 1000…0.
+        if v.to_bits() & ((1 << 29) - 1) == 1 << 28 {
+            return None;
+        }
+    }
+    let f = v as f32;
+    Some(if negative { -f } else { f })
+}
+
+/// A raw sensor frame in the recorder's compact JSON form,
+/// `{"seq":…,"board_time_us":…,"ranges":[…×5],"encoders":[…,…]}`, exactly as serde_json reads
+/// it; `None` for any other text (give it to serde_json then).
+pub fn sensor_frame(data: &[u8]) -> Option<SensorFrame> {
     let mut t = Text { s: data, pos: 0 };
     t.literal(b"{\"seq\":")?;
     let seq = u32::try_from(t.unsigned()?).ok()?;
@@ -126,8 +230,10 @@ pub(crate) fn sensor_frame(data: &[u8]) -> Option<SensorFrame> {
     })
 }
 
-/// `{"seq":…,"wheels":[…,…]}`.
-pub(crate) fn motor_command(data: &[u8]) -> Option<MotorCommand> {
+/// A motor command in the recorder's compact JSON form, `{"seq":…,"wheels":[…,…]}`, exactly as
+/// serde_json (`float_roundtrip`) reads it; `None` for any other text (give it to serde_json
+/// then).
+pub fn motor_command(data: &[u8]) -> Option<MotorCommand> {
     let mut t = Text { s: data, pos: 0 };
     t.literal(b"{\"seq\":")?;
     let seq = u32::try_from(t.unsigned()?).ok()?;
@@ -227,6 +333,43 @@ mod tests {
                 let slow = serde::<MotorCommand>(&text);
                 prop_assert_eq!(Some(command_bits(&fast)), slow.as_ref().map(command_bits));
             }
+        }
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(5000))]
+
+        // Invariant: the fast path of `float` gives the correctly rounded f32 (what `str::parse`
+        // gives) of any decimal, including midpoints, the f32 subnormal range and beyond.
+        #[test]
+        fn floats_are_correctly_rounded(
+            negative in any::<bool>(), digits in "[1-9][0-9]{0,17}", point in 0usize..19,
+            exp in -50i32..50, near in any::<u32>(), halfway in any::<bool>(),
+        ) {
+            let point = point.min(digits.len() - 1);
+            let (int, frac) = digits.split_at(digits.len() - point);
+            let sign = if negative { "-" } else { "" };
+            let dot = if frac.is_empty() { String::new() } else { format!(".{frac}") };
+            let text = format!("{sign}{int}{dot}e{exp}");
+            let mut t = Text { s: text.as_bytes(), pos: 0 };
+            let want: f32 = text.parse().unwrap();
+            let got = t.float();
+            if want.is_finite() {
+                prop_assert_eq!(got.map(f32::to_bits), Some(want.to_bits()), "{}", text);
+            } else {
+                prop_assert_eq!(got, None);
+            }
+            // The exact midpoint next to an f32, written out in full (17 significant digits
+            // are not always enough, so it is the f64 midpoint's shortest text, or that
+            // value nudged by one f64 ulp).
+            let a = f32::from_bits(near % 0x7f00_0000);
+            let b = f32::from_bits(near % 0x7f00_0000 + 1);
+            let mid = (f64::from(a) + f64::from(b)) / 2.0;
+            let mid = if halfway { mid } else { f64::from_bits(mid.to_bits() + 1) };
+            let text = format!("{mid:e}");
+            let mut t = Text { s: text.as_bytes(), pos: 0 };
+            let want: f32 = text.parse().unwrap();
+            prop_assert_eq!(t.float().map(f32::to_bits), Some(want.to_bits()), "{}", text);
         }
     }
 

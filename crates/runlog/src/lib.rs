@@ -11,6 +11,8 @@
 //!   typed iterators in log-time order; damage is a [`ReadError`] naming the byte offset, after
 //!   whatever was readable. [`LogReader::open_channels`] reads only the chunks of the channels
 //!   wanted (a replay's), through the summary.
+//! - [`stream`]: [`ChunkStream`] reads the same chunks one at a time, checked, for a replay
+//!   that runs beside its reader; fail-fast (any problem: read with `LogReader` instead).
 //! - [`replay`]: [`ReplayRobot`] is a `hal::Robot` that yields a log's frames.
 //! - [`recover`](mod@recover): rebuilds a valid, indexed file from the complete chunks of a
 //!   truncated one.
@@ -29,6 +31,7 @@ pub mod recover;
 pub mod replay;
 pub mod scene;
 pub mod schema;
+pub mod stream;
 pub mod topic;
 
 mod decode;
@@ -37,6 +40,9 @@ mod mcap_writer;
 mod records;
 mod worker;
 
+pub use decode::{
+    motor_command as motor_command_from_json, sensor_frame as sensor_frame_from_json,
+};
 pub use encode::motor_command as motor_command_json;
 pub use geometry::{Point2, Segment, SensorMount};
 pub use hal::Pose2;
@@ -49,3 +55,4 @@ pub use recorder::{ChunkPolicy, RecordError, Recorder, RecorderConfig};
 pub use recover::{recover, RecoverError, RecoverReport};
 pub use replay::{CommandDivergence, ReplayError, ReplayRobot};
 pub use schema::JsonSchema;
+pub use stream::{ChunkStream, StreamMessage};

@@ -1027,6 +1027,99 @@ pub(crate) fn index(tail: &[u8], summary_start: usize, len: usize) -> Option<Ind
     }
 }
 
+// ---------------------------------------------------------------------------------------------
+// Streamed indexed reading (`stream`): the same checks as `scan_indexed`, one record at a time.
+
+impl Index {
+    /// The summary's definitions, as the walk of a streamed record starts from.
+    pub(crate) fn known(&self) -> Scan {
+        Scan {
+            schemas: self.defs.schemas.clone(),
+            channels: self.defs.channels.clone(),
+            ..Scan::default()
+        }
+    }
+
+    /// Messages per channel, from the statistics record (`None`: the summary has none).
+    pub(crate) fn counts(&self) -> Option<&BTreeMap<u16, u64>> {
+        self.counts.as_ref()
+    }
+
+    /// The name the metadata index gives the record at file offset `at`.
+    pub(crate) fn metadata_name(&self, at: usize) -> Option<&str> {
+        self.metadata_names.get(&at).map(String::as_str)
+    }
+}
+
+/// The magic and header record held in `bytes` (exactly), as [`scan_indexed`] checks them.
+pub(crate) fn indexed_header(bytes: &[u8]) -> Option<Header> {
+    if !bytes.starts_with(MAGIC) {
+        return None;
+    }
+    let fr = frame(bytes, MAGIC.len(), bytes.len()).ok()?;
+    if fr.opcode != op::HEADER || fr.body.end != bytes.len() {
+        return None;
+    }
+    let mut f = Fields::new(&bytes[fr.body.clone()], "header");
+    let header = Header {
+        profile: f.string("profile").ok()?,
+        library: f.string("library").ok()?,
+    };
+    f.end().ok()?;
+    Some(header)
+}
+
+/// One record of a data section held alone in `bytes` (exactly, from its opcode), checked as
+/// [`scan_indexed`] checks it against the summary's definitions in `known`.
+pub(crate) enum IndexedRecord {
+    /// A chunk: its messages (offsets and data ranges relative to `bytes`).
+    Chunk(Vec<MessageRef>),
+    /// A metadata record (offset relative to `bytes`).
+    Metadata(MetadataRecord),
+    /// An attachment record.
+    Attachment,
+}
+
+/// Check the record held in `bytes` (see [`IndexedRecord`]); `None` on any problem. `known`
+/// is given back as it came.
+pub(crate) fn indexed_record(bytes: &[u8], known: &mut Scan) -> Option<IndexedRecord> {
+    let fr = frame(bytes, 0, bytes.len()).ok()?;
+    if fr.body.end != bytes.len() {
+        return None;
+    }
+    let mut w = Walker {
+        bytes,
+        out: std::mem::take(known),
+    };
+    let out = match fr.opcode {
+        op::CHUNK => w.chunk(0, fr.body.clone()).ok().and_then(|staged| {
+            // The summary defines every channel and schema; a chunk may not contradict it.
+            let contradicts = staged
+                .schemas
+                .keys()
+                .any(|k| !w.out.schemas.contains_key(k))
+                || staged
+                    .channels
+                    .keys()
+                    .any(|k| !w.out.channels.contains_key(k));
+            (!contradicts).then_some(IndexedRecord::Chunk(staged.messages))
+        }),
+        op::METADATA => w
+            .metadata(0, &bytes[fr.body.clone()])
+            .ok()
+            .and_then(|()| w.out.metadata.pop())
+            .map(IndexedRecord::Metadata),
+        op::ATTACHMENT => {
+            let ok = w.attachment(0, fr.body.clone()).is_ok();
+            w.out.attachments.clear();
+            ok.then_some(IndexedRecord::Attachment)
+        }
+        _ => None,
+    };
+    *known = w.out;
+    out
+}
+
 /// A part of a file loaded for [`scan_indexed`]: `len` bytes from file offset `file`, at
 /// `at` in the buffer of loaded parts.
 #[derive(Clone, Copy, Debug)]

@@ -47,6 +47,95 @@ fn floor(log: &Path) -> f64 {
     dt
 }
 
+/// `PROFILE=replay|floor|parts` (with `LOOPS`, default 200): record the first scenario once, then
+/// repeat only that part (for `perf record`), or print where a replay's time goes (`parts`).
+fn profile(what: &str, log: &Path) {
+    let loops: usize = std::env::var("LOOPS")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(200);
+    let mut times = Vec::new();
+    for _ in 0..loops {
+        let t = Instant::now();
+        match what {
+            "replay" => {
+                let r = replay_log(log, &ReplayOptions::default()).unwrap();
+                assert!(r.matches(), "{r}");
+            }
+            "floor" => {
+                times.push(floor(log));
+                continue;
+            }
+            _ => {
+                let mut parts = Vec::new();
+                for mode in 0..3 {
+                    let t = Instant::now();
+                    let mut s = cornerbot_testbed::runlog::ChunkStream::open(log, |topic| {
+                        topic.starts_with("/cornerbot/")
+                    })
+                    .unwrap();
+                    let (mut nf, mut nc) = (0usize, 0usize);
+                    for i in 0..s.chunk_count() {
+                        s.chunk(i, |m| {
+                            if mode >= 1 {
+                                if let Some(f) =
+                                    cornerbot_testbed::runlog::sensor_frame_from_json(m.data)
+                                {
+                                    nf += f.seq as usize & 1;
+                                }
+                            }
+                            if mode >= 2 {
+                                if let Some(c) =
+                                    cornerbot_testbed::runlog::motor_command_from_json(m.data)
+                                {
+                                    nc += c.seq as usize & 1;
+                                }
+                            }
+                        })
+                        .unwrap();
+                    }
+                    std::hint::black_box((nf, nc));
+                    parts.push((
+                        ["stream", "+frames", "+commands"][mode],
+                        t.elapsed().as_secs_f64(),
+                    ));
+                }
+                let t = Instant::now();
+                let partial =
+                    LogReader::open_channels(log, |topic| topic.starts_with("/cornerbot/"))
+                        .unwrap();
+                parts.push(("open_channels", t.elapsed().as_secs_f64()));
+                let reader = partial.log;
+                let t = Instant::now();
+                let setup = ReplaySetup::from_log(&reader).unwrap();
+                parts.push(("setup", t.elapsed().as_secs_f64()));
+                let t = Instant::now();
+                let frames: Vec<_> = reader.frames().map(|f| f.unwrap()).collect();
+                parts.push(("decode frames", t.elapsed().as_secs_f64()));
+                let t = Instant::now();
+                let commands = reader.command_payloads().unwrap();
+                parts.push(("command payloads", t.elapsed().as_secs_f64()));
+                let t = Instant::now();
+                let n: Vec<_> = reader.commands().map(|c| c.unwrap()).collect();
+                parts.push(("decode commands", t.elapsed().as_secs_f64()));
+                std::hint::black_box((setup, frames, commands, n));
+                for (name, dt) in parts {
+                    print!("{name} {:.3} ms; ", dt * 1e3);
+                }
+                println!();
+                continue;
+            }
+        }
+        times.push(t.elapsed().as_secs_f64());
+    }
+    if !times.is_empty() {
+        println!(
+            "{what}: median {:.3} ms over {loops}",
+            median(&mut times) * 1e3
+        );
+    }
+}
+
 fn median(v: &mut [f64]) -> f64 {
     v.sort_by(f64::total_cmp);
     v[v.len() / 2]
@@ -82,6 +171,16 @@ fn main() {
             .ok()
             .and_then(|s| s.parse().ok())
             .unwrap_or(cornerbot_testbed::record::DEFAULT_VIEW_PERIOD);
+        if let Ok(what) = std::env::var("PROFILE") {
+            let _ = std::fs::remove_file(&out);
+            let setup =
+                RecordSetup::for_scenario_file(&path, &s, &p, vec!["bench".into()]).unwrap();
+            let mut rec = RunRecorder::create(&out, setup).unwrap();
+            run_physics_observed(&s, &p, &mut rec).unwrap();
+            rec.finish().unwrap();
+            profile(&what, &out);
+            return;
+        }
         let (mut plain, mut recorded, mut replay, mut reeval, mut floors) =
             (vec![], vec![], vec![], vec![], vec![]);
         let mut result = None;
