@@ -16,6 +16,15 @@
 //! for i in Θ:  m({i}) = Φ_i
 //! ```
 //!
+//! # The printed reading (a named variant, [`BpaReading::Printed`])
+//! The algorithm exactly as printed: t_i = max(1, Σ_{A∈Λ, i∈A} η_A), m(A) = Σ_{i∈A} Φ_i (1 − η_A) / t_i,
+//! and "bleed off" Φ_i ← t_i · Φ_i. The masses then sum to more than one; the result is divided by
+//! its sum, which is what Dempster's rule (eq. 3) does to an unnormalised assignment anyway (its
+//! denominator cancels any common factor). With one hypothesis this gives m(Θ) ∝ 1 − η_Θ,
+//! m({H}) ∝ Φ_H, m({N}) ∝ Φ_0: a measurement commits Φ itself to the singletons, where the
+//! mass-conserving reading commits only η_Θ·Φ. Kept to measure which reading the paper's results
+//! need, not as the default.
+//!
 //! with w_i = Φ_i for the printed ("paper") weighting and w_i = Φ_i / p_A for Sudano's PIC of the
 //! renormalised Φ's ([`EtaWeighting`]). Natural logarithms (the base cancels in the ratio).
 //!
@@ -27,7 +36,7 @@
 //! # Cost
 //! O(|Θ| · 2^|Θ|) time, one dense vector of 2^|Θ| masses.
 
-use crate::params::EtaWeighting;
+use crate::params::{BpaReading, EtaWeighting};
 
 /// Probability information content η_A of the Φ's of the members of a set A (Algorithm 1, "compute
 /// PIC"). `phi` holds Φ_i for i ∈ A; |A| >= 2.
@@ -61,6 +70,18 @@ pub fn eta(phi: &[f64], weighting: EtaWeighting) -> f64 {
 /// Σ_{i∈A} Φ_i log(Φ_i/p_A) = Σ_{i∈A} Φ_i log Φ_i − p_A log p_A needs one logarithm; the sets of a
 /// level are enumerated in increasing order by Gosper's hack, without a table.
 pub fn compute_bpa(phi: &[f64], weighting: EtaWeighting) -> Vec<f64> {
+    algorithm_1(phi, weighting, BpaReading::MassConserving)
+}
+
+/// Algorithm 1 in the given reading ([`BpaReading`]): [`compute_bpa`] for the mass-conserving one;
+/// for the printed one the literal steps of the module header, divided by their sum. Same input
+/// conditions and output as [`compute_bpa`]; every mass >= 0, summing to one.
+pub fn compute_bpa_as(phi: &[f64], weighting: EtaWeighting, reading: BpaReading) -> Vec<f64> {
+    algorithm_1(phi, weighting, reading)
+}
+
+fn algorithm_1(phi: &[f64], weighting: EtaWeighting, reading: BpaReading) -> Vec<f64> {
+    let printed = reading == BpaReading::Printed;
     let n = phi.len();
     debug_assert!((1..=20).contains(&n), "frame size {n}");
     let full = 1usize << n;
@@ -115,9 +136,12 @@ pub fn compute_bpa(phi: &[f64], weighting: EtaWeighting) -> Vec<f64> {
                 }
             }
         }
-        // compute normalization constant t_i = max(1, Σ_{A∋i} (1 − η_A))
+        // compute normalization constant t_i = max(1, Σ_{A∋i} (1 − η_A)); printed:
+        // t_i = max(1, Σ_{A∋i} η_A) = max(1, C(n−1, j−1) − Σ_{A∋i} (1 − η_A)), since i is in
+        // C(n−1, j−1) sets of size j.
+        let sets_per_member = if printed { binomial(n - 1, j - 1) } else { 0.0 };
         for (ti, &b) in t.iter_mut().zip(&bleed) {
-            *ti = b.max(1.0);
+            *ti = if printed { sets_per_member - b } else { b }.max(1.0);
         }
         // compute b.p.a.: m(A) = Σ_{i∈A} Φ_i (1 − η_A) / t_i
         for (a, &e) in subsets_of_size(n, j).zip(&one_minus_eta) {
@@ -134,15 +158,32 @@ pub fn compute_bpa(phi: &[f64], weighting: EtaWeighting) -> Vec<f64> {
             m[a as usize] = acc * e;
         }
         // "bleed off" probability mass: Φ_i ← Φ_i (1 − Σ_{A∋i} (1 − η_A) / t_i)
+        // (printed: Φ_i ← t_i Φ_i)
         for i in 0..n {
-            phi[i] *= (1.0 - bleed[i] / t[i]).max(0.0);
+            phi[i] *= if printed {
+                t[i]
+            } else {
+                (1.0 - bleed[i] / t[i]).max(0.0)
+            };
         }
     }
     // assign remaining mass to singletons
     for (i, &p) in phi.iter().enumerate() {
         m[1usize << i] = p;
     }
+    if printed {
+        // The printed steps do not conserve mass: divide by the total, as eq. 3 would.
+        let total: f64 = m.iter().sum();
+        if total > 0.0 && total.is_finite() {
+            m.iter_mut().for_each(|x| *x /= total);
+        }
+    }
     m
+}
+
+/// C(n, k) as a float (exact for the frame sizes used, n <= 19).
+fn binomial(n: usize, k: usize) -> f64 {
+    (0..k).fold(1.0, |c, i| c * (n - i) as f64 / (i + 1) as f64)
 }
 
 /// The subsets of {0 … n−1} with exactly `k` (>= 1) members, as bitmasks in increasing order
@@ -282,6 +323,59 @@ mod tests {
         m
     }
 
+    /// The printed steps, literally, one set at a time, divided by their total.
+    fn reference_printed(phi: &[f64], weighting: EtaWeighting) -> Vec<f64> {
+        let n = phi.len();
+        let mut phi = phi.to_vec();
+        let mut m = vec![0.0; 1 << n];
+        for j in (2..=n).rev() {
+            let level: Vec<usize> = (1..1usize << n)
+                .filter(|a| a.count_ones() as usize == j)
+                .collect();
+            let members = |a: usize| (0..n).filter(move |i| a >> i & 1 == 1);
+            let etas: Vec<f64> = level
+                .iter()
+                .map(|&a| eta(&members(a).map(|i| phi[i]).collect::<Vec<_>>(), weighting))
+                .collect();
+            let t: Vec<f64> = (0..n)
+                .map(|i| {
+                    level
+                        .iter()
+                        .zip(&etas)
+                        .filter(|(a, _)| *a >> i & 1 == 1)
+                        .map(|(_, e)| e)
+                        .sum::<f64>()
+                        .max(1.0)
+                })
+                .collect();
+            for (&a, &e) in level.iter().zip(&etas) {
+                m[a] = members(a).map(|i| phi[i] * (1.0 - e) / t[i]).sum();
+            }
+            for i in 0..n {
+                phi[i] *= t[i];
+            }
+        }
+        for i in 0..n {
+            m[1 << i] = phi[i];
+        }
+        let total: f64 = m.iter().sum();
+        m.into_iter().map(|x| x / total).collect()
+    }
+
+    #[test]
+    fn printed_reading_with_one_hypothesis() {
+        // Θ = {N, H}, Φ = (0.2, 0.8): η_Θ = 1 − H₂(0.2) = 0.278072; as printed m(Θ) = 1 − η,
+        // m({N}) = 0.2, m({H}) = 0.8, total 2 − η = 1.721928.
+        let m = compute_bpa_as(&[0.2, 0.8], EtaWeighting::Paper, BpaReading::Printed);
+        assert!(close(m[N | H1], 0.419256), "{m:?}");
+        assert!(close(m[N], 0.116149), "{m:?}");
+        assert!(close(m[H1], 0.464595), "{m:?}");
+        assert!((m.iter().sum::<f64>() - 1.0).abs() < 1e-15);
+        // The mass-conserving reading commits only η·Φ to the singletons.
+        let c = compute_bpa(&[0.2, 0.8], EtaWeighting::Paper);
+        assert!(close(c[H1], 0.8 * 0.278072), "{c:?}");
+    }
+
     #[test]
     fn gosper_enumerates_each_level_in_order() {
         for n in 1..=8 {
@@ -312,6 +406,23 @@ mod tests {
             for (a, (x, y)) in fast.iter().zip(&slow).enumerate() {
                 prop_assert!((x - y).abs() < 1e-12, "set {}: {} vs {}", a, x, y);
             }
+        }
+
+        #[test]
+        fn printed_matches_its_literal_loop_and_is_valid(raw in proptest::collection::vec(
+                            prop_oneof![3 => 0.0f64..1.0, 1 => Just(0.0)], 1..=8),
+                        renorm in any::<bool>()) {
+            let phi = normalised(raw);
+            let w = if renorm { EtaWeighting::Renormalised } else { EtaWeighting::Paper };
+            let fast = compute_bpa_as(&phi, w, BpaReading::Printed);
+            let slow = reference_printed(&phi, w);
+            for (a, (x, y)) in fast.iter().zip(&slow).enumerate() {
+                prop_assert!((x - y).abs() < 1e-12, "set {}: {} vs {}", a, x, y);
+            }
+            prop_assert_eq!(fast[0], 0.0);
+            prop_assert!(fast.iter().all(|&x| x.is_finite() && x >= 0.0), "{:?}", fast);
+            prop_assert!((fast.iter().sum::<f64>() - 1.0).abs() < 1e-12);
+            prop_assert!(Mass::from_dense(phi.len(), fast).is_ok());
         }
 
         #[test]

@@ -66,5 +66,5 @@ pub use hypothesis::{Fate, HypothesisId, HypothesisRecord, HypothesisState};
 pub use map::{Edge, LoopClosure, LoopEdge, MapError, TopoMap, Vertex, VertexId};
 pub use mapper::{Acceptance, Mapper, ObserveError, MAX_HEADING_CHANGE, MAX_PATH_LENGTH};
 pub use odometry::{OdometryModel, PoseEstimate};
-pub use params::{ChiSquareDof, EtaWeighting, MapperParams, NthLapParams, ParamError};
+pub use params::{BpaReading, ChiSquareDof, EtaWeighting, MapperParams, NthLapParams, ParamError};
 pub use similarity::SelfSimilarity;

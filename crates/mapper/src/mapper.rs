@@ -14,7 +14,7 @@
 use hal::{CornerEvent, CornerKind};
 use serde::{Deserialize, Serialize};
 
-use crate::bpa::compute_bpa;
+use crate::bpa::compute_bpa_as;
 use crate::decision::{acceptable, LapCandidate, NthLapDetector};
 use crate::dempster::{Combination, Mass, Set};
 use crate::event::{
@@ -435,7 +435,7 @@ impl Mapper {
         }
         let norm = normalise(&phi_raw); // Φ_0 and normalisation
         let frame = self.live.len() + 1;
-        let dense = compute_bpa(&norm.phi, p.eta); // Algorithm 1
+        let dense = compute_bpa_as(&norm.phi, p.eta, p.bpa); // Algorithm 1
         if out.on() {
             let ids = self.frame();
             let bpa = dense_set_masses(&dense, &ids);

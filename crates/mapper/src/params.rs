@@ -19,6 +19,19 @@ pub enum EtaWeighting {
     Renormalised,
 }
 
+/// Which reading of Algorithm 1 (COMPUTE-BPA) turns the Φ's into a b.p.a. (`bpa` module docs).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum BpaReading {
+    /// algorithm-notes.md: t_i = max(1, Σ (1 − η_A)), Φ_i bled off by Σ (1 − η_A)/t_i; the masses
+    /// sum to one by construction. The project's default.
+    #[default]
+    MassConserving,
+    /// As printed: t_i = max(1, Σ η_A), Φ_i ← t_i Φ_i, then divided by the total (as Dempster's
+    /// rule would). A named variant for comparison.
+    Printed,
+}
+
 /// Degrees of freedom of the χ² upper tail of eq. 8.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
@@ -95,6 +108,8 @@ pub struct MapperParams {
     pub eta: EtaWeighting,
     /// Degrees of freedom of eq. 8. Default [`ChiSquareDof::N`].
     pub dof: ChiSquareDof,
+    /// Reading of Algorithm 1. Default [`BpaReading::MassConserving`] (algorithm-notes.md).
+    pub bpa: BpaReading,
     /// Largest |Θ| (N included) the mapper lets the frame grow to, 2 ..= [`MAX_FRAME`]. When a new
     /// hypothesis would exceed it, the least plausible live hypothesis is dropped first. Default 10
     /// (9 live hypotheses, dense b.p.a.s of 1024 masses). Measured on noisy rectangle and L-room
@@ -114,6 +129,7 @@ impl Default for MapperParams {
             odometry: OdometryModel::default(),
             eta: EtaWeighting::Paper,
             dof: ChiSquareDof::N,
+            bpa: BpaReading::MassConserving,
             max_frame: 10,
             nth_lap: NthLapParams::default(),
         }

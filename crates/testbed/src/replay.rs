@@ -734,7 +734,8 @@ fn leaves(v: &Value, prefix: &str, out: &mut Vec<String>) {
 /// `base` with `overrides` applied, each `key=value`: `key` a field of `MapperParams` (dotted for
 /// nested ones: `odometry.sigma_length`, `nth_lap.enabled`; aliases `r*`, `sigma_length`, …),
 /// `value` a number, `true`/`false`, or an enum name (`eta=paper|renormalised`,
-/// `dof=n|n-minus-1`). The result is validated.
+/// `dof=n|n-minus-1`, `bpa=mass-conserving|printed`), or `variant=NAME` for a named
+/// [`Variant`](crate::variant::Variant) (η, dof and b.p.a. reading at once). The result is validated.
 pub fn apply_overrides(
     base: &MapperParams,
     overrides: &[String],
@@ -758,6 +759,14 @@ pub fn apply_overrides(
             .iter()
             .find(|(a, _)| *a == value)
             .map_or(value, |(_, k)| k);
+        if key == "variant" {
+            // A named variant sets η, dof and the b.p.a. reading together.
+            let variant = crate::variant::Variant::parse(value).map_err(bad)?;
+            let current: MapperParams =
+                serde_json::from_value(v.clone()).map_err(|e| bad(e.to_string()))?;
+            v = to_json(&variant.apply(current));
+            continue;
+        }
         let mut slot = &mut v;
         for part in key.split('.') {
             match slot.get_mut(part) {

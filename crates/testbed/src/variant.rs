@@ -1,8 +1,9 @@
 //! Named variants of the mapper: the readings of the paper that a run can select
-//! (algorithm-notes.md) — the η weighting of Algorithm 1 and the χ² degrees of freedom of eq. 8.
+//! (algorithm-notes.md) — the η weighting of Algorithm 1, the χ² degrees of freedom of eq. 8, and
+//! Algorithm 1's printed (non-mass-conserving) steps.
 //! Every result records the variant it was obtained with.
 
-use mapper::{ChiSquareDof, EtaWeighting, MapperParams};
+use mapper::{BpaReading, ChiSquareDof, EtaWeighting, MapperParams};
 use serde::{Deserialize, Serialize};
 
 /// A named combination of the mapper's algorithmic variants.
@@ -17,15 +18,19 @@ pub enum Variant {
     NMinusOne,
     /// Renormalised η and n − 1 degrees of freedom.
     RenormalisedNMinusOne,
+    /// Algorithm 1 exactly as printed (t_i = max(1, Σ η_A), Φ_i ← t_i Φ_i), divided by its total;
+    /// printed η weighting, n degrees of freedom.
+    PrintedBpa,
 }
 
 impl Variant {
     /// Every variant, in a fixed order.
-    pub const ALL: [Variant; 4] = [
+    pub const ALL: [Variant; 5] = [
         Variant::Paper,
         Variant::Renormalised,
         Variant::NMinusOne,
         Variant::RenormalisedNMinusOne,
+        Variant::PrintedBpa,
     ];
 
     /// The variant's name as used on the command line and in outputs.
@@ -36,6 +41,7 @@ impl Variant {
             Variant::Renormalised => "renormalised",
             Variant::NMinusOne => "n-minus-1",
             Variant::RenormalisedNMinusOne => "renormalised-n-minus-1",
+            Variant::PrintedBpa => "printed-bpa",
         }
     }
 
@@ -56,14 +62,21 @@ impl Variant {
     /// Apply the variant to a set of mapper parameters.
     #[must_use]
     pub fn apply(self, mut params: MapperParams) -> MapperParams {
-        let (eta, dof) = match self {
-            Variant::Paper => (EtaWeighting::Paper, ChiSquareDof::N),
-            Variant::Renormalised => (EtaWeighting::Renormalised, ChiSquareDof::N),
-            Variant::NMinusOne => (EtaWeighting::Paper, ChiSquareDof::NMinusOne),
-            Variant::RenormalisedNMinusOne => (EtaWeighting::Renormalised, ChiSquareDof::NMinusOne),
+        use BpaReading::{MassConserving, Printed};
+        let (eta, dof, bpa) = match self {
+            Variant::Paper => (EtaWeighting::Paper, ChiSquareDof::N, MassConserving),
+            Variant::Renormalised => (EtaWeighting::Renormalised, ChiSquareDof::N, MassConserving),
+            Variant::NMinusOne => (EtaWeighting::Paper, ChiSquareDof::NMinusOne, MassConserving),
+            Variant::RenormalisedNMinusOne => (
+                EtaWeighting::Renormalised,
+                ChiSquareDof::NMinusOne,
+                MassConserving,
+            ),
+            Variant::PrintedBpa => (EtaWeighting::Paper, ChiSquareDof::N, Printed),
         };
         params.eta = eta;
         params.dof = dof;
+        params.bpa = bpa;
         params
     }
 }
@@ -93,5 +106,8 @@ mod tests {
         let r = Variant::RenormalisedNMinusOne.apply(MapperParams::default());
         assert_eq!(r.eta, EtaWeighting::Renormalised);
         assert_eq!(r.dof, ChiSquareDof::NMinusOne);
+        let b = Variant::PrintedBpa.apply(MapperParams::default());
+        assert_eq!(b.bpa, BpaReading::Printed);
+        assert_eq!((b.eta, b.dof), (EtaWeighting::Paper, ChiSquareDof::N));
     }
 }

@@ -219,7 +219,22 @@ fn overrides_are_parsed_and_checked() {
     assert_eq!(p.max_frame, 12);
     assert_eq!(p.odometry.sigma_length, 0.05);
     assert!(!p.nth_lap.enabled);
+    // A named variant sets η, dof and the b.p.a. reading; later keys still apply.
+    let v = apply_overrides(
+        &base,
+        &["variant=renormalised-n-minus-1".into(), "dof=n".into()],
+    )
+    .unwrap();
+    assert_eq!(v.eta, mapper::EtaWeighting::Renormalised);
+    assert_eq!(v.dof, mapper::ChiSquareDof::N);
+    let v = apply_overrides(&base, &["variant=printed-bpa".into()]).unwrap();
+    assert_eq!(v.bpa, mapper::BpaReading::Printed);
+    assert_eq!(
+        apply_overrides(&base, &["bpa=printed".into()]).unwrap().bpa,
+        mapper::BpaReading::Printed
+    );
     for (bad, says) in [
+        ("variant=bogus", "unknown variant"),
         ("beta=1.5", "beta"),
         ("gamma=1", "no mapper parameter `gamma`"),
         ("beta", "key=value"),

@@ -173,7 +173,7 @@ pub struct SweepArgs {
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
     /// Mapper variants to run side by side: paper, renormalised, n-minus-1,
-    /// renormalised-n-minus-1 (comma separated).
+    /// renormalised-n-minus-1, printed-bpa (comma separated).
     #[arg(long, value_delimiter = ',', default_value = "paper")]
     pub variant: Vec<String>,
     /// Laps after which a run with nothing accepted ends (undecided or correct never made)
@@ -275,8 +275,8 @@ pub struct IdealModelArgs {
     #[arg(long, default_value_t = 1.0)]
     pub turn_scale: f64,
     /// Other mapper settings, KEY=VALUE (repeatable), as for `replay --mapper`: e.g.
-    /// max_frame=4, nth_lap.window=2, alpha=0.95. The error model, r* and the variant's η and
-    /// dof come from --sigma, --turn-scale, --r-star and --variant.
+    /// max_frame=4, nth_lap.window=2, alpha=0.95. The error model, r* and the variant's η, dof
+    /// and b.p.a. reading come from --sigma, --turn-scale, --r-star and --variant.
     #[arg(long = "mapper", value_name = "KEY=VALUE")]
     pub mapper: Vec<String>,
 }
@@ -291,7 +291,7 @@ pub struct TraceArgs {
     /// Run seed.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
-    /// Mapper variant.
+    /// Mapper variant: paper, renormalised, n-minus-1, renormalised-n-minus-1, printed-bpa.
     #[arg(long, default_value = "paper")]
     pub variant: String,
     /// Laps after which the run ends if nothing is accepted.

@@ -117,7 +117,7 @@ pub fn rayon_pool(threads: Option<usize>) -> Result<rayon::ThreadPool> {
 }
 
 /// The default mapper settings with `--mapper KEY=VALUE` overrides applied. Keys the sweep and
-/// trace set themselves per cell (error model, r*, the variant's η and dof) are refused rather
+/// trace set themselves per cell (error model, r*, the variant's η, dof and b.p.a. reading) are refused rather
 /// than silently overwritten.
 pub(crate) fn mapper_overrides(overrides: &[String]) -> Result<testbed::MapperParams> {
     let default = testbed::MapperParams::default();
@@ -129,7 +129,7 @@ pub(crate) fn mapper_overrides(overrides: &[String]) -> Result<testbed::MapperPa
             "--sigma and --turn-scale"
         } else if p.r_star != default.r_star {
             "--r-star"
-        } else if p.eta != default.eta || p.dof != default.dof {
+        } else if p.eta != default.eta || p.dof != default.dof || p.bpa != default.bpa {
             "--variant"
         } else {
             continue;
