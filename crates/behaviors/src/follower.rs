@@ -40,7 +40,13 @@
 //!   seen by the side + diagonal rangers, averaged over the settle phase (odometry heading alone if
 //!   the rangers gave no angle). So the mapper's chain `p_i = p_{i-1} + ℓ (cos θ_{i-1}, sin θ_{i-1})`
 //!   lays each edge along the wall actually followed, not along the robot's momentary heading
-//!   (which wobbles by a few degrees as the controller settles).
+//!   (which wobbles by a few degrees as the controller settles). With `drift_correction` (the
+//!   default) the heading drift the odometry showed while steadily following the edge's wall
+//!   (module `drift`: wall heading at the end of steady following minus its mean over the first
+//!   `drift_window` metres) is subtracted: the wall is straight, so that change is odometry
+//!   error, and what remains of the drift comes from about half a metre of travel round the
+//!   corner instead of the whole edge
+//!   ([`BehaviorParams::uncorrected_drift_distance`](crate::BehaviorParams::uncorrected_drift_distance)).
 //!
 //! Pure: the state machine sees only the frames it is given and its own state — no clock, no
 //! I/O — so the same frames always give the same commands and events (replay depends on it).
@@ -49,6 +55,7 @@ use hal::gp2d12::ReadingTable;
 use hal::{CornerEvent, CornerKind, MotorCommand, Odometry, Reading, RobotSpec, SensorFrame};
 use serde::{Deserialize, Serialize};
 
+use crate::drift::DriftTracker;
 use crate::hysteresis::Confirm;
 use crate::params::{BehaviorParams, ParamError};
 use crate::wall::{self, Geometry, WallEstimate, FRONT};
@@ -146,6 +153,10 @@ pub struct WallFollower {
     edge_distance: f64,
     /// Wall heading (odometry frame) at the end of the last manoeuvre; `None` before the first.
     wall_heading: Option<f64>,
+    /// Wall-heading samples along the wall being followed.
+    drift: DriftTracker,
+    /// Heading drift along the edge of the manoeuvre under way, radians (subtracted at its event).
+    edge_drift: f64,
     seq: u32,
     corners: u32,
 }
@@ -177,6 +188,8 @@ impl WallFollower {
             armed: false,
             edge_distance: 0.0,
             wall_heading: None,
+            drift: DriftTracker::default(),
+            edge_drift: 0.0,
             seq: 0,
             corners: 0,
         })
@@ -240,6 +253,14 @@ impl WallFollower {
         let mut detected = None;
         let twist = match self.state {
             State::Follow => {
+                self.drift.advance(motion.distance);
+                // A steady sample: an angle from both rangers, no wall close ahead (whose wall
+                // the diagonal might see) and the diagonal still on the wall.
+                if let Some(phi) = estimate.and_then(|e| e.angle) {
+                    if !slow && !wall::lost(diag, p.lost_reading) {
+                        self.drift.sample(theta + mirror * phi, p.drift_window);
+                    }
+                }
                 if interior {
                     detected = Some(CornerKind::Interior);
                     self.start_turn(theta)
@@ -392,6 +413,8 @@ impl WallFollower {
     }
 
     fn begin_manoeuvre(&mut self) {
+        // The wall just followed ends here: its drift belongs to this corner's event.
+        self.edge_drift = self.drift.take();
         self.interior.reset();
         self.exterior.reset();
         self.armed = false;
@@ -422,10 +445,16 @@ impl WallFollower {
 
     fn emit(&mut self, kind: CornerKind, heading: f64, time: f64) -> CornerEvent {
         let previous = self.wall_heading.unwrap_or(0.0);
+        let drift = if self.params.drift_correction {
+            self.edge_drift
+        } else {
+            0.0
+        };
+        self.edge_drift = 0.0;
         let event = CornerEvent {
             kind,
             path_length: self.edge_distance.max(MIN_PATH_LENGTH),
-            heading_change: heading - previous,
+            heading_change: heading - previous - drift,
             time,
         };
         self.wall_heading = Some(heading);

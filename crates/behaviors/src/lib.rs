@@ -14,8 +14,10 @@
 //! - [`params`] — [`BehaviorParams`] and [`Side`].
 //! - `wall_follow` (private) — the control law, documented in its module.
 //! - [`follower`] — the state machine, the corner-event definition, [`Step`] and [`Phase`].
+//! - `drift` (private) — the odometry heading drift measured along a straight wall.
 #![warn(missing_docs)]
 
+mod drift;
 pub mod follower;
 mod hysteresis;
 pub mod params;

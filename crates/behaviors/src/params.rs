@@ -70,6 +70,14 @@ pub struct BehaviorParams {
     /// Distance followed after a manoeuvre before the corner event fires; the wall's heading is
     /// averaged over it, metres. Default 0.10.
     pub settle_distance: f64,
+    /// Subtract from each corner's heading change the odometry heading drift measured while
+    /// following the wall before it (the wall is straight, so any heading change seen along it
+    /// is odometry error; module `drift`). Default true. `false`: the heading change is the plain
+    /// difference of the wall headings at the two manoeuvre ends, drift included.
+    pub drift_correction: bool,
+    /// Travel at the start of steady following over which the wall heading is averaged for the
+    /// drift correction, metres. Default 0.20.
+    pub drift_window: f64,
 }
 
 impl Default for BehaviorParams {
@@ -94,6 +102,8 @@ impl Default for BehaviorParams {
             max_turn_deg: 150.0,
             align_tolerance_deg: 4.0,
             settle_distance: 0.10,
+            drift_correction: true,
+            drift_window: 0.20,
         }
     }
 }
@@ -115,6 +125,20 @@ pub enum ParamError {
 }
 
 impl BehaviorParams {
+    /// Travel over which odometry heading drift still reaches a corner event's heading change,
+    /// metres: with drift correction, what the two wall-heading windows do not cover — the
+    /// settle phase, half the drift window (the start heading is a mean over it), and an exterior
+    /// corner's arc (a quarter circle of radius `follow_distance`); `None` without it (the whole
+    /// edge).
+    #[must_use]
+    pub fn uncorrected_drift_distance(&self) -> Option<f64> {
+        self.drift_correction.then(|| {
+            self.settle_distance
+                + 0.5 * self.drift_window
+                + std::f64::consts::FRAC_PI_2 * self.follow_distance
+        })
+    }
+
     /// Check every field; the first invalid one is reported.
     pub fn validate(&self) -> Result<(), ParamError> {
         let positive = [
@@ -134,6 +158,7 @@ impl BehaviorParams {
             ("max_turn_deg", self.max_turn_deg),
             ("align_tolerance_deg", self.align_tolerance_deg),
             ("settle_distance", self.settle_distance),
+            ("drift_window", self.drift_window),
         ];
         for (field, value) in positive {
             if !(value.is_finite() && value > 0.0) {

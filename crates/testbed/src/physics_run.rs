@@ -285,23 +285,36 @@ pub struct PhysicsRunResult {
 ///   two wheels' independent radius errors `s_w` average over the axle midpoint; the slip random
 ///   walk (`k √d` per wheel) as a proportion at `edge`. Floor [`BEHAVIOUR_LENGTH_FLOOR`].
 /// - Turn: `σ_θ/|Δθ| = √((σ%/100)² + s_b²)` (the common scale applies to turns too; a wheel-base
-///   error `s_b` scales every turn). Floor, in quadrature: [`BEHAVIOUR_TURN_FLOOR`], the drift of
-///   the wheels' radius mismatch over `edge` (`√2·s_w·edge / base`) and of slip
-///   (`√(2·edge)·k / base`).
+///   error `s_b` scales every turn). Floor, in quadrature: [`BEHAVIOUR_TURN_FLOOR`], the heading
+///   drift of the wheels' radius mismatch over `drift_distance` (`√2·s_w·d / base`) and of slip
+///   (`√(2·d)·k / base`). `drift_distance` is the travel whose drift reaches the event: the
+///   whole edge (`edge`) without the behaviours' drift correction, about half a metre with it
+///   (`BehaviorParams::uncorrected_drift_distance`).
 #[must_use]
-pub fn error_model(noise: &NoiseParams, wheel_base: f64, edge: f64) -> OdometryModel {
+pub fn error_model(
+    noise: &NoiseParams,
+    wheel_base: f64,
+    edge: f64,
+    drift_distance: f64,
+) -> OdometryModel {
     let edge = if edge.is_finite() && edge > 0.0 {
         edge
     } else {
         REFERENCE_EDGE
+    };
+    let drift_distance = if drift_distance.is_finite() && drift_distance >= 0.0 {
+        drift_distance
+    } else {
+        edge
     };
     let c = noise.distance_sigma_percent / 100.0;
     let sigma_length =
         (c * c + 0.5 * noise.wheel_scale_sigma.powi(2) + noise.slip_sigma.powi(2) / (2.0 * edge))
             .sqrt();
     let sigma_turn = (c * c + noise.base_scale_sigma.powi(2)).sqrt();
-    let radius_drift = std::f64::consts::SQRT_2 * noise.wheel_scale_sigma * edge / wheel_base;
-    let slip_drift = (2.0 * edge).sqrt() * noise.slip_sigma / wheel_base;
+    let radius_drift =
+        std::f64::consts::SQRT_2 * noise.wheel_scale_sigma * drift_distance / wheel_base;
+    let slip_drift = (2.0 * drift_distance).sqrt() * noise.slip_sigma / wheel_base;
     OdometryModel {
         // The mapper needs σ̂ > 0 (eq. 7): keep a tiny proportional term for the ideal profile.
         sigma_length: sigma_length.max(1e-3),
@@ -540,7 +553,9 @@ pub fn run_physics_observed(
         Some(params.extra_corners),
     )?;
     let noise = scenario.noise.params();
-    let model = error_model(&noise, scenario.robot.wheels.base, rms_edge(&circuit));
+    let edge = rms_edge(&circuit);
+    let drift_distance = behavior.uncorrected_drift_distance().unwrap_or(edge);
+    let model = error_model(&noise, scenario.robot.wheels.base, edge, drift_distance);
 
     let mut referee = PhysicsReferee {
         matcher: Matcher {

@@ -346,7 +346,14 @@ fn closed_loop<R: Robot>(
     let mut from_v0 = circuit.clone();
     from_v0.corners.rotate_left(1);
     let params = MapperParams {
-        odometry: error_model(&s.noise.params(), s.robot.wheels.base, rms_edge(&circuit)),
+        odometry: error_model(
+            &s.noise.params(),
+            s.robot.wheels.base,
+            rms_edge(&circuit),
+            BehaviorParams::default()
+                .uncorrected_drift_distance()
+                .unwrap_or(rms_edge(&circuit)),
+        ),
         r_star: RStar::default().for_circuit(&from_v0),
         ..MapperParams::default()
     };

@@ -1,0 +1,98 @@
+//! Heading drift along a followed wall.
+//!
+//! The walls of a world are straight, so while the robot follows one steadily the *wall heading*
+//! seen in the odometry frame (odometry heading plus the wall's angle in the robot frame, from the
+//! side and diagonal rangers) should not change. Whatever change the odometry shows is its own
+//! error: a wheel-radius mismatch or slip turns the odometry heading by a few degrees per metre on
+//! some floors. [`DriftTracker`] measures that change from the start of steady following (the mean
+//! wall heading over a first window of travel) to its end (the wall heading, lightly smoothed, at
+//! the last steady sample before the next manoeuvre), so that the corner event can subtract it.
+//! Both ends use the same estimator in the same steady state, so its biases cancel; what is left
+//! of the drift is the part over the settle phase, the window and the manoeuvre itself.
+
+/// Weight of a new sample in the smoothed end heading (about ten samples, 0.2 s at 50 Hz).
+const END_SMOOTHING: f64 = 0.1;
+
+/// Wall-heading samples along one wall; see the [module docs](self).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub(crate) struct DriftTracker {
+    /// Forward travel since steady following of this wall began, metres.
+    travelled: f64,
+    /// Sum and count of the wall-heading samples within the first window.
+    start_sum: f64,
+    start_samples: u32,
+    /// Smoothed wall heading at the latest sample.
+    end: Option<f64>,
+}
+
+impl DriftTracker {
+    /// The robot moved `distance` metres while following.
+    pub(crate) fn advance(&mut self, distance: f64) {
+        self.travelled += distance.abs();
+    }
+
+    /// A steady wall-heading sample (radians, odometry frame); samples within the first `window`
+    /// metres of travel make the start heading.
+    pub(crate) fn sample(&mut self, heading: f64, window: f64) {
+        if self.travelled < window {
+            self.start_sum += heading;
+            self.start_samples += 1;
+        }
+        self.end = Some(match self.end {
+            Some(e) => e + END_SMOOTHING * (heading - e),
+            None => heading,
+        });
+    }
+
+    /// The heading drift along this wall (end − start, radians; 0 without samples), and a fresh
+    /// tracker for the next wall.
+    pub(crate) fn take(&mut self) -> f64 {
+        let drift = match self.end {
+            Some(end) if self.start_samples > 0 => {
+                end - self.start_sum / f64::from(self.start_samples)
+            }
+            _ => 0.0,
+        };
+        *self = Self::default();
+        drift
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_steady_wall_has_no_drift_and_a_turning_odometry_does() {
+        let mut t = DriftTracker::default();
+        for _ in 0..100 {
+            t.advance(0.01);
+            t.sample(0.3, 0.2);
+        }
+        assert!(t.take().abs() < 1e-12);
+        // 2°/m of odometry drift over 3 m: the start window averages the first 0.2 m (mean at
+        // 0.1 m), the smoothed end lags by about ten 1 cm samples.
+        let rate = 2f64.to_radians();
+        for i in 0..300 {
+            t.advance(0.01);
+            t.sample(rate * 0.01 * f64::from(i + 1), 0.2);
+        }
+        let d = t.take();
+        assert!(
+            (d - rate * 2.8).abs() < rate * 0.05,
+            "{d} vs {}",
+            rate * 2.8
+        );
+    }
+
+    #[test]
+    fn no_samples_no_drift_and_take_resets() {
+        let mut t = DriftTracker::default();
+        assert_eq!(t.take(), 0.0);
+        t.advance(1.0);
+        // Past the window at once: an end but no start.
+        t.sample(0.5, 0.2);
+        assert_eq!(t.take(), 0.0);
+        assert_eq!(t, DriftTracker::default());
+    }
+}
