@@ -132,11 +132,10 @@ impl BehaviorParams {
     /// edge).
     #[must_use]
     pub fn uncorrected_drift_distance(&self) -> Option<f64> {
-        self.drift_correction.then(|| {
-            self.settle_distance
-                + 0.5 * self.drift_window
-                + std::f64::consts::FRAC_PI_2 * self.follow_distance
-        })
+        let span = self.settle_distance
+            + 0.5 * self.drift_window
+            + std::f64::consts::FRAC_PI_2 * self.follow_distance;
+        self.drift_correction.then_some(span)
     }
 
     /// Check every field; the first invalid one is reported.
