@@ -109,6 +109,31 @@ fn interior_corner_turns_left_and_reports_it() {
 }
 
 #[test]
+fn heading_drift_along_the_wall_is_taken_out_of_the_turn() {
+    // A 1 % right-wheel encoder scale error turns the odometry heading by about 3.8° per metre;
+    // the corner at the end of a 6 m wall is then off by over 20° unless the drift measured
+    // along the (straight) wall is subtracted.
+    let walls = vec![([-1.0, 0.0], [6.0, 0.0]), ([6.0, 0.0], [6.0, 6.0])];
+    let error = |drift_correction: bool| {
+        let mut bench = Bench::new(walls.clone(), Pose2::new(0.0, 0.20, 0.0));
+        let params = BehaviorParams {
+            drift_correction,
+            ..BehaviorParams::default()
+        };
+        let rec = run(&mut bench, params, 2500, |_, f| {
+            f.encoders[1] = (f64::from(f.encoders[1]) * 1.01).floor() as i32;
+        });
+        let c = corners(&rec);
+        assert_eq!(c.len(), 1, "{c:?}");
+        assert_eq!(c[0].1.kind, CornerKind::Interior);
+        (c[0].1.heading_change - FRAC_PI_2).to_degrees()
+    };
+    let (corrected, plain) = (error(true), error(false));
+    assert!(corrected.abs() < 3.0, "corrected {corrected}°");
+    assert!(plain.abs() > 15.0, "uncorrected {plain}°");
+}
+
+#[test]
 fn exterior_corner_arcs_round_and_reports_it() {
     // Wall y = 0 eastwards to x = 2, then down x = 2 (solid to the south-west): exterior corner.
     let walls = vec![([-1.0, 0.0], [2.0, 0.0]), ([2.0, 0.0], [2.0, -6.0])];
