@@ -507,10 +507,11 @@ pub fn run_physics(
     run_physics_observed(scenario, params, &mut NoObserver)
 }
 
-/// The behaviour parameters a physics run of `scenario` uses: `params` with the side of the
-/// scenario's circuit.
+/// The behaviour parameters a physics run of `scenario` uses: the scenario's own if it sets
+/// any, else `params`, with the side of the scenario's circuit.
 #[must_use]
 pub fn scenario_behavior(scenario: &Scenario, params: &BehaviorParams) -> BehaviorParams {
+    let params = scenario.behavior.as_ref().unwrap_or(params);
     BehaviorParams {
         side: match scenario.circuit.side {
             world::Side::Left => Side::Left,

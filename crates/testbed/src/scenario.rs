@@ -19,6 +19,8 @@
 //!     circuit: (wall: Boundary, corner: 0, side: Right), // optional, default: the world's
 //!     start: Auto(follow_distance: 0.20, setback: 0.25),  // optional, or Pose(x:, y:, heading_deg:)
 //!     mapper: (alpha: 0.99),                  // optional mapper parameters
+//!     behavior: (drift_correction: false),    // optional behaviour parameters (`side` is the
+//!                                             //   circuit's, whatever is written here)
 //! )
 //! ```
 //! Optional values need no `Some(…)` (RON's `implicit_some` is on; `Some(…)` is accepted too).
@@ -39,6 +41,7 @@
 use std::fmt;
 use std::path::{Path, PathBuf};
 
+use behaviors::BehaviorParams;
 use hal::source::{Location, Seg, SourceError};
 use hal::{Pose2, RobotSpec};
 use mapper::MapperParams;
@@ -178,6 +181,9 @@ pub struct ScenarioFile<'a> {
     /// Mapper parameters, if the scenario sets any.
     #[serde(default)]
     pub mapper: Option<MapperParams>,
+    /// Behaviour parameters, if the scenario sets any.
+    #[serde(default)]
+    pub behavior: Option<BehaviorParams>,
 }
 
 /// A validated scenario (phase two): everything a physics run needs, loaded.
@@ -211,6 +217,8 @@ pub struct Scenario {
     pub start: Pose2,
     /// Mapper parameters, if set.
     pub mapper: Option<MapperParams>,
+    /// Behaviour parameters, if set (they take the place of the run's).
+    pub behavior: Option<BehaviorParams>,
 }
 
 /// A file and, when known, a place in it.
@@ -432,6 +440,12 @@ impl Scenario {
                 .map_err(|e| invalid(&[Seg::Field("mapper")], e.to_string()))?;
         }
 
+        // Behaviours.
+        if let Some(b) = &file.behavior {
+            b.validate()
+                .map_err(|e| invalid(&[Seg::Field("behavior")], e.to_string()))?;
+        }
+
         // Circuit and start.
         let circuit = file.circuit.unwrap_or(world.start);
         if let Err(e) = world.circuit(&circuit) {
@@ -489,6 +503,7 @@ impl Scenario {
             start_rule: file.start,
             start,
             mapper: file.mapper,
+            behavior: file.behavior,
         })
     }
 

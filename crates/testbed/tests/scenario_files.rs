@@ -3,6 +3,8 @@
 //! (`// expect: fragment | fragment …`, each fragment must appear in the message: file name,
 //! line:column where applicable, reason).
 
+use cornerbot_testbed::behaviors::BehaviorParams;
+use cornerbot_testbed::physics_run::scenario_behavior;
 use cornerbot_testbed::scenario::{Scenario, ScenarioError, StartPose};
 use hal::Robot;
 use std::path::{Path, PathBuf};
@@ -104,6 +106,29 @@ fn malformed_scenarios_fail_with_their_expected_error() {
         }
     }
     assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+#[test]
+fn a_scenario_can_set_the_behaviours() {
+    let dir = workspace().join("scenarios/physics");
+    let text = std::fs::read_to_string(dir.join("w1-room.ron")).unwrap();
+    let plain = Scenario::from_ron_str(&text, "w1-room.ron", &dir).unwrap();
+    assert_eq!(plain.behavior, None);
+    let text = text.replacen(
+        "noise:",
+        "behavior: (drift_correction: false, side: Left),\n    noise:",
+        1,
+    );
+    let s = Scenario::from_ron_str(&text, "w1-room.ron", &dir).unwrap();
+    let b = s.behavior.unwrap();
+    assert!(!b.drift_correction);
+    // The run uses the scenario's settings, with the circuit's side whatever the file says.
+    let used = scenario_behavior(&s, &BehaviorParams::default());
+    assert!(!used.drift_correction);
+    assert_eq!(
+        scenario_behavior(&plain, &BehaviorParams::default()).side,
+        used.side
+    );
 }
 
 #[test]
