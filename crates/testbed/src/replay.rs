@@ -165,7 +165,7 @@ impl ReplaySetup {
             }
         })?;
         let behavior = match metadata.extra.get(extra::BEHAVIOR) {
-            Some(text) => serde_json::from_str(text).map_err(|e| ReplayLogError::Setup {
+            Some(text) => recorded_behavior(text).map_err(|e| ReplayLogError::Setup {
                 path: path.clone(),
                 offset: extra_offset,
                 reason: format!(
@@ -718,6 +718,19 @@ impl hal::Robot for FrameStream {
 
 // ---------------------------------------------------------------------------------------------
 // Re-evaluating loop closing.
+
+/// Behaviour parameters as a log records them. Logs written before the behaviours had
+/// `drift_correction` ran without it, so a record that does not mention it means `false`, not
+/// today's default, and those logs still replay as they were recorded.
+fn recorded_behavior(text: &str) -> Result<BehaviorParams, serde_json::Error> {
+    let mut v: Value = serde_json::from_str(text)?;
+    if let Value::Object(fields) = &mut v {
+        fields
+            .entry("drift_correction")
+            .or_insert(Value::Bool(false));
+    }
+    serde_json::from_value(v)
+}
 
 /// Keys [`apply_overrides`] accepts besides dotted field paths of `MapperParams`, with the field
 /// they set.
@@ -1472,6 +1485,18 @@ mod tests {
     use crate::physics_run::{run_physics_observed, PhysicsRunParams};
     use crate::record::{RecordSetup, RunRecorder};
     use crate::scenario::Scenario;
+
+    #[test]
+    fn logs_from_before_drift_correction_replay_without_it() {
+        let old = r#"{"side":"Right","speed":0.18}"#;
+        assert!(!super::recorded_behavior(old).unwrap().drift_correction);
+        let new = serde_json::to_string(&BehaviorParams::default()).unwrap();
+        assert_eq!(
+            super::recorded_behavior(&new).unwrap(),
+            BehaviorParams::default()
+        );
+        assert!(super::recorded_behavior("[1]").is_err());
+    }
 
     #[test]
     fn the_fast_path_reports_what_the_thorough_one_does() {
