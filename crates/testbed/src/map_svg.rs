@@ -1,6 +1,7 @@
 //! The map of a run as SVG (`map.svg`): the true walls, the true and the odometry trajectories, the
-//! topological map's vertices (filled circles interior, open squares exterior, numbered), every
-//! loop-closing hypothesis made (dashed, v_k to v_0) and the accepted closure (bold). World
+//! topological map (its vertices — filled circles interior, open squares exterior, numbered —
+//! joined in order by its edges), every loop-closing hypothesis made (dashed, v_k to v_0) and the
+//! accepted closure (bold). World
 //! coordinates in metres, y up; deterministic text output.
 
 use std::fmt::Write as _;
@@ -32,7 +33,7 @@ pub struct MapPicture<'a> {
     pub truth: Vec<[f64; 2]>,
     /// Odometry trajectory, world coordinates.
     pub odometry: Vec<[f64; 2]>,
-    /// Topological map vertices, from odometry.
+    /// Topological map vertices in the order they were made (joined by the map's edges).
     pub vertices: Vec<MapVertex>,
     /// Hypotheses made: (v_k, v_0) vertex indices.
     pub hypotheses: Vec<(u32, u32)>,
@@ -42,7 +43,7 @@ pub struct MapPicture<'a> {
 
 const SIZE: f64 = 800.0;
 const MARGIN: f64 = 40.0;
-const LEGEND: f64 = 90.0;
+const LEGEND: f64 = 104.0;
 
 impl MapPicture<'_> {
     /// Render as a standalone SVG document.
@@ -121,7 +122,9 @@ impl MapPicture<'_> {
             );
         };
         line(&mut s, &self.truth, "#2ca02c", 1.5);
-        line(&mut s, &self.odometry, "#1f77b4", 1.5);
+        line(&mut s, &self.odometry, "#9ecae1", 1.0);
+        let chain: Vec<[f64; 2]> = self.vertices.iter().map(|v| v.position).collect();
+        line(&mut s, &chain, "#1f77b4", 1.5);
         for &(k, v0) in &self.hypotheses {
             if let (Some(a), Some(b)) = (pos(k), pos(v0)) {
                 let _ = writeln!(
@@ -175,11 +178,12 @@ impl MapPicture<'_> {
         }
         // Legend.
         let ly = height - LEGEND + 20.0;
-        let items: [(&str, &str); 5] = [
+        let items: [(&str, &str); 6] = [
             ("#2ca02c", "true trajectory"),
+            ("#9ecae1", "odometry trajectory (dead reckoning)"),
             (
                 "#1f77b4",
-                "odometry trajectory and map vertices (● interior, □ exterior)",
+                "topological map: vertices (● interior, □ exterior) and edges",
             ),
             ("#ff7f0e", "hypothesis made (v_k = v_0), dashed"),
             (
@@ -238,7 +242,8 @@ mod tests {
         let svg = pic.to_svg();
         assert!(svg.contains("a &lt;run&gt;"));
         assert_eq!(svg.matches("<polygon").count(), 1);
-        assert_eq!(svg.matches("<polyline").count(), 2);
+        // True and odometry trajectories, and the map's chain of edges.
+        assert_eq!(svg.matches("<polyline").count(), 3);
         assert!(svg.contains("stroke-dasharray=\"6,4\""));
         assert!(svg.contains("#d62728"), "a false alarm is drawn red");
         assert!(svg.contains(">v1<"));

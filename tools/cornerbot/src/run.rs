@@ -133,28 +133,48 @@ fn summary(scenario: &Scenario, r: &PhysicsRunResult, wall_s: f64) -> String {
     s
 }
 
-/// The map picture: walls, trajectories, the topological map placed by odometry, hypotheses.
+/// The map picture: walls, trajectories, the topological map as the mapper estimates it,
+/// hypotheses.
 fn map_picture<'a>(
     scenario: &'a Scenario,
     r: &PhysicsRunResult,
     events: &[(u32, MapperEvent)],
 ) -> MapPicture<'a> {
-    let odometry_at = |t: f64| -> [f64; 2] {
-        let p: Option<&TrajectoryPoint> = r
-            .trajectory
+    let odometry_at = |t: f64| -> Option<&TrajectoryPoint> {
+        r.trajectory
             .iter()
-            .min_by(|a, b| (a.t - t).abs().total_cmp(&(b.t - t).abs()));
-        p.map_or([f64::NAN, f64::NAN], |p| [p.odometry.x, p.odometry.y])
+            .min_by(|a, b| (a.t - t).abs().total_cmp(&(b.t - t).abs()))
     };
-    let vertices = r
-        .corners
-        .iter()
-        .map(|c| MapVertex {
-            index: c.vertex,
-            kind: c.event.kind,
-            position: odometry_at(c.detected_at_s),
-        })
-        .collect();
+    // The mapper's vertex poses are relative to v_0 (its chain of measured lengths and turns,
+    // heading 0 along the edge leaving v_0); place them in the world by the odometry pose at
+    // v_0's corner event, so the picture shows the map the mapper reasons about.
+    let v0 = r.corners.iter().find(|c| c.vertex == 0);
+    let origin = v0
+        .and_then(|c| odometry_at(c.event.time))
+        .map(|p| p.odometry);
+    let vertices = match (v0, origin) {
+        (Some(c0), Some(o)) => {
+            let (sin, cos) = o.theta.sin_cos();
+            let place = |x: f64, y: f64| [o.x + cos * x - sin * y, o.y + sin * x + cos * y];
+            std::iter::once(MapVertex {
+                index: 0,
+                kind: c0.event.kind,
+                position: place(0.0, 0.0),
+            })
+            .chain(events.iter().filter_map(|(_, e)| match e {
+                MapperEvent::Vertex {
+                    vertex, kind, pose, ..
+                } => Some(MapVertex {
+                    index: vertex.0,
+                    kind: *kind,
+                    position: place(pose[0], pose[1]),
+                }),
+                _ => None,
+            }))
+            .collect()
+        }
+        _ => Vec::new(),
+    };
     let hypotheses = events
         .iter()
         .filter_map(|(_, e)| match e {
