@@ -72,7 +72,7 @@ pub struct ReplayArgs {
     /// The log file (MCAP) of a run.
     pub log: PathBuf,
     /// Re-evaluate loop closing with mapper parameters changed, KEY=VALUE (repeatable):
-    /// alpha, beta, r_star, eta=paper|renormalised, dof=n|n-minus-1, max_frame, …
+    /// alpha, beta, r_star, eta=paper|renormalised, dof=n|n-minus-1, bpa=mass-conserving|printed, variant=NAME (paper, renormalised, n-minus-1, renormalised-n-minus-1, printed-bpa), max_frame, …
     #[arg(long = "mapper", value_name = "KEY=VALUE")]
     pub mapper: Vec<String>,
     /// Print the report as JSON.
