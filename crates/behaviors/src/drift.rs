@@ -9,6 +9,9 @@
 //! the last steady sample before the next manoeuvre), so that the corner event can subtract it.
 //! Both ends use the same estimator in the same steady state, so its biases cancel; what is left
 //! of the drift is the part over the settle phase, the window and the manoeuvre itself.
+//!
+//! Invariants (tested): a constant offset of every sample leaves the drift unchanged; the drift
+//! is finite and no larger than the spread of the samples; no samples at either end, no drift.
 
 /// Weight of a new sample in the smoothed end heading (about ten samples, 0.2 s at 50 Hz).
 const END_SMOOTHING: f64 = 0.1;
@@ -61,6 +64,44 @@ impl DriftTracker {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use proptest::prelude::*;
+
+    fn drift_of(samples: &[(f64, f64)], window: f64) -> f64 {
+        let mut t = DriftTracker::default();
+        for &(step, heading) in samples {
+            t.advance(step);
+            t.sample(heading, window);
+        }
+        t.take()
+    }
+
+    proptest! {
+        /// A constant bias of the heading estimate (the ranger angle, or the odometry frame's
+        /// orientation) cancels: only changes along the wall count.
+        #[test]
+        fn a_constant_bias_cancels(
+            samples in proptest::collection::vec((0.0f64..0.05, -0.5f64..0.5), 1..200),
+            bias in -3.0f64..3.0,
+            window in 0.05f64..1.0,
+        ) {
+            let shifted: Vec<_> = samples.iter().map(|&(d, h)| (d, h + bias)).collect();
+            let (a, b) = (drift_of(&samples, window), drift_of(&shifted, window));
+            prop_assert!((a - b).abs() < 1e-9, "{} vs {}", a, b);
+        }
+
+        /// The drift lies within the range of the samples' spread, and is finite.
+        #[test]
+        fn the_drift_is_bounded_by_the_samples(
+            samples in proptest::collection::vec((0.0f64..0.05, -0.5f64..0.5), 1..200),
+            window in 0.05f64..1.0,
+        ) {
+            let d = drift_of(&samples, window);
+            let lo = samples.iter().map(|s| s.1).fold(f64::INFINITY, f64::min);
+            let hi = samples.iter().map(|s| s.1).fold(f64::NEG_INFINITY, f64::max);
+            prop_assert!(d.is_finite());
+            prop_assert!(d.abs() <= hi - lo + 1e-12, "{} outside ±{}", d, hi - lo);
+        }
+    }
 
     #[test]
     fn a_steady_wall_has_no_drift_and_a_turning_odometry_does() {
