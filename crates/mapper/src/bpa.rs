@@ -276,55 +276,10 @@ mod tests {
         }
     }
 
-    /// The literal loop of the module header, one set at a time.
-    fn reference_bpa(phi: &[f64], weighting: EtaWeighting) -> Vec<f64> {
-        let n = phi.len();
-        let mut phi = phi.to_vec();
-        let mut m = vec![0.0; 1 << n];
-        for j in (2..=n).rev() {
-            let level: Vec<usize> = (1..1usize << n)
-                .filter(|a| a.count_ones() as usize == j)
-                .collect();
-            let members = |a: usize| (0..n).filter(move |i| a >> i & 1 == 1);
-            let e: Vec<f64> = level
-                .iter()
-                .map(|&a| {
-                    let f: Vec<f64> = members(a).map(|i| phi[i]).collect();
-                    1.0 - eta(&f, weighting)
-                })
-                .collect();
-            let t: Vec<f64> = (0..n)
-                .map(|i| {
-                    level
-                        .iter()
-                        .zip(&e)
-                        .filter(|(a, _)| *a >> i & 1 == 1)
-                        .map(|(_, e)| e)
-                        .sum::<f64>()
-                        .max(1.0)
-                })
-                .collect();
-            for (&a, &ea) in level.iter().zip(&e) {
-                m[a] = members(a).map(|i| phi[i] * ea / t[i]).sum();
-            }
-            for i in 0..n {
-                let b: f64 = level
-                    .iter()
-                    .zip(&e)
-                    .filter(|(a, _)| *a >> i & 1 == 1)
-                    .map(|(_, e)| e / t[i])
-                    .sum();
-                phi[i] *= 1.0 - b;
-            }
-        }
-        for i in 0..n {
-            m[1 << i] = phi[i];
-        }
-        m
-    }
-
-    /// The printed steps, literally, one set at a time, divided by their total.
-    fn reference_printed(phi: &[f64], weighting: EtaWeighting) -> Vec<f64> {
+    /// The literal loops of the module header, one set at a time: the mass-conserving reading,
+    /// or the printed one divided by its total.
+    fn reference(phi: &[f64], weighting: EtaWeighting, reading: BpaReading) -> Vec<f64> {
+        let printed = reading == BpaReading::Printed;
         let n = phi.len();
         let mut phi = phi.to_vec();
         let mut m = vec![0.0; 1 << n];
@@ -337,29 +292,44 @@ mod tests {
                 .iter()
                 .map(|&a| eta(&members(a).map(|i| phi[i]).collect::<Vec<_>>(), weighting))
                 .collect();
+            // Σ over the sets of this level that contain i.
+            let sum_over = |i: usize, f: &dyn Fn(f64) -> f64| -> f64 {
+                level
+                    .iter()
+                    .zip(&etas)
+                    .filter(|(a, _)| *a >> i & 1 == 1)
+                    .map(|(_, &e)| f(e))
+                    .sum()
+            };
             let t: Vec<f64> = (0..n)
                 .map(|i| {
-                    level
-                        .iter()
-                        .zip(&etas)
-                        .filter(|(a, _)| *a >> i & 1 == 1)
-                        .map(|(_, e)| e)
-                        .sum::<f64>()
-                        .max(1.0)
+                    let w = if printed {
+                        sum_over(i, &|e| e)
+                    } else {
+                        sum_over(i, &|e| 1.0 - e)
+                    };
+                    w.max(1.0)
                 })
                 .collect();
             for (&a, &e) in level.iter().zip(&etas) {
                 m[a] = members(a).map(|i| phi[i] * (1.0 - e) / t[i]).sum();
             }
             for i in 0..n {
-                phi[i] *= t[i];
+                phi[i] *= if printed {
+                    t[i]
+                } else {
+                    1.0 - sum_over(i, &|e| (1.0 - e) / t[i])
+                };
             }
         }
         for i in 0..n {
             m[1 << i] = phi[i];
         }
-        let total: f64 = m.iter().sum();
-        m.into_iter().map(|x| x / total).collect()
+        if printed {
+            let total: f64 = m.iter().sum();
+            m.iter_mut().for_each(|x| *x /= total);
+        }
+        m
     }
 
     #[test]
@@ -402,7 +372,7 @@ mod tests {
             let phi = normalised(raw);
             let w = if renorm { EtaWeighting::Renormalised } else { EtaWeighting::Paper };
             let fast = compute_bpa(&phi, w);
-            let slow = reference_bpa(&phi, w);
+            let slow = reference(&phi, w, BpaReading::MassConserving);
             for (a, (x, y)) in fast.iter().zip(&slow).enumerate() {
                 prop_assert!((x - y).abs() < 1e-12, "set {}: {} vs {}", a, x, y);
             }
@@ -415,7 +385,7 @@ mod tests {
             let phi = normalised(raw);
             let w = if renorm { EtaWeighting::Renormalised } else { EtaWeighting::Paper };
             let fast = compute_bpa_as(&phi, w, BpaReading::Printed);
-            let slow = reference_printed(&phi, w);
+            let slow = reference(&phi, w, BpaReading::Printed);
             for (a, (x, y)) in fast.iter().zip(&slow).enumerate() {
                 prop_assert!((x - y).abs() < 1e-12, "set {}: {} vs {}", a, x, y);
             }
