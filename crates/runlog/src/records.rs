@@ -341,6 +341,18 @@ struct Staged {
     messages: Vec<MessageRef>,
 }
 
+impl Staged {
+    /// The chunk defines a schema or channel that `known` (the summary's) does not: a chunk may
+    /// not contradict the summary.
+    fn contradicts(&self, known: &Scan) -> bool {
+        self.schemas.keys().any(|k| !known.schemas.contains_key(k))
+            || self
+                .channels
+                .keys()
+                .any(|k| !known.channels.contains_key(k))
+    }
+}
+
 struct Walker<'a> {
     bytes: &'a [u8],
     out: Scan,
@@ -1093,16 +1105,8 @@ pub(crate) fn indexed_record(bytes: &[u8], known: &mut Scan) -> Option<IndexedRe
     };
     let out = match fr.opcode {
         op::CHUNK => w.chunk(0, fr.body.clone()).ok().and_then(|staged| {
-            // The summary defines every channel and schema; a chunk may not contradict it.
-            let contradicts = staged
-                .schemas
-                .keys()
-                .any(|k| !w.out.schemas.contains_key(k))
-                || staged
-                    .channels
-                    .keys()
-                    .any(|k| !w.out.channels.contains_key(k));
-            (!contradicts).then_some(IndexedRecord::Chunk(staged.messages))
+            // The summary defines every channel and schema.
+            (!staged.contradicts(&w.out)).then_some(IndexedRecord::Chunk(staged.messages))
         }),
         op::METADATA => w
             .metadata(0, &bytes[fr.body.clone()])
@@ -1174,16 +1178,8 @@ pub(crate) fn scan_indexed(
         match fr.opcode {
             op::CHUNK => {
                 let mut staged = w.chunk(p.at, fr.body.clone()).ok()?;
-                // The summary defines every channel and schema; a chunk may not contradict it.
-                if staged
-                    .schemas
-                    .keys()
-                    .any(|k| !w.out.schemas.contains_key(k))
-                    || staged
-                        .channels
-                        .keys()
-                        .any(|k| !w.out.channels.contains_key(k))
-                {
+                // The summary defines every channel and schema.
+                if staged.contradicts(&w.out) {
                     return None;
                 }
                 for m in &mut staged.messages {
