@@ -70,17 +70,13 @@ pub fn eta(phi: &[f64], weighting: EtaWeighting) -> f64 {
 /// Σ_{i∈A} Φ_i log(Φ_i/p_A) = Σ_{i∈A} Φ_i log Φ_i − p_A log p_A needs one logarithm; the sets of a
 /// level are enumerated in increasing order by Gosper's hack, without a table.
 pub fn compute_bpa(phi: &[f64], weighting: EtaWeighting) -> Vec<f64> {
-    algorithm_1(phi, weighting, BpaReading::MassConserving)
+    compute_bpa_as(phi, weighting, BpaReading::MassConserving)
 }
 
 /// Algorithm 1 in the given reading ([`BpaReading`]): [`compute_bpa`] for the mass-conserving one;
 /// for the printed one the literal steps of the module header, divided by their sum. Same input
 /// conditions and output as [`compute_bpa`]; every mass >= 0, summing to one.
 pub fn compute_bpa_as(phi: &[f64], weighting: EtaWeighting, reading: BpaReading) -> Vec<f64> {
-    algorithm_1(phi, weighting, reading)
-}
-
-fn algorithm_1(phi: &[f64], weighting: EtaWeighting, reading: BpaReading) -> Vec<f64> {
     let printed = reading == BpaReading::Printed;
     let n = phi.len();
     debug_assert!((1..=20).contains(&n), "frame size {n}");

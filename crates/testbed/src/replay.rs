@@ -1335,11 +1335,11 @@ mod fast {
 
     impl Compare<'_> {
         /// Compare the next message of `kind` with `same`.
-        fn next(&self, kind: usize, same: impl FnOnce(&Feed, usize) -> bool) {
+        fn next(&self, kind: usize, same: impl FnOnce(&mut Feed, usize) -> bool) {
             let mut feed = self.0.borrow_mut();
             let i = feed.compared[kind];
             feed.compared[kind] += 1;
-            if !(feed.has(kind, i) && same(&feed, i)) {
+            if !(feed.has(kind, i) && same(&mut feed, i)) {
                 feed.differs = true;
             }
         }
@@ -1355,12 +1355,7 @@ mod fast {
             _odometry: &Pose2,
             _truth: Option<&Truth>,
         ) -> Result<(), ObserverError> {
-            let mut feed = self.0.borrow_mut();
-            let i = feed.compared[0];
-            feed.compared[0] += 1;
-            if !(feed.has(0, i) && feed.same_command(i, &step.command)) {
-                feed.differs = true;
-            }
+            self.next(0, |f, i| f.same_command(i, &step.command));
             Ok(())
         }
 

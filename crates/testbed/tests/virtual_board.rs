@@ -345,15 +345,12 @@ fn closed_loop<R: Robot>(
     let circuit = s.world.circuit(&s.circuit).unwrap();
     let mut from_v0 = circuit.clone();
     from_v0.corners.rotate_left(1);
+    let edge = rms_edge(&circuit);
+    let drift_distance = BehaviorParams::default()
+        .uncorrected_drift_distance()
+        .unwrap_or(edge);
     let params = MapperParams {
-        odometry: error_model(
-            &s.noise.params(),
-            s.robot.wheels.base,
-            rms_edge(&circuit),
-            BehaviorParams::default()
-                .uncorrected_drift_distance()
-                .unwrap_or(rms_edge(&circuit)),
-        ),
+        odometry: error_model(&s.noise.params(), s.robot.wheels.base, edge, drift_distance),
         r_star: RStar::default().for_circuit(&from_v0),
         ..MapperParams::default()
     };
