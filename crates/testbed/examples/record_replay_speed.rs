@@ -9,6 +9,7 @@
 //! already decoded in memory (no reading, decoding or comparing), which bounds any replay's
 //! speed-up from above. Targets: recording adds ≤ 10 % to the run's wall time; replay ≥ 20×
 //! faster than the recording run. `VIEW_PERIOD=n` records the Foxglove views every n-th frame.
+//! `PROFILE=replay|floor|parts|record|plain` repeats one part `LOOPS` times, for a profiler.
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -23,6 +24,11 @@ use cornerbot_testbed::scenario::Scenario;
 /// The floor of a replay: the behaviours and the mapper on the log's frames already decoded in
 /// memory (no reading, no decoding, no comparison), as `replay_log` runs them. Seconds.
 fn floor(log: &Path) -> f64 {
+    floor_times(log, 1)[0]
+}
+
+/// The floor, `loops` times over the same decoded frames (for `PROFILE=floor`).
+fn floor_times(log: &Path, loops: usize) -> Vec<f64> {
     let reader = LogReader::open(log).unwrap();
     let setup = ReplaySetup::from_log(&reader).unwrap();
     let frames: Vec<_> = reader.frames().map(|f| f.unwrap()).collect();
@@ -39,12 +45,16 @@ fn floor(log: &Path) -> f64 {
         max_time_s: None,
         max_frames: None,
     };
-    let mut robot = ReplayRobot::new(frames, Vec::new());
-    let t = Instant::now();
-    let r = run_robot(&mut robot, &setup.robot, &params, &mut NoObserver).unwrap();
-    let dt = t.elapsed().as_secs_f64();
-    std::hint::black_box(r);
-    dt
+    (0..loops)
+        .map(|_| {
+            let mut robot = ReplayRobot::new(frames.clone(), Vec::new());
+            let t = Instant::now();
+            let r = run_robot(&mut robot, &setup.robot, &params, &mut NoObserver).unwrap();
+            let dt = t.elapsed().as_secs_f64();
+            std::hint::black_box(r);
+            dt
+        })
+        .collect()
 }
 
 /// `PROFILE=replay|floor|parts` (with `LOOPS`, default 200): record the first scenario once, then
@@ -63,8 +73,8 @@ fn profile(what: &str, log: &Path) {
                 assert!(r.matches(), "{r}");
             }
             "floor" => {
-                times.push(floor(log));
-                continue;
+                times = floor_times(log, loops);
+                break;
             }
             _ => {
                 let mut parts = Vec::new();
@@ -136,6 +146,32 @@ fn profile(what: &str, log: &Path) {
     }
 }
 
+/// `PROFILE=record|plain`: repeat the recorded run (or the run without a log) `LOOPS` times.
+fn profile_run(what: &str, path: &Path, s: &Scenario, p: &PhysicsRunParams, out: &Path) {
+    let loops: usize = std::env::var("LOOPS")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(200);
+    let mut times = Vec::new();
+    for _ in 0..loops {
+        let _ = std::fs::remove_file(out);
+        let t = Instant::now();
+        if what == "plain" {
+            std::hint::black_box(run_physics(s, p).unwrap());
+        } else {
+            let setup = RecordSetup::for_scenario_file(path, s, p, vec!["bench".into()]).unwrap();
+            let mut rec = RunRecorder::create(out, setup).unwrap();
+            run_physics_observed(s, p, &mut rec).unwrap();
+            rec.finish().unwrap();
+        }
+        times.push(t.elapsed().as_secs_f64());
+    }
+    println!(
+        "{what}: median {:.3} ms over {loops}",
+        median(&mut times) * 1e3
+    );
+}
+
 fn median(v: &mut [f64]) -> f64 {
     v.sort_by(f64::total_cmp);
     v[v.len() / 2]
@@ -172,6 +208,10 @@ fn main() {
             .and_then(|s| s.parse().ok())
             .unwrap_or(cornerbot_testbed::record::DEFAULT_VIEW_PERIOD);
         if let Ok(what) = std::env::var("PROFILE") {
+            if what == "record" || what == "plain" {
+                profile_run(&what, &path, &s, &p, &out);
+                return;
+            }
             let _ = std::fs::remove_file(&out);
             let setup =
                 RecordSetup::for_scenario_file(&path, &s, &p, vec!["bench".into()]).unwrap();
