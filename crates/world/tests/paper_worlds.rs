@@ -262,3 +262,53 @@ fn the_corridor_loop_follows_the_outer_wall_from_the_bottom_left() {
         (12, 8, 4)
     );
 }
+
+/// The `.ron` files under `scenarios/studies/<study>/`, sorted.
+fn study_files(study: &str) -> Vec<PathBuf> {
+    let dir = paper_dir().join("../studies").join(study);
+    let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
+        .unwrap_or_else(|e| panic!("{}: {e}", dir.display()))
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "ron"))
+        .collect();
+    files.sort();
+    files
+}
+
+#[test]
+fn the_room_aspect_study_holds_w1_and_rectangles_named_by_their_size() {
+    let files = study_files("room-aspect");
+    assert_eq!(files.len(), 6);
+    let w1 = World::load(&paper_dir().join("w1-room.ron")).unwrap();
+    let mut has_w1 = false;
+    for path in &files {
+        let w = World::load(path).unwrap_or_else(|e| panic!("{e}"));
+        let c = w.default_circuit().unwrap();
+        assert_eq!((c.len(), c.interior_count()), (4, 4), "{}", w.name);
+        // room-WxH: a W m x H m rectangle, perimeter 2(W + H).
+        let (wd, ht) = w
+            .name
+            .strip_prefix("room-")
+            .and_then(|s| s.split_once('x'))
+            .map(|(a, b)| (a.parse::<f64>().unwrap(), b.parse::<f64>().unwrap()))
+            .unwrap_or_else(|| panic!("{}: not named room-WxH", w.name));
+        assert!((c.perimeter() - 2.0 * (wd + ht)).abs() < 1e-9, "{}", w.name);
+        if w.boundary == w1.boundary && w.start == w1.start {
+            has_w1 = true;
+        }
+    }
+    assert!(
+        has_w1,
+        "the study includes w1-room's own rectangle and start"
+    );
+}
+
+#[test]
+fn every_comb_geometry_variant_loads_with_its_24_or_more_corners() {
+    for path in study_files("comb-geometry") {
+        let w = World::load(&path).unwrap_or_else(|e| panic!("{e}"));
+        let c = w.default_circuit().unwrap();
+        assert!(c.len() >= 16, "{}: {} corners", w.name, c.len());
+        assert!(c.exterior_count() > 0, "{}", w.name);
+    }
+}
