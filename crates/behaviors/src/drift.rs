@@ -8,7 +8,8 @@
 //! wall heading over a first window of travel) to its end (the wall heading, lightly smoothed, at
 //! the last steady sample before the next manoeuvre), so that the corner event can subtract it.
 //! Both ends use the same estimator in the same steady state, so its biases cancel; what is left
-//! of the drift is the part over the settle phase, the window and the manoeuvre itself.
+//! of the drift is the part over the settle phase, the window and the manoeuvre itself; with
+//! `drift_extrapolation`, [`DriftRate`] takes that part out too, at the rate the walls showed.
 //!
 //! Invariants (tested): a constant offset of every sample leaves the drift unchanged; the drift
 //! is finite and no larger than the spread of the samples; no samples at either end, no drift.
@@ -26,6 +27,8 @@ pub(crate) struct DriftTracker {
     start_samples: u32,
     /// Smoothed wall heading at the latest sample.
     end: Option<f64>,
+    /// `travelled` at the latest sample.
+    end_travelled: f64,
 }
 
 impl DriftTracker {
@@ -45,19 +48,74 @@ impl DriftTracker {
             Some(e) => e + END_SMOOTHING * (heading - e),
             None => heading,
         });
+        self.end_travelled = self.travelled;
     }
 
     /// The heading drift along this wall (end − start, radians; 0 without samples), and a fresh
     /// tracker for the next wall.
+    #[cfg(test)]
     pub(crate) fn take(&mut self) -> f64 {
-        let drift = match self.end {
-            Some(end) if self.start_samples > 0 => {
-                end - self.start_sum / f64::from(self.start_samples)
-            }
-            _ => 0.0,
+        self.take_measured(0.0).drift
+    }
+
+    /// As [`take`](Self::take), with the travel the drift was measured over: from the middle of
+    /// the start window (of `window` metres) to the last sample, metres (0 without samples).
+    pub(crate) fn take_measured(&mut self, window: f64) -> Measured {
+        let measured = match self.end {
+            Some(end) if self.start_samples > 0 => Measured {
+                drift: end - self.start_sum / f64::from(self.start_samples),
+                span: (self.end_travelled - 0.5 * window).max(0.0),
+            },
+            _ => Measured::default(),
         };
         *self = Self::default();
-        drift
+        measured
+    }
+}
+
+/// The drift measured along one wall.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub(crate) struct Measured {
+    /// Heading drift, radians.
+    pub(crate) drift: f64,
+    /// Forward travel it accrued over, metres.
+    pub(crate) span: f64,
+}
+
+/// The run's drift rate: heading drift per metre of forward travel, from every wall measured so
+/// far. A wheel-radius mismatch turns the odometry heading in proportion to the distance driven
+/// and is the same all run, so the rate measured along the walls also holds over the travel no
+/// wall measurement covers (the settle phase, the start window, an exterior corner's arc).
+/// Σ drift / Σ span is the least-squares rate when the drift's random part (slip) has variance
+/// ∝ span.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub(crate) struct DriftRate {
+    drift: f64,
+    span: f64,
+}
+
+impl DriftRate {
+    /// Walls measured over less travel than this (metres) do not count: on a 1 m wall the
+    /// wall-heading estimate has not settled enough to tell drift from its wobble, and the rate
+    /// multiplies any error by the unmeasured travel. (0.5 m let the ideal comb's short walls
+    /// bias every arc; 1.5 and 2.5 m give the same outcomes.)
+    const MIN_SPAN: f64 = 1.5;
+
+    /// Count one wall's measurement.
+    pub(crate) fn add(&mut self, m: Measured) {
+        if m.span >= Self::MIN_SPAN && m.drift.is_finite() {
+            self.drift += m.drift;
+            self.span += m.span;
+        }
+    }
+
+    /// Radians per metre (0 before any wall counted).
+    pub(crate) fn rate(&self) -> f64 {
+        if self.span > 0.0 {
+            self.drift / self.span
+        } else {
+            0.0
+        }
     }
 }
 
@@ -101,6 +159,58 @@ mod tests {
             prop_assert!(d.is_finite());
             prop_assert!(d.abs() <= hi - lo + 1e-12, "{} outside ±{}", d, hi - lo);
         }
+    }
+
+    proptest! {
+        /// A drift proportional to the travel, the same on every wall, is recovered exactly;
+        /// walls measured over too little travel do not count.
+        #[test]
+        fn a_constant_rate_is_recovered(
+            rate in -0.1f64..0.1,
+            spans in proptest::collection::vec(0.0f64..6.0, 1..20),
+        ) {
+            let mut r = DriftRate::default();
+            for &span in &spans {
+                r.add(Measured { drift: rate * span, span });
+            }
+            let counted = spans.iter().any(|&s| s >= DriftRate::MIN_SPAN);
+            let want = if counted { rate } else { 0.0 };
+            prop_assert!((r.rate() - want).abs() < 1e-12, "{} vs {}", r.rate(), want);
+        }
+
+        /// The rate is a span-weighted mean: it lies between the walls' own rates.
+        #[test]
+        fn the_rate_lies_between_the_walls_rates(
+            walls in proptest::collection::vec((-0.2f64..0.2, 1.5f64..6.0), 1..20),
+        ) {
+            let mut r = DriftRate::default();
+            for &(drift, span) in &walls {
+                r.add(Measured { drift, span });
+            }
+            let rates = walls.iter().map(|&(d, s)| d / s);
+            let lo = rates.clone().fold(f64::INFINITY, f64::min);
+            let hi = rates.fold(f64::NEG_INFINITY, f64::max);
+            prop_assert!(r.rate() >= lo - 1e-12 && r.rate() <= hi + 1e-12);
+        }
+    }
+
+    #[test]
+    fn the_span_runs_from_the_start_window_middle_to_the_last_sample() {
+        let mut t = DriftTracker::default();
+        for i in 0..300 {
+            t.advance(0.01);
+            // Samples stop 1 m before the end (the wall ends ahead; no steady samples).
+            if i < 200 {
+                t.sample(0.001 * f64::from(i), 0.2);
+            }
+        }
+        let m = t.take_measured(0.2);
+        assert!((m.span - (2.0 - 0.1)).abs() < 1e-9, "{}", m.span);
+        assert!(m.drift > 0.0);
+        assert_eq!(
+            DriftTracker::default().take_measured(0.2),
+            Measured::default()
+        );
     }
 
     #[test]

@@ -47,6 +47,10 @@
 //!   error, and what remains of the drift comes from about half a metre of travel round the
 //!   corner instead of the whole edge
 //!   ([`BehaviorParams::uncorrected_drift_distance`](crate::BehaviorParams::uncorrected_drift_distance)).
+//!   With `drift_extrapolation` (the default) that half metre is corrected too: the edge's
+//!   forward travel outside the wall measurement times the run's drift rate per metre, pooled
+//!   over every wall measured so far (`drift::DriftRate`; a wheel-radius mismatch drifts the
+//!   heading in proportion to the distance driven, and is the same all run).
 //!
 //! Pure: the state machine sees only the frames it is given and its own state — no clock, no
 //! I/O — so the same frames always give the same commands and events (replay depends on it).
@@ -55,7 +59,7 @@ use hal::gp2d12::ReadingTable;
 use hal::{CornerEvent, CornerKind, MotorCommand, Odometry, Reading, RobotSpec, SensorFrame};
 use serde::{Deserialize, Serialize};
 
-use crate::drift::DriftTracker;
+use crate::drift::{DriftRate, DriftTracker, Measured};
 use crate::hysteresis::Confirm;
 use crate::params::{BehaviorParams, ParamError};
 use crate::wall::{self, Geometry, WallEstimate, FRONT};
@@ -155,8 +159,10 @@ pub struct WallFollower {
     wall_heading: Option<f64>,
     /// Wall-heading samples along the wall being followed.
     drift: DriftTracker,
-    /// Heading drift along the edge of the manoeuvre under way, radians (subtracted at its event).
-    edge_drift: f64,
+    /// Heading drift along the edge of the manoeuvre under way (subtracted at its event).
+    edge_drift: Measured,
+    /// The run's drift rate, from every wall so far.
+    drift_rate: DriftRate,
     seq: u32,
     corners: u32,
     /// The wall estimate of the last frame and the side and diagonal ADC counts it came from:
@@ -193,7 +199,8 @@ impl WallFollower {
             edge_distance: 0.0,
             wall_heading: None,
             drift: DriftTracker::default(),
-            edge_drift: 0.0,
+            edge_drift: Measured::default(),
+            drift_rate: DriftRate::default(),
             seq: 0,
             corners: 0,
             last_estimate: None,
@@ -427,7 +434,8 @@ impl WallFollower {
 
     fn begin_manoeuvre(&mut self) {
         // The wall just followed ends here: its drift belongs to this corner's event.
-        self.edge_drift = self.drift.take();
+        self.edge_drift = self.drift.take_measured(self.params.drift_window);
+        self.drift_rate.add(self.edge_drift);
         self.interior.reset();
         self.exterior.reset();
         self.armed = false;
@@ -458,12 +466,19 @@ impl WallFollower {
 
     fn emit(&mut self, kind: CornerKind, heading: f64, time: f64) -> CornerEvent {
         let previous = self.wall_heading.unwrap_or(0.0);
-        let drift = if self.params.drift_correction {
-            self.edge_drift
-        } else {
-            0.0
+        let drift = match (
+            self.params.drift_correction,
+            self.params.drift_extrapolation,
+        ) {
+            (false, _) => 0.0,
+            (true, false) => self.edge_drift.drift,
+            // The rest of the edge's forward travel drifted at the run's rate too.
+            (true, true) => {
+                let unmeasured = (self.edge_distance - self.edge_drift.span).max(0.0);
+                self.edge_drift.drift + self.drift_rate.rate() * unmeasured
+            }
         };
-        self.edge_drift = 0.0;
+        self.edge_drift = Measured::default();
         let event = CornerEvent {
             kind,
             path_length: self.edge_distance.max(MIN_PATH_LENGTH),

@@ -78,6 +78,10 @@ pub struct BehaviorParams {
     /// Travel at the start of steady following over which the wall heading is averaged for the
     /// drift correction, metres. Default 0.20.
     pub drift_window: f64,
+    /// With `drift_correction`, also subtract the drift over the travel no wall measurement
+    /// covers (settle phase, start window, an exterior corner's arc), at the run's drift rate
+    /// per metre measured along the walls so far (module `drift`). Default true.
+    pub drift_extrapolation: bool,
 }
 
 impl Default for BehaviorParams {
@@ -104,6 +108,7 @@ impl Default for BehaviorParams {
             settle_distance: 0.10,
             drift_correction: true,
             drift_window: 0.20,
+            drift_extrapolation: true,
         }
     }
 }
@@ -129,7 +134,9 @@ impl BehaviorParams {
     /// metres: with drift correction, what the two wall-heading windows do not cover — the
     /// settle phase, half the drift window (the start heading is a mean over it), and an exterior
     /// corner's arc (a quarter circle of radius `follow_distance`); `None` without it (the whole
-    /// edge).
+    /// edge). `drift_extrapolation` takes most of that drift out as well, but what is left (the
+    /// rate's own error) is not modelled separately, so the span stays as the error model's
+    /// conservative bound.
     #[must_use]
     pub fn uncorrected_drift_distance(&self) -> Option<f64> {
         let span = self.settle_distance

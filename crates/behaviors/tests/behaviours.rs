@@ -114,10 +114,11 @@ fn heading_drift_along_the_wall_is_taken_out_of_the_turn() {
     // the corner at the end of a 6 m wall is then off by over 20° unless the drift measured
     // along the (straight) wall is subtracted.
     let walls = vec![([-1.0, 0.0], [6.0, 0.0]), ([6.0, 0.0], [6.0, 6.0])];
-    let error = |drift_correction: bool| {
+    let error = |drift_correction: bool, drift_extrapolation: bool| {
         let mut bench = Bench::new(walls.clone(), Pose2::new(0.0, 0.20, 0.0));
         let params = BehaviorParams {
             drift_correction,
+            drift_extrapolation,
             ..BehaviorParams::default()
         };
         let rec = run(&mut bench, params, 2500, |_, f| {
@@ -128,9 +129,16 @@ fn heading_drift_along_the_wall_is_taken_out_of_the_turn() {
         assert_eq!(c[0].1.kind, CornerKind::Interior);
         (c[0].1.heading_change - FRAC_PI_2).to_degrees()
     };
-    let (corrected, plain) = (error(true), error(false));
-    assert!(corrected.abs() < 3.0, "corrected {corrected}°");
+    let (extrapolated, corrected, plain) =
+        (error(true, true), error(true, false), error(false, false));
+    eprintln!("turn error: {extrapolated}° extrapolated, {corrected}° corrected, {plain}° plain");
     assert!(plain.abs() > 15.0, "uncorrected {plain}°");
+    assert!(corrected.abs() < 3.0, "corrected {corrected}°");
+    // The drift over the travel the wall measurement misses goes too, at the measured rate.
+    assert!(
+        extrapolated.abs() < 0.5 * corrected.abs(),
+        "extrapolated {extrapolated}° vs corrected {corrected}°"
+    );
 }
 
 #[test]

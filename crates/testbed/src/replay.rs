@@ -720,14 +720,15 @@ impl hal::Robot for FrameStream {
 // Re-evaluating loop closing.
 
 /// Behaviour parameters as a log records them. Logs written before the behaviours had
-/// `drift_correction` ran without it, so a record that does not mention it means `false`, not
-/// today's default, and those logs still replay as they were recorded.
+/// `drift_correction` or `drift_extrapolation` ran without them, so a record that does not
+/// mention one means `false`, not today's default, and those logs still replay as they were
+/// recorded.
 fn recorded_behavior(text: &str) -> Result<BehaviorParams, serde_json::Error> {
     let mut v: Value = serde_json::from_str(text)?;
     if let Value::Object(fields) = &mut v {
-        fields
-            .entry("drift_correction")
-            .or_insert(Value::Bool(false));
+        for added_later in ["drift_correction", "drift_extrapolation"] {
+            fields.entry(added_later).or_insert(Value::Bool(false));
+        }
     }
     serde_json::from_value(v)
 }
@@ -1484,7 +1485,11 @@ mod tests {
     #[test]
     fn logs_from_before_drift_correction_replay_without_it() {
         let old = r#"{"side":"Right","speed":0.18}"#;
-        assert!(!super::recorded_behavior(old).unwrap().drift_correction);
+        let b = super::recorded_behavior(old).unwrap();
+        assert!(!b.drift_correction && !b.drift_extrapolation);
+        let before_extrapolation = r#"{"drift_correction":true}"#;
+        let b = super::recorded_behavior(before_extrapolation).unwrap();
+        assert!(b.drift_correction && !b.drift_extrapolation);
         let new = serde_json::to_string(&BehaviorParams::default()).unwrap();
         assert_eq!(
             super::recorded_behavior(&new).unwrap(),
