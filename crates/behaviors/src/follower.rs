@@ -47,7 +47,9 @@
 //!   error, and what remains of the drift comes from about half a metre of travel round the
 //!   corner instead of the whole edge
 //!   ([`BehaviorParams::uncorrected_drift_distance`](crate::BehaviorParams::uncorrected_drift_distance)).
-//!   With `drift_extrapolation` (the default) that half metre is corrected too: the edge's
+//!   With `drift_extrapolation` (the default) the wall is sampled up to where the wall ahead
+//!   nears the diagonal's beam (not only until the robot slows for it), and the rest is
+//!   corrected too: the edge's
 //!   forward travel outside the wall measurement times the run's drift rate per metre, pooled
 //!   over every wall measured so far (`drift::DriftRate`; a wheel-radius mismatch drifts the
 //!   heading in proportion to the distance driven, and is the same all run).
@@ -63,6 +65,10 @@ use crate::drift::{DriftRate, DriftTracker, Measured};
 use crate::hysteresis::Confirm;
 use crate::params::{BehaviorParams, ParamError};
 use crate::wall::{self, Geometry, WallEstimate, FRONT};
+
+/// Margin between the wall ahead and the diagonal's hit on the followed wall for a steady
+/// drift sample, metres (the beam is a few degrees wide).
+const DIAGONAL_CLEARANCE: f64 = 0.05;
 use crate::wall_follow::{self, Twist};
 
 /// Shortest path length an event reports, metres: the mapper needs a positive length, and two
@@ -277,7 +283,21 @@ impl WallFollower {
                 // A steady sample: an angle from both rangers, no wall close ahead (whose wall
                 // the diagonal might see) and the diagonal still on the wall.
                 if let Some(phi) = estimate.and_then(|e| e.angle) {
-                    if !slow && !wall::lost(diag, p.lost_reading) {
+                    let clear = if p.drift_extrapolation {
+                        // The wall ahead is clear of the diagonal's beam while it lies beyond
+                        // the point where that beam meets the followed wall: sampling goes on
+                        // through the slow approach, so less of the edge goes unmeasured.
+                        match (front, diag) {
+                            (Reading::OutOfRange, _) => true,
+                            (Reading::Valid(r), Reading::Valid(d)) => {
+                                g.front.x + r > g.diag.point(d)[0] + DIAGONAL_CLEARANCE
+                            }
+                            _ => false,
+                        }
+                    } else {
+                        !slow
+                    };
+                    if clear && !wall::lost(diag, p.lost_reading) {
                         self.drift.sample(theta + mirror * phi, p.drift_window);
                     }
                 }

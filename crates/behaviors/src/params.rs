@@ -78,9 +78,11 @@ pub struct BehaviorParams {
     /// Travel at the start of steady following over which the wall heading is averaged for the
     /// drift correction, metres. Default 0.20.
     pub drift_window: f64,
-    /// With `drift_correction`, also subtract the drift over the travel no wall measurement
-    /// covers (settle phase, start window, an exterior corner's arc), at the run's drift rate
-    /// per metre measured along the walls so far (module `drift`). Default true.
+    /// With `drift_correction`, sample the wall heading until the wall ahead nears the
+    /// diagonal ranger's beam (not only until the robot slows for it), and also subtract the
+    /// drift over the travel no wall measurement covers (settle phase, start window, the
+    /// approach's last centimetres, an exterior corner's arc) at the run's drift rate per metre
+    /// measured along the walls so far (module `drift`). Default true.
     pub drift_extrapolation: bool,
 }
 

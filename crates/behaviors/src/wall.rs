@@ -50,7 +50,7 @@ impl Mount {
     }
 
     /// The point a reading of `r` metres hits.
-    fn point(&self, r: f64) -> [f64; 2] {
+    pub(crate) fn point(&self, r: f64) -> [f64; 2] {
         [self.x + r * self.cos, self.y + r * self.sin]
     }
 }
