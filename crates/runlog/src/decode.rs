@@ -249,6 +249,57 @@ pub fn motor_command(data: &[u8]) -> Option<MotorCommand> {
     })
 }
 
+/// Reads a run of motor commands as [`motor_command`] does, faster when (as usual: a wall
+/// follower holds its set-points for many frames) a command's wheels are written exactly as the
+/// previous one's: their text is compared with that one's instead of being parsed again.
+///
+/// Invariant: [`Self::read`] gives what [`motor_command`] gives, whatever came before. The
+/// wheels' text (from the `[` to the end) is remembered only when it parsed completely, and it
+/// parses on its own (nothing before the `[` changes how it reads), so equal text reads the
+/// same.
+#[derive(Clone, Debug, Default)]
+pub struct MotorCommandReader {
+    /// The last wheels' text that parsed, and what it gave.
+    text: Vec<u8>,
+    wheels: [f32; 2],
+}
+
+impl MotorCommandReader {
+    /// A reader that remembers nothing yet.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// The command in `data` (recorder's compact form); `None` for any other text, as
+    /// [`motor_command`].
+    #[inline]
+    pub fn read(&mut self, data: &[u8]) -> Option<MotorCommand> {
+        let mut t = Text { s: data, pos: 0 };
+        t.literal(b"{\"seq\":")?;
+        let seq = u32::try_from(t.unsigned()?).ok()?;
+        t.literal(b",\"wheels\":[")?;
+        let rest = &data[t.pos..];
+        if !self.text.is_empty() && rest == self.text.as_slice() {
+            return Some(MotorCommand {
+                seq,
+                wheels: self.wheels,
+            });
+        }
+        let left = t.float()?;
+        t.literal(b",")?;
+        let right = t.float()?;
+        t.literal(b"]}")?;
+        t.end()?;
+        self.text.clear();
+        self.text.extend_from_slice(rest);
+        self.wheels = [left, right];
+        Some(MotorCommand {
+            seq,
+            wheels: self.wheels,
+        })
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -332,6 +383,61 @@ mod tests {
             if let Some(fast) = motor_command(&text) {
                 let slow = serde::<MotorCommand>(&text);
                 prop_assert_eq!(Some(command_bits(&fast)), slow.as_ref().map(command_bits));
+            }
+        }
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(500))]
+
+        // Invariant: integers read as `str::parse` reads their digits, whatever follows them
+        // and wherever the text ends (JSON's rules: no leading zeros).
+        #[test]
+        fn integers_read_as_digit_by_digit(
+            digits in "[0-9]{0,22}", tail in proptest::collection::vec(any::<u8>(), 0..10),
+        ) {
+            let mut text = digits.clone().into_bytes();
+            text.extend_from_slice(&tail);
+            let n = text.iter().take_while(|c| c.is_ascii_digit()).count();
+            let want = std::str::from_utf8(&text[..n])
+                .ok()
+                .filter(|d| !(d.is_empty() || d.len() > 1 && d.starts_with('0')))
+                .and_then(|d| d.parse::<u64>().ok());
+            let mut t = Text { s: &text, pos: 0 };
+            let got = t.unsigned();
+            prop_assert_eq!(got, want, "{:?}", String::from_utf8_lossy(&text));
+            if got.is_some() {
+                prop_assert_eq!(t.pos, n);
+            }
+        }
+
+        // Invariant: a command reader reads each of a run of texts as `motor_command` does,
+        // whatever it read before (runs of repeated, changed, mangled and foreign texts).
+        #[test]
+        fn a_command_reader_reads_as_motor_command(
+            steps in proptest::collection::vec(
+                (any::<u32>(), 0usize..4, any::<usize>(), number_byte(), any::<u8>(), 0u8..4),
+                1..40,
+            ),
+        ) {
+            let wheels = [[0.6009793f32, 0.59902066], [-0.3, 0.3], [0.0, -0.0], [1e-7, 1.0]];
+            let mut reader = MotorCommandReader::new();
+            for (seq, w, at, byte, how, kind) in steps {
+                let c = MotorCommand { seq, wheels: wheels[w] };
+                let text = serde_json::to_vec(&c).unwrap();
+                let text = match kind {
+                    // Mostly the recorder's own text; sometimes mangled, sometimes other JSON
+                    // of the same command.
+                    0 | 1 => text,
+                    2 => mangle(&text, at, byte, how),
+                    _ => {
+                        let s = String::from_utf8(text).unwrap();
+                        s.replacen(',', ", ", 1).into_bytes()
+                    }
+                };
+                let want = motor_command(&text);
+                let got = reader.read(&text);
+                prop_assert_eq!(got.map(|c| command_bits(&c)), want.map(|c| command_bits(&c)));
             }
         }
     }

@@ -42,6 +42,7 @@ mod worker;
 
 pub use decode::{
     motor_command as motor_command_from_json, sensor_frame as sensor_frame_from_json,
+    MotorCommandReader,
 };
 pub use encode::motor_command as motor_command_json;
 pub use geometry::{Point2, Segment, SensorMount};

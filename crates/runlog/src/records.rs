@@ -1218,3 +1218,228 @@ pub(crate) fn scan_indexed(
     w.out.good_end = (index.summary_start - DATA_END_LEN) as u64;
     Some(w.out)
 }
+
+/// A message of a chunk read by [`chunk_messages`]; positions are relative to the chunk
+/// record's first byte.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) struct ChunkMessage {
+    pub channel_id: u16,
+    pub log_time: u64,
+    /// Offset of the message record.
+    pub offset: usize,
+    /// Payload: start and end.
+    pub data: (usize, usize),
+}
+
+/// The common case of [`indexed_record`] for a chunk, without its allocations: a chunk record
+/// held alone in `bytes` whose contents are message records only (and records of opcodes from
+/// 0x80, which are skipped), on channels `known` marks (by id: the summary's channels).
+/// `Some(())`: [`indexed_record`] accepts the chunk, and `out` holds its messages in file
+/// order (what `IndexedRecord::Chunk` lists). `None`: the chunk is damaged, or holds something
+/// else (e.g. schema or channel records); [`indexed_record`] then says which.
+///
+/// The checks are those of `Walker::chunk` for such a chunk, field by field: framing, the
+/// chunk's fields and their lengths, no compression, `uncompressed_size`, the CRC (computed
+/// once, over the records in place), each record's framing inside the chunk, each message's
+/// header and channel, and each log time inside the chunk's range.
+pub(crate) fn chunk_messages(
+    bytes: &[u8],
+    known: &[bool],
+    out: &mut Vec<ChunkMessage>,
+) -> Option<()> {
+    out.clear();
+    let fr = frame(bytes, 0, bytes.len()).ok()?;
+    if fr.opcode != op::CHUNK || fr.body.end != bytes.len() {
+        return None;
+    }
+    let mut f = Fields::new(&bytes[fr.body.clone()], "chunk");
+    let start_time = f.u64("message_start_time").ok()?;
+    let end_time = f.u64("message_end_time").ok()?;
+    let uncompressed_size = f.u64("uncompressed_size").ok()?;
+    let crc = f.u32("uncompressed_crc").ok()?;
+    // No compression: an empty string.
+    if f.len_u32("compression").ok()? != 0 {
+        return None;
+    }
+    let n = f.len_u64("records").ok()?;
+    let records = f.range(n, "records").ok()?;
+    f.end().ok()?;
+    if uncompressed_size != n as u64 {
+        return None;
+    }
+    let records = fr.body.start + records.start..fr.body.start + records.end;
+    if crc != 0 && crc32fast::hash(&bytes[records.clone()]) != crc {
+        return None;
+    }
+    // Message header: channel id, sequence, log time, publish time.
+    const MESSAGE_HEADER: usize = 2 + 4 + 8 + 8;
+    let mut p = records.start;
+    while p < records.end {
+        let fr = frame(bytes, p, records.end).ok()?;
+        match fr.opcode {
+            op::MESSAGE => {
+                if fr.body.len() < MESSAGE_HEADER {
+                    return None;
+                }
+                let b = &bytes[fr.body.start..fr.body.start + MESSAGE_HEADER];
+                let channel_id = u16::from_le_bytes([b[0], b[1]]);
+                let mut t = [0u8; 8];
+                t.copy_from_slice(&b[6..14]);
+                let log_time = u64::from_le_bytes(t);
+                if known.get(usize::from(channel_id)) != Some(&true)
+                    || log_time < start_time
+                    || log_time > end_time
+                {
+                    return None;
+                }
+                out.push(ChunkMessage {
+                    channel_id,
+                    log_time,
+                    offset: p,
+                    data: (fr.body.start + MESSAGE_HEADER, fr.body.end),
+                });
+            }
+            o if o >= 0x80 => {}
+            _ => return None,
+        }
+        p = fr.body.end;
+    }
+    Some(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    fn record(opcode: u8, body: &[u8]) -> Vec<u8> {
+        let mut r = vec![opcode];
+        r.extend((body.len() as u64).to_le_bytes());
+        r.extend(body);
+        r
+    }
+
+    fn message(channel: u16, log_time: u64, data: &[u8]) -> Vec<u8> {
+        let mut b = channel.to_le_bytes().to_vec();
+        b.extend(7u32.to_le_bytes());
+        b.extend(log_time.to_le_bytes());
+        b.extend(log_time.to_le_bytes());
+        b.extend(data);
+        record(op::MESSAGE, &b)
+    }
+
+    fn string(s: &str) -> Vec<u8> {
+        let mut b = (s.len() as u32).to_le_bytes().to_vec();
+        b.extend(s.as_bytes());
+        b
+    }
+
+    /// A channel record exactly as the summary (`known`) defines channel `id`.
+    fn channel(id: u16) -> Vec<u8> {
+        let mut b = id.to_le_bytes().to_vec();
+        b.extend(0u16.to_le_bytes());
+        b.extend(string(&format!("/t{id}")));
+        b.extend(string("json"));
+        b.extend(0u32.to_le_bytes());
+        record(op::CHANNEL, &b)
+    }
+
+    fn chunk(start: u64, end: u64, records: &[u8], crc: bool) -> Vec<u8> {
+        let mut b = start.to_le_bytes().to_vec();
+        b.extend(end.to_le_bytes());
+        b.extend((records.len() as u64).to_le_bytes());
+        let crc = if crc { crc32fast::hash(records) } else { 0 };
+        b.extend(crc.to_le_bytes());
+        b.extend(string(""));
+        b.extend((records.len() as u64).to_le_bytes());
+        b.extend(records);
+        record(op::CHUNK, &b)
+    }
+
+    /// The summary's channels 1 and 2.
+    fn known() -> Scan {
+        let mut s = Scan::default();
+        for id in [1u16, 2] {
+            let def = ChannelDef {
+                schema_id: 0,
+                topic: format!("/t{id}"),
+                message_encoding: "json".into(),
+                metadata: BTreeMap::new(),
+            };
+            s.channels.insert(id, def);
+        }
+        s
+    }
+
+    /// What the fast and the full check give for `bytes`.
+    type Read = Option<Vec<ChunkMessage>>;
+
+    fn both(bytes: &[u8]) -> (Read, Read) {
+        let mut out = Vec::new();
+        let fast = chunk_messages(bytes, &[false, true, true], &mut out).map(|()| out);
+        let full = match indexed_record(bytes, &mut known()) {
+            Some(IndexedRecord::Chunk(m)) => Some(
+                m.iter()
+                    .map(|m| ChunkMessage {
+                        channel_id: m.channel_id,
+                        log_time: m.log_time,
+                        offset: m.offset as usize,
+                        data: (m.data.start, m.data.end),
+                    })
+                    .collect(),
+            ),
+            _ => None,
+        };
+        (fast, full)
+    }
+
+    #[test]
+    fn chunks_with_definitions_are_left_to_the_full_check() {
+        let mut records = channel(1);
+        records.extend(message(1, 5, b"{}"));
+        let (fast, full) = both(&chunk(5, 5, &records, true));
+        assert_eq!(fast, None);
+        assert_eq!(full.map(|m| m.len()), Some(1));
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(1000))]
+
+        // Invariant: the fast check of a chunk accepts only what the full check accepts, with
+        // the same messages; it accepts every good chunk of messages.
+        #[test]
+        fn the_fast_chunk_check_agrees_with_the_full_one(
+            messages in proptest::collection::vec((1u16..=3, 0u64..20, "[a-z{}:,]{0,12}"), 0..8),
+            range in (0u64..10, 10u64..20), crc in any::<bool>(), skip_record in any::<bool>(),
+            at in any::<usize>(), byte in any::<u8>(), how in 0u8..4,
+        ) {
+            let mut records = Vec::new();
+            for (c, t, d) in &messages {
+                records.extend(message(*c, *t, d.as_bytes()));
+            }
+            if skip_record {
+                records.extend(record(0x80, b"private"));
+            }
+            let good = chunk(range.0, range.1, &records, crc);
+            let (fast, full) = both(&good);
+            if let Some(f) = &fast {
+                prop_assert_eq!(Some(f), full.as_ref());
+            }
+            let fine = messages.iter().all(|&(c, t, _)| c < 3 && (range.0..=range.1).contains(&t));
+            prop_assert_eq!(fast.is_some(), fine);
+            // Damaged: a byte changed, inserted or removed, or the record cut short.
+            let mut bad = good.clone();
+            let at = at % bad.len();
+            match how {
+                0 => bad[at] ^= byte.max(1),
+                1 => bad.insert(at, byte),
+                2 => { bad.remove(at); }
+                _ => bad.truncate(at),
+            }
+            let (fast, full) = both(&bad);
+            if let Some(f) = &fast {
+                prop_assert_eq!(Some(f), full.as_ref());
+            }
+        }
+    }
+}

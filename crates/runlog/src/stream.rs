@@ -12,11 +12,10 @@
 //! `LogReader`'s log-time order — and reports `None` otherwise.
 
 use std::fs::File;
-use std::io::{Read, Seek, SeekFrom};
 use std::path::{Path, PathBuf};
 
 use crate::metadata::MetadataRecord;
-use crate::records::{self, Index, IndexedRecord, MessageRef, Scan};
+use crate::records::{self, ChunkMessage, Index, IndexedRecord, Scan};
 use crate::schema::MESSAGE_ENCODING;
 
 /// One message of a streamed chunk.
@@ -40,6 +39,8 @@ pub struct ChunkStream {
     index: Index,
     /// The summary's definitions (what chunks are checked against).
     known: Scan,
+    /// Per channel id: defined by the summary?
+    known_ids: Vec<bool>,
     /// Wanted chunks and attachment records, file offset and length, in file order.
     chunks: Vec<(usize, usize)>,
     attachments: Vec<(usize, usize)>,
@@ -52,7 +53,8 @@ pub struct ChunkStream {
     /// The next chunk of the sequential pass.
     next: usize,
     buf: Vec<u8>,
-    messages: Vec<MessageRef>,
+    /// The messages of the chunk last read (reused).
+    messages: Vec<ChunkMessage>,
 }
 
 impl std::fmt::Debug for Index {
@@ -69,8 +71,17 @@ fn read_at(file: &mut File, at: usize, len: usize, buf: &mut Vec<u8>) -> Option<
     if buf.len() < len {
         buf.resize(len, 0);
     }
-    file.seek(SeekFrom::Start(at as u64)).ok()?;
-    file.read_exact(&mut buf[..len]).ok()
+    #[cfg(unix)]
+    {
+        // One system call (`pread`) instead of a seek and a read.
+        use std::os::unix::fs::FileExt;
+        file.read_exact_at(&mut buf[..len], at as u64).ok()
+    }
+    #[cfg(not(unix))]
+    {
+        file.seek(SeekFrom::Start(at as u64)).ok()?;
+        file.read_exact(&mut buf[..len]).ok()
+    }
 }
 
 impl ChunkStream {
@@ -143,6 +154,11 @@ impl ChunkStream {
         }
 
         let mut known = index.known();
+        let n_known = known.channels.keys().map(|&i| usize::from(i) + 1).max();
+        let mut known_ids = vec![false; n_known.unwrap_or(0)];
+        for &i in known.channels.keys() {
+            known_ids[usize::from(i)] = true;
+        }
         let mut metadata = Vec::new();
         let mut attachments = Vec::new();
         for &(offset, length) in &index.records {
@@ -169,6 +185,7 @@ impl ChunkStream {
             file,
             index,
             known,
+            known_ids,
             chunks,
             attachments,
             metadata,
@@ -222,15 +239,19 @@ impl ChunkStream {
     /// The chunks (in file order) that may hold a message on one of `ids`: those the index
     /// lists them in, and those whose channels it does not list.
     pub fn chunks_with(&self, ids: &[u16]) -> Vec<usize> {
+        // The index's channels of each chunk, by offset (the first entry of an offset, should
+        // a damaged index list one twice).
+        let mut listed = std::collections::BTreeMap::new();
+        for c in &self.index.chunks {
+            listed.entry(c.0).or_insert(&c.2);
+        }
         self.chunks
             .iter()
             .enumerate()
-            .filter(|(_, &(offset, _))| {
-                self.index
-                    .chunks
-                    .iter()
-                    .find(|c| c.0 == offset)
-                    .is_none_or(|c| c.2.is_empty() || c.2.iter().any(|id| ids.contains(id)))
+            .filter(|(_, (offset, _))| {
+                listed
+                    .get(offset)
+                    .is_none_or(|has| has.is_empty() || has.iter().any(|id| ids.contains(id)))
             })
             .map(|(i, _)| i)
             .collect()
@@ -243,12 +264,21 @@ impl ChunkStream {
     pub fn chunk(&mut self, i: usize, mut each: impl FnMut(StreamMessage<'_>)) -> Option<()> {
         let (offset, length) = *self.chunks.get(i)?;
         read_at(&mut self.file, offset, length, &mut self.buf)?;
-        let IndexedRecord::Chunk(messages) =
-            records::indexed_record(&self.buf[..length], &mut self.known)?
-        else {
-            return None;
-        };
-        self.messages = messages;
+        let bytes = &self.buf[..length];
+        if records::chunk_messages(bytes, &self.known_ids, &mut self.messages).is_none() {
+            // Not the common case (or damaged): the full check decides.
+            let IndexedRecord::Chunk(messages) = records::indexed_record(bytes, &mut self.known)?
+            else {
+                return None;
+            };
+            self.messages.clear();
+            self.messages.extend(messages.iter().map(|m| ChunkMessage {
+                channel_id: m.channel_id,
+                log_time: m.log_time,
+                offset: m.offset as usize,
+                data: (m.data.start, m.data.end),
+            }));
+        }
         let sequential = i == self.next;
         for m in &self.messages {
             let id = usize::from(m.channel_id);
@@ -265,8 +295,8 @@ impl ChunkStream {
             each(StreamMessage {
                 channel_id: m.channel_id,
                 log_time_ns: m.log_time,
-                offset: m.offset + offset as u64,
-                data: &self.buf[m.data.clone()],
+                offset: (m.offset + offset) as u64,
+                data: &bytes[m.data.0..m.data.1],
             });
         }
         if sequential {

@@ -9,7 +9,7 @@
 //! already decoded in memory (no reading, decoding or comparing), which bounds any replay's
 //! speed-up from above. Targets: recording adds ≤ 10 % to the run's wall time; replay ≥ 20×
 //! faster than the recording run. `VIEW_PERIOD=n` records the Foxglove views every n-th frame.
-//! `PROFILE=replay|floor|parts|record|plain` repeats one part `LOOPS` times, for a profiler.
+//! `PROFILE=replay|floor|parts|stream|frames|record|plain` repeats one part `LOOPS` times, for a profiler.
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -57,8 +57,10 @@ fn floor_times(log: &Path, loops: usize) -> Vec<f64> {
         .collect()
 }
 
-/// `PROFILE=replay|floor|parts` (with `LOOPS`, default 200): record the first scenario once, then
-/// repeat only that part (for `perf record`), or print where a replay's time goes (`parts`).
+/// `PROFILE=replay|floor|parts|stream|frames` (with `LOOPS`, default 200): record the first
+/// scenario once, then repeat only that part (for `perf record`: `stream` reads and checks the
+/// project chunks, `frames` decodes the frames too), or print where a replay's time goes
+/// (`parts`).
 fn profile(what: &str, log: &Path) {
     let loops: usize = std::env::var("LOOPS")
         .ok()
@@ -75,6 +77,55 @@ fn profile(what: &str, log: &Path) {
             "floor" => {
                 times = floor_times(log, loops);
                 break;
+            }
+            "decode" => {
+                // Frame decoding alone, on payloads already in memory.
+                let partial =
+                    LogReader::open_channels(log, |topic| topic.starts_with("/cornerbot/"))
+                        .unwrap();
+                let texts: Vec<Vec<u8>> = partial
+                    .log
+                    .frames()
+                    .map(|f| serde_json::to_vec(&f.unwrap().value).unwrap())
+                    .collect();
+                for _ in 0..loops {
+                    let t = Instant::now();
+                    let mut n = 0usize;
+                    for text in &texts {
+                        let f = cornerbot_testbed::runlog::sensor_frame_from_json(text).unwrap();
+                        n += f.seq as usize & 1;
+                    }
+                    std::hint::black_box(n);
+                    times.push(t.elapsed().as_secs_f64());
+                }
+                let ns = median(&mut times) * 1e9 / texts.len() as f64;
+                println!("decode: {ns:.1} ns a frame ({} frames)", texts.len());
+                times.clear();
+                break;
+            }
+            "stream" | "frames" => {
+                // The reading thread's work alone: read and check the project chunks (and
+                // decode the frames).
+                let mut s = cornerbot_testbed::runlog::ChunkStream::open(log, |topic| {
+                    topic.starts_with("/cornerbot/")
+                })
+                .unwrap();
+                let mut n = 0usize;
+                for i in 0..s.chunk_count() {
+                    s.chunk(i, |m| {
+                        n += m.data.len();
+                        if what == "frames" {
+                            if let Some(f) =
+                                cornerbot_testbed::runlog::sensor_frame_from_json(m.data)
+                            {
+                                n += f.seq as usize & 1;
+                            }
+                        }
+                    })
+                    .unwrap();
+                }
+                assert!(s.finish());
+                std::hint::black_box(n);
             }
             _ => {
                 let mut parts = Vec::new();

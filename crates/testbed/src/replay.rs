@@ -6,12 +6,11 @@
 //!   events as JSON values. The first difference is reported: channel, log time, expected, got.
 //!   First the fast path (module `fast`): a second thread reads, checks and decodes the project
 //!   chunks one by one ([`runlog::ChunkStream`]) while the behaviours run here on what it has
-//!   handed over; a replayed command is compared with the recorded one as the recorder's exact
-//!   JSON text (equal text is the same command; different text is decoded and compared as
-//!   numbers). It only ever reports a replay that matches a whole, good log; anything else (a
-//!   difference, damage, a setup problem) is done again the thorough way below, which reads the
-//!   log with [`runlog::LogReader`] and reports exactly what and where. A damaged log is
-//!   replayed through [`runlog::ReplayRobot`].
+//!   handed over; a replayed command is compared with the recorded one as numbers, bit for bit
+//!   (the recorded text is decoded exactly). It only ever reports a replay that matches a
+//!   whole, good log; anything else (a difference, damage, a setup problem) is done again the
+//!   thorough way below, which reads the log with [`runlog::LogReader`] and reports exactly
+//!   what and where. A damaged log is replayed through [`runlog::ReplayRobot`].
 //! - [`reevaluate`]: the recorded corner events go to a fresh mapper with other parameters
 //!   ([`apply_overrides`], `key=value`), without re-running the behaviours; the new loop-closing
 //!   outcome is reported beside the recorded one.
@@ -1195,7 +1194,7 @@ mod fast {
                         Some(f) => batch.frames.push(f),
                         None => ok = false,
                     },
-                    // Compared (and decoded if need be) by the replay: this thread has more to do.
+                    // Decoded by the replay: this thread has more to do.
                     Kind::Command => {
                         batch.command_text.extend_from_slice(data);
                         batch.command_ends.push(batch.command_text.len());
@@ -1240,11 +1239,13 @@ mod fast {
         recycle: mpsc::Sender<Batch>,
         frames: Vec<SensorFrame>,
         next_frame: usize,
-        /// The recorded commands' texts (as in [`Batch`]).
+        /// The recorded commands' texts (as in [`Batch`]), from command `command_base` on
+        /// (those before it were compared and dropped).
         command_text: Vec<u8>,
         command_ends: Vec<usize>,
-        /// The replayed command's text.
-        text: Vec<u8>,
+        command_base: usize,
+        /// Decodes them (most repeat the last one's wheels, which it then does not parse).
+        commands: runlog::MotorCommandReader,
         corners: Vec<CornerEvent>,
         mapper: Vec<Value>,
         /// Messages of each kind compared so far.
@@ -1259,30 +1260,48 @@ mod fast {
             let Ok(mut b) = self.rx.recv() else {
                 return false;
             };
-            self.frames.drain(..self.next_frame);
+            // What was used is dropped; when that is everything (as usual: the replay waits on
+            // the reader), the batch's buffers are taken over, not copied.
+            if self.next_frame == self.frames.len() {
+                self.frames.clear();
+                std::mem::swap(&mut self.frames, &mut b.frames);
+            } else {
+                self.frames.drain(..self.next_frame);
+                self.frames.append(&mut b.frames);
+            }
             self.next_frame = 0;
-            self.frames.append(&mut b.frames);
-            let at = self.command_text.len();
-            self.command_text.append(&mut b.command_text);
-            self.command_ends
-                .extend(b.command_ends.iter().map(|e| e + at));
+            // Commands before `compared[0]` were compared (the one being compared, if it is
+            // not here yet, is in this batch).
+            let used = (self.compared[0] - self.command_base).min(self.command_ends.len());
+            if used == self.command_ends.len() {
+                self.command_base += used;
+                self.command_text.clear();
+                self.command_ends.clear();
+                std::mem::swap(&mut self.command_text, &mut b.command_text);
+                std::mem::swap(&mut self.command_ends, &mut b.command_ends);
+            } else {
+                let at = self.command_text.len();
+                self.command_text.append(&mut b.command_text);
+                self.command_ends
+                    .extend(b.command_ends.iter().map(|e| e + at));
+            }
             self.corners.append(&mut b.corners);
             self.mapper.append(&mut b.mapper);
             let _ = self.recycle.send(b);
             true
         }
 
-        /// Whether recorded command `i` (which is there) is `got`, bit for bit: equal text is
-        /// the same command (the recorder's text is exact); other text is decoded.
+        /// Whether recorded command `i` (which is there) is `got`, bit for bit (the recorded
+        /// text decodes exactly).
+        #[inline]
         fn same_command(&mut self, i: usize, got: &MotorCommand) -> bool {
+            let i = i - self.command_base;
             let start = i.checked_sub(1).map_or(0, |j| self.command_ends[j]);
             let recorded = &self.command_text[start..self.command_ends[i]];
-            self.text.clear();
-            runlog::motor_command_json(&mut self.text, got);
-            self.text[..] == *recorded
-                || runlog::motor_command_from_json(recorded)
-                    .or_else(|| serde_json::from_slice(recorded).ok())
-                    .is_some_and(|r| bits(&r) == bits(got))
+            self.commands
+                .read(recorded)
+                .or_else(|| serde_json::from_slice(recorded).ok())
+                .is_some_and(|r| bits(&r) == bits(got))
         }
 
         /// Whether recorded message `i` of `kind` (0 commands, 1 corners, 2 mapper events) is
@@ -1290,7 +1309,7 @@ mod fast {
         fn has(&mut self, kind: usize, i: usize) -> bool {
             loop {
                 let n = [
-                    self.command_ends.len(),
+                    self.command_base + self.command_ends.len(),
                     self.corners.len(),
                     self.mapper.len(),
                 ][kind];
@@ -1414,7 +1433,11 @@ mod fast {
         let (recycle, recycled) = mpsc::channel();
         std::thread::scope(|scope| {
             let kinds = &kinds;
-            let reader = scope.spawn(move || read(stream, kinds, start_tx, tx, recycled));
+            let reader = std::thread::Builder::new()
+                .name("replay-reader".into())
+                .spawn_scoped(scope, move || read(stream, kinds, start_tx, tx, recycled));
+            // Without a thread, no fast path.
+            let reader = reader.ok()?;
             let feed = RefCell::new(Feed {
                 rx,
                 recycle,
@@ -1422,7 +1445,8 @@ mod fast {
                 next_frame: 0,
                 command_text: Vec::new(),
                 command_ends: Vec::new(),
-                text: Vec::new(),
+                command_base: 0,
+                commands: runlog::MotorCommandReader::new(),
                 corners: Vec::new(),
                 mapper: Vec::new(),
                 compared: [0; 3],
@@ -1454,7 +1478,7 @@ mod fast {
             let complete = !feed.differs
                 && run.end == RunEnd::EndOfStream
                 && run.frames as usize == frames_recorded
-                && commands == feed.command_ends.len()
+                && commands == feed.command_base + feed.command_ends.len()
                 && corners == feed.corners.len()
                 && mapper_events == feed.mapper.len();
             let count = |n| ChannelCount {
