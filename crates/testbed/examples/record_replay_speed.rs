@@ -8,7 +8,9 @@
 //! `beta=0.999`, and the *floor* of a replay: the behaviours and mapper alone on the frames
 //! already decoded in memory (no reading, decoding or comparing), which bounds any replay's
 //! speed-up from above. Targets: recording adds ≤ 10 % to the run's wall time; replay ≥ 20×
-//! faster than the recording run. `VIEW_PERIOD=n` records the Foxglove views every n-th frame.
+//! faster than the recording run. Below each row: the same two ratios taken within each
+//! repetition (median and quartiles), which the machine's drifting speed disturbs less.
+//! `VIEW_PERIOD=n` records the Foxglove views every n-th frame.
 //! `PROFILE=replay|floor|parts|stream|frames|record|plain` repeats one part `LOOPS` times, for a profiler.
 
 use std::path::{Path, PathBuf};
@@ -306,6 +308,16 @@ fn main() {
             result = Some((a, e));
         }
         let (a, e) = result.unwrap();
+        // Paired figures: each repetition's ratio, then their median and quartiles. The
+        // machine's speed drifts over seconds; a ratio within one repetition cancels that.
+        let pair = |num: &[f64], den: &[f64]| {
+            let mut r: Vec<f64> = num.iter().zip(den).map(|(n, d)| n / d).collect();
+            r.sort_by(f64::total_cmp);
+            let q = |f: f64| r[((r.len() - 1) as f64 * f).round() as usize];
+            (q(0.25), q(0.5), q(0.75))
+        };
+        let overhead = pair(&recorded, &plain);
+        let speedup = pair(&recorded, &replay);
         let (pl, rc, rp, re, fl) = (
             median(&mut plain),
             median(&mut recorded),
@@ -328,6 +340,15 @@ fn main() {
             re * 1e3,
             fl * 1e3,
             rc / fl
+        );
+        println!(
+            "  paired over {reps} repetitions (median, quartiles): overhead {:+.1} % ({:+.1} … {:+.1} %), replay speed-up {:.1}× ({:.1} … {:.1}×)",
+            100.0 * (overhead.1 - 1.0),
+            100.0 * (overhead.0 - 1.0),
+            100.0 * (overhead.2 - 1.0),
+            speedup.1,
+            speedup.0,
+            speedup.2
         );
         eprintln!("  reevaluate beta=0.999: {e}");
     }
