@@ -64,10 +64,7 @@ fn floor_times(log: &Path, loops: usize) -> Vec<f64> {
 /// project chunks, `frames` decodes the frames too), or print where a replay's time goes
 /// (`parts`).
 fn profile(what: &str, log: &Path) {
-    let loops: usize = std::env::var("LOOPS")
-        .ok()
-        .and_then(|s| s.parse().ok())
-        .unwrap_or(200);
+    let loops = loops();
     let mut times = Vec::new();
     for _ in 0..loops {
         let t = Instant::now();
@@ -201,10 +198,7 @@ fn profile(what: &str, log: &Path) {
 
 /// `PROFILE=record|plain`: repeat the recorded run (or the run without a log) `LOOPS` times.
 fn profile_run(what: &str, path: &Path, s: &Scenario, p: &PhysicsRunParams, out: &Path) {
-    let loops: usize = std::env::var("LOOPS")
-        .ok()
-        .and_then(|s| s.parse().ok())
-        .unwrap_or(200);
+    let loops = loops();
     let mut times = Vec::new();
     for _ in 0..loops {
         let _ = std::fs::remove_file(out);
@@ -223,6 +217,14 @@ fn profile_run(what: &str, path: &Path, s: &Scenario, p: &PhysicsRunParams, out:
         "{what}: median {:.3} ms over {loops}",
         median(&mut times) * 1e3
     );
+}
+
+/// `LOOPS` (default 200): how often a `PROFILE` mode repeats its part.
+fn loops() -> usize {
+    std::env::var("LOOPS")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(200)
 }
 
 fn median(v: &mut [f64]) -> f64 {
