@@ -98,7 +98,7 @@ impl DriftRate {
     /// Walls measured over less travel than this (metres) do not count: on a 1 m wall the
     /// wall-heading estimate has not settled enough to tell drift from its wobble, and the rate
     /// multiplies any error by the unmeasured travel. (0.5 m let the ideal comb's short walls
-    /// bias every arc; 1.5 and 2.5 m give the same outcomes.)
+    /// bias every arc; 1.5 and 2.5 m give nearly the same outcomes.)
     const MIN_SPAN: f64 = 1.5;
 
     /// Count one wall's measurement.

@@ -49,10 +49,10 @@
 //!   ([`BehaviorParams::uncorrected_drift_distance`](crate::BehaviorParams::uncorrected_drift_distance)).
 //!   With `drift_extrapolation` (the default) the wall is sampled up to where the wall ahead
 //!   nears the diagonal's beam (not only until the robot slows for it), and the rest is
-//!   corrected too: the edge's
-//!   forward travel outside the wall measurement times the run's drift rate per metre, pooled
-//!   over every wall measured so far (`drift::DriftRate`; a wheel-radius mismatch drifts the
-//!   heading in proportion to the distance driven, and is the same all run).
+//!   corrected too: the edge's forward travel outside the wall measurement times the run's
+//!   drift rate per metre, pooled over every wall measured so far (`drift::DriftRate`; a
+//!   wheel-radius mismatch drifts the heading in proportion to the distance driven, and is the
+//!   same all run).
 //!
 //! Pure: the state machine sees only the frames it is given and its own state — no clock, no
 //! I/O — so the same frames always give the same commands and events (replay depends on it).
@@ -65,11 +65,11 @@ use crate::drift::{DriftRate, DriftTracker, Measured};
 use crate::hysteresis::Confirm;
 use crate::params::{BehaviorParams, ParamError};
 use crate::wall::{self, Geometry, WallEstimate, FRONT};
+use crate::wall_follow::{self, Twist};
 
 /// Margin between the wall ahead and the diagonal's hit on the followed wall for a steady
 /// drift sample, metres (the beam is a few degrees wide).
 const DIAGONAL_CLEARANCE: f64 = 0.05;
-use crate::wall_follow::{self, Twist};
 
 /// Shortest path length an event reports, metres: the mapper needs a positive length, and two
 /// corners reported with no travel between them can only be a detection error.
