@@ -235,18 +235,27 @@ pub fn sensor_frame(data: &[u8]) -> Option<SensorFrame> {
 /// then).
 pub fn motor_command(data: &[u8]) -> Option<MotorCommand> {
     let mut t = Text { s: data, pos: 0 };
+    let seq = command_seq(&mut t)?;
+    let wheels = command_wheels(&mut t)?;
+    Some(MotorCommand { seq, wheels })
+}
+
+/// A command's text up to its wheels: `{"seq":N,"wheels":[`; the sequence number.
+fn command_seq(t: &mut Text) -> Option<u32> {
     t.literal(b"{\"seq\":")?;
     let seq = u32::try_from(t.unsigned()?).ok()?;
     t.literal(b",\"wheels\":[")?;
+    Some(seq)
+}
+
+/// The rest of a command's text: `L,R]}` and the end; the two wheels.
+fn command_wheels(t: &mut Text) -> Option<[f32; 2]> {
     let left = t.float()?;
     t.literal(b",")?;
     let right = t.float()?;
     t.literal(b"]}")?;
     t.end()?;
-    Some(MotorCommand {
-        seq,
-        wheels: [left, right],
-    })
+    Some([left, right])
 }
 
 /// Reads a run of motor commands as [`motor_command`] does, faster when (as usual: a wall
@@ -275,9 +284,7 @@ impl MotorCommandReader {
     #[inline]
     pub fn read(&mut self, data: &[u8]) -> Option<MotorCommand> {
         let mut t = Text { s: data, pos: 0 };
-        t.literal(b"{\"seq\":")?;
-        let seq = u32::try_from(t.unsigned()?).ok()?;
-        t.literal(b",\"wheels\":[")?;
+        let seq = command_seq(&mut t)?;
         let rest = &data[t.pos..];
         if !self.text.is_empty() && rest == self.text.as_slice() {
             return Some(MotorCommand {
@@ -285,14 +292,10 @@ impl MotorCommandReader {
                 wheels: self.wheels,
             });
         }
-        let left = t.float()?;
-        t.literal(b",")?;
-        let right = t.float()?;
-        t.literal(b"]}")?;
-        t.end()?;
+        let wheels = command_wheels(&mut t)?;
         self.text.clear();
         self.text.extend_from_slice(rest);
-        self.wheels = [left, right];
+        self.wheels = wheels;
         Some(MotorCommand {
             seq,
             wheels: self.wheels,
