@@ -10,6 +10,8 @@
 //! Both ends use the same estimator in the same steady state, so its biases cancel; what is left
 //! of the drift is the part over the settle phase, the window and the manoeuvre itself; with
 //! `drift_extrapolation`, [`DriftRate`] takes that part out too, at the rate the walls showed.
+//! With `drift_from_settle`, a wall reached by an interior turn starts from the settle phase's
+//! mean heading instead of the window ([`DriftTracker::start_from`]).
 //!
 //! Invariants (tested): a constant offset of every sample leaves the drift unchanged; the drift
 //! is finite and no larger than the spread of the samples; no samples at either end, no drift.
@@ -29,12 +31,21 @@ pub(crate) struct DriftTracker {
     end: Option<f64>,
     /// `travelled` at the latest sample.
     end_travelled: f64,
+    /// A start heading given from outside (the settle phase's mean wall heading) and how far
+    /// before the start of steady following it was measured, metres; replaces the start window.
+    start_at: Option<(f64, f64)>,
 }
 
 impl DriftTracker {
     /// The robot moved `distance` metres while following.
     pub(crate) fn advance(&mut self, distance: f64) {
         self.travelled += distance.abs();
+    }
+
+    /// Measure the drift from `heading`, the mean wall heading `offset` metres before steady
+    /// following began (the settle phase), instead of from the first window.
+    pub(crate) fn start_from(&mut self, heading: f64, offset: f64) {
+        self.start_at = Some((heading, offset));
     }
 
     /// A steady wall-heading sample (radians, odometry frame); samples within the first `window`
@@ -61,8 +72,12 @@ impl DriftTracker {
     /// As [`take`](Self::take), with the travel the drift was measured over: from the middle of
     /// the start window (of `window` metres) to the last sample, metres (0 without samples).
     pub(crate) fn take_measured(&mut self, window: f64) -> Measured {
-        let measured = match self.end {
-            Some(end) if self.start_samples > 0 => Measured {
+        let measured = match (self.end, self.start_at) {
+            (Some(end), Some((start, offset))) => Measured {
+                drift: end - start,
+                span: (self.end_travelled + offset).max(0.0),
+            },
+            (Some(end), None) if self.start_samples > 0 => Measured {
                 drift: end - self.start_sum / f64::from(self.start_samples),
                 span: (self.end_travelled - 0.5 * window).max(0.0),
             },
@@ -131,6 +146,23 @@ mod tests {
             t.sample(heading, window);
         }
         t.take()
+    }
+
+    #[test]
+    fn a_given_start_replaces_the_window() {
+        let mut t = DriftTracker::default();
+        t.start_from(0.1, 0.05);
+        for i in 0..100 {
+            t.advance(0.01);
+            // The window would average 0.3; the given start is 0.1.
+            t.sample(if i < 20 { 0.3 } else { 0.5 }, 0.2);
+        }
+        let m = t.take_measured(0.2);
+        assert!((m.drift - 0.4).abs() < 1e-3, "{m:?}");
+        // From 0.05 m before steady following to the last sample, 1 m in.
+        assert!((m.span - 1.05).abs() < 1e-9, "{m:?}");
+        // The next wall starts from its own window again.
+        assert_eq!(t, DriftTracker::default());
     }
 
     proptest! {

@@ -52,7 +52,10 @@
 //!   corrected too: the edge's forward travel outside the wall measurement times the run's
 //!   drift rate per metre, pooled over every wall measured so far (`drift::DriftRate`; a
 //!   wheel-radius mismatch drifts the heading in proportion to the distance driven, and is the
-//!   same all run).
+//!   same all run). With `drift_from_settle` (the default) a wall reached by an interior turn
+//!   has its drift measured from the settle phase's wall heading, the one the previous event
+//!   ended on, so nothing of the wall's start goes unmeasured; a wall reached by an exterior arc
+//!   keeps the window, because the settle estimate after an arc is slightly off.
 //!
 //! Pure: the state machine sees only the frames it is given and its own state — no clock, no
 //! I/O — so the same frames always give the same commands and events (replay depends on it).
@@ -475,6 +478,13 @@ impl WallFollower {
         heading: f64,
         time: f64,
     ) -> Option<CornerEvent> {
+        if self.params.drift_from_settle && pending == Some(CornerKind::Interior) {
+            // After an in-place turn the robot sits parallel at the follow distance, so the
+            // settle phase's wall heading is as good a start as the window's, and nearer the
+            // corner.
+            self.drift
+                .start_from(heading, 0.5 * self.params.settle_distance);
+        }
         match pending {
             Some(kind) => Some(self.emit(kind, heading, time)),
             None => {

@@ -84,6 +84,14 @@ pub struct BehaviorParams {
     /// approach's last centimetres, an exterior corner's arc) at the run's drift rate per metre
     /// measured along the walls so far (module `drift`). Default true.
     pub drift_extrapolation: bool,
+    /// With `drift_correction`, measure the drift along a wall reached by an interior turn
+    /// from the settle phase's mean wall heading (the heading the previous event ended on)
+    /// instead of from the first `drift_window` metres of steady following, so that no travel
+    /// goes unmeasured between the two. After an in-place turn the robot is already parallel at
+    /// the follow distance, so the settle estimate is as sound as the window's; after an exterior
+    /// arc it is not (the robot is still converging, ~0.1° off each time, which adds up), so those
+    /// walls keep the window. Default true.
+    pub drift_from_settle: bool,
 }
 
 impl Default for BehaviorParams {
@@ -111,6 +119,7 @@ impl Default for BehaviorParams {
             drift_correction: true,
             drift_window: 0.20,
             drift_extrapolation: true,
+            drift_from_settle: true,
         }
     }
 }
@@ -136,9 +145,9 @@ impl BehaviorParams {
     /// metres: with drift correction, what the two wall-heading windows do not cover — the
     /// settle phase, half the drift window (the start heading is a mean over it), and an exterior
     /// corner's arc (a quarter circle of radius `follow_distance`); `None` without it (the whole
-    /// edge). `drift_extrapolation` takes most of that drift out as well, but what is left (the
-    /// rate's own error) is not modelled separately, so the span stays as the error model's
-    /// conservative bound.
+    /// edge). `drift_extrapolation` takes most of that drift out as well, and `drift_from_settle`
+    /// the start window's share after interior turns, but what is left (the rate's own error)
+    /// is not modelled separately, so the span stays as the error model's conservative bound.
     #[must_use]
     pub fn uncorrected_drift_distance(&self) -> Option<f64> {
         let span = self.settle_distance

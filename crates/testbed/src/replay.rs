@@ -719,13 +719,17 @@ impl hal::Robot for FrameStream {
 // Re-evaluating loop closing.
 
 /// Behaviour parameters as a log records them. Logs written before the behaviours had
-/// `drift_correction` or `drift_extrapolation` ran without them, so a record that does not
+/// `drift_correction`, `drift_extrapolation` or `drift_from_settle` ran without them, so a record that does not
 /// mention one means `false`, not today's default, and those logs still replay as they were
 /// recorded.
 fn recorded_behavior(text: &str) -> Result<BehaviorParams, serde_json::Error> {
     let mut v: Value = serde_json::from_str(text)?;
     if let Value::Object(fields) = &mut v {
-        for added_later in ["drift_correction", "drift_extrapolation"] {
+        for added_later in [
+            "drift_correction",
+            "drift_extrapolation",
+            "drift_from_settle",
+        ] {
             fields.entry(added_later).or_insert(Value::Bool(false));
         }
     }
@@ -1513,7 +1517,10 @@ mod tests {
         assert!(!b.drift_correction && !b.drift_extrapolation);
         let before_extrapolation = r#"{"drift_correction":true}"#;
         let b = super::recorded_behavior(before_extrapolation).unwrap();
-        assert!(b.drift_correction && !b.drift_extrapolation);
+        assert!(b.drift_correction && !b.drift_extrapolation && !b.drift_from_settle);
+        let before_settle = r#"{"drift_correction":true,"drift_extrapolation":true}"#;
+        let b = super::recorded_behavior(before_settle).unwrap();
+        assert!(b.drift_extrapolation && !b.drift_from_settle);
         let new = serde_json::to_string(&BehaviorParams::default()).unwrap();
         assert_eq!(
             super::recorded_behavior(&new).unwrap(),
