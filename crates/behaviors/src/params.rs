@@ -3,6 +3,7 @@
 //! the corner manoeuvres. Every field has a documented default; [`BehaviorParams::validate`] names
 //! the field that is wrong and why.
 
+use hal::CornerKind;
 use serde::{Deserialize, Serialize};
 
 /// Which side of the robot the followed wall is on.
@@ -141,18 +142,35 @@ pub enum ParamError {
 }
 
 impl BehaviorParams {
-    /// Travel over which odometry heading drift still reaches a corner event's heading change,
-    /// metres: with drift correction, what the two wall-heading windows do not cover — the
-    /// settle phase, half the drift window (the start heading is a mean over it), and an exterior
-    /// corner's arc (a quarter circle of radius `follow_distance`); `None` without it (the whole
-    /// edge). `drift_extrapolation` takes most of that drift out as well, and `drift_from_settle`
-    /// the start window's share after interior turns, but what is left (the rate's own error)
-    /// is not modelled separately, so the span stays as the error model's conservative bound.
+    /// Forward travel over which odometry heading drift still reaches the heading change of a
+    /// corner of `kind`, metres, with drift correction (`None` without it: the whole edge). It is
+    /// what the wall-heading measurements do not cover, counting the start of the wall a corner
+    /// leads onto with that corner (so that over a lap each piece is counted once):
+    /// - both kinds: the approach's last centimetres and half the settle phase (together about
+    ///   `settle_distance`);
+    /// - exterior: the diagonal's look-ahead once it has lost the wall (about `follow_distance`),
+    ///   the arc (a quarter circle of radius `follow_distance`), and on the new wall half the
+    ///   settle phase and half the drift window (its start heading is a mean over the window);
+    /// - interior: nothing more with `drift_from_settle` (the new wall is measured from the
+    ///   settle phase), else as exterior, half the settle phase and half the window. The
+    ///   in-place turn's own wheel travel depends on the wheel base, which the error model adds.
+    ///
+    /// `drift_extrapolation` takes the systematic part of that drift out, but what is left (the
+    /// rate's own error) is not modelled separately, so the travel stays the error model's
+    /// conservative bound.
     #[must_use]
-    pub fn uncorrected_drift_distance(&self) -> Option<f64> {
-        let span = self.settle_distance
-            + 0.5 * self.drift_window
-            + std::f64::consts::FRAC_PI_2 * self.follow_distance;
+    pub fn uncorrected_drift_distance(&self, kind: CornerKind) -> Option<f64> {
+        let new_wall_window = 0.5 * self.settle_distance + 0.5 * self.drift_window;
+        let span = match kind {
+            CornerKind::Interior if self.drift_from_settle => self.settle_distance,
+            CornerKind::Interior => self.settle_distance + new_wall_window,
+            CornerKind::Exterior => {
+                self.settle_distance
+                    + self.follow_distance
+                    + std::f64::consts::FRAC_PI_2 * self.follow_distance
+                    + new_wall_window
+            }
+        };
         self.drift_correction.then_some(span)
     }
 
@@ -219,6 +237,30 @@ impl BehaviorParams {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn uncorrected_travel_by_corner_kind() {
+        let p = BehaviorParams::default();
+        let int = p.uncorrected_drift_distance(CornerKind::Interior).unwrap();
+        let ext = p.uncorrected_drift_distance(CornerKind::Exterior).unwrap();
+        // An in-place turn leaves the approach's end and half the settle phase; an arc adds
+        // the look-ahead, the quarter circle and the next wall's window.
+        assert!((int - 0.10).abs() < 1e-12, "{int}");
+        assert!((ext - (0.10 + 0.20 + 0.2 * std::f64::consts::FRAC_PI_2 + 0.15)).abs() < 1e-12);
+        let window = BehaviorParams {
+            drift_from_settle: false,
+            ..p
+        };
+        let w = window
+            .uncorrected_drift_distance(CornerKind::Interior)
+            .unwrap();
+        assert!((w - 0.25).abs() < 1e-12, "{w}");
+        let none = BehaviorParams {
+            drift_correction: false,
+            ..p
+        };
+        assert_eq!(none.uncorrected_drift_distance(CornerKind::Exterior), None);
+    }
 
     #[test]
     fn defaults_are_valid_and_errors_name_the_field() {

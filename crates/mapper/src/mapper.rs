@@ -315,9 +315,10 @@ impl Mapper {
         self.validate(ev)?;
 
         // 1. The new vertex and its pose (Sec. III-A: U_{v_j,v_0} by first-order propagation).
-        let pose = self.map.last().pose.propagate(
+        let pose = self.map.last().pose.propagate_at(
             ev.path_length,
             ev.heading_change,
+            ev.kind,
             &self.params.odometry,
         );
         let v = self

@@ -12,13 +12,15 @@
 //! ```
 //!
 //! with θ = θ_{i-1}, σ_ℓ = max(sigma_length · ℓ, sigma_length_floor) and
-//! σ_θ = max(sigma_turn · |Δθ|, sigma_turn_floor) — the paper's experiments use σ proportional to
+//! σ_θ = max(sigma_turn · |Δθ|, sigma_turn_floor) (at an exterior corner the floor is
+//! `sigma_turn_floor_exterior` when set) — the paper's experiments use σ proportional to
 //! the measurement (Fig. 3, "σ%"); applying the same proportionality to turns is the reading of
 //! `algorithm-notes.md`. The 2×2 position block of Σ_i is the covariance of U_{v_i,v_0}.
 //!
 //! Invariants (tested): Σ stays symmetric positive semi-definite; exact measurements of a closed
 //! polygon return the mean to the origin; the trace of Σ never decreases.
 
+use hal::CornerKind;
 use serde::{Deserialize, Serialize};
 
 /// The robot's *known* odometry error model, used by the mapper for confidence regions (Sec. III-A)
@@ -39,6 +41,12 @@ pub struct OdometryModel {
     pub sigma_length_floor: f64,
     /// Lower bound on σ of a heading change, radians (default 0).
     pub sigma_turn_floor: f64,
+    /// Lower bound on σ of the heading change at an exterior corner, radians; `None` (the
+    /// default): `sigma_turn_floor`, as at an interior one. A wall follower measures the two
+    /// kinds differently (an in-place turn beside a wall, an arc with no wall in sight), so
+    /// their errors can differ.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub sigma_turn_floor_exterior: Option<f64>,
 }
 
 impl OdometryModel {
@@ -50,6 +58,7 @@ impl OdometryModel {
             sigma_turn: sigma_percent / 100.0,
             sigma_length_floor: 0.0,
             sigma_turn_floor: 0.0,
+            sigma_turn_floor_exterior: None,
         }
     }
 
@@ -58,9 +67,20 @@ impl OdometryModel {
         (self.sigma_length * length.abs()).max(self.sigma_length_floor)
     }
 
-    /// σ of a measured heading change `turn` (radians).
+    /// σ of a measured heading change `turn` (radians) at an interior corner.
     pub fn turn_sigma(&self, turn: f64) -> f64 {
-        (self.sigma_turn * turn.abs()).max(self.sigma_turn_floor)
+        self.turn_sigma_at(turn, CornerKind::Interior)
+    }
+
+    /// σ of a measured heading change `turn` (radians) at a corner of `kind`.
+    pub fn turn_sigma_at(&self, turn: f64, kind: CornerKind) -> f64 {
+        let floor = match kind {
+            CornerKind::Interior => self.sigma_turn_floor,
+            CornerKind::Exterior => self
+                .sigma_turn_floor_exterior
+                .unwrap_or(self.sigma_turn_floor),
+        };
+        (self.sigma_turn * turn.abs()).max(floor)
     }
 }
 
@@ -101,9 +121,21 @@ impl PoseEstimate {
     }
 
     /// The estimate of the next vertex after travelling `length` along the current heading and then
-    /// turning by `turn` (first-order propagation, see the module header).
+    /// turning by `turn` at an interior corner (first-order propagation, see the module header).
     #[must_use]
     pub fn propagate(&self, length: f64, turn: f64, model: &OdometryModel) -> Self {
+        self.propagate_at(length, turn, CornerKind::Interior, model)
+    }
+
+    /// As [`propagate`](Self::propagate), the turn made at a corner of `kind`.
+    #[must_use]
+    pub fn propagate_at(
+        &self,
+        length: f64,
+        turn: f64,
+        kind: CornerKind,
+        model: &OdometryModel,
+    ) -> Self {
         let [x, y, th] = self.mean;
         let (s, c) = th.sin_cos();
         let mean = [x + length * c, y + length * s, wrap_angle(th + turn)];
@@ -115,7 +147,7 @@ impl PoseEstimate {
         ];
         let g = [[c, 0.0], [s, 0.0], [0.0, 1.0]];
         let sl = model.length_sigma(length);
-        let st = model.turn_sigma(turn);
+        let st = model.turn_sigma_at(turn, kind);
         let q = [sl * sl, st * st];
 
         let p = &self.covariance;
@@ -167,6 +199,35 @@ pub(crate) fn wrap_angle(a: f64) -> f64 {
 mod tests {
     use super::*;
     use std::f64::consts::FRAC_PI_2;
+
+    #[test]
+    fn an_exterior_turn_takes_its_own_floor_when_set() {
+        let mut m = OdometryModel {
+            sigma_turn: 0.01,
+            sigma_turn_floor: 0.05,
+            ..OdometryModel::paper(10.0)
+        };
+        let turn = -FRAC_PI_2;
+        // Unset: both kinds share the floor.
+        assert_eq!(m.turn_sigma_at(turn, CornerKind::Exterior), 0.05);
+        m.sigma_turn_floor_exterior = Some(0.2);
+        assert_eq!(m.turn_sigma_at(turn, CornerKind::Exterior), 0.2);
+        assert_eq!(m.turn_sigma_at(turn, CornerKind::Interior), 0.05);
+        assert_eq!(m.turn_sigma(turn), 0.05);
+        // The proportional term still wins when it is larger.
+        m.sigma_turn = 1.0;
+        assert_eq!(m.turn_sigma_at(turn, CornerKind::Exterior), FRAC_PI_2);
+        // And it reaches the heading variance of the vertex.
+        m.sigma_turn = 0.0;
+        let o = PoseEstimate::origin();
+        let ext = o.propagate_at(1.0, turn, CornerKind::Exterior, &m);
+        let int = o.propagate_at(1.0, turn, CornerKind::Interior, &m);
+        assert!((ext.covariance[2][2] - 0.04).abs() < 1e-15);
+        assert!((int.covariance[2][2] - 0.0025).abs() < 1e-15);
+        // Unset, the model serialises as before the field existed.
+        let json = serde_json::to_string(&OdometryModel::paper(8.0)).unwrap();
+        assert!(!json.contains("exterior"), "{json}");
+    }
 
     #[test]
     fn one_straight_step_has_the_closed_form_covariance() {

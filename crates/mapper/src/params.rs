@@ -206,6 +206,14 @@ impl MapperParams {
             (0.0..=10.0).contains(&o.sigma_turn_floor),
             "an angle in [0, 10] radians",
         )?;
+        if let Some(floor) = o.sigma_turn_floor_exterior {
+            check(
+                "odometry.sigma_turn_floor_exterior",
+                floor,
+                (0.0..=10.0).contains(&floor),
+                "an angle in [0, 10] radians",
+            )?;
+        }
         check(
             "max_frame",
             self.max_frame as f64,

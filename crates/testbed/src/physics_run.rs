@@ -286,44 +286,81 @@ pub struct PhysicsRunResult {
 ///   walk (`k √d` per wheel) as a proportion at `edge`. Floor [`BEHAVIOUR_LENGTH_FLOOR`].
 /// - Turn: `σ_θ/|Δθ| = √((σ%/100)² + s_b²)` (the common scale applies to turns too; a wheel-base
 ///   error `s_b` scales every turn). Floor, in quadrature: [`BEHAVIOUR_TURN_FLOOR`], the heading
-///   drift of the wheels' radius mismatch over `drift_distance` (`√2·s_w·d / base`) and of slip
-///   (`√(2·d)·k / base`). `drift_distance` is the travel whose drift reaches the event: the
-///   whole edge (`edge`) without the behaviours' drift correction, about half a metre with it
-///   (`BehaviorParams::uncorrected_drift_distance`).
+///   drift of the wheels' radius mismatch over a travel `d` (`√2·s_w·d / base`) and of slip
+///   (`√(2·d)·k / base`), and the wheel-base error at a 90° turn (`s_b·π/2`: the mapper takes
+///   the larger of the proportional σ and the floor, not their sum, so the floor carries it). `d` is the travel whose drift reaches the event, one per corner kind
+///   ([`DriftDistances`]): the whole edge without the behaviours' drift correction, a few
+///   decimetres with it ([`DriftDistances::of`]). At an interior corner `d` also counts each
+///   wheel's travel in a 90° in-place turn (`base·π/4`), where slip turns the heading too.
 #[must_use]
 pub fn error_model(
     noise: &NoiseParams,
     wheel_base: f64,
     edge: f64,
-    drift_distance: f64,
+    drift: DriftDistances,
 ) -> OdometryModel {
     let edge = if edge.is_finite() && edge > 0.0 {
         edge
     } else {
         REFERENCE_EDGE
     };
-    let drift_distance = if drift_distance.is_finite() && drift_distance >= 0.0 {
-        drift_distance
-    } else {
-        edge
-    };
+    let travel = |d: f64| if d.is_finite() && d >= 0.0 { d } else { edge };
     let c = noise.distance_sigma_percent / 100.0;
     let sigma_length =
         (c * c + 0.5 * noise.wheel_scale_sigma.powi(2) + noise.slip_sigma.powi(2) / (2.0 * edge))
             .sqrt();
     let sigma_turn = (c * c + noise.base_scale_sigma.powi(2)).sqrt();
-    let radius_drift =
-        std::f64::consts::SQRT_2 * noise.wheel_scale_sigma * drift_distance / wheel_base;
-    let slip_drift = (2.0 * drift_distance).sqrt() * noise.slip_sigma / wheel_base;
+    let floor = |d: f64| {
+        let radius_drift = std::f64::consts::SQRT_2 * noise.wheel_scale_sigma * d / wheel_base;
+        let slip_drift = (2.0 * d).sqrt() * noise.slip_sigma / wheel_base;
+        let base = noise.base_scale_sigma * std::f64::consts::FRAC_PI_2;
+        (BEHAVIOUR_TURN_FLOOR.powi(2) + radius_drift.powi(2) + slip_drift.powi(2) + base.powi(2))
+            .sqrt()
+    };
+    let spin = wheel_base * std::f64::consts::FRAC_PI_4;
     OdometryModel {
         // The mapper needs σ̂ > 0 (eq. 7): keep a tiny proportional term for the ideal profile.
         sigma_length: sigma_length.max(1e-3),
         sigma_turn,
         sigma_length_floor: BEHAVIOUR_LENGTH_FLOOR,
-        sigma_turn_floor: (BEHAVIOUR_TURN_FLOOR.powi(2)
-            + radius_drift.powi(2)
-            + slip_drift.powi(2))
-        .sqrt(),
+        sigma_turn_floor: floor(travel(drift.interior) + spin),
+        sigma_turn_floor_exterior: Some(floor(travel(drift.exterior))),
+    }
+}
+
+/// The travel whose odometry heading drift reaches a corner's heading change, per corner kind,
+/// metres (see [`error_model`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DriftDistances {
+    /// At an interior corner (the in-place turn not included).
+    pub interior: f64,
+    /// At an exterior corner.
+    pub exterior: f64,
+}
+
+impl DriftDistances {
+    /// The same travel `d` at both kinds of corner (e.g. the whole edge).
+    #[must_use]
+    pub fn both(d: f64) -> Self {
+        Self {
+            interior: d,
+            exterior: d,
+        }
+    }
+
+    /// What the behaviours with `params` leave uncorrected
+    /// (`BehaviorParams::uncorrected_drift_distance`), or the whole `edge` without drift
+    /// correction.
+    #[must_use]
+    pub fn of(params: &BehaviorParams, edge: f64) -> Self {
+        Self {
+            interior: params
+                .uncorrected_drift_distance(CornerKind::Interior)
+                .unwrap_or(edge),
+            exterior: params
+                .uncorrected_drift_distance(CornerKind::Exterior)
+                .unwrap_or(edge),
+        }
     }
 }
 
@@ -555,8 +592,12 @@ pub fn run_physics_observed(
     )?;
     let noise = scenario.noise.params();
     let edge = rms_edge(&circuit);
-    let drift_distance = behavior.uncorrected_drift_distance().unwrap_or(edge);
-    let model = error_model(&noise, scenario.robot.wheels.base, edge, drift_distance);
+    let model = error_model(
+        &noise,
+        scenario.robot.wheels.base,
+        edge,
+        DriftDistances::of(&behavior, edge),
+    );
 
     let mut referee = PhysicsReferee {
         matcher: Matcher {
@@ -701,4 +742,36 @@ fn edge_errors(corners: &[DetectedCorner], circuit: &Circuit) -> EdgeErrors {
         e.turn_rms_deg = (turn2 / f64::from(e.turns)).sqrt().to_degrees();
     }
     e
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use sim::physics::NoiseProfile;
+
+    #[test]
+    fn the_turn_floors_follow_the_corner_kind() {
+        let behavior = BehaviorParams::default();
+        let drift = DriftDistances::of(&behavior, 3.0);
+        let model = |profile: NoiseProfile| error_model(&profile.params(), 0.15, 3.0, drift);
+        // No noise: only the wall-heading estimate's floor, the same at both kinds.
+        let ideal = model(NoiseProfile::Ideal);
+        assert_eq!(ideal.sigma_turn_floor, BEHAVIOUR_TURN_FLOOR);
+        assert_eq!(ideal.sigma_turn_floor_exterior, Some(BEHAVIOUR_TURN_FLOOR));
+        // Slip: the arc leaves more travel unmeasured than the in-place turn.
+        for profile in [NoiseProfile::HardFloor, NoiseProfile::Carpet] {
+            let m = model(profile);
+            let ext = m.sigma_turn_floor_exterior.unwrap();
+            assert!(ext > m.sigma_turn_floor, "{profile:?}: {m:?}");
+            // Never below the wheel-base error at a right angle.
+            let base = profile.params().base_scale_sigma * std::f64::consts::FRAC_PI_2;
+            assert!(m.sigma_turn_floor > base, "{profile:?}: {m:?}");
+        }
+        // Without drift correction the whole edge drifts, at both kinds.
+        let plain = BehaviorParams {
+            drift_correction: false,
+            ..behavior
+        };
+        assert_eq!(DriftDistances::of(&plain, 3.0), DriftDistances::both(3.0));
+    }
 }

@@ -736,15 +736,33 @@ fn recorded_behavior(text: &str) -> Result<BehaviorParams, serde_json::Error> {
     serde_json::from_value(v)
 }
 
+/// Optional mapper parameters (`group.field`): unset, they are left out of the JSON, which is
+/// why [`with_optional`] lists them, so that they can still be set.
+const OPTIONAL: [(&str, &str); 1] = [("odometry", "sigma_turn_floor_exterior")];
+
+/// `v` with every unset [`OPTIONAL`] parameter present as `null`.
+fn with_optional(mut v: Value) -> Value {
+    for (group, field) in OPTIONAL {
+        if let Some(Value::Object(g)) = v.get_mut(group) {
+            g.entry(field).or_insert(Value::Null);
+        }
+    }
+    v
+}
+
 /// Keys [`apply_overrides`] accepts besides dotted field paths of `MapperParams`, with the field
 /// they set.
-const ALIASES: [(&str, &str); 7] = [
+const ALIASES: [(&str, &str); 8] = [
     ("r*", "r_star"),
     ("rstar", "r_star"),
     ("sigma_length", "odometry.sigma_length"),
     ("sigma_turn", "odometry.sigma_turn"),
     ("sigma_length_floor", "odometry.sigma_length_floor"),
     ("sigma_turn_floor", "odometry.sigma_turn_floor"),
+    (
+        "sigma_turn_floor_exterior",
+        "odometry.sigma_turn_floor_exterior",
+    ),
     ("nth_lap", "nth_lap.enabled"),
 ];
 
@@ -783,7 +801,7 @@ pub fn apply_overrides(
     base: &MapperParams,
     overrides: &[String],
 ) -> Result<MapperParams, ReplayLogError> {
-    let mut v = to_json(base);
+    let mut v = with_optional(to_json(base));
     for given in overrides {
         let bad = |reason: String| ReplayLogError::Override {
             given: given.clone(),
@@ -816,7 +834,7 @@ pub fn apply_overrides(
                 Some(s) if !part.is_empty() => slot = s,
                 _ => {
                     let mut keys = Vec::new();
-                    leaves(&to_json(base), "", &mut keys);
+                    leaves(&with_optional(to_json(base)), "", &mut keys);
                     return Err(bad(format!(
                         "no mapper parameter `{key}`; known: {}",
                         keys.join(", ")

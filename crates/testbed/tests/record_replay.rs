@@ -219,6 +219,13 @@ fn overrides_are_parsed_and_checked() {
     assert_eq!(p.max_frame, 12);
     assert_eq!(p.odometry.sigma_length, 0.05);
     assert!(!p.nth_lap.enabled);
+    // An optional parameter the base leaves unset can be set, and unset again.
+    assert_eq!(base.odometry.sigma_turn_floor_exterior, None);
+    let e = apply_overrides(&base, &["sigma_turn_floor_exterior=0.2".into()]).unwrap();
+    assert_eq!(e.odometry.sigma_turn_floor_exterior, Some(0.2));
+    let e = apply_overrides(&e, &["odometry.sigma_turn_floor_exterior=null".into()]).unwrap();
+    assert_eq!(e.odometry.sigma_turn_floor_exterior, None);
+    assert!(apply_overrides(&base, &["sigma_turn_floor_exterior=-1".into()]).is_err());
     // A named variant sets η, dof and the b.p.a. reading; later keys still apply.
     let v = apply_overrides(
         &base,

@@ -12,7 +12,7 @@ use std::sync::mpsc;
 use std::time::{Duration, Instant};
 
 use behaviors::{BehaviorParams, Side, WallFollower};
-use cornerbot_testbed::physics_run::{error_model, rms_edge};
+use cornerbot_testbed::physics_run::{error_model, rms_edge, DriftDistances};
 use cornerbot_testbed::scenario::Scenario;
 use cornerbot_testbed::sweep::RStar;
 use cornerbot_testbed::virtual_board::{
@@ -346,11 +346,9 @@ fn closed_loop<R: Robot>(
     let mut from_v0 = circuit.clone();
     from_v0.corners.rotate_left(1);
     let edge = rms_edge(&circuit);
-    let drift_distance = BehaviorParams::default()
-        .uncorrected_drift_distance()
-        .unwrap_or(edge);
+    let drift = DriftDistances::of(&BehaviorParams::default(), edge);
     let params = MapperParams {
-        odometry: error_model(&s.noise.params(), s.robot.wheels.base, edge, drift_distance),
+        odometry: error_model(&s.noise.params(), s.robot.wheels.base, edge, drift),
         r_star: RStar::default().for_circuit(&from_v0),
         ..MapperParams::default()
     };
