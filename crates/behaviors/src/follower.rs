@@ -31,10 +31,13 @@
 //! `v_i` ends ("the end of the manoeuvre"); `time` is that frame's board time.
 //! - `path_length`: the signed forward travel of the axle midpoint by encoder odometry
 //!   (`hal::odometry`, `(left + right) / 2` summed over frames) from the end of the previous
-//!   corner's manoeuvre (for the first corner: from the first frame) to the end of this one. It
-//!   includes the arc of an exterior corner; an in-place turn adds about nothing. Lap after lap
+//!   corner's manoeuvre (for the first corner: from the first frame) to the end of this one. An
+//!   in-place turn adds about nothing. An exterior corner's arc counts with its length; with
+//!   `arc_split` (off by default) it counts instead as `follow_distance` in this edge and
+//!   `follow_distance` in the next, its two tangents to the corner of the walls' offset lines,
+//!   so that the mapper's chain of straight edges meets the corners it turns at. Lap after lap
 //!   the same edge is measured between the same two behavioural events, which is what the mapper
-//!   compares.
+//!   compares. (`WallFollower::last_edge_travel` is the plain travel, for scoring odometry.)
 //! - `heading_change`: the change of the *wall heading* between the two ends, where the wall
 //!   heading at a manoeuvre end is the odometry heading plus the wall's angle in the robot frame
 //!   seen by the side + diagonal rangers, averaged over the settle phase (odometry heading alone if
@@ -172,6 +175,13 @@ pub struct WallFollower {
     edge_drift: Measured,
     /// The run's drift rate, from every wall so far.
     drift_rate: DriftRate,
+    /// The exterior arc under way or just done (`arc_split`).
+    arc: Option<Arc>,
+    /// Displacement along the new wall of the last exterior arc, metres: it belongs to the next
+    /// edge's path length (`arc_split`).
+    carried: f64,
+    /// Forward travel over the edge of the last event, metres.
+    last_travel: f64,
     seq: u32,
     corners: u32,
     /// The wall estimate of the last frame and the side and diagonal ADC counts it came from:
@@ -210,6 +220,9 @@ impl WallFollower {
             drift: DriftTracker::default(),
             edge_drift: Measured::default(),
             drift_rate: DriftRate::default(),
+            arc: None,
+            carried: 0.0,
+            last_travel: 0.0,
             seq: 0,
             corners: 0,
             last_estimate: None,
@@ -234,6 +247,12 @@ impl WallFollower {
     /// Corner events emitted so far.
     pub fn corners(&self) -> u32 {
         self.corners
+    }
+
+    /// The encoders' forward travel over the edge of the last corner event, metres: its path
+    /// length, unless `arc_split` moved part of an exterior arc between edges.
+    pub fn last_edge_travel(&self) -> f64 {
+        self.last_travel
     }
 
     /// One control step: the frame in, the command (and maybe a corner event) out.
@@ -344,6 +363,9 @@ impl WallFollower {
                 }
             }
             State::Arc { start_theta } => {
+                if let Some(arc) = &mut self.arc {
+                    arc.travel += motion.distance;
+                }
                 let turned = -mirror * (theta - start_theta);
                 let aligned = turned >= min_turn
                     && estimate
@@ -447,6 +469,7 @@ impl WallFollower {
 
     fn start_arc(&mut self, theta: f64) -> Twist {
         self.begin_manoeuvre();
+        self.arc = Some(Arc::default());
         self.state = State::Arc { start_theta: theta };
         let v = self.params.arc_speed;
         Twist {
@@ -509,9 +532,25 @@ impl WallFollower {
             }
         };
         self.edge_drift = Measured::default();
+        self.last_travel = self.edge_distance;
+        let mut path_length = self.edge_distance + self.carried;
+        self.carried = 0.0;
+        if let Some(arc) = self.arc.take() {
+            if self.params.arc_split && kind == CornerKind::Exterior {
+                let r = self.params.follow_distance;
+                if arc.turned(r) {
+                    // A right-angle arc of radius r meets the two walls' offset lines r before
+                    // and r after their corner: up to the corner in this edge, on from it in
+                    // the next. (The arc's own length and odometry shape vary with slip from
+                    // lap to lap; the corner does not.)
+                    path_length += r - arc.travel;
+                    self.carried = r;
+                }
+            }
+        }
         let event = CornerEvent {
             kind,
-            path_length: self.edge_distance.max(MIN_PATH_LENGTH),
+            path_length: path_length.max(MIN_PATH_LENGTH),
             heading_change: heading - previous - drift,
             time,
         };
@@ -519,5 +558,20 @@ impl WallFollower {
         self.edge_distance = 0.0;
         self.corners += 1;
         event
+    }
+}
+
+/// An exterior corner's arc.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+struct Arc {
+    /// Forward travel over the arc (the wheels' mean), metres.
+    travel: f64,
+}
+
+impl Arc {
+    /// Whether the arc turned between 20° and 150° at the commanded `radius` (by its travel):
+    /// a corner turn rather than a stub, which the split would only distort.
+    fn turned(&self, radius: f64) -> bool {
+        (20f64.to_radians()..=150f64.to_radians()).contains(&(self.travel / radius))
     }
 }

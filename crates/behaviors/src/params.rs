@@ -93,6 +93,20 @@ pub struct BehaviorParams {
     /// arc it is not (the robot is still converging, ~0.1° off each time, which adds up), so those
     /// walls keep the window. Default true.
     pub drift_from_settle: bool,
+    /// Report an exterior corner's arc by where it goes rather than by its length: the edge
+    /// ends at the corner of the two walls' lines at the follow distance, `follow_distance`
+    /// past the arc's start, and the next edge begins there, `follow_distance` before the arc's
+    /// end. The mapper lays each edge's length straight along its wall, so an arc's length (a
+    /// quarter circle) laid along the old wall puts the vertex about 0.09 m too far along it
+    /// and 0.2 m short across it, and around a world with many exterior corners that does not
+    /// cancel (the comb's lap missed the start by ~1.5 m without noise). Exterior corners are
+    /// taken to be right angles, as in the paper's worlds (at an angle ψ the split would be
+    /// `follow_distance · tan(ψ/2)`; estimating ψ per corner made the lengths noisier than the
+    /// error it removes). Default false: the lap then closes far better (hard floor: 99.7 %
+    /// correct against 97 %), but in the self-similar worlds the wrong hypotheses the comb is
+    /// built to provoke are made and confirmed more often, and the paper suite as a whole
+    /// closes fewer loops correctly (README, "The physics pipeline").
+    pub arc_split: bool,
 }
 
 impl Default for BehaviorParams {
@@ -121,6 +135,7 @@ impl Default for BehaviorParams {
             drift_window: 0.20,
             drift_extrapolation: true,
             drift_from_settle: true,
+            arc_split: false,
         }
     }
 }

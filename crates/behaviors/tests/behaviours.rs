@@ -257,6 +257,75 @@ fn a_room_lap_after_lap_gives_consistent_edges() {
     assert!(rec.min_clearance > 0.13, "{}", rec.min_clearance);
 }
 
+/// The mapper's dead-reckoned chain over corner events `from..to`: each edge laid straight along
+/// the heading, then the turn (the mapper's propagation, `mapper::odometry`).
+fn chain_gap(events: &[(usize, hal::CornerEvent)]) -> f64 {
+    let (mut x, mut y, mut th) = (0.0f64, 0.0f64, 0.0f64);
+    for (_, e) in events {
+        x += e.path_length * th.cos();
+        y += e.path_length * th.sin();
+        th += e.heading_change;
+    }
+    x.hypot(y)
+}
+
+#[test]
+fn an_exterior_arc_is_split_at_the_corner_so_the_lap_closes() {
+    // An L-shaped room, counter-clockwise with the wall on the right: five interior corners and
+    // one exterior one a lap.
+    let room = polygon(&[
+        [0.0, 0.0],
+        [4.0, 0.0],
+        [4.0, 2.0],
+        [2.0, 2.0],
+        [2.0, 4.0],
+        [0.0, 4.0],
+    ]);
+    let lap = |params: BehaviorParams| {
+        let mut bench = Bench::new(room.clone(), Pose2::new(0.5, 0.20, 0.0));
+        let mut f = WallFollower::new(&bench.spec, params).unwrap();
+        let (mut events, mut travels) = (Vec::new(), Vec::new());
+        for _ in 0..12_000 {
+            let step = f.step(&bench.frame());
+            bench.apply(&step.command);
+            bench.advance();
+            if let Some(e) = step.corner {
+                events.push((0, e));
+                travels.push(f.last_edge_travel());
+            }
+        }
+        (events, travels)
+    };
+    let (split, travels) = lap(BehaviorParams {
+        arc_split: true,
+        ..BehaviorParams::default()
+    });
+    let (plain, _) = lap(BehaviorParams::default());
+    assert!(split.len() >= 13 && plain.len() >= 13);
+    let exterior = |c: &[(usize, hal::CornerEvent)]| {
+        c.iter()
+            .filter(|(_, e)| e.kind == CornerKind::Exterior)
+            .count()
+    };
+    assert_eq!(exterior(&split[1..7]), 1);
+    // One lap, corner 1 to corner 7: the split chain meets its start; the arc's length laid
+    // along the old wall leaves it ~0.2 m off.
+    let (g_split, g_plain) = (chain_gap(&split[1..7]), chain_gap(&plain[1..7]));
+    assert!(g_split < 0.05, "split {g_split} m");
+    assert!(g_plain > 0.15, "plain {g_plain} m");
+    // The split moves follow_distance − the arc's length into the arc's edge and
+    // follow_distance into the next; the plain travel is still there for scoring.
+    for (i, (_, e)) in split.iter().enumerate().skip(1) {
+        let moved = e.path_length - travels[i];
+        let r = BehaviorParams::default().follow_distance;
+        match (split[i - 1].1.kind, e.kind) {
+            (_, CornerKind::Exterior) => assert!(moved < r - 0.2, "{i}: {moved}"),
+            (CornerKind::Exterior, _) => assert!((moved - r).abs() < 1e-9, "{i}: {moved}"),
+            _ => assert_eq!(moved, 0.0, "{i}"),
+        }
+    }
+}
+
 #[test]
 fn same_frames_same_commands() {
     let room = polygon(&[

@@ -157,6 +157,10 @@ pub struct DetectedCorner {
     pub duplicate: bool,
     /// True corners skipped since the previous matched detection.
     pub missed_before: u32,
+    /// The encoders' travel over the edge (between the two events' frames), metres. The event's
+    /// path length is this travel unless `arc_split` moved part of an exterior arc to the next
+    /// edge.
+    pub travel: f64,
     /// The robot's true travel over the edge (between the two events' frames), metres.
     pub true_path: f64,
 }
@@ -462,7 +466,7 @@ impl Referee<PhysicsRobot> for PhysicsReferee<'_> {
         Some(robot.truth())
     }
 
-    fn corner(&mut self, event: &CornerEvent, truth: Option<&Truth>) {
+    fn corner(&mut self, event: &CornerEvent, travel: f64, truth: Option<&Truth>) {
         let Some(truth) = truth else { return };
         let (detected_at_s, true_pose) =
             self.detection.take().unwrap_or((truth.time_s, truth.pose));
@@ -478,6 +482,7 @@ impl Referee<PhysicsRobot> for PhysicsReferee<'_> {
             match_distance,
             duplicate,
             missed_before,
+            travel,
             true_path: truth.path_length - self.last_event_path,
         });
         self.last_event_path = truth.path_length;
@@ -717,10 +722,10 @@ fn edge_errors(corners: &[DetectedCorner], circuit: &Circuit) -> EdgeErrors {
     let (mut sum, mut sum2, mut turn2) = (0.0, 0.0, 0.0);
     for (i, c) in corners.iter().enumerate() {
         if c.true_path > 0.05 {
-            let rel = (c.event.path_length - c.true_path) / c.true_path;
+            let rel = (c.travel - c.true_path) / c.true_path;
             sum += rel;
             sum2 += rel * rel;
-            e.max_abs_m = e.max_abs_m.max((c.event.path_length - c.true_path).abs());
+            e.max_abs_m = e.max_abs_m.max((c.travel - c.true_path).abs());
             e.edges += 1;
         }
         let consecutive = i > 0

@@ -719,9 +719,9 @@ impl hal::Robot for FrameStream {
 // Re-evaluating loop closing.
 
 /// Behaviour parameters as a log records them. Logs written before the behaviours had
-/// `drift_correction`, `drift_extrapolation` or `drift_from_settle` ran without them, so a record that does not
-/// mention one means `false`, not today's default, and those logs still replay as they were
-/// recorded.
+/// `drift_correction`, `drift_extrapolation`, `drift_from_settle` or `arc_split` ran without
+/// them, so a record that does not mention one means `false`, not today's default, and those
+/// logs still replay as they were recorded.
 fn recorded_behavior(text: &str) -> Result<BehaviorParams, serde_json::Error> {
     let mut v: Value = serde_json::from_str(text)?;
     if let Value::Object(fields) = &mut v {
@@ -729,6 +729,7 @@ fn recorded_behavior(text: &str) -> Result<BehaviorParams, serde_json::Error> {
             "drift_correction",
             "drift_extrapolation",
             "drift_from_settle",
+            "arc_split",
         ] {
             fields.entry(added_later).or_insert(Value::Bool(false));
         }
@@ -1538,7 +1539,7 @@ mod tests {
         assert!(b.drift_correction && !b.drift_extrapolation && !b.drift_from_settle);
         let before_settle = r#"{"drift_correction":true,"drift_extrapolation":true}"#;
         let b = super::recorded_behavior(before_settle).unwrap();
-        assert!(b.drift_extrapolation && !b.drift_from_settle);
+        assert!(b.drift_extrapolation && !b.drift_from_settle && !b.arc_split);
         let new = serde_json::to_string(&BehaviorParams::default()).unwrap();
         assert_eq!(
             super::recorded_behavior(&new).unwrap(),

@@ -245,8 +245,9 @@ pub(crate) trait Referee<R: ?Sized> {
     fn truth(&mut self, _robot: &R) -> Option<Truth> {
         None
     }
-    /// A corner event, before the mapper sees it.
-    fn corner(&mut self, _event: &CornerEvent, _truth: Option<&Truth>) {}
+    /// A corner event, before the mapper sees it; `travel` is the encoders' forward travel over
+    /// its edge, metres (the event's path length need not be that travel: `arc_split`).
+    fn corner(&mut self, _event: &CornerEvent, _travel: f64, _truth: Option<&Truth>) {}
     /// The mapper's parameters, decided at v_0.
     fn mapper_params(&mut self) -> MapperParams;
     /// The mapper accepted a hypothesis on this frame.
@@ -383,7 +384,7 @@ impl Core {
             if let Some(event) = step.corner {
                 observer.corner(t_ns, &event).map_err(RunError::Observer)?;
                 self.corners.push(TimedCorner { t_ns, event });
-                referee.corner(&event, truth.as_ref());
+                referee.corner(&event, self.follower.last_edge_travel(), truth.as_ref());
                 match self.mapper.as_mut() {
                     None => {
                         // v_0: the first corner reached (module docs).

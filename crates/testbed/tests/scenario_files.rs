@@ -132,6 +132,25 @@ fn a_scenario_can_set_the_behaviours() {
 }
 
 #[test]
+fn the_arc_split_study_is_the_physics_suite_with_arc_split() {
+    let study = ron_files(&workspace().join("scenarios/studies/arc-split"), "w");
+    let suite = ron_files(&workspace().join("scenarios/physics"), "w");
+    assert_eq!(study.len(), suite.len());
+    for (a, b) in study.iter().zip(&suite) {
+        assert_eq!(a.file_name(), b.file_name());
+        let (a, b) = (Scenario::load(a).unwrap(), Scenario::load(b).unwrap());
+        assert!(a.behavior.is_some_and(|p| p.arc_split), "{}", a.name);
+        assert_eq!(b.behavior, None);
+        // Same world, robot, noise, seed, limits and start: only the behaviour differs.
+        assert_eq!(
+            (&a.name, &a.world.name, a.seed, a.noise, a.limits.max_laps),
+            (&b.name, &b.world.name, b.seed, b.noise, b.limits.max_laps)
+        );
+        assert_eq!(a.robot_path, b.robot_path);
+    }
+}
+
+#[test]
 fn seed_and_noise_can_be_swept() {
     let s = Scenario::load(workspace().join("scenarios/physics/w1-room.ron")).unwrap();
     let a = s.clone().with_seed(5);
