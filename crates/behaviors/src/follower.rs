@@ -175,8 +175,8 @@ pub struct WallFollower {
     edge_drift: Measured,
     /// The run's drift rate, from every wall so far.
     drift_rate: DriftRate,
-    /// The exterior arc under way or just done (`arc_split`).
-    arc: Option<Arc>,
+    /// Forward travel over the exterior arc under way or just done, metres (`arc_split`).
+    arc_travel: Option<f64>,
     /// Displacement along the new wall of the last exterior arc, metres: it belongs to the next
     /// edge's path length (`arc_split`).
     carried: f64,
@@ -220,7 +220,7 @@ impl WallFollower {
             drift: DriftTracker::default(),
             edge_drift: Measured::default(),
             drift_rate: DriftRate::default(),
-            arc: None,
+            arc_travel: None,
             carried: 0.0,
             last_travel: 0.0,
             seq: 0,
@@ -363,8 +363,8 @@ impl WallFollower {
                 }
             }
             State::Arc { start_theta } => {
-                if let Some(arc) = &mut self.arc {
-                    arc.travel += motion.distance;
+                if let Some(travel) = &mut self.arc_travel {
+                    *travel += motion.distance;
                 }
                 let turned = -mirror * (theta - start_theta);
                 let aligned = turned >= min_turn
@@ -469,7 +469,7 @@ impl WallFollower {
 
     fn start_arc(&mut self, theta: f64) -> Twist {
         self.begin_manoeuvre();
-        self.arc = Some(Arc::default());
+        self.arc_travel = Some(0.0);
         self.state = State::Arc { start_theta: theta };
         let v = self.params.arc_speed;
         Twist {
@@ -535,17 +535,16 @@ impl WallFollower {
         self.last_travel = self.edge_distance;
         let mut path_length = self.edge_distance + self.carried;
         self.carried = 0.0;
-        if let Some(arc) = self.arc.take() {
-            if self.params.arc_split && kind == CornerKind::Exterior {
-                let r = self.params.follow_distance;
-                if arc.turned(r) {
-                    // A right-angle arc of radius r meets the two walls' offset lines r before
-                    // and r after their corner: up to the corner in this edge, on from it in
-                    // the next. (The arc's own length and odometry shape vary with slip from
-                    // lap to lap; the corner does not.)
-                    path_length += r - arc.travel;
-                    self.carried = r;
-                }
+        if let Some(arc) = self.arc_travel.take() {
+            let r = self.params.follow_distance;
+            // A corner turn, not a stub (20°–150° at the commanded radius).
+            let turned = (20f64.to_radians()..=150f64.to_radians()).contains(&(arc / r));
+            if self.params.arc_split && kind == CornerKind::Exterior && turned {
+                // A right-angle arc of radius r meets the two walls' offset lines r before and
+                // r after their corner: up to the corner in this edge, on from it in the next.
+                // (The arc's own length varies with slip from lap to lap; the corner does not.)
+                path_length += r - arc;
+                self.carried = r;
             }
         }
         let event = CornerEvent {
@@ -558,20 +557,5 @@ impl WallFollower {
         self.edge_distance = 0.0;
         self.corners += 1;
         event
-    }
-}
-
-/// An exterior corner's arc.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-struct Arc {
-    /// Forward travel over the arc (the wheels' mean), metres.
-    travel: f64,
-}
-
-impl Arc {
-    /// Whether the arc turned between 20° and 150° at the commanded `radius` (by its travel):
-    /// a corner turn rather than a stub, which the split would only distort.
-    fn turned(&self, radius: f64) -> bool {
-        (20f64.to_radians()..=150f64.to_radians()).contains(&(self.travel / radius))
     }
 }
