@@ -13,7 +13,7 @@ use sim::physics::NoiseProfile;
 
 use crate::physics_run::PhysicsRunParams;
 use crate::physics_sweep::{
-    run_physics_sweep, stats_table, PhysicsStats, PhysicsSweepConfig, PhysicsSweepError,
+    run_physics_sweep, stats_table, NoiseRow, PhysicsStats, PhysicsSweepConfig, PhysicsSweepError,
     PhysicsSweepHeader, PhysicsSweepResult,
 };
 use crate::scenario::Scenario;
@@ -39,7 +39,7 @@ impl CompareConfig {
     pub fn as_sweep(&self) -> PhysicsSweepConfig {
         PhysicsSweepConfig {
             scenarios: vec![self.scenario.clone()],
-            noises: self.noises.clone(),
+            noises: self.noises.iter().copied().map(NoiseRow::from).collect(),
             runs: self.runs,
             seed: self.seed,
             params: self.params.clone(),

@@ -10,7 +10,9 @@
 //! Jobs are laid out scenario → profile → run. Run `r` of a scenario under a profile has the seed
 //! [`physics_run_seed`] (sweep seed, scenario name, profile name, `r`) — never its place in a queue
 //! — and results are gathered in job order, so the table does not depend on the thread count or
-//! on sharding ([`crate::shard`]). The scenario file's own `seed` and `noise` are replaced.
+//! on sharding ([`crate::shard`]). The scenario file's own `seed` is replaced, and so is its
+//! `noise`, except in the row [`NoiseRow::Own`], where every scenario keeps the noise its file
+//! gives (e.g. a `Custom(…)` profile).
 
 use std::fmt::Write as _;
 
@@ -36,13 +38,52 @@ pub fn physics_run_seed(sweep_seed: u64, scenario: &str, noise: &str, run: u64) 
     run_seed(sweep_seed, scenario, name_hash(noise), run)
 }
 
+/// A row of the table.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum NoiseRow {
+    /// This profile for every scenario, whatever its file says.
+    Profile(NoiseProfile),
+    /// Every scenario under the noise its own file gives (row name [`NoiseRow::OWN`]).
+    Own,
+}
+
+impl NoiseRow {
+    /// The name of the [`NoiseRow::Own`] row.
+    pub const OWN: &'static str = "own";
+
+    /// The row's name: the profile's (`paper:8`, `carpet`, …) or `own`.
+    #[must_use]
+    pub fn name(&self) -> String {
+        match self {
+            NoiseRow::Profile(p) => p.name(),
+            NoiseRow::Own => Self::OWN.into(),
+        }
+    }
+
+    /// The profile a run of `scenario` in this row uses.
+    #[must_use]
+    pub fn for_scenario(&self, scenario: &Scenario) -> NoiseProfile {
+        match self {
+            NoiseRow::Profile(p) => *p,
+            NoiseRow::Own => scenario.noise,
+        }
+    }
+}
+
+impl From<NoiseProfile> for NoiseRow {
+    fn from(p: NoiseProfile) -> Self {
+        NoiseRow::Profile(p)
+    }
+}
+
 /// What to sweep.
 #[derive(Clone, Debug)]
 pub struct PhysicsSweepConfig {
-    /// The scenarios (columns), in table order; their seed and noise are replaced per run.
+    /// The scenarios (columns), in table order; their seed is replaced per run, and their noise
+    /// except in the [`NoiseRow::Own`] row.
     pub scenarios: Vec<Scenario>,
-    /// The noise profiles (rows).
-    pub noises: Vec<NoiseProfile>,
+    /// The rows.
+    pub noises: Vec<NoiseRow>,
     /// Runs per cell.
     pub runs: u32,
     /// Sweep seed.
@@ -100,6 +141,8 @@ pub struct ScenarioInfo {
     pub limits: Limits,
     /// Its physics timing.
     pub physics: PhysicsTiming,
+    /// The noise its file gives (what the `own` row runs it under).
+    pub noise: NoiseProfile,
 }
 
 /// A physics sweep's description: what every shard must agree on.
@@ -112,10 +155,10 @@ pub struct PhysicsSweepHeader {
     pub runs: u32,
     /// The scenarios, in column order.
     pub scenarios: Vec<ScenarioInfo>,
-    /// Noise profile names, in row order.
+    /// Noise profile names, in row order (`own`: each scenario's own, [`ScenarioInfo::noise`]).
     pub noises: Vec<String>,
-    /// Their parameters.
-    pub noise_params: Vec<NoiseParams>,
+    /// Their parameters (`null` for `own`).
+    pub noise_params: Vec<Option<NoiseParams>>,
     /// Settings of every run.
     pub params: PhysicsRunParams,
 }
@@ -422,17 +465,20 @@ impl PhysicsSweepConfig {
                 return Err(PhysicsSweepError::DuplicateScenario(s.name.clone()));
             }
         }
-        for (i, p) in self.noises.iter().enumerate() {
-            let name = p.name();
+        for (i, row) in self.noises.iter().enumerate() {
+            let name = row.name();
             if self.noises[..i].iter().any(|o| o.name() == name) {
                 return Err(PhysicsSweepError::DuplicateNoise(name));
             }
-            if let Err((field, reason)) = p.params().validate() {
-                return Err(PhysicsSweepError::Noise {
-                    name,
-                    field,
-                    reason,
-                });
+            // The `own` row runs each scenario's profile, checked when its file was loaded.
+            if let NoiseRow::Profile(p) = row {
+                if let Err((field, reason)) = p.params().validate() {
+                    return Err(PhysicsSweepError::Noise {
+                        name,
+                        field,
+                        reason,
+                    });
+                }
             }
         }
         Ok(())
@@ -451,10 +497,18 @@ impl PhysicsSweepConfig {
                     name: s.name.clone(),
                     limits: s.limits,
                     physics: s.physics,
+                    noise: s.noise,
                 })
                 .collect(),
-            noises: self.noises.iter().map(NoiseProfile::name).collect(),
-            noise_params: self.noises.iter().map(NoiseProfile::params).collect(),
+            noises: self.noises.iter().map(NoiseRow::name).collect(),
+            noise_params: self
+                .noises
+                .iter()
+                .map(|row| match row {
+                    NoiseRow::Profile(p) => Some(p.params()),
+                    NoiseRow::Own => None,
+                })
+                .collect(),
             params: self.params.clone(),
         }
     }
@@ -464,15 +518,18 @@ impl PhysicsSweepConfig {
         let runs = u64::from(self.runs);
         let m = self.noises.len() as u64;
         let run = (job % runs) as u32;
-        let noise = self.noises[((job / runs) % m) as usize];
+        let row = self.noises[((job / runs) % m) as usize];
         let base = &self.scenarios[(job / runs / m) as usize];
-        let seed = physics_run_seed(self.seed, &base.name, &noise.name(), u64::from(run));
-        let scenario = base.clone().with_seed(seed).with_noise(noise);
+        let seed = physics_run_seed(self.seed, &base.name, &row.name(), u64::from(run));
+        let scenario = base
+            .clone()
+            .with_seed(seed)
+            .with_noise(row.for_scenario(base));
         run_physics(&scenario, &self.params)
             .map(|r| PhysicsRunSummary::from(&r))
             .map_err(|source| PhysicsSweepError::Run {
                 scenario: base.name.clone(),
-                noise: noise.name(),
+                noise: row.name(),
                 run,
                 seed,
                 source: Box::new(source),

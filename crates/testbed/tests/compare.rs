@@ -90,3 +90,39 @@ fn two_profiles_side_by_side() {
     let json = serde_json::to_value(&r).unwrap();
     assert!(json["rows"][1]["stats"]["odometry_error_per_m"].is_number());
 }
+
+#[test]
+fn the_own_row_keeps_each_scenario_files_noise() {
+    use testbed::physics_sweep::{NoiseRow, PhysicsSweepConfig};
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/physics");
+    let load = |name: &str, noise: NoiseProfile| {
+        let mut s = Scenario::load(dir.join(name)).unwrap_or_else(|e| panic!("{e}"));
+        s.noise = noise;
+        s
+    };
+    let cfg = PhysicsSweepConfig {
+        scenarios: vec![
+            load("w1-room.ron", NoiseProfile::Ideal),
+            load("w2-l-room.ron", NoiseProfile::Carpet),
+        ],
+        noises: vec![NoiseRow::Own, NoiseRow::Profile(NoiseProfile::Ideal)],
+        runs: 1,
+        seed: 1,
+        params: PhysicsRunParams {
+            max_laps: Some(1),
+            ..PhysicsRunParams::default()
+        },
+    };
+    let r = run_physics_sweep(&cfg, &|| {}).unwrap();
+    assert_eq!(r.header.noises, ["own", "ideal"]);
+    assert_eq!(r.header.noise_params[0], None);
+    assert_eq!(r.header.noise_params[1], Some(NoiseProfile::Ideal.params()));
+    let own_noise: Vec<_> = r.header.scenarios.iter().map(|s| s.noise).collect();
+    assert_eq!(own_noise, [NoiseProfile::Ideal, NoiseProfile::Carpet]);
+    // Without noise the encoders measure each edge exactly; on carpet they do not.
+    let odometry =
+        |scenario: &str, noise: &str| r.cell(scenario, noise).unwrap().stats.odometry_error_per_m;
+    assert!(odometry("w1-room", "own") < 0.005, "{r:?}");
+    assert!(odometry("w2-l-room", "own") > 0.005, "{r:?}");
+    assert!(odometry("w2-l-room", "ideal") < 0.005, "{r:?}");
+}

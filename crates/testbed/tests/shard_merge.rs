@@ -97,7 +97,7 @@ fn physics_config() -> PhysicsSweepConfig {
         scenarios: vec![load("w1-room.ron"), load("w2-l-room.ron")],
         noises: ["paper:4", "carpet"]
             .iter()
-            .map(|n| sim::physics::NoiseProfile::from_name(n).unwrap())
+            .map(|n| sim::physics::NoiseProfile::from_name(n).unwrap().into())
             .collect(),
         runs: 2,
         seed: 3,

@@ -191,7 +191,8 @@ pub struct SweepArgs {
     #[arg(long)]
     pub physics: bool,
     /// With --physics: the noise profiles (rows), comma separated: ideal, paper, paper:<σ%>,
-    /// hard-floor, carpet [default: paper:σ for each --sigma].
+    /// hard-floor, carpet, or own (each scenario file's own noise, e.g. a Custom one)
+    /// [default: paper:σ for each --sigma].
     #[arg(long, value_delimiter = ',', requires = "physics")]
     pub noise: Option<Vec<String>>,
     /// Write one CSV row per cell to this file.
@@ -225,7 +226,8 @@ pub struct BatchArgs {
 pub struct CompareArgs {
     /// A physics scenario file or a bundled scenario name (w1, w5-corridor-loop, corridor, …).
     pub scenario: PathBuf,
-    /// Noise profiles, comma separated: ideal, paper, paper:<σ%>, hard-floor, carpet.
+    /// Noise profiles, comma separated: ideal, paper, paper:<σ%>, hard-floor, carpet, or own
+    /// (the scenario file's own noise).
     #[arg(
         long,
         value_delimiter = ',',

@@ -11,7 +11,7 @@ use testbed::world_files;
 
 use crate::cli::CompareArgs;
 use crate::merge::{part_path, present, write_json};
-use crate::physics_sweep::{load_scenarios, parse_noises};
+use crate::physics_sweep::{load_scenarios, parse_rows};
 
 pub fn run(args: CompareArgs) -> Result<()> {
     let files = world_files::expand(
@@ -27,9 +27,14 @@ pub fn run(args: CompareArgs) -> Result<()> {
         ),
     };
     let scenario = load_scenarios(&[file])?.remove(0);
+    // `own`: the scenario file's profile, under its own name.
+    let noises = parse_rows(&args.noise)?
+        .into_iter()
+        .map(|row| row.for_scenario(&scenario))
+        .collect();
     let config = CompareConfig {
         scenario,
-        noises: parse_noises(&args.noise)?,
+        noises,
         runs: args.runs,
         seed: args.seed,
         params: PhysicsRunParams {

@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use anyhow::{bail, Context, Result};
 use testbed::physics_run::PhysicsRunParams;
 use testbed::physics_sweep::{
-    markdown, run_physics_sweep, NoiseProfile, PhysicsSweepConfig, PHYSICS_SCENARIOS,
+    markdown, run_physics_sweep, NoiseProfile, NoiseRow, PhysicsSweepConfig, PHYSICS_SCENARIOS,
 };
 use testbed::scenario::Scenario;
 use testbed::shard::{run_physics_sweep_shard, Part};
@@ -39,7 +39,7 @@ pub fn run(args: SweepArgs) -> Result<()> {
     };
     let scenarios = load_scenarios(&files)?;
     let noises = match &args.noise {
-        Some(names) => parse_noises(names)?,
+        Some(names) => parse_rows(names)?,
         None => args
             .sigma
             .iter()
@@ -48,7 +48,7 @@ pub fn run(args: SweepArgs) -> Result<()> {
                     sigma_percent.is_finite() && sigma_percent >= 0.0,
                     "--sigma: σ% must be a non-negative number, got {sigma_percent}"
                 );
-                Ok(NoiseProfile::Paper { sigma_percent })
+                Ok(NoiseProfile::Paper { sigma_percent }.into())
             })
             .collect::<Result<_>>()?,
     };
@@ -123,16 +123,23 @@ pub fn load_scenarios(files: &[PathBuf]) -> Result<Vec<Scenario>> {
         .collect()
 }
 
-pub fn parse_noises(names: &[String]) -> Result<Vec<NoiseProfile>> {
+/// `--noise` rows: profile names, or `own` for each scenario's own noise.
+pub fn parse_rows(names: &[String]) -> Result<Vec<NoiseRow>> {
     names
         .iter()
         .map(|n| {
-            NoiseProfile::from_name(n.trim()).with_context(|| {
-                format!(
-                    "--noise: unknown profile {n:?} (expected one of {}, or paper:<σ%>)",
-                    NoiseProfile::NAMES.join(", ")
-                )
-            })
+            if n.trim() == NoiseRow::OWN {
+                return Ok(NoiseRow::Own);
+            }
+            NoiseProfile::from_name(n.trim())
+                .map(NoiseRow::Profile)
+                .with_context(|| {
+                    format!(
+                        "--noise: unknown profile {n:?} (expected one of {}, paper:<σ%>, or own \
+                         for each scenario file's own noise)",
+                        NoiseProfile::NAMES.join(", ")
+                    )
+                })
         })
         .collect()
 }
