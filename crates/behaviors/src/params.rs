@@ -104,8 +104,8 @@ pub struct BehaviorParams {
     /// `follow_distance · tan(ψ/2)`; estimating ψ per corner made the lengths noisier than the
     /// error it removes). Default false: the lap then closes far better (hard floor: 99.7 %
     /// correct against 97 %), but in the self-similar worlds the wrong hypotheses the comb is
-    /// built to provoke are made and confirmed more often, and the paper suite as a whole
-    /// closes fewer loops correctly (README, "The physics pipeline").
+    /// built to provoke are made and confirmed more often: over the four noise profiles the two
+    /// about cancel, and the `paper:σ` rows close fewer loops (README, "The physics pipeline").
     pub arc_split: bool,
 }
 
