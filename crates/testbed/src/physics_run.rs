@@ -292,9 +292,10 @@ pub struct PhysicsRunResult {
 ///   error `s_b` scales every turn). Floor, in quadrature: [`BEHAVIOUR_TURN_FLOOR`], the heading
 ///   drift of the wheels' radius mismatch over a travel `d` (`√2·s_w·d / base`) and of slip
 ///   (`√(2·d)·k / base`), and the wheel-base error at a 90° turn (`s_b·π/2`: the mapper takes
-///   the larger of the proportional σ and the floor, not their sum, so the floor carries it). `d` is the travel whose drift reaches the event, one per corner kind
-///   ([`DriftDistances`]): the whole edge without the behaviours' drift correction, a few
-///   decimetres with it ([`DriftDistances::of`]). At an interior corner `d` also counts each
+///   the larger of the proportional σ and the floor, not their sum, so the floor carries it).
+///   `d` is the travel whose drift reaches the event, one per corner kind ([`DriftDistances`]):
+///   the whole edge without the behaviours' drift correction, a few decimetres with it
+///   ([`DriftDistances::of`]). At an interior corner `d` also counts each
 ///   wheel's travel in a 90° in-place turn (`base·π/4`), where slip turns the heading too.
 #[must_use]
 pub fn error_model(
