@@ -9,6 +9,23 @@
 use std::fmt;
 use std::path::Path;
 
+/// Read a configuration file as text. Bytes that are not UTF-8 are an `InvalidData` error that
+/// says where the first one is (byte offset, line and column), not just that there is one.
+pub fn read_text(path: &Path) -> std::io::Result<String> {
+    String::from_utf8(std::fs::read(path)?).map_err(|e| {
+        let at = e.utf8_error().valid_up_to();
+        let good = String::from_utf8_lossy(&e.as_bytes()[..at]);
+        let loc = Location::of_offset(&good, at);
+        std::io::Error::new(
+            std::io::ErrorKind::InvalidData,
+            format!(
+                "not UTF-8 text: byte {at} (line {}, column {}) is not valid UTF-8",
+                loc.line, loc.col
+            ),
+        )
+    })
+}
+
 /// A line and column in a text file, both 1-based (columns count characters).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
 pub struct Location {
@@ -489,6 +506,18 @@ fn step(tokens: &[Token], text: &str, at: usize, seg: Seg<'_>) -> Option<(usize,
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn non_utf8_text_says_where() {
+        let path = std::env::temp_dir().join(format!("hal-read-text-{}.ron", std::process::id()));
+        std::fs::write(&path, b"(\n  name: \"p\xffx\",\n)").unwrap();
+        let e = read_text(&path).unwrap_err();
+        std::fs::remove_file(&path).unwrap();
+        assert_eq!(e.kind(), std::io::ErrorKind::InvalidData);
+        assert!(e.to_string().contains("byte 12 (line 2, column 11)"), "{e}");
+        let dir = read_text(&std::env::temp_dir()).unwrap_err();
+        assert!(!dir.to_string().is_empty());
+    }
 
     const TEXT: &str = r#"// header
 (

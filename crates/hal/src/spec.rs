@@ -178,7 +178,7 @@ impl RobotSpec {
     /// Read, parse and validate a description file.
     pub fn load(path: impl AsRef<Path>) -> Result<Self, SourceError> {
         let path = path.as_ref();
-        let text = std::fs::read_to_string(path).map_err(|e| SourceError::io(path, &e))?;
+        let text = crate::source::read_text(path).map_err(|e| SourceError::io(path, &e))?;
         Self::from_ron_str(&text, &path.display().to_string())
     }
 

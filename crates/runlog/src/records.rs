@@ -28,6 +28,15 @@ pub struct Damage {
     pub problem: Problem,
 }
 
+/// "a" or "an" before a record kind ("an end magic record").
+fn article(record: &str) -> &'static str {
+    if record.starts_with(['a', 'e', 'i', 'o', 'u']) {
+        "an"
+    } else {
+        "a"
+    }
+}
+
 /// What is wrong with a damaged log.
 #[derive(Clone, Debug, PartialEq, Eq, Serialize, thiserror::Error)]
 #[non_exhaustive]
@@ -36,7 +45,10 @@ pub enum Problem {
     #[error("not an MCAP file (bad leading magic bytes)")]
     NotMcap,
     /// The file ends inside a record: it was cut short (e.g. the writer was killed).
-    #[error("file ends inside a {record} record: {needed} bytes needed, {available} left")]
+    #[error(
+        "file ends inside {} {record} record: {needed} bytes needed, {available} left",
+        article(record)
+    )]
     Truncated {
         /// Kind of record.
         record: &'static str,

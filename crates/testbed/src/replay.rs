@@ -151,11 +151,8 @@ impl ReplaySetup {
             .iter()
             .find(|m| m.name == runlog::metadata::EXTRA_RECORD)
             .map(|m| m.offset);
-        let metadata = metadata.map_err(|e| ReplayLogError::Setup {
-            path: path.clone(),
-            offset: e.offset(),
-            reason: e.to_string(),
-        })?;
+        // A `ReadError` names the file and the offset itself.
+        let metadata = metadata.map_err(ReplayLogError::Open)?;
         let robot = RobotSpec::from_ron_str(&metadata.robot, "metadata `robot`").map_err(|e| {
             ReplayLogError::Setup {
                 path: path.clone(),
@@ -187,13 +184,7 @@ impl ReplaySetup {
         let mapper = match mapper {
             None => None,
             Some(Ok(s)) => Some(s),
-            Some(Err(e)) => {
-                return Err(ReplayLogError::Setup {
-                    path,
-                    offset: e.offset(),
-                    reason: e.to_string(),
-                })
-            }
+            Some(Err(e)) => return Err(ReplayLogError::Open(e)),
         };
         Ok(Self {
             metadata,
@@ -493,17 +484,8 @@ impl RunObserver for Comparer<'_> {
 fn collect<T>(
     it: impl Iterator<Item = Result<Stamped<T>, ReadError>>,
 ) -> Result<Vec<Stamped<T>>, ReplayLogError> {
-    it.collect::<Result<Vec<_>, _>>().map_err(|e| {
-        let path = match &e {
-            ReadError::Decode { path, .. } => path.clone(),
-            _ => PathBuf::new(),
-        };
-        ReplayLogError::Setup {
-            path,
-            offset: e.offset(),
-            reason: e.to_string(),
-        }
-    })
+    it.collect::<Result<Vec<_>, _>>()
+        .map_err(ReplayLogError::Open)
 }
 
 /// Open `path` for a replay: only the project channels (`/cornerbot/*`), read through the
@@ -513,6 +495,19 @@ fn open(path: &Path) -> Result<(LogReader, Option<ReadError>), ReplayLogError> {
     let partial = LogReader::open_channels(path, |topic| topic.starts_with("/cornerbot/"))
         .map_err(ReplayLogError::Open)?;
     Ok((partial.log, partial.error))
+}
+
+/// The setup of `log`. When it is missing from a damaged log, the damage is the error: the
+/// run's description lies beyond it (a cut-short file), and "not in the file" would mislead.
+fn setup_of(
+    log: &LogReader,
+    damage: Option<ReadError>,
+) -> Result<(ReplaySetup, Option<ReadError>), ReplayLogError> {
+    match (ReplaySetup::from_log(log), damage) {
+        (Ok(setup), damage) => Ok((setup, damage)),
+        (Err(_), Some(damage)) => Err(ReplayLogError::Open(damage)),
+        (Err(e), None) => Err(e),
+    }
 }
 
 /// Of a damaged log, keep the messages before the last frame's log time: the messages of the
@@ -538,14 +533,10 @@ pub fn replay_log(path: &Path, options: &ReplayOptions) -> Result<ReplayReport, 
 /// [`replay_log`] reading the whole log first with [`LogReader`]: any log, any outcome.
 fn thorough(path: &Path, options: &ReplayOptions) -> Result<ReplayReport, ReplayLogError> {
     let (log, damage) = open(path)?;
-    let setup = ReplaySetup::from_log(&log)?;
+    let (setup, damage) = setup_of(&log, damage)?;
     let params = run_params(&setup, options);
     let recorded = |end: Option<u64>| -> Result<Comparer<'_>, ReplayLogError> {
-        let mut commands = log.command_payloads().map_err(|e| ReplayLogError::Setup {
-            path: path.to_owned(),
-            offset: e.offset(),
-            reason: e.to_string(),
-        })?;
+        let mut commands = log.command_payloads().map_err(ReplayLogError::Open)?;
         let mut corners = collect(log.corners())?;
         let mut mapper_events = collect(log.mapper_events())?;
         cut(&mut commands, end);
@@ -567,9 +558,12 @@ fn thorough(path: &Path, options: &ReplayOptions) -> Result<ReplayReport, Replay
 
     let (frames_recorded, run, mut comparer) = if damage.is_some() {
         // Of a damaged log, the messages of the last frame (and of whatever followed it) may be
-        // cut: replay up to it.
+        // cut: replay up to it, unless every message the writer wrote was read (the damage is
+        // in the summary or the end magic).
         let mut frames = collect(log.frames())?;
-        let end = frames.last().map(|f| f.log_time_ns);
+        let end = (!log.is_data_complete())
+            .then(|| frames.last().map(|f| f.log_time_ns))
+            .flatten();
         cut(&mut frames, end);
         let mut comparer = recorded(end)?;
         let frames_recorded = frames.len();
@@ -597,11 +591,7 @@ fn thorough(path: &Path, options: &ReplayOptions) -> Result<ReplayReport, Replay
             let frames = decoder
                 .join()
                 .unwrap_or_else(|panic| std::panic::resume_unwind(panic));
-            frames.map_err(|e| ReplayLogError::Setup {
-                path: path.to_owned(),
-                offset: e.offset(),
-                reason: e.to_string(),
-            })?;
+            frames.map_err(ReplayLogError::Open)?;
             Ok::<_, ReplayLogError>((frames_recorded, run.map_err(run_error)?, comparer))
         })?
     };
@@ -990,7 +980,7 @@ impl fmt::Display for ReevaluationReport {
 /// recorded one. The behaviours are not run again; v_0 is started as recorded.
 pub fn reevaluate(path: &Path, overrides: &[String]) -> Result<ReevaluationReport, ReplayLogError> {
     let (log, damage) = open(path)?;
-    let setup = ReplaySetup::from_log(&log)?;
+    let (setup, damage) = setup_of(&log, damage)?;
     let corners = collect(log.corners())?;
     let recorded_events = collect(log.mapper_events())?;
     let Some(start) = setup.mapper else {

@@ -293,6 +293,13 @@ pub fn resolve(base_dir: &Path, path: &Path) -> Result<PathBuf, Vec<PathBuf>> {
 }
 
 fn not_found(what: &str, path: &Path, tried: &[PathBuf]) -> String {
+    if let Some(dir) = tried.iter().find(|p| p.is_dir()) {
+        return format!(
+            "{what} file `{}`: {} is a directory, not a file",
+            path.display(),
+            dir.display()
+        );
+    }
     let first = tried
         .first()
         .map(|p| p.display().to_string())
@@ -324,7 +331,7 @@ impl Scenario {
     /// Read, parse and validate a scenario file.
     pub fn load(path: impl AsRef<Path>) -> Result<Scenario, ScenarioError> {
         let path = path.as_ref();
-        let text = std::fs::read_to_string(path)
+        let text = hal::source::read_text(path)
             .map_err(|e| ScenarioError::Invalid(SourceError::io(path, &e)))?;
         let dir = path.parent().unwrap_or(Path::new(""));
         Self::from_ron_str(&text, &path.display().to_string(), dir)

@@ -304,12 +304,34 @@ fn damaged_logs_give_a_clean_error_with_the_offset() {
     let e = LogReader::from_bytes("view-corrupt.mcap", corrupt).unwrap_err();
     assert!(e.offset().is_some(), "{e}");
 
-    // Far too short, and not a log at all.
+    // Only the end magic missing: every message is there, so nothing is cut from the replay.
+    let no_magic = tmp("l-room-no-magic.mcap");
+    std::fs::write(&no_magic, &bytes[..bytes.len() - 8]).unwrap();
+    let e = replay_log(&no_magic, &ReplayOptions::default()).unwrap_err();
+    let ReplayLogError::Damaged {
+        partial: Partial::Replay(report),
+        ..
+    } = &e
+    else {
+        panic!("not a damaged replay: {e}")
+    };
+    assert!(report.matches(), "{report}");
+    assert_eq!(report.frames_replayed, recorded.frames, "{report}");
+
+    // Far too short, and not a log at all. Cut before the run's setup, the error is the damage
+    // (with its offset), and it names the file once.
     for (name, data) in [("short", &bytes[..20]), ("text", b"hello world".as_slice())] {
         let p = tmp(&format!("l-room-{name}.mcap"));
         std::fs::write(&p, data).unwrap();
         let e = replay_log(&p, &ReplayOptions::default()).unwrap_err();
-        assert!(!e.to_string().is_empty());
+        let text = e.to_string();
+        assert_eq!(text.matches(&*p.display().to_string()).count(), 1, "{text}");
+        if name == "short" {
+            assert!(
+                e.offset().is_some() && !text.contains("not in the file"),
+                "{text}"
+            );
+        }
         let e = reevaluate(&p, &[]).unwrap_err();
         assert!(!e.to_string().is_empty());
     }

@@ -133,7 +133,7 @@ impl World {
     /// Read, parse and validate a world file. Errors name the path as given.
     pub fn load(path: &Path) -> Result<World, WorldError> {
         let origin = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|source| WorldError::Io {
+        let text = hal::source::read_text(path).map_err(|source| WorldError::Io {
             path: origin.clone(),
             source,
         })?;

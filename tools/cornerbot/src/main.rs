@@ -35,9 +35,15 @@ fn main() -> std::process::ExitCode {
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,
         Err(err) => {
-            eprintln!("cornerbot: error: {err}");
+            let mut said = err.to_string();
+            eprintln!("cornerbot: error: {said}");
             for cause in err.chain().skip(1) {
-                eprintln!("  caused by: {cause}");
+                // Many errors print their source in their own message: say it once.
+                let cause = cause.to_string();
+                if !said.contains(&cause) {
+                    eprintln!("  caused by: {cause}");
+                }
+                said = cause;
             }
             std::process::ExitCode::FAILURE
         }

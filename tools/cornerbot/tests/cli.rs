@@ -210,6 +210,25 @@ fn flagship_run_closes_correctly_and_its_log_replays() {
     assert!(!o.status.success());
     assert!(text(&o).1.contains("bogus"));
 
+    // Cut short: `--json` still prints what the readable part gave, and the exit is 1.
+    let bytes = std::fs::read(&log).unwrap();
+    let cut = out.join("cut.mcap");
+    std::fs::write(&cut, &bytes[..bytes.len() / 2]).unwrap();
+    let o = cornerbot(&["replay", cut.to_str().unwrap(), "--json"]);
+    let (stdout, err) = text(&o);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    let v: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+    assert!(
+        v["damage"]["offset"].as_u64().unwrap() <= bytes.len() as u64 / 2,
+        "{v}"
+    );
+    assert!(
+        v["partial"]["replay"]["frames_replayed"].as_u64().unwrap() > 0,
+        "{v}"
+    );
+    assert!(err.contains("the readable part was used"), "{err}");
+    std::fs::remove_file(&cut).unwrap();
+
     // Same scenario, same seed, same command line: a byte-identical log. (The command line is
     // part of the log's metadata, so the second run writes to the same folder.)
     let first = std::fs::read(&log).unwrap();
