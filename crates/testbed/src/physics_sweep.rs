@@ -99,6 +99,9 @@ pub enum PhysicsSweepError {
     /// The sweep was asked to do nothing.
     #[error("nothing to sweep: {0}")]
     Empty(&'static str),
+    /// More runs in all than [`MAX_TOTAL_RUNS`](crate::sweep::MAX_TOTAL_RUNS).
+    #[error("{0} runs in all, more than the limit of {limit} runs a sweep", limit = crate::sweep::MAX_TOTAL_RUNS)]
+    TooManyRuns(u64),
     /// Two scenarios share a name (names are part of every run seed and label the columns).
     #[error("two scenarios are named `{0}`; scenario names must differ")]
     DuplicateScenario(String),
@@ -459,6 +462,12 @@ impl PhysicsSweepConfig {
         }
         if self.noises.is_empty() {
             return Err(PhysicsSweepError::Empty("no noise profiles"));
+        }
+        if self.runs == 0 {
+            return Err(PhysicsSweepError::Empty("no runs per cell"));
+        }
+        if self.total_runs() > crate::sweep::MAX_TOTAL_RUNS {
+            return Err(PhysicsSweepError::TooManyRuns(self.total_runs()));
         }
         for (i, s) in self.scenarios.iter().enumerate() {
             if self.scenarios[..i].iter().any(|o| o.name == s.name) {

@@ -767,6 +767,17 @@ const ALIASES: [(&str, &str); 8] = [
     ("nth_lap", "nth_lap.enabled"),
 ];
 
+/// The mapper parameter an [`apply_overrides`] key names: its dotted field path, with aliases
+/// (`r*`, `sigma_length`, …) resolved and surrounding blanks removed. `variant` stays `variant`.
+#[must_use]
+pub fn resolve_key(key: &str) -> &str {
+    let key = key.trim();
+    ALIASES
+        .iter()
+        .find(|(a, _)| *a == key)
+        .map_or(key, |(_, k)| k)
+}
+
 /// Spellings of enum values accepted besides their serde names.
 const VALUE_ALIASES: [(&str, &str); 4] = [
     ("n-minus-1", "n-minus-one"),
@@ -811,11 +822,7 @@ pub fn apply_overrides(
         let Some((key, value)) = given.split_once('=') else {
             return Err(bad("expected key=value, e.g. beta=0.999".into()));
         };
-        let key = key.trim();
-        let key = ALIASES
-            .iter()
-            .find(|(a, _)| *a == key)
-            .map_or(key, |(_, k)| k);
+        let key = resolve_key(key);
         let value = value.trim();
         let value = VALUE_ALIASES
             .iter()

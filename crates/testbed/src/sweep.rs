@@ -15,6 +15,11 @@ use crate::ideal_run::{run_ideal, IdealRun, RunLimits};
 use crate::seed::run_seed;
 use crate::{Outcome, OutcomeCounts, TestbedError, Variant};
 
+/// The most runs one sweep or comparison may have (all cells together; a shard counts the whole
+/// sweep). `cornerbot` refuses more before any work, as does a physics sweep's validation: the
+/// job list alone would take gigabytes, and the runs days.
+pub const MAX_TOTAL_RUNS: u64 = 10_000_000;
+
 /// A world taking part in a sweep.
 #[derive(Clone, Debug)]
 pub struct SweepWorld {
@@ -280,6 +285,9 @@ impl SweepConfig {
         }
         if self.variants.is_empty() {
             return Err(TestbedError::EmptySweep("no variants"));
+        }
+        if self.runs == 0 {
+            return Err(TestbedError::EmptySweep("no runs per cell"));
         }
         if let Some(s) = self.sigmas.iter().find(|s| !(s.is_finite() && **s >= 0.0)) {
             return Err(TestbedError::BadSigma(*s));

@@ -163,10 +163,16 @@ pub struct SweepArgs {
     /// scenarios/paper]. With --physics: scenario files, folders, or bundled scenario names
     /// [default: scenarios/physics/w*.ron].
     pub worlds: Vec<PathBuf>,
-    /// Odometry error levels σ% (percent of each measured length), comma separated.
-    #[arg(long, value_delimiter = ',', default_value = "4,6,8,10,12,14,16")]
+    /// Odometry error levels σ% (percent of each measured length, each > 0), comma separated.
+    /// With --physics and --noise, give σ% in the profile names (paper:<σ%>) instead.
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "4,6,8,10,12,14,16",
+        conflicts_with = "noise"
+    )]
     pub sigma: Vec<f64>,
-    /// Runs per cell (world × σ%).
+    /// Runs per cell (world × σ%), at least 1; at most 10,000,000 runs in all.
     #[arg(long, default_value_t = 10)]
     pub runs: u32,
     /// Sweep seed: every run's seed is derived from it, the world name, σ% and the run number.
@@ -176,8 +182,8 @@ pub struct SweepArgs {
     /// renormalised-n-minus-1, printed-bpa (comma separated).
     #[arg(long, value_delimiter = ',', default_value = "paper")]
     pub variant: Vec<String>,
-    /// Laps after which a run with nothing accepted ends (undecided or correct never made)
-    /// [default: 10; with --physics: each scenario's own limit].
+    /// Laps after which a run with nothing accepted ends (undecided or correct never made), at
+    /// least 1 [default: 10; with --physics: each scenario's own limit].
     #[arg(long)]
     pub max_laps: Option<u32>,
     /// The mapper and error-model settings of idealised runs.
@@ -234,13 +240,13 @@ pub struct CompareArgs {
         default_value = "ideal,paper,hard-floor,carpet"
     )]
     pub noise: Vec<String>,
-    /// Runs per profile.
+    /// Runs per profile, at least 1; at most 10,000,000 runs in all.
     #[arg(long, default_value_t = 10)]
     pub runs: u32,
     /// Seed: every run's seed is derived from it, the scenario name, the profile and the run.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
-    /// Laps after which a run with nothing accepted ends [default: the scenario's].
+    /// Laps after which a run with nothing accepted ends, at least 1 [default: the scenario's].
     #[arg(long)]
     pub max_laps: Option<u32>,
     /// Output, sharding, threads and progress.
@@ -277,8 +283,10 @@ pub struct IdealModelArgs {
     #[arg(long, default_value_t = 1.0)]
     pub turn_scale: f64,
     /// Other mapper settings, KEY=VALUE (repeatable), as for `replay --mapper`: e.g.
-    /// max_frame=4, nth_lap.window=2, alpha=0.95. The error model, r* and the variant's η, dof
-    /// and b.p.a. reading come from --sigma, --turn-scale, --r-star and --variant.
+    /// max_frame=4, nth_lap.window=2 with nth_lap.min_count=2, alpha=0.95; applied together. The error model, r* and the
+    /// variant's η, dof and b.p.a. reading come from --sigma, --turn-scale, --r-star and
+    /// --variant, so those keys are refused, as is a key also given by its own flag (--alpha,
+    /// --beta).
     #[arg(long = "mapper", value_name = "KEY=VALUE")]
     pub mapper: Vec<String>,
 }
@@ -287,7 +295,7 @@ pub struct IdealModelArgs {
 pub struct TraceArgs {
     /// A world file or a bundled world name (w1, w7-comb, …).
     pub world: PathBuf,
-    /// Odometry error σ% of the run.
+    /// Odometry error σ% of the run (> 0).
     #[arg(long, default_value_t = 8.0)]
     pub sigma: f64,
     /// Run seed.
@@ -296,7 +304,7 @@ pub struct TraceArgs {
     /// Mapper variant: paper, renormalised, n-minus-1, renormalised-n-minus-1, printed-bpa.
     #[arg(long, default_value = "paper")]
     pub variant: String,
-    /// Laps after which the run ends if nothing is accepted.
+    /// Laps after which the run ends if nothing is accepted (at least 1).
     #[arg(long, default_value_t = 10)]
     pub max_laps: u32,
     /// The mapper and error-model settings.

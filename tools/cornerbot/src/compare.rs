@@ -10,8 +10,9 @@ use testbed::shard::{run_physics_sweep_shard, Part};
 use testbed::world_files;
 
 use crate::cli::CompareArgs;
-use crate::merge::{part_path, present, write_json};
+use crate::merge::{part_output, present, write_json, Output};
 use crate::physics_sweep::{load_scenarios, parse_rows};
+use crate::sweep::{check_max_laps, check_runs};
 
 pub fn run(args: CompareArgs) -> Result<()> {
     let files = world_files::expand(
@@ -26,6 +27,7 @@ pub fn run(args: CompareArgs) -> Result<()> {
             Vec::len(&many)
         ),
     };
+    check_max_laps(args.max_laps)?;
     let scenario = load_scenarios(&[file])?.remove(0);
     // `own`: the scenario file's profile, under its own name.
     let noises = parse_rows(&args.noise)?
@@ -42,11 +44,12 @@ pub fn run(args: CompareArgs) -> Result<()> {
             ..PhysicsRunParams::default()
         },
     };
-    let pool = crate::sweep::rayon_pool(args.batch.threads)?;
     let total = config.as_sweep().total_runs();
+    check_runs(args.runs, total)?;
+    let pool = crate::sweep::rayon_pool(args.batch.threads)?;
     let started = std::time::Instant::now();
     if let Some(shard) = args.batch.shard {
-        let path = part_path(args.batch.json.as_ref())?;
+        let out = part_output(args.batch.json.as_ref())?;
         let bar = crate::progress::bar(shard.len(total), "compare shard", args.batch.quiet);
         let part =
             pool.install(|| run_physics_sweep_shard(&config.as_sweep(), shard, &|| bar.inc(1)))?;
@@ -56,8 +59,10 @@ pub fn run(args: CompareArgs) -> Result<()> {
             part.runs.len(),
             started.elapsed().as_secs_f64()
         );
-        return write_json(path, &serde_json::to_string_pretty(&Part::Compare(part))?);
+        return write_json(out, &serde_json::to_string_pretty(&Part::Compare(part))?);
     }
+    // Created before the runs, so that a bad path fails at once.
+    let json = Output::create_opt("--json", args.batch.json.as_deref())?;
     let bar = crate::progress::bar(total, "compare", args.batch.quiet);
     let result = pool.install(|| run_compare(&config, &|| bar.inc(1)))?;
     bar.finish_and_clear();
@@ -69,6 +74,6 @@ pub fn run(args: CompareArgs) -> Result<()> {
     present(
         &markdown(&result),
         &serde_json::to_string_pretty(&result)?,
-        args.batch.json.as_deref(),
+        json,
     )
 }

@@ -36,48 +36,90 @@ pub fn run(args: MergeArgs) -> Result<()> {
         Merged::PhysicsSweep(r) => serde_json::to_string_pretty(r)?,
         Merged::Compare(r) => serde_json::to_string_pretty(r)?,
     };
-    present(&table, &json_text, args.json.as_deref())?;
+    present(
+        &table,
+        &json_text,
+        Output::create_opt("--json", args.json.as_deref())?,
+    )?;
     if let Some(path) = &args.csv {
         let Some(csv) = csv else {
             bail!("--csv: only an idealised sweep has a CSV form");
         };
-        std::fs::write(path, csv).with_context(|| format!("writing {}", path.display()))?;
-        eprintln!("wrote {}", path.display());
+        Output::create("--csv", path)?.write(&csv)?;
     }
     Ok(())
 }
 
-/// Whether `--json` asks for standard output.
-pub fn is_stdout(json: Option<&Path>) -> bool {
-    json.is_some_and(|p| p.as_os_str() == "-")
+/// An output file (or "-": standard output), created before any work so that a bad path fails
+/// at once rather than after every run.
+pub struct Output {
+    path: PathBuf,
+    file: Option<std::fs::File>,
 }
 
-/// Print `table` (unless the JSON goes to standard output) and write `json` (the result as
-/// JSON text) if asked.
-pub fn present(table: &str, json_text: &str, json: Option<&Path>) -> Result<()> {
-    if !is_stdout(json) {
+impl Output {
+    /// Create `path` ("-": standard output), the value of `flag`.
+    pub fn create(flag: &str, path: &Path) -> Result<Self> {
+        let file = if path.as_os_str() == "-" {
+            None
+        } else {
+            Some(
+                std::fs::File::create(path)
+                    .with_context(|| format!("{flag}: creating {}", path.display()))?,
+            )
+        };
+        Ok(Self {
+            path: path.to_owned(),
+            file,
+        })
+    }
+
+    /// [`Output::create`] for an optional flag.
+    pub fn create_opt(flag: &str, path: Option<&Path>) -> Result<Option<Self>> {
+        path.map(|p| Self::create(flag, p)).transpose()
+    }
+
+    /// Whether this is standard output.
+    pub fn is_stdout(&self) -> bool {
+        self.file.is_none()
+    }
+
+    /// Write `text` and say so on standard error (unless it went to standard output).
+    pub fn write(self, text: &str) -> Result<()> {
+        use std::io::Write as _;
+        match self.file {
+            None => crate::output::print(text),
+            Some(mut file) => {
+                file.write_all(text.as_bytes())
+                    .and_then(|()| file.flush())
+                    .with_context(|| format!("writing {}", self.path.display()))?;
+                eprintln!("wrote {}", self.path.display());
+                Ok(())
+            }
+        }
+    }
+}
+
+/// Print `table` (unless the JSON goes to standard output) and write `json_text` (the result
+/// as JSON text) if asked.
+pub fn present(table: &str, json_text: &str, json: Option<Output>) -> Result<()> {
+    if !json.as_ref().is_some_and(Output::is_stdout) {
         crate::output::print(table)?;
     }
-    if let Some(path) = json {
-        write_json(path, json_text)?;
+    if let Some(out) = json {
+        write_json(out, json_text)?;
     }
     Ok(())
 }
 
-/// Write JSON text to `path` ("-": standard output), with a final newline.
-pub fn write_json(path: &Path, json_text: &str) -> Result<()> {
-    let text = format!("{json_text}\n");
-    if path.as_os_str() == "-" {
-        crate::output::print(&text)
-    } else {
-        std::fs::write(path, text).with_context(|| format!("writing {}", path.display()))?;
-        eprintln!("wrote {}", path.display());
-        Ok(())
-    }
+/// Write JSON text, with a final newline.
+pub fn write_json(out: Output, json_text: &str) -> Result<()> {
+    out.write(&format!("{json_text}\n"))
 }
 
-/// The part file of a sharded run: `--shard` needs `--json`. Checked before any work.
-pub fn part_path(json: Option<&PathBuf>) -> Result<&Path> {
-    json.map(PathBuf::as_path)
-        .context("--shard K/N needs --json FILE: the part file that `cornerbot merge` reads")
+/// The part file of a sharded run: `--shard` needs `--json`. Created before any work.
+pub fn part_output(json: Option<&PathBuf>) -> Result<Output> {
+    let path =
+        json.context("--shard K/N needs --json FILE: the part file that `cornerbot merge` reads")?;
+    Output::create("--json", path)
 }

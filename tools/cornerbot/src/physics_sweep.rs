@@ -13,7 +13,7 @@ use testbed::shard::{run_physics_sweep_shard, Part};
 use testbed::world_files;
 
 use crate::cli::SweepArgs;
-use crate::merge::{part_path, present, write_json};
+use crate::merge::{part_output, present, write_json, Output};
 
 pub fn run(args: SweepArgs) -> Result<()> {
     // Options of the idealised sweep only: refuse rather than ignore them.
@@ -38,16 +38,18 @@ pub fn run(args: SweepArgs) -> Result<()> {
         world_files::expand(&args.worlds, &world_files::bundled(PHYSICS_SCENARIOS))?
     };
     let scenarios = load_scenarios(&files)?;
+    crate::sweep::unique_names(
+        "scenario",
+        scenarios.iter().map(|s| s.name.as_str()).zip(files.iter()),
+    )?;
+    crate::sweep::check_max_laps(args.max_laps)?;
     let noises = match &args.noise {
         Some(names) => parse_rows(names)?,
         None => args
             .sigma
             .iter()
             .map(|&sigma_percent| {
-                anyhow::ensure!(
-                    sigma_percent.is_finite() && sigma_percent >= 0.0,
-                    "--sigma: σ% must be a non-negative number, got {sigma_percent}"
-                );
+                crate::sweep::check_sigma(sigma_percent)?;
                 Ok(NoiseProfile::Paper { sigma_percent }.into())
             })
             .collect::<Result<_>>()?,
@@ -62,10 +64,11 @@ pub fn run(args: SweepArgs) -> Result<()> {
             ..PhysicsRunParams::default()
         },
     };
+    crate::sweep::check_runs(args.runs, config.total_runs())?;
     let pool = crate::sweep::rayon_pool(args.batch.threads)?;
     let started = std::time::Instant::now();
     if let Some(shard) = args.batch.shard {
-        let path = part_path(args.batch.json.as_ref())?;
+        let out = part_output(args.batch.json.as_ref())?;
         let bar = crate::progress::bar(
             shard.len(config.total_runs()),
             "physics shard",
@@ -75,10 +78,12 @@ pub fn run(args: SweepArgs) -> Result<()> {
         bar.finish_and_clear();
         report_time(part.runs.len() as u64, started, &pool);
         return write_json(
-            path,
+            out,
             &serde_json::to_string_pretty(&Part::PhysicsSweep(part))?,
         );
     }
+    // Created before the runs, so that a bad path fails at once.
+    let json = Output::create_opt("--json", args.batch.json.as_deref())?;
     let bar = crate::progress::bar(config.total_runs(), "physics sweep", args.batch.quiet);
     let result = pool.install(|| run_physics_sweep(&config, &|| bar.inc(1)))?;
     bar.finish_and_clear();
@@ -86,7 +91,7 @@ pub fn run(args: SweepArgs) -> Result<()> {
     present(
         &markdown(&result),
         &serde_json::to_string_pretty(&result)?,
-        args.batch.json.as_deref(),
+        json,
     )
 }
 

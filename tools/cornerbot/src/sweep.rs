@@ -1,12 +1,15 @@
 //! `cornerbot sweep`: the Fig. 3 table.
 
-use anyhow::{Context, Result};
+use std::path::PathBuf;
+
+use anyhow::{bail, ensure, Context, Result};
 use testbed::ideal_run::RunLimits;
 use testbed::shard::run_sweep_shard;
-use testbed::sweep::{run_sweep, SweepConfig};
+use testbed::sweep::{run_sweep, SweepConfig, MAX_TOTAL_RUNS};
 use testbed::{report, world_files, Variant};
 
 use crate::cli::SweepArgs;
+use crate::merge::Output;
 
 pub fn run(args: SweepArgs) -> Result<()> {
     if args.physics {
@@ -20,13 +23,27 @@ pub fn run(args: SweepArgs) -> Result<()> {
     };
     let files = world_files::expand(&paths, &bundled)?;
     let worlds = world_files::load(&files)?;
+    unique_names(
+        "world",
+        worlds.iter().map(|w| w.name.as_str()).zip(files.iter()),
+    )?;
+    check_max_laps(args.max_laps)?;
+    for &s in &args.sigma {
+        check_sigma(s)?;
+    }
     let variants = args
         .variant
         .iter()
         .map(|v| Variant::parse(v))
         .collect::<Result<Vec<_>, _>>()
         .map_err(anyhow::Error::msg)?;
-    let mut base_params = mapper_overrides(&args.model.mapper)?;
+    let mut base_params = mapper_overrides(
+        &args.model.mapper,
+        &[
+            ("alpha", "--alpha", args.alpha.is_some()),
+            ("beta", "--beta", args.model.beta.is_some()),
+        ],
+    )?;
     if let Some(b) = args.model.beta {
         base_params.beta = b;
     }
@@ -46,17 +63,21 @@ pub fn run(args: SweepArgs) -> Result<()> {
             max_laps: args.max_laps.unwrap_or(RunLimits::default().max_laps),
         },
     };
+    check_runs(args.runs, config.total_runs())?;
     let pool = rayon_pool(args.batch.threads)?;
     if let Some(shard) = args.batch.shard {
         return run_shard(&config, shard, &args, &pool);
     }
+    // Created before the runs, so that a bad path fails at once.
+    let json = Output::create_opt("--json", args.batch.json.as_deref())?;
+    let csv = Output::create_opt("--csv", args.csv.as_deref())?;
     let bar = crate::progress::bar(config.total_runs(), "sweep", args.batch.quiet);
     let started = std::time::Instant::now();
     let result = pool.install(|| run_sweep(&config, &|| bar.inc(1)))?;
     bar.finish_and_clear();
     let elapsed = started.elapsed();
 
-    if !crate::merge::is_stdout(args.batch.json.as_deref()) {
+    if !json.as_ref().is_some_and(Output::is_stdout) {
         crate::output::print(&report::markdown(&result))?;
     }
     eprintln!(
@@ -65,13 +86,11 @@ pub fn run(args: SweepArgs) -> Result<()> {
         elapsed.as_secs_f64(),
         pool.current_num_threads()
     );
-    if let Some(path) = &args.batch.json {
-        crate::merge::write_json(path, &serde_json::to_string_pretty(&result)?)?;
+    if let Some(out) = json {
+        crate::merge::write_json(out, &serde_json::to_string_pretty(&result)?)?;
     }
-    if let Some(path) = &args.csv {
-        std::fs::write(path, report::csv(&result))
-            .with_context(|| format!("writing {}", path.display()))?;
-        eprintln!("wrote {}", path.display());
+    if let Some(out) = csv {
+        out.write(&report::csv(&result))?;
     }
     Ok(())
 }
@@ -83,11 +102,11 @@ fn run_shard(
     args: &SweepArgs,
     pool: &rayon::ThreadPool,
 ) -> Result<()> {
-    let path = crate::merge::part_path(args.batch.json.as_ref())?;
     anyhow::ensure!(
         args.csv.is_none(),
         "--csv: a shard has no table; `cornerbot merge --csv` writes the merged one"
     );
+    let out = crate::merge::part_output(args.batch.json.as_ref())?;
     let bar = crate::progress::bar(
         shard.len(config.total_runs()),
         "sweep shard",
@@ -104,7 +123,7 @@ fn run_shard(
         pool.current_num_threads()
     );
     let part = testbed::shard::Part::Sweep(part);
-    crate::merge::write_json(path, &serde_json::to_string_pretty(&part)?)
+    crate::merge::write_json(out, &serde_json::to_string_pretty(&part)?)
 }
 
 pub fn rayon_pool(threads: Option<usize>) -> Result<rayon::ThreadPool> {
@@ -116,26 +135,85 @@ pub fn rayon_pool(threads: Option<usize>) -> Result<rayon::ThreadPool> {
     b.build().context("starting worker threads")
 }
 
-/// The default mapper settings with `--mapper KEY=VALUE` overrides applied. Keys the sweep and
-/// trace set themselves per cell (error model, r*, the variant's η, dof and b.p.a. reading) are refused rather
-/// than silently overwritten.
-pub(crate) fn mapper_overrides(overrides: &[String]) -> Result<testbed::MapperParams> {
-    let default = testbed::MapperParams::default();
-    // Each override alone, through replay's own key resolution (aliases included): refuse it if
-    // it moves a setting the cell sets.
+/// The default mapper settings with `--mapper KEY=VALUE` overrides applied together and validated
+/// once. Keys the sweep and trace set themselves per cell (error model, r*, the variant's η, dof
+/// and b.p.a. reading) are refused whatever their value, and so is a key that `flags` (key, flag,
+/// whether the flag was given) says was also given by its own flag.
+pub(crate) fn mapper_overrides(
+    overrides: &[String],
+    flags: &[(&str, &str, bool)],
+) -> Result<testbed::MapperParams> {
     for given in overrides {
-        let p = testbed::replay::apply_overrides(&default, std::slice::from_ref(given))?;
-        let flag = if p.odometry != default.odometry {
-            "--sigma and --turn-scale"
-        } else if p.r_star != default.r_star {
-            "--r-star"
-        } else if p.eta != default.eta || p.dof != default.dof || p.bpa != default.bpa {
-            "--variant"
-        } else {
+        // No `=`: apply_overrides says what is wrong.
+        let Some((key, _)) = given.split_once('=') else {
             continue;
         };
-        let key = given.split_once('=').map_or(given.as_str(), |(k, _)| k);
-        anyhow::bail!("--mapper {given}: {} is set by {flag} here", key.trim());
+        let key = testbed::replay::resolve_key(key);
+        let flag = match key {
+            "odometry" => "--sigma and --turn-scale",
+            k if k.starts_with("odometry.") => "--sigma and --turn-scale",
+            "r_star" => "--r-star",
+            "eta" | "dof" | "bpa" | "variant" => "--variant",
+            _ => {
+                if let Some((_, flag, _)) = flags.iter().find(|(k, _, on)| *on && *k == key) {
+                    bail!("--mapper {given}: {key} is also given by {flag}; give it one way");
+                }
+                continue;
+            }
+        };
+        bail!("--mapper {given}: {key} is set by {flag} here");
     }
-    Ok(testbed::replay::apply_overrides(&default, overrides)?)
+    Ok(testbed::replay::apply_overrides(
+        &testbed::MapperParams::default(),
+        overrides,
+    )?)
+}
+
+/// Check `--runs`: at least 1, and at most [`MAX_TOTAL_RUNS`] runs in all (`total`).
+pub(crate) fn check_runs(runs: u32, total: u64) -> Result<()> {
+    ensure!(runs > 0, "--runs must be at least 1");
+    ensure!(
+        total <= MAX_TOTAL_RUNS,
+        "--runs {runs}: {total} runs in all, more than the limit of {MAX_TOTAL_RUNS} runs a \
+         command (the whole sweep counts, also with --shard)"
+    );
+    Ok(())
+}
+
+/// Check `--max-laps`: a limit of 0 would end every run before its first corner.
+pub(crate) fn check_max_laps(max_laps: Option<u32>) -> Result<()> {
+    ensure!(max_laps != Some(0), "--max-laps must be at least 1");
+    Ok(())
+}
+
+/// Check one `--sigma` value: the mapper's error model needs σ% > 0.
+pub(crate) fn check_sigma(sigma_percent: f64) -> Result<()> {
+    ensure!(
+        sigma_percent.is_finite() && sigma_percent > 0.0,
+        "--sigma: σ% must be a finite number > 0, got {sigma_percent}"
+    );
+    Ok(())
+}
+
+/// Refuse two worlds (or scenarios) of the same name, naming both files: names label the
+/// columns and are part of every run seed, so the two columns would be indistinguishable.
+pub(crate) fn unique_names<'a>(
+    what: &str,
+    named: impl Iterator<Item = (&'a str, &'a PathBuf)>,
+) -> Result<()> {
+    let named: Vec<_> = named.collect();
+    for (i, (name, file)) in named.iter().enumerate() {
+        if let Some((_, first)) = named[..i].iter().find(|(n, _)| n == name) {
+            let same = |p: &PathBuf| std::fs::canonicalize(p).unwrap_or_else(|_| p.clone());
+            if same(first) == same(file) {
+                bail!("{}: given twice (the {what} `{name}`)", file.display());
+            }
+            bail!(
+                "{} and {} both name the {what} `{name}`; {what} names must differ",
+                first.display(),
+                file.display()
+            );
+        }
+    }
+    Ok(())
 }

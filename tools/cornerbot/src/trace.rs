@@ -19,7 +19,12 @@ pub fn run(args: TraceArgs) -> Result<()> {
         .pop()
         .context("no world loaded")?;
     let variant = Variant::parse(&args.variant).map_err(anyhow::Error::msg)?;
-    let mut params = crate::sweep::mapper_overrides(&args.model.mapper)?;
+    crate::sweep::check_sigma(args.sigma)?;
+    crate::sweep::check_max_laps(Some(args.max_laps))?;
+    let mut params = crate::sweep::mapper_overrides(
+        &args.model.mapper,
+        &[("beta", "--beta", args.model.beta.is_some())],
+    )?;
     if let Some(b) = args.model.beta {
         params.beta = b;
     }
