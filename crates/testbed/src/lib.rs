@@ -63,14 +63,14 @@ pub enum TestbedError {
     /// A sweep was asked to do nothing.
     #[error("nothing to sweep: {0}")]
     EmptySweep(&'static str),
-    /// A σ% that is negative or not a number.
-    #[error("σ% must be a non-negative number, got {0}")]
+    /// A σ% that is not a finite number > 0.
+    #[error("σ% must be a finite number > 0, got {0}")]
     BadSigma(f64),
     /// A folder given as worlds holds no `.ron` file.
     #[error("{}: no .ron world files in this folder", .0.display())]
     NoWorlds(PathBuf),
-    /// Neither a file nor a bundled world name.
-    #[error("{}: no such file, and no bundled world of that name in {}", .name.display(), .bundled.display())]
+    /// Neither a file nor a bundled world (or scenario) name.
+    #[error("{}: no such file, and nothing of that name bundled in {}", .name.display(), .bundled.display())]
     WorldNotFound {
         /// What was asked for.
         name: PathBuf,

@@ -289,7 +289,8 @@ impl SweepConfig {
         if self.runs == 0 {
             return Err(TestbedError::EmptySweep("no runs per cell"));
         }
-        if let Some(s) = self.sigmas.iter().find(|s| !(s.is_finite() && **s >= 0.0)) {
+        if let Some(s) = self.sigmas.iter().find(|s| !(s.is_finite() && **s > 0.0)) {
+            // σ% = 0 would give the mapper's error model σ̂ = 0 (eq. 7 divides by it).
             return Err(TestbedError::BadSigma(*s));
         }
         for w in &self.worlds {
