@@ -189,14 +189,27 @@ impl PseudoTerminal {
     }
 
     /// A new pseudo-terminal, and `link` (re)pointed at it atomically — a stable name like
-    /// `/dev/serial/by-id/…` that survives an unplug/replug.
+    /// `/dev/serial/by-id/…` that survives an unplug/replug. An existing symlink at `link` (or
+    /// at the temporary `link.new`) is replaced; any other existing file is refused.
     pub fn open_with_link(link: &std::path::Path) -> Result<Self, TransportError> {
+        let mut tmp = link.as_os_str().to_owned();
+        tmp.push(".new");
+        let tmp = std::path::PathBuf::from(tmp);
+        for path in [link, tmp.as_path()] {
+            if let Ok(meta) = path.symlink_metadata() {
+                if !meta.file_type().is_symlink() {
+                    return Err(TransportError::Open {
+                        what: path.display().to_string(),
+                        reason: "exists and is not a symlink; refusing to replace it".into(),
+                    });
+                }
+            }
+        }
         let pty = Self::open()?;
         let fail = |e: io::Error| TransportError::Open {
             what: link.display().to_string(),
             reason: e.to_string(),
         };
-        let tmp = link.with_extension("new");
         let _ = std::fs::remove_file(&tmp);
         std::os::unix::fs::symlink(&pty.path, &tmp).map_err(fail)?;
         std::fs::rename(&tmp, link).map_err(fail)?;

@@ -69,6 +69,18 @@ pub enum RecoverError {
         /// What is wrong at its start.
         damage: Damage,
     },
+    /// Not one message of the input is readable: the output would hold no run, so none is written.
+    #[error(
+        "{}: no message could be kept ({}); nothing written",
+        path.display(),
+        damage.as_ref().map_or_else(|| "the log holds none".to_owned(), ToString::to_string)
+    )]
+    NothingKept {
+        /// The input.
+        path: PathBuf,
+        /// Where and why reading the input stopped; `None` if it is whole but holds no message.
+        damage: Option<Damage>,
+    },
     /// Writing the output failed.
     #[error("{}: writing MCAP: {source}", path.display())]
     Write {
@@ -81,6 +93,7 @@ pub enum RecoverError {
 
 /// Rebuild `output` from the readable part of `input` (they may be the same path: the input is
 /// read whole first and the output written to a temporary file, then renamed into place).
+/// Fails with [`RecoverError::NothingKept`], writing nothing, if no message could be kept.
 pub fn recover(
     input: impl AsRef<Path>,
     output: impl AsRef<Path>,
@@ -101,6 +114,12 @@ pub fn recover(
         },
         other => other,
     })?;
+    if report.messages_recovered == 0 {
+        return Err(RecoverError::NothingKept {
+            path: input.to_owned(),
+            damage: report.damage,
+        });
+    }
     let mut tmp = output.as_os_str().to_owned();
     tmp.push(".recovering");
     let tmp = PathBuf::from(tmp);
@@ -228,4 +247,21 @@ pub fn recover_bytes(input: &[u8]) -> Result<(Vec<u8>, RecoverReport), RecoverEr
         damage: scan.damage,
     };
     Ok((out, report))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn nothing_kept_is_an_error_and_writes_nothing() {
+        let dir = std::env::temp_dir().join(format!("runlog-recover-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let (input, output) = (dir.join("magic.mcap"), dir.join("out.mcap"));
+        std::fs::write(&input, crate::records::MAGIC).unwrap();
+        let err = recover(&input, &output).unwrap_err();
+        assert!(matches!(err, RecoverError::NothingKept { .. }), "{err}");
+        assert!(!output.exists());
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 }

@@ -2,7 +2,7 @@
 //! one) — behaviours, mapper and MCAP recording as in `run`, no ground truth. Ctrl-C ends the run,
 //! finishes the log and sends the board a stop command before the port is closed.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context, Result};
 use testbed::behaviors::{BehaviorParams, Side};
@@ -41,10 +41,27 @@ pub fn run(args: BoardArgs) -> Result<()> {
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("out/board"));
-    let log = (!args.no_log).then(|| args.log.clone().unwrap_or_else(|| out.join("board.mcap")));
+    let log = match (&args.log, args.no_log) {
+        (_, true) => None,
+        (Some(path), false) => {
+            // A board run cannot be repeated: an earlier recording is never replaced.
+            if path.symlink_metadata().is_ok() {
+                bail!(
+                    "--log {}: the file exists; refusing to replace it (a board run cannot be \
+                     recorded again): choose another --log",
+                    path.display()
+                );
+            }
+            Some(path.clone())
+        }
+        (None, false) => Some(fresh_log_path(&out)),
+    };
     let recorder = match &log {
         Some(path) => {
-            std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
+            if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+                std::fs::create_dir_all(dir)
+                    .with_context(|| format!("creating {}", dir.display()))?;
+            }
             let setup = RecordSetup::for_robot(
                 "board",
                 &args.robot,
@@ -81,4 +98,27 @@ pub fn run(args: BoardArgs) -> Result<()> {
         eprintln!("wrote {}", path.display());
     }
     Ok(())
+}
+
+/// OUT/board.mcap, or if that exists (an earlier run's recording, which cannot be made again)
+/// the first free OUT/board-N.mcap, N = 2, 3, …; the choice is reported.
+fn fresh_log_path(out: &Path) -> PathBuf {
+    let first = out.join("board.mcap");
+    if first.symlink_metadata().is_err() {
+        return first;
+    }
+    let mut n = 2u64;
+    let fresh = loop {
+        let p = out.join(format!("board-{n}.mcap"));
+        if p.symlink_metadata().is_err() {
+            break p;
+        }
+        n += 1;
+    };
+    eprintln!(
+        "{} exists (an earlier board run); recording to {} instead",
+        first.display(),
+        fresh.display()
+    );
+    fresh
 }

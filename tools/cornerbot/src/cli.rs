@@ -53,10 +53,11 @@ pub struct RunArgs {
     /// Override the scenario's noise profile: ideal, paper[:SIGMA%], hard-floor, carpet.
     #[arg(long)]
     pub noise: Option<String>,
-    /// Output folder. Default: out/run-SCENARIO-seedN.
+    /// Output folder. Default: out/run-SCENARIO-seedN (out/run-SCENARIO-seedN-NOISE with --noise).
     #[arg(long)]
     pub out: Option<PathBuf>,
-    /// Write the MCAP log here instead of OUT/run.mcap.
+    /// Write the MCAP log here instead of OUT/run.mcap. It may replace an earlier MCAP log, never
+    /// another file nor the run's own inputs or outputs.
     #[arg(long, conflicts_with = "no_log")]
     pub log: Option<PathBuf>,
     /// Do not record an MCAP log.
@@ -103,7 +104,8 @@ pub struct BoardArgs {
     /// Output folder. Default: out/board.
     #[arg(long)]
     pub out: Option<PathBuf>,
-    /// Write the MCAP log here instead of OUT/board.mcap.
+    /// Write the MCAP log here instead of OUT/board.mcap (if that exists, the first free
+    /// OUT/board-N.mcap). An existing file is never replaced.
     #[arg(long, conflicts_with = "no_log")]
     pub log: Option<PathBuf>,
     /// Do not record an MCAP log.
@@ -125,7 +127,8 @@ pub struct VirtualBoardArgs {
     /// Stop when the host has been gone this many seconds (0: serve until Ctrl-C).
     #[arg(long, default_value_t = 5.0)]
     pub host_gone: f64,
-    /// Also make this symlink point at the pseudo-terminal (a stable device name).
+    /// Also make this symlink point at the pseudo-terminal (a stable device name). An existing
+    /// symlink is replaced; any other existing file is refused.
     #[arg(long)]
     pub link: Option<PathBuf>,
     /// Override the scenario's seed.
@@ -150,6 +153,7 @@ pub struct RecoverArgs {
     /// The damaged log.
     pub log: PathBuf,
     /// Where to write the recovered log. Default: LOG with `.recovered.mcap` in place of `.mcap`.
+    /// It may replace an MCAP file other than LOG, never another file.
     #[arg(long, short)]
     pub output: Option<PathBuf>,
     /// Print the report as JSON.

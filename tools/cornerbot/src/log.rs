@@ -30,12 +30,14 @@ pub fn recover(args: RecoverArgs) -> Result<()> {
         let stem = args.log.with_extension("");
         stem.with_extension("recovered.mcap")
     });
-    if output == args.log {
+    if crate::files::same_file(&output, &args.log) {
         bail!(
-            "refusing to overwrite the damaged input {}",
+            "-o {}: that is the damaged input {}; refusing to overwrite it",
+            output.display(),
             args.log.display()
         );
     }
+    crate::files::check_log_target(&output, "-o", &[])?;
     let report = runlog::recover(&args.log, &output)?;
     if args.json {
         crate::output::print(&(serde_json::to_string_pretty(&report)? + "\n"))?;

@@ -4,6 +4,7 @@
 mod board;
 mod cli;
 mod compare;
+mod files;
 mod log;
 mod merge;
 mod observer;

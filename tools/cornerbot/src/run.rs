@@ -29,13 +29,32 @@ pub fn run(args: RunArgs) -> Result<()> {
         })?;
         scenario = scenario.with_noise(profile);
     }
-    let out = args.out.clone().unwrap_or_else(|| {
-        PathBuf::from(format!("out/run-{}-seed{}", scenario.name, scenario.seed))
-    });
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| default_out(&scenario, args.noise.as_deref()));
+    let outputs = OUTPUTS.map(|f| out.join(f));
+    let log_path = (!args.no_log).then(|| args.log.clone().unwrap_or_else(|| out.join("run.mcap")));
+    if let Some(log) = &log_path {
+        // Checked before anything is written: the log must not replace the run's own inputs or
+        // outputs, nor any file that is not an earlier log.
+        let mut others: Vec<(&Path, &str)> = vec![
+            (&args.scenario, "the scenario file"),
+            (&scenario.robot_path, "the scenario's robot file"),
+        ];
+        if let Some(w) = &scenario.world_path {
+            others.push((w, "the scenario's world file"));
+        }
+        others.extend(
+            outputs
+                .iter()
+                .map(|p| (p.as_path(), "one of the run's outputs")),
+        );
+        crate::files::check_log_target(log, "--log", &others)?;
+    }
     std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
     let params = PhysicsRunParams::default();
 
-    let log_path = (!args.no_log).then(|| args.log.clone().unwrap_or_else(|| out.join("run.mcap")));
     let recorder = match &log_path {
         Some(path) => {
             let setup = RecordSetup::for_scenario_file(
@@ -64,12 +83,13 @@ pub fn run(args: RunArgs) -> Result<()> {
         .mapper_params
         .as_ref()
         .map_or(testbed::MapperParams::default().beta, |p| p.beta);
+    let [map_svg, belief_svg, result_json] = &outputs;
     write(
-        &out.join("result.json"),
+        result_json,
         &(serde_json::to_string_pretty(&result)? + "\n"),
     )?;
     write(
-        &out.join("map.svg"),
+        map_svg,
         &map_picture(&scenario, &result, &observer.events).to_svg(),
     )?;
     let title = format!(
@@ -77,7 +97,7 @@ pub fn run(args: RunArgs) -> Result<()> {
         scenario.name, scenario.seed, result.noise
     );
     write(
-        &out.join("belief.svg"),
+        belief_svg,
         &belief_chart(observer.events.iter().map(|(s, e)| (*s, e)), &title, beta).to_svg(),
     )?;
 
@@ -85,13 +105,27 @@ pub fn run(args: RunArgs) -> Result<()> {
         crate::output::print(&(serde_json::to_string_pretty(&result)? + "\n"))?;
     }
     eprint!("{}", summary(&scenario, &result, wall));
-    for f in ["map.svg", "belief.svg", "result.json"] {
-        eprintln!("wrote {}", out.join(f).display());
+    for f in &outputs {
+        eprintln!("wrote {}", f.display());
     }
     if let Some(p) = &log_path {
         eprintln!("wrote {} (cornerbot inspect / replay it)", p.display());
     }
     Ok(())
+}
+
+/// The files a run writes into its output folder besides the log.
+const OUTPUTS: [&str; 3] = ["map.svg", "belief.svg", "result.json"];
+
+/// The output folder when `--out` is not given: out/run-SCENARIO-seedN, and the profile's name
+/// when `--noise` is given, so runs under different profiles do not overwrite each other.
+fn default_out(scenario: &Scenario, noise: Option<&str>) -> PathBuf {
+    let mut name = format!("run-{}-seed{}", scenario.name, scenario.seed);
+    if let Some(noise) = noise {
+        // `paper:8` → `paper-8`: no `:` in a folder name (it is a separator on some systems).
+        name += &format!("-{}", noise.replace([':', '/', '\\'], "-"));
+    }
+    Path::new("out").join(name)
 }
 
 fn summary(scenario: &Scenario, r: &PhysicsRunResult, wall_s: f64) -> String {

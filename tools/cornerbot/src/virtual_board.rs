@@ -4,7 +4,7 @@
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 
-use anyhow::{Context, Result};
+use anyhow::{bail, Context, Result};
 use testbed::scenario::Scenario;
 use testbed::virtual_board::{run_virtual_board, Pacing, VirtualBoardOptions};
 
@@ -15,6 +15,18 @@ pub fn run(args: VirtualBoardArgs) -> Result<()> {
         .with_context(|| format!("loading {}", args.scenario.display()))?;
     if let Some(seed) = args.seed {
         scenario = scenario.with_seed(seed);
+    }
+    if let Some(link) = &args.link {
+        // The link is re-pointed by replacing it: only an earlier link may be replaced.
+        if link
+            .symlink_metadata()
+            .is_ok_and(|m| !m.file_type().is_symlink())
+        {
+            bail!(
+                "--link {}: the file exists and is not a symlink; refusing to replace it",
+                link.display()
+            );
+        }
     }
     let options = VirtualBoardOptions {
         pacing: if args.lock_step {
