@@ -17,8 +17,11 @@ use crate::cli::BoardArgs;
 use crate::observer::CliObserver;
 
 pub fn run(args: BoardArgs) -> Result<()> {
-    let spec = RobotSpec::load(&args.robot)
-        .with_context(|| format!("loading {}", args.robot.display()))?;
+    // Found as a scenario's `robot` is: here, or in a folder above (the default names the
+    // workspace's `assets/robots/paper.ron`, so `board` works from anywhere inside a checkout).
+    let robot =
+        testbed::scenario::resolve(Path::new(""), &args.robot).unwrap_or(args.robot.clone());
+    let spec = RobotSpec::load(&robot).with_context(|| format!("loading {}", robot.display()))?;
     let side = match args.side.as_str() {
         "left" => Side::Left,
         "right" => Side::Right,
@@ -64,7 +67,7 @@ pub fn run(args: BoardArgs) -> Result<()> {
             }
             let setup = RecordSetup::for_robot(
                 "board",
-                &args.robot,
+                &robot,
                 &spec,
                 &params.behavior,
                 std::env::args().collect(),

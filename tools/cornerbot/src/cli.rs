@@ -45,7 +45,8 @@ pub enum Command {
 
 #[derive(Debug, Args)]
 pub struct RunArgs {
-    /// The scenario file (e.g. scenarios/physics/corridor.ron).
+    /// The scenario file (e.g. scenarios/physics/corridor.ron), or a bundled scenario's name
+    /// (corridor, w1-room, …).
     pub scenario: PathBuf,
     /// Override the scenario's seed.
     #[arg(long)]
@@ -86,7 +87,8 @@ pub struct BoardArgs {
     /// Serial port of the board (e.g. /dev/ttyUSB0, or the path `cornerbot virtual-board` prints).
     #[arg(long)]
     pub port: String,
-    /// Robot description.
+    /// Robot description; a relative path is looked for here and in the folders above, as a
+    /// scenario's `robot` is.
     #[arg(long, default_value = "assets/robots/paper.ron")]
     pub robot: PathBuf,
     /// Baud rate.

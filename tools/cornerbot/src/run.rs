@@ -18,8 +18,20 @@ use crate::cli::RunArgs;
 use crate::observer::CliObserver;
 
 pub fn run(args: RunArgs) -> Result<()> {
-    let mut scenario = Scenario::load(&args.scenario)
-        .with_context(|| format!("loading {}", args.scenario.display()))?;
+    // A file, or a bundled scenario's name (`w1-room`, `corridor`), as `compare` takes.
+    let files = testbed::world_files::expand(
+        std::slice::from_ref(&args.scenario),
+        &testbed::world_files::bundled(testbed::physics_sweep::PHYSICS_SCENARIOS),
+    )?;
+    let [scenario_file]: [PathBuf; 1] = files.try_into().map_err(|many: Vec<PathBuf>| {
+        anyhow::anyhow!(
+            "{}: run takes one scenario, this names {}",
+            args.scenario.display(),
+            many.len()
+        )
+    })?;
+    let mut scenario = Scenario::load(&scenario_file)
+        .with_context(|| format!("loading {}", scenario_file.display()))?;
     if let Some(seed) = args.seed {
         scenario = scenario.with_seed(seed);
     }
@@ -39,7 +51,7 @@ pub fn run(args: RunArgs) -> Result<()> {
         // Checked before anything is written: the log must not replace the run's own inputs or
         // outputs, nor any file that is not an earlier log.
         let mut others: Vec<(&Path, &str)> = vec![
-            (&args.scenario, "the scenario file"),
+            (&scenario_file, "the scenario file"),
             (&scenario.robot_path, "the scenario's robot file"),
         ];
         if let Some(w) = &scenario.world_path {
@@ -58,7 +70,7 @@ pub fn run(args: RunArgs) -> Result<()> {
     let recorder = match &log_path {
         Some(path) => {
             let setup = RecordSetup::for_scenario_file(
-                &args.scenario,
+                &scenario_file,
                 &scenario,
                 &params,
                 std::env::args().collect(),

@@ -1,5 +1,5 @@
-//! Flag checks of `sweep`, `sweep --physics`, `compare` and `trace`: bad values fail at once,
-//! with a message naming the flag, before any run or allocation.
+//! Flag and argument checks of `sweep`, `sweep --physics`, `compare`, `trace` and `run`: bad values
+//! fail at once, with a message naming the flag, before any run or allocation.
 
 use std::path::PathBuf;
 use std::process::{Command, Output};
@@ -333,4 +333,20 @@ fn physics_sigma_with_noise_is_refused() {
         "1",
         "-q",
     ]);
+}
+
+#[test]
+fn run_takes_a_bundled_scenario_name_as_compare_does() {
+    let out = tmp("run-by-name");
+    let err = succeeds(&[
+        "run",
+        "w2-l-room",
+        "--no-log",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(err.contains("scenario w2-l-room"), "{err}");
+    assert!(out.join("result.json").exists());
+    let err = fails(&["run", "no-such-scenario", "--no-log"]);
+    assert!(err.contains("no-such-scenario: no such file"), "{err}");
 }
