@@ -38,7 +38,8 @@ fn every_bundled_scenario_loads_and_runs() {
             "{}",
             s.robot_path.display()
         );
-        assert_eq!(s.limits.max_laps, Some(3));
+        // The idealised sweep's lap limit.
+        assert_eq!(s.limits.max_laps, Some(10));
         let mut robot = s
             .physics_robot()
             .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
