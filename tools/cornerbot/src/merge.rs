@@ -50,27 +50,38 @@ pub fn run(args: MergeArgs) -> Result<()> {
     Ok(())
 }
 
-/// An output file (or "-": standard output), created before any work so that a bad path fails
-/// at once rather than after every run.
+/// An output file (or "-": standard output), opened before any work so that a bad path fails at
+/// once rather than after every run. An existing file keeps its content until the new text is
+/// written, and a file opened here but never written is removed again: a failed run loses
+/// nothing and leaves nothing behind.
 pub struct Output {
     path: PathBuf,
     file: Option<std::fs::File>,
+    /// The file did not exist before (so it is removed if nothing is written).
+    created: bool,
 }
 
 impl Output {
-    /// Create `path` ("-": standard output), the value of `flag`.
+    /// Open `path` ("-": standard output) for writing, the value of `flag`.
     pub fn create(flag: &str, path: &Path) -> Result<Self> {
-        let file = if path.as_os_str() == "-" {
-            None
-        } else {
-            Some(
-                std::fs::File::create(path)
-                    .with_context(|| format!("{flag}: creating {}", path.display()))?,
-            )
-        };
+        if path.as_os_str() == "-" {
+            return Ok(Self {
+                path: path.to_owned(),
+                file: None,
+                created: false,
+            });
+        }
+        let created = std::fs::symlink_metadata(path).is_err();
+        let file = std::fs::OpenOptions::new()
+            .write(true)
+            .create(true)
+            .truncate(false)
+            .open(path)
+            .with_context(|| format!("{flag}: opening {} for writing", path.display()))?;
         Ok(Self {
             path: path.to_owned(),
-            file,
+            file: Some(file),
+            created,
         })
     }
 
@@ -84,18 +95,27 @@ impl Output {
         self.file.is_none()
     }
 
-    /// Write `text` and say so on standard error (unless it went to standard output).
-    pub fn write(self, text: &str) -> Result<()> {
+    /// Replace the file's content with `text` and say so on standard error (or print it, for
+    /// standard output).
+    pub fn write(mut self, text: &str) -> Result<()> {
         use std::io::Write as _;
-        match self.file {
-            None => crate::output::print(text),
-            Some(mut file) => {
-                file.write_all(text.as_bytes())
-                    .and_then(|()| file.flush())
-                    .with_context(|| format!("writing {}", self.path.display()))?;
-                eprintln!("wrote {}", self.path.display());
-                Ok(())
-            }
+        let Some(mut file) = self.file.take() else {
+            return crate::output::print(text);
+        };
+        file.set_len(0)
+            .and_then(|()| file.write_all(text.as_bytes()))
+            .and_then(|()| file.flush())
+            .with_context(|| format!("writing {}", self.path.display()))?;
+        eprintln!("wrote {}", self.path.display());
+        Ok(())
+    }
+}
+
+impl Drop for Output {
+    fn drop(&mut self) {
+        // Opened for a run that then failed: do not leave an empty file behind.
+        if self.file.take().is_some() && self.created {
+            let _ = std::fs::remove_file(&self.path);
         }
     }
 }
@@ -122,4 +142,34 @@ pub fn part_output(json: Option<&PathBuf>) -> Result<Output> {
     let path =
         json.context("--shard K/N needs --json FILE: the part file that `cornerbot merge` reads")?;
     Output::create("--json", path)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_output_never_written_loses_nothing_and_leaves_nothing() {
+        let dir = std::env::temp_dir().join(format!("cornerbot-output-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        // New file, never written (the run failed): removed again.
+        let new = dir.join("new.json");
+        drop(Output::create("--json", &new).unwrap());
+        assert!(!new.exists());
+        // An earlier result, never written over: kept as it was.
+        let old = dir.join("old.json");
+        std::fs::write(&old, "an earlier, longer result").unwrap();
+        drop(Output::create("--json", &old).unwrap());
+        assert_eq!(
+            std::fs::read_to_string(&old).unwrap(),
+            "an earlier, longer result"
+        );
+        // Written: replaced whole.
+        Output::create("--json", &old)
+            .unwrap()
+            .write("new")
+            .unwrap();
+        assert_eq!(std::fs::read_to_string(&old).unwrap(), "new");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 }
