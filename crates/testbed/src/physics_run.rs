@@ -450,6 +450,9 @@ struct PhysicsReferee<'a> {
     circuit: &'a Circuit,
     n: usize,
     explicit_mapper: Option<MapperParams>,
+    /// The scenario's mapper settings, and whether it gives `odometry` and `r_star` itself (if
+    /// not, the derived ones are kept).
+    scenario_mapper: Option<(MapperParams, bool, bool)>,
     model: OdometryModel,
     max_laps: Option<u32>,
     start: Pose2,
@@ -507,7 +510,15 @@ impl Referee<PhysicsRobot> for PhysicsReferee<'_> {
         if r.is_finite() {
             p.r_star = r;
         }
-        p
+        match &self.scenario_mapper {
+            None => p,
+            // The file's settings, over the derived error model and r* unless it gives them.
+            Some((m, odometry, r_star)) => MapperParams {
+                odometry: if *odometry { m.odometry } else { p.odometry },
+                r_star: if *r_star { m.r_star } else { p.r_star },
+                ..m.clone()
+            },
+        }
     }
 
     fn accepted(&mut self, truth: Option<&Truth>) {
@@ -615,7 +626,14 @@ pub fn run_physics_observed(
         },
         circuit: &circuit,
         n,
-        explicit_mapper: params.mapper.clone().or_else(|| scenario.mapper.clone()),
+        explicit_mapper: params.mapper.clone(),
+        scenario_mapper: scenario.mapper.clone().map(|m| {
+            (
+                m,
+                scenario.mapper_sets("odometry"),
+                scenario.mapper_sets("r_star"),
+            )
+        }),
         model,
         max_laps: params.max_laps.or(scenario.limits.max_laps),
         start: scenario.start,

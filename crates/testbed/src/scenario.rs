@@ -25,6 +25,12 @@
 //! ```
 //! Optional values need no `Some(…)` (RON's `implicit_some` is on; `Some(…)` is accepted too).
 //!
+//! # Mapper settings
+//! `mapper: (…)` changes only the fields it gives; the rest keep their library defaults. A
+//! physics run derives the mapper's error model (`odometry`) from the noise profile and r* from
+//! the world; those stay derived unless the section gives `odometry` (then taken whole, every
+//! field not given at its default) or `r_star`.
+//!
 //! # Where referenced files are looked for
 //! A relative `world: File(…)` or `robot:` path is tried relative to the scenario file's
 //! directory first, then relative to each of that directory's parents in turn, nearest first
@@ -215,8 +221,13 @@ pub struct Scenario {
     pub start_rule: StartPose,
     /// The start pose (checked: the chassis is in free space).
     pub start: Pose2,
-    /// Mapper parameters, if set.
+    /// Mapper parameters, if set. Fields the file leaves out have their library defaults here;
+    /// [`Scenario::mapper_sets`] says which the file gave.
     pub mapper: Option<MapperParams>,
+    /// The top-level `mapper` fields the file gives (`beta`, `odometry`, …), sorted. A physics
+    /// run keeps the error model and r* it derives from the noise profile and the world unless
+    /// the file gives `odometry` or `r_star` itself.
+    pub mapper_fields: Vec<String>,
     /// Behaviour parameters, if set (they take the place of the run's).
     pub behavior: Option<BehaviorParams>,
 }
@@ -317,6 +328,38 @@ fn not_found(what: &str, path: &Path, tried: &[PathBuf]) -> String {
     } else {
         format!("{what} file `{}` not found ({first})", path.display())
     }
+}
+
+/// The top-level field names of a scenario text's `mapper` section (already parsed once as a
+/// scenario, so it is valid RON). Should the untyped parse see it otherwise, every field counts
+/// as given: the file's values are then used whole, as they were before fields were told apart.
+fn mapper_fields(text: &str) -> Vec<String> {
+    let all = || {
+        ["odometry", "r_star"]
+            .iter()
+            .map(|s| (*s).to_owned())
+            .collect()
+    };
+    let Ok(ron::Value::Map(top)) = ron::Options::default()
+        .with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME)
+        .from_str::<ron::Value>(text)
+    else {
+        return all();
+    };
+    let key = |v: &ron::Value| match v {
+        ron::Value::String(s) => Some(s.clone()),
+        _ => None,
+    };
+    let Some(ron::Value::Map(mapper)) = top
+        .iter()
+        .find(|(k, _)| key(k).as_deref() == Some("mapper"))
+        .map(|(_, v)| v)
+    else {
+        return all();
+    };
+    let mut fields: Vec<String> = mapper.keys().filter_map(key).collect();
+    fields.sort();
+    fields
 }
 
 /// Shift a position in an inline world (relative to its text) to the scenario file.
@@ -509,9 +552,19 @@ impl Scenario {
             physics: file.physics,
             start_rule: file.start,
             start,
+            mapper_fields: file
+                .mapper
+                .as_ref()
+                .map(|_| mapper_fields(text))
+                .unwrap_or_default(),
             mapper: file.mapper,
             behavior: file.behavior,
         })
+    }
+
+    /// Whether the file's `mapper` section gives the field `name` (top level).
+    pub fn mapper_sets(&self, name: &str) -> bool {
+        self.mapper_fields.iter().any(|f| f == name)
     }
 
     /// The same scenario with another seed (for repeated runs and sweeps).

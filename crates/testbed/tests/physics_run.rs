@@ -177,3 +177,28 @@ fn every_bundled_scenario_end_to_end() {
         assert_eq!(r.wall_contacts, 0, "{file}");
     }
 }
+
+/// A scenario's `mapper` section changes only the fields it gives: `mapper: (beta: …)` keeps
+/// the error model and r* the run derives from the noise profile and the world (it used to
+/// replace them with the library defaults, σ% = 10 and r* = 0.5 m, silently).
+#[test]
+fn a_scenarios_mapper_section_changes_only_what_it_gives() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/physics/w2-l-room.ron");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let with = |mapper: &str| {
+        let text = text.replacen("Scenario(", &format!("Scenario(\n    mapper: {mapper},"), 1);
+        Scenario::from_ron_str(&text, "w2-l-room (test)", path.parent().unwrap()).unwrap()
+    };
+    let plain = scenario("w2-l-room.ron");
+    let beta = with("(beta: 0.995)");
+    assert_eq!(beta.mapper_fields, ["beta"]);
+    let r_star = with("(beta: 0.995, r_star: 0.3)");
+    assert_eq!(r_star.mapper_fields, ["beta", "r_star"]);
+    let run = |s: &Scenario| run_physics(s, &PhysicsRunParams::default()).unwrap();
+    let (p, b, r) = (run(&plain), run(&beta), run(&r_star));
+    assert_eq!(b.mapper_model, p.mapper_model);
+    assert_eq!(b.r_star, p.r_star);
+    assert_ne!(p.r_star, Some(0.3));
+    assert_eq!(r.r_star, Some(0.3));
+    assert_eq!(r.mapper_model, p.mapper_model);
+}
