@@ -1,25 +1,14 @@
 //! Flag and argument checks of `sweep`, `sweep --physics`, `compare`, `trace` and `run`: bad values
 //! fail at once, with a message naming the flag, before any run or allocation.
 
+mod common;
+
 use std::path::PathBuf;
-use std::process::{Command, Output};
 
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
-fn cornerbot(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_cornerbot"))
-        .args(args)
-        .current_dir(root())
-        .output()
-        .expect("cornerbot runs")
-}
+use common::{cornerbot, root};
 
 fn tmp(name: &str) -> PathBuf {
-    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("args");
-    std::fs::create_dir_all(&dir).unwrap();
-    dir.join(name)
+    common::tmp_in("args", name)
 }
 
 /// Run `args`, expect failure, and return standard error.

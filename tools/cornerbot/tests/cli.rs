@@ -1,31 +1,13 @@
 //! The command line as a user runs it: the binary, from the repository root.
 
+mod common;
+
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
 
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
-fn cornerbot(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_cornerbot"))
-        .args(args)
-        .current_dir(root())
-        .output()
-        .expect("cornerbot runs")
-}
-
-fn text(o: &Output) -> (String, String) {
-    (
-        String::from_utf8_lossy(&o.stdout).into_owned(),
-        String::from_utf8_lossy(&o.stderr).into_owned(),
-    )
-}
+use common::{cornerbot, text};
 
 fn tmp(name: &str) -> PathBuf {
-    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("cli");
-    std::fs::create_dir_all(&dir).unwrap();
-    dir.join(name)
+    common::tmp_in("cli", name)
 }
 
 #[test]
@@ -251,27 +233,7 @@ fn flagship_run_closes_correctly_and_its_log_replays() {
 #[cfg(unix)]
 #[test]
 fn board_drives_a_virtual_board_and_closes_the_loop() {
-    use std::io::{BufRead, BufReader};
-    use std::process::Stdio;
-    let mut vb = Command::new(env!("CARGO_BIN_EXE_cornerbot"))
-        .args([
-            "virtual-board",
-            "scenarios/physics/w2-l-room.ron",
-            "--lock-step",
-            "--host-gone",
-            "2",
-        ])
-        .current_dir(root())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
-    let mut port = String::new();
-    BufReader::new(vb.stdout.take().unwrap())
-        .read_line(&mut port)
-        .unwrap();
-    let port = port.trim().to_string();
-    assert!(port.starts_with("/dev/"), "{port:?}");
+    let (mut vb, port) = common::virtual_board();
     let out = tmp("board");
     let o = cornerbot(&[
         "board",

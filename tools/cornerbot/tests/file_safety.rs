@@ -1,26 +1,14 @@
 //! What the commands refuse to overwrite: a run's own inputs and outputs, files that are not MCAP
 //! logs, a damaged log being recovered, earlier board recordings, and files in the way of a link.
 
+mod common;
+
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
+
+use common::{cornerbot, cornerbot_in, root};
 
 const MCAP_MAGIC: &[u8] = b"\x89MCAP0\r\n";
-
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
-fn cornerbot_in(dir: &Path, args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_cornerbot"))
-        .args(args)
-        .current_dir(dir)
-        .output()
-        .expect("cornerbot runs")
-}
-
-fn cornerbot(args: &[&str]) -> Output {
-    cornerbot_in(&root(), args)
-}
 
 fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
@@ -55,7 +43,11 @@ fn scenario_in(dir: &Path) -> PathBuf {
             "world: File(\"../paper/w1-room.ron\"),",
             "name: \"safety\", world: File(\"world.ron\"), robot: \"robot.ron\",",
         )
-        .replace("max_time_s: 300.0", "max_time_s: 5.0");
+        .replace("max_time_s: 1000.0", "max_time_s: 5.0");
+    assert!(
+        text.contains("max_time_s: 5.0"),
+        "the w1 scenario's time limit moved"
+    );
     let path = dir.join("scenario.ron");
     std::fs::write(&path, text).unwrap();
     path
@@ -256,8 +248,6 @@ fn virtual_board_link_refuses_a_file_that_is_not_a_symlink() {
 #[cfg(unix)]
 #[test]
 fn board_never_replaces_an_earlier_recording() {
-    use std::io::{BufRead, BufReader};
-    use std::process::Stdio;
     let dir = fresh_dir("board");
     let earlier = dir.join("board.mcap");
     std::fs::write(&earlier, b"\x89MCAP0\r\nan earlier board run").unwrap();
@@ -278,24 +268,7 @@ fn board_never_replaces_an_earlier_recording() {
     assert_eq!(std::fs::read(&explicit).unwrap(), MCAP_MAGIC);
 
     // The default name picks the first free board-N.mcap and says so.
-    let mut vb = Command::new(env!("CARGO_BIN_EXE_cornerbot"))
-        .args([
-            "virtual-board",
-            "scenarios/physics/w2-l-room.ron",
-            "--lock-step",
-            "--host-gone",
-            "2",
-        ])
-        .current_dir(root())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
-    let mut port = String::new();
-    BufReader::new(vb.stdout.take().unwrap())
-        .read_line(&mut port)
-        .unwrap();
-    let port = port.trim().to_string();
+    let (mut vb, port) = common::virtual_board();
     let o = cornerbot(&[
         "board",
         "--port",

@@ -1,0 +1,68 @@
+//! What the command-line tests share: the binary run from the repository root (or a folder),
+//! its output as text, scratch files, and a virtual board to drive.
+#![allow(dead_code)] // each test crate uses its own part of it
+
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Output};
+
+/// The repository root, where a user runs the README's commands.
+pub fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+/// `cornerbot ARGS` in `dir`.
+pub fn cornerbot_in(dir: &Path, args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_cornerbot"))
+        .args(args)
+        .current_dir(dir)
+        .output()
+        .expect("cornerbot runs")
+}
+
+/// `cornerbot ARGS` in the repository root.
+pub fn cornerbot(args: &[&str]) -> Output {
+    cornerbot_in(&root(), args)
+}
+
+/// Standard output and standard error as text.
+pub fn text(o: &Output) -> (String, String) {
+    (
+        String::from_utf8_lossy(&o.stdout).into_owned(),
+        String::from_utf8_lossy(&o.stderr).into_owned(),
+    )
+}
+
+/// `name` in the scratch folder `group` (created) under Cargo's temporary directory.
+pub fn tmp_in(group: &str, name: &str) -> PathBuf {
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(group);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir.join(name)
+}
+
+/// `cornerbot virtual-board` serving the w2 L-room in lock step (it exits 2 s after its host
+/// goes), and the pseudo-terminal it prints.
+#[cfg(unix)]
+pub fn virtual_board() -> (Child, String) {
+    use std::io::{BufRead, BufReader};
+    use std::process::Stdio;
+    let mut vb = Command::new(env!("CARGO_BIN_EXE_cornerbot"))
+        .args([
+            "virtual-board",
+            "scenarios/physics/w2-l-room.ron",
+            "--lock-step",
+            "--host-gone",
+            "2",
+        ])
+        .current_dir(root())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let mut port = String::new();
+    BufReader::new(vb.stdout.take().unwrap())
+        .read_line(&mut port)
+        .unwrap();
+    let port = port.trim().to_string();
+    assert!(port.starts_with("/dev/"), "{port:?}");
+    (vb, port)
+}
