@@ -19,9 +19,10 @@ use crate::observer::CliObserver;
 pub fn run(args: BoardArgs) -> Result<()> {
     // Found as a scenario's `robot` is: here, or in a folder above (the default names the
     // workspace's `assets/robots/paper.ron`, so `board` works from anywhere inside a checkout).
-    let robot =
+    let robot_file =
         testbed::scenario::resolve(Path::new(""), &args.robot).unwrap_or(args.robot.clone());
-    let spec = RobotSpec::load(&robot).with_context(|| format!("loading {}", robot.display()))?;
+    let spec = RobotSpec::load(&robot_file)
+        .with_context(|| format!("loading {}", robot_file.display()))?;
     let side = match args.side.as_str() {
         "left" => Side::Left,
         "right" => Side::Right,
@@ -59,6 +60,9 @@ pub fn run(args: BoardArgs) -> Result<()> {
         }
         (None, false) => Some(fresh_log_path(&out)),
     };
+    // The port first: a board that cannot be reached leaves no empty log behind.
+    let mut robot = BoardRobot::open_serial(&args.port, args.baud, BoardConfig::default())
+        .with_context(|| format!("opening the board on {}", args.port))?;
     let recorder = match &log {
         Some(path) => {
             if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
@@ -67,7 +71,7 @@ pub fn run(args: BoardArgs) -> Result<()> {
             }
             let setup = RecordSetup::for_robot(
                 "board",
-                &robot,
+                &robot_file,
                 &spec,
                 &params.behavior,
                 std::env::args().collect(),
@@ -79,8 +83,6 @@ pub fn run(args: BoardArgs) -> Result<()> {
         }
         None => None,
     };
-    let mut robot = BoardRobot::open_serial(&args.port, args.baud, BoardConfig::default())
-        .with_context(|| format!("opening the board on {}", args.port))?;
     eprintln!(
         "connected to the board on {} ({} baud)",
         args.port, args.baud

@@ -267,6 +267,19 @@ fn board_never_replaces_an_earlier_recording() {
     assert!(err.contains("mine.mcap") && err.contains("--log"), "{err}");
     assert_eq!(std::fs::read(&explicit).unwrap(), MCAP_MAGIC);
 
+    // A board that cannot be reached leaves no log behind (so no board-N is used up).
+    let unreached = dir.join("unreached.mcap");
+    let o = cornerbot(&[
+        "board",
+        "--port",
+        "/nonexistent/port",
+        "--log",
+        s(&unreached),
+    ]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("/nonexistent/port"), "{}", stderr(&o));
+    assert!(!unreached.exists());
+
     // The default name picks the first free board-N.mcap and says so.
     let (mut vb, port) = common::virtual_board();
     let o = cornerbot(&[
