@@ -1,32 +1,17 @@
 //! `cornerbot compare`: one physics scenario under several noise profiles, side by side.
 
-use std::path::PathBuf;
-
-use anyhow::{bail, Result};
+use anyhow::Result;
 use testbed::compare::{markdown, run_compare, CompareConfig};
 use testbed::physics_run::PhysicsRunParams;
-use testbed::physics_sweep::PHYSICS_SCENARIOS;
 use testbed::shard::{run_physics_sweep_shard, Part};
-use testbed::world_files;
 
 use crate::cli::CompareArgs;
 use crate::merge::{part_output, present, write_json, Output};
-use crate::physics_sweep::{load_scenarios, parse_rows};
+use crate::physics_sweep::{load_scenarios, one_scenario, parse_rows};
 use crate::sweep::{check_max_laps, check_runs};
 
 pub fn run(args: CompareArgs) -> Result<()> {
-    let files = world_files::expand(
-        std::slice::from_ref(&args.scenario),
-        &world_files::bundled(PHYSICS_SCENARIOS),
-    )?;
-    let [file]: [PathBuf; 1] = match files.try_into() {
-        Ok(one) => one,
-        Err(many) => bail!(
-            "{}: compare takes one scenario, this names {}",
-            args.scenario.display(),
-            Vec::len(&many)
-        ),
-    };
+    let file = one_scenario(&args.scenario, "compare")?;
     check_max_laps(args.max_laps)?;
     let scenario = load_scenarios(&[file])?.remove(0);
     // `own`: the scenario file's profile, under its own name.

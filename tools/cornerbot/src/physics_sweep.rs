@@ -121,6 +121,23 @@ fn default_scenarios() -> Result<Vec<PathBuf>> {
     Ok(paper)
 }
 
+/// The one scenario file `given` names for `command`: a file, or a bundled scenario's name
+/// (`corridor`, `w1-room`, …).
+pub fn one_scenario(given: &std::path::Path, command: &str) -> Result<PathBuf> {
+    let files = testbed::world_files::expand(
+        &[given.to_path_buf()],
+        &testbed::world_files::bundled(testbed::physics_sweep::PHYSICS_SCENARIOS),
+    )?;
+    let n = files.len();
+    let [file]: [PathBuf; 1] = files.try_into().map_err(|_| {
+        anyhow::anyhow!(
+            "{}: {command} takes one scenario, this names {n}",
+            given.display()
+        )
+    })?;
+    Ok(file)
+}
+
 pub fn load_scenarios(files: &[PathBuf]) -> Result<Vec<Scenario>> {
     files
         .iter()

@@ -18,18 +18,7 @@ use crate::cli::RunArgs;
 use crate::observer::CliObserver;
 
 pub fn run(args: RunArgs) -> Result<()> {
-    // A file, or a bundled scenario's name (`w1-room`, `corridor`), as `compare` takes.
-    let files = testbed::world_files::expand(
-        std::slice::from_ref(&args.scenario),
-        &testbed::world_files::bundled(testbed::physics_sweep::PHYSICS_SCENARIOS),
-    )?;
-    let [scenario_file]: [PathBuf; 1] = files.try_into().map_err(|many: Vec<PathBuf>| {
-        anyhow::anyhow!(
-            "{}: run takes one scenario, this names {}",
-            args.scenario.display(),
-            many.len()
-        )
-    })?;
+    let scenario_file = crate::physics_sweep::one_scenario(&args.scenario, "run")?;
     let mut scenario = Scenario::load(&scenario_file)
         .with_context(|| format!("loading {}", scenario_file.display()))?;
     if let Some(seed) = args.seed {
