@@ -26,6 +26,13 @@ pub fn read_text(path: &Path) -> std::io::Result<String> {
     })
 }
 
+/// `text` without a leading UTF-8 byte order mark. Windows editors write one; RON would take it
+/// for the first token and report "expected `(`" at 1:1. Positions are then counted from after
+/// it, as editors show them.
+pub fn strip_bom(text: &str) -> &str {
+    text.strip_prefix('\u{feff}').unwrap_or(text)
+}
+
 /// A line and column in a text file, both 1-based (columns count characters).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
 pub struct Location {

@@ -167,6 +167,7 @@ impl RobotSpec {
 
     /// Parse and validate a description; `origin` names the file in errors.
     pub fn from_ron_str(text: &str, origin: &str) -> Result<Self, SourceError> {
+        let text = crate::source::strip_bom(text);
         let spec: RobotSpec = ron::Options::default()
             .from_str(text)
             .map_err(|e| SourceError::from_ron(origin, &e))?;
@@ -287,6 +288,29 @@ impl RobotSpec {
             ));
         }
         for (i, s) in self.sensors.iter().enumerate() {
+            // Names become log channels (`/scan/NAME`), so they must be usable and distinct.
+            let usable = !s.name.is_empty()
+                && s.name
+                    .bytes()
+                    .all(|b| b.is_ascii_alphanumeric() || b == b'_' || b == b'-');
+            if !usable {
+                return Err((
+                    vec![F("sensors"), I(i), F("name")],
+                    format!(
+                        "sensor {i}: name `{}` is not a usable channel name; use letters, digits, `_` and `-`",
+                        s.name
+                    ),
+                ));
+            }
+            if let Some(j) = self.sensors[..i].iter().position(|o| o.name == s.name) {
+                return Err((
+                    vec![F("sensors"), I(i), F("name")],
+                    format!(
+                        "sensor {i}: name `{}` is already used by sensor {j} (names must differ)",
+                        s.name
+                    ),
+                ));
+            }
             if !(s.x.is_finite() && s.y.is_finite() && s.heading_deg.is_finite()) {
                 return Err((
                     vec![F("sensors"), I(i)],
@@ -383,5 +407,39 @@ mod tests {
         );
         let e = RobotSpec::from_ron_str(&text, "x.ron").unwrap_err();
         assert!(e.reason.contains("expected 5 sensors, found 6"), "{e}");
+    }
+
+    #[test]
+    fn sensor_names_must_be_distinct_and_non_empty() {
+        let e = with("(name: \"front\",", "(name: \"left\",").unwrap_err();
+        assert!(
+            e.reason
+                .contains("sensor 2: name `left` is already used by sensor 0"),
+            "{e}"
+        );
+        let line = e.location.unwrap().line;
+        assert_eq!(
+            PAPER_RON
+                .lines()
+                .nth(line - 1)
+                .map(|l| l.contains("\"front\"")),
+            Some(true),
+            "{e}"
+        );
+        let e = with("(name: \"right\",", "(name: \"\",").unwrap_err();
+        assert!(
+            e.reason.contains("sensor 4: name `` is not a usable"),
+            "{e}"
+        );
+        let e = with("(name: \"right\",", "(name: \"far right\",").unwrap_err();
+        assert!(e.reason.contains("name `far right` is not a usable"), "{e}");
+    }
+
+    #[test]
+    fn a_byte_order_mark_is_ignored() {
+        let spec = RobotSpec::from_ron_str(&format!("\u{feff}{PAPER_RON}"), "x.ron").unwrap();
+        assert_eq!(spec, RobotSpec::paper());
+        let e = RobotSpec::from_ron_str("\u{feff}(\n  nme: 1)", "x.ron").unwrap_err();
+        assert_eq!(e.location.map(|l| (l.line, l.col)), Some((2, 3)), "{e}");
     }
 }

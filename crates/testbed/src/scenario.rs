@@ -24,6 +24,19 @@
 //! )
 //! ```
 //! Optional values need no `Some(…)` (RON's `implicit_some` is on; `Some(…)` is accepted too).
+//! Windows line endings and a leading UTF-8 byte order mark are accepted.
+//!
+//! # Fields of the sections
+//! These three sections reject unknown fields, and a field left out keeps its default:
+//! - `noise: Custom((…))` ([`sim::physics::NoiseParams`], `crates/sim/src/physics/noise.rs`):
+//!   `wheel_scale_sigma`, `base_scale_sigma`, `slip_sigma`, `distance_sigma_percent`,
+//!   `sensor_voltage_sigma`, `sensor_gain_sigma` (each ≥ 0, default 0) and
+//!   `scale_resample_distance` (> 0, default 2 m). The named profiles' values are in that file.
+//! - `mapper: (…)` ([`MapperParams`], `crates/mapper/src/params.rs`): `alpha`, `beta`, `r_star`,
+//!   `odometry`, `eta`, `dof`, `bpa`, `max_frame`, `nth_lap`.
+//! - `behavior: (…)` ([`BehaviorParams`], `crates/behaviors/src/params.rs`, each field with its
+//!   default and meaning): `follow_distance`, `speed`, `approach_speed`, … `drift_correction`,
+//!   `arc_split`.
 //!
 //! # Mapper settings
 //! `mapper: (…)` changes only the fields it gives; the rest keep their library defaults. A
@@ -36,7 +49,8 @@
 //! directory first, then relative to each of that directory's parents in turn, nearest first
 //! (so the default `assets/robots/paper.ron` is found at the workspace root from
 //! `scenarios/physics/`). Absolute paths are taken as they are. A path found nowhere is an error
-//! that lists where it was looked for.
+//! that lists where it was looked for. A scenario kept outside the checkout must therefore name
+//! its robot (e.g. by absolute path), or the default is not found.
 //!
 //! # Start pose
 //! `Auto` (the default) puts the robot on the wall leaving the circuit's start vertex, `setback`
@@ -387,6 +401,7 @@ impl Scenario {
         origin: &str,
         base_dir: &Path,
     ) -> Result<Scenario, ScenarioError> {
+        let text = hal::source::strip_bom(text);
         let file: ScenarioFile<'_> = ron::Options::default()
             .with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME)
             .from_str(text)
@@ -436,10 +451,23 @@ impl Scenario {
             .clone()
             .unwrap_or_else(|| PathBuf::from(DEFAULT_ROBOT));
         let robot_path = resolve(base_dir, &robot_ref).map_err(|tried| {
-            invalid(
-                &[Seg::Field("robot")],
-                not_found("robot", &robot_ref, &tried),
-            )
+            let mut why = not_found("robot", &robot_ref, &tried);
+            if file.robot.is_none() {
+                // The file names no robot, so say where the path came from and the way out.
+                let bundled = Path::new(env!("CARGO_MANIFEST_DIR"))
+                    .join("../..")
+                    .join(DEFAULT_ROBOT)
+                    .canonicalize()
+                    .map_or_else(
+                        |_| format!("/path/to/cornerbot/{DEFAULT_ROBOT}"),
+                        |p| p.display().to_string(),
+                    );
+                why.push_str(&format!(
+                    "; the file gives no `robot:`, so the default was looked for \
+                     (name one, e.g. `robot: \"{bundled}\"`)"
+                ));
+            }
+            invalid(&[Seg::Field("robot")], why)
         })?;
         let robot = RobotSpec::load(&robot_path).map_err(|source| ScenarioError::Robot {
             at: place(&[Seg::Field("robot")]),
@@ -453,6 +481,15 @@ impl Scenario {
                 _ => field,
             };
             return Err(invalid(&[Seg::Field("noise"), Seg::Field(field)], reason));
+        }
+        if let NoiseProfile::Paper { sigma_percent } = file.noise {
+            // The mapper's error model is that σ, and it takes at most 10 times the length.
+            if sigma_percent > 1000.0 {
+                return Err(invalid(
+                    &[Seg::Field("noise"), Seg::Field("sigma_percent")],
+                    format!("must be at most 1000 (σ = 10 × the length), got {sigma_percent}"),
+                ));
+            }
         }
 
         // Limits and timing.

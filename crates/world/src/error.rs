@@ -106,6 +106,11 @@ pub enum Problem {
     },
     /// A coordinate is NaN or infinite.
     NonFinite,
+    /// A coordinate lies farther than [`MAX_COORD`](crate::MAX_COORD) from the origin.
+    TooFar {
+        /// The coordinate, metres.
+        value: f64,
+    },
     /// Two consecutive vertices coincide.
     ZeroLengthWall {
         /// First vertex of the wall.
@@ -168,6 +173,11 @@ impl fmt::Display for Problem {
                 "a polygon needs at least 3 distinct vertices, this one has {count}"
             ),
             Problem::NonFinite => f.write_str("coordinate is not a finite number"),
+            Problem::TooFar { value } => write!(
+                f,
+                "coordinate {value} is out of range: worlds must lie within ±{} m of the origin",
+                crate::MAX_COORD
+            ),
             Problem::ZeroLengthWall { from, to } => {
                 write!(f, "wall from vertex {from} to vertex {to} has zero length")
             }

@@ -48,7 +48,7 @@ use serde::{Deserialize, Serialize};
 
 pub use circuit::{Circuit, TrueCorner};
 pub use error::{Item, Problem, SourcePos, WallRef, WorldError};
-pub use polygon::{segment_distance, Polygon, ANGLE_EPS, LENGTH_EPS};
+pub use polygon::{segment_distance, Polygon, ANGLE_EPS, LENGTH_EPS, MAX_COORD};
 pub use start::{Side, StartSpec, WallLoop};
 
 use locate::SourceMap;
@@ -101,6 +101,7 @@ impl World {
     /// Parse and validate a world from RON text. `origin` (usually the file name) prefixes every
     /// error message, followed by the line and column.
     pub fn from_ron_str(text: &str, origin: &str) -> Result<World, WorldError> {
+        let text = hal::source::strip_bom(text);
         let file: WorldFile = ron::from_str(text).map_err(|e| WorldError::Syntax {
             origin: origin.to_string(),
             pos: SourcePos {

@@ -7,6 +7,11 @@ use serde::{Deserialize, Serialize};
 /// length; two walls closer than this touch.
 pub const LENGTH_EPS: f64 = 1e-9;
 
+/// The largest coordinate magnitude a world may use, metres (100 km). The mapper takes edges of up
+/// to 10⁶ m, and no wall inside this box is longer than 2.9 × 10⁵ m, so a world that loads also
+/// runs; the physics back end keeps sub-millimetre resolution out here too.
+pub const MAX_COORD: f64 = 1e5;
+
 /// A vertex whose walls change direction by less than this (radians) is collinear, not a corner;
 /// one whose walls change direction by more than `π − ANGLE_EPS` folds back.
 pub const ANGLE_EPS: f64 = 1e-6;

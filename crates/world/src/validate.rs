@@ -7,7 +7,7 @@ use std::f64::consts::PI;
 
 use crate::error::{Item, Problem, SourcePos, WallRef, WorldError};
 use crate::locate::SourceMap;
-use crate::polygon::{dist, segment_distance, turn, Polygon, ANGLE_EPS, LENGTH_EPS};
+use crate::polygon::{dist, segment_distance, turn, Polygon, ANGLE_EPS, LENGTH_EPS, MAX_COORD};
 use crate::start::{StartSpec, WallLoop};
 use crate::World;
 
@@ -136,6 +136,14 @@ pub(crate) fn polygon(
         .position(|p| !(p[0].is_finite() && p[1].is_finite()))
     {
         return Err(rep.error(vertex_item(bad), Problem::NonFinite));
+    }
+    if let Some((bad, value)) = v
+        .iter()
+        .enumerate()
+        .flat_map(|(i, p)| [(i, p[0]), (i, p[1])])
+        .find(|&(_, c)| c.abs() > MAX_COORD)
+    {
+        return Err(rep.error(vertex_item(bad), Problem::TooFar { value }));
     }
     for i in 0..n {
         let to = (i + 1) % n;

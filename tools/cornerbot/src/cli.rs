@@ -169,7 +169,8 @@ pub struct SweepArgs {
     /// scenarios/paper]. With --physics: scenario files, folders, or bundled scenario names
     /// [default: scenarios/physics/w*.ron].
     pub worlds: Vec<PathBuf>,
-    /// Odometry error levels σ% (percent of each measured length, each > 0), comma separated.
+    /// Odometry error levels σ% (percent of each measured length, each in (0, 1000]), comma
+    /// separated.
     /// With --physics and --noise, give σ% in the profile names (paper:<σ%>) instead.
     #[arg(
         long,
@@ -301,7 +302,7 @@ pub struct IdealModelArgs {
 pub struct TraceArgs {
     /// A world file or a bundled world name (w1, w7-comb, …).
     pub world: PathBuf,
-    /// Odometry error σ% of the run (> 0).
+    /// Odometry error σ% of the run, in (0, 1000].
     #[arg(long, default_value_t = 8.0)]
     pub sigma: f64,
     /// Run seed.

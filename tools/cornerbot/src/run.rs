@@ -77,7 +77,7 @@ pub fn run(args: RunArgs) -> Result<()> {
     let wall = started.elapsed().as_secs_f64();
     // Finish the log whatever happened, so nothing recorded is lost.
     observer.finish()?;
-    let result = result?;
+    let result = result.with_context(|| format!("running {}", scenario_file.display()))?;
 
     // β the mapper actually ran with (scenario or profile may set it).
     let beta = observer
@@ -165,6 +165,21 @@ fn summary(scenario: &Scenario, r: &PhysicsRunResult, wall_s: f64) -> String {
         "{:.1} s simulated ({:.1} laps, {:.1} m) in {:.2} s wall time\n",
         r.time_s, r.laps, r.distance_m, wall_s
     );
+    // Laps, misses and the lap limit all count matched corners, so a run that matched none
+    // reports recall 1 and 0 laps however far it went: say why instead.
+    let perimeter = scenario
+        .world
+        .circuit(&scenario.circuit)
+        .map_or(f64::INFINITY, |c| c.perimeter());
+    if r.detection.correct == 0 && r.distance_m > perimeter {
+        s += &format!(
+            "warning: no corner of the world was detected in {:.1} m (the circuit is {:.1} m \
+             around), so laps, missed corners and the lap limit could not be counted; the \
+             behaviours are tuned for right-angled corners and may follow shallow ones \
+             (such as 135° vertices) round as one wall\n",
+            r.distance_m, perimeter
+        );
+    }
     s
 }
 

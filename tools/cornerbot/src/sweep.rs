@@ -186,11 +186,15 @@ pub(crate) fn check_max_laps(max_laps: Option<u32>) -> Result<()> {
     Ok(())
 }
 
-/// Check one `--sigma` value: the mapper's error model needs σ% > 0.
+/// The largest σ% the mapper's error model accepts (`odometry.sigma_length` ≤ 10).
+pub(crate) const MAX_SIGMA_PERCENT: f64 = 1000.0;
+
+/// Check one `--sigma` value: the mapper's error model needs 0 < σ ≤ 10 (σ% ≤ 1000).
 pub(crate) fn check_sigma(sigma_percent: f64) -> Result<()> {
     ensure!(
-        sigma_percent.is_finite() && sigma_percent > 0.0,
-        "--sigma: σ% must be a finite number > 0, got {sigma_percent}"
+        sigma_percent.is_finite() && sigma_percent > 0.0 && sigma_percent <= MAX_SIGMA_PERCENT,
+        "--sigma: σ% must be a finite number > 0 and at most {MAX_SIGMA_PERCENT} (the mapper's \
+         error model takes σ up to 10 times the length), got {sigma_percent}"
     );
     Ok(())
 }
