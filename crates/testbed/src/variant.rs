@@ -21,16 +21,19 @@ pub enum Variant {
     /// Algorithm 1 exactly as printed (t_i = max(1, Σ η_A), Φ_i ← t_i Φ_i), divided by its total;
     /// printed η weighting, n degrees of freedom.
     PrintedBpa,
+    /// Algorithm 1 as printed (as `PrintedBpa`) with n − 1 degrees of freedom.
+    PrintedBpaNMinusOne,
 }
 
 impl Variant {
     /// Every variant, in a fixed order.
-    pub const ALL: [Variant; 5] = [
+    pub const ALL: [Variant; 6] = [
         Variant::Paper,
         Variant::Renormalised,
         Variant::NMinusOne,
         Variant::RenormalisedNMinusOne,
         Variant::PrintedBpa,
+        Variant::PrintedBpaNMinusOne,
     ];
 
     /// The variant's name as used on the command line and in outputs.
@@ -42,14 +45,17 @@ impl Variant {
             Variant::NMinusOne => "n-minus-1",
             Variant::RenormalisedNMinusOne => "renormalised-n-minus-1",
             Variant::PrintedBpa => "printed-bpa",
+            Variant::PrintedBpaNMinusOne => "printed-bpa-n-minus-1",
         }
     }
 
-    /// Parse a variant name.
+    /// Parse a variant name: as above, or as JSON outputs spell it (`n-minus-one` for
+    /// `n-minus-1`), so a name copied from a result file works.
     pub fn parse(name: &str) -> Result<Variant, String> {
+        let spelled = name.replace("n-minus-one", "n-minus-1");
         Variant::ALL
             .into_iter()
-            .find(|v| v.name() == name)
+            .find(|v| v.name() == spelled)
             .ok_or_else(|| {
                 let names: Vec<_> = Variant::ALL.iter().map(|v| v.name()).collect();
                 format!(
@@ -73,6 +79,7 @@ impl Variant {
                 MassConserving,
             ),
             Variant::PrintedBpa => (EtaWeighting::Paper, ChiSquareDof::N, Printed),
+            Variant::PrintedBpaNMinusOne => (EtaWeighting::Paper, ChiSquareDof::NMinusOne, Printed),
         };
         params.eta = eta;
         params.dof = dof;
@@ -95,6 +102,9 @@ mod tests {
     fn names_round_trip() {
         for v in Variant::ALL {
             assert_eq!(Variant::parse(v.name()), Ok(v));
+            // The name a JSON output gives (…-n-minus-one) is accepted too.
+            let json = serde_json::to_string(&v).unwrap();
+            assert_eq!(Variant::parse(json.trim_matches('"')), Ok(v));
         }
         assert!(Variant::parse("bogus").unwrap_err().contains("paper"));
     }
@@ -109,5 +119,10 @@ mod tests {
         let b = Variant::PrintedBpa.apply(MapperParams::default());
         assert_eq!(b.bpa, BpaReading::Printed);
         assert_eq!((b.eta, b.dof), (EtaWeighting::Paper, ChiSquareDof::N));
+        let bn = Variant::PrintedBpaNMinusOne.apply(MapperParams::default());
+        assert_eq!(
+            (bn.bpa, bn.dof),
+            (BpaReading::Printed, ChiSquareDof::NMinusOne)
+        );
     }
 }

@@ -74,7 +74,7 @@ pub struct ReplayArgs {
     /// The log file (MCAP) of a run.
     pub log: PathBuf,
     /// Re-evaluate loop closing with mapper parameters changed, KEY=VALUE (repeatable):
-    /// alpha, beta, r_star, eta=paper|renormalised, dof=n|n-minus-1, bpa=mass-conserving|printed, variant=NAME (paper, renormalised, n-minus-1, renormalised-n-minus-1, printed-bpa), max_frame, …
+    /// alpha, beta, r_star, eta=paper|renormalised, dof=n|n-minus-1, bpa=mass-conserving|printed, variant=NAME (paper, renormalised, n-minus-1, renormalised-n-minus-1, printed-bpa, printed-bpa-n-minus-1), max_frame, …
     #[arg(long = "mapper", value_name = "KEY=VALUE")]
     pub mapper: Vec<String>,
     /// Print the report as JSON.
@@ -185,7 +185,7 @@ pub struct SweepArgs {
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
     /// Mapper variants to run side by side: paper, renormalised, n-minus-1,
-    /// renormalised-n-minus-1, printed-bpa (comma separated).
+    /// renormalised-n-minus-1, printed-bpa, printed-bpa-n-minus-1 (comma separated).
     #[arg(long, value_delimiter = ',', default_value = "paper")]
     pub variant: Vec<String>,
     /// Laps after which a run with nothing accepted ends (undecided or correct never made), at
@@ -307,7 +307,7 @@ pub struct TraceArgs {
     /// Run seed.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
-    /// Mapper variant: paper, renormalised, n-minus-1, renormalised-n-minus-1, printed-bpa.
+    /// Mapper variant: paper, renormalised, n-minus-1, renormalised-n-minus-1, printed-bpa, printed-bpa-n-minus-1.
     #[arg(long, default_value = "paper")]
     pub variant: String,
     /// Laps after which the run ends if nothing is accepted (at least 1).
