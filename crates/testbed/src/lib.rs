@@ -7,7 +7,7 @@
 //! - [`physics_sweep`]: the Fig. 3 table through the physics pipeline (noise profiles × scenarios).
 //! - [`compare`]: one scenario under several noise profiles, side by side.
 //! - [`shard`]: sweeps split for a batch scheduler (`--shard K/N`) and merged back.
-//! - [`report`]: the Fig. 3 table (markdown) and CSV.
+//! - [`report`]: the Fig. 3 table (markdown) and CSV; [`grid_svg`]: the same table as a picture.
 //! - [`trace`]: one run with every mapper event (JSON lines) and its belief chart.
 //! - [`scenario`]: scenario files (RON), validated into a [`scenario::Scenario`].
 //! - [`robot_run`]: the run loop over any `hal::Robot` (frames → behaviours → mapper), with an
@@ -18,6 +18,7 @@
 #![warn(missing_docs)]
 
 pub mod compare;
+pub mod grid_svg;
 pub mod ideal_run;
 pub mod map_svg;
 pub mod outcome;

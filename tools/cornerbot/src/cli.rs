@@ -226,6 +226,11 @@ pub struct BatchArgs {
     /// With --shard: the part file.
     #[arg(long)]
     pub json: Option<PathBuf>,
+    /// Also draw the table as a picture in this SVG file: each cell coloured by its share of
+    /// correct closings, with its counts and a bar of its four outcomes. Not with --shard
+    /// (`cornerbot merge --svg` draws the merged table).
+    #[arg(long)]
+    pub svg: Option<PathBuf>,
     /// Worker threads (default: all cores). Results do not depend on it.
     #[arg(long)]
     pub threads: Option<usize>,
@@ -272,6 +277,9 @@ pub struct MergeArgs {
     /// For an idealised sweep: write one CSV row per cell to this file.
     #[arg(long)]
     pub csv: Option<PathBuf>,
+    /// Also draw the merged table as a picture in this SVG file (as `sweep --svg`).
+    #[arg(long)]
+    pub svg: Option<PathBuf>,
 }
 
 /// Settings shared by the idealised `sweep` and `trace`.

@@ -33,6 +33,8 @@ pub fn run(args: CompareArgs) -> Result<()> {
     check_runs(args.runs, total)?;
     let pool = crate::sweep::rayon_pool(args.batch.threads)?;
     let started = std::time::Instant::now();
+    // Created before the runs, so that a bad path fails at once.
+    let svg = crate::merge::svg_output(args.batch.svg.as_deref(), args.batch.shard.is_some())?;
     if let Some(shard) = args.batch.shard {
         let out = part_output(args.batch.json.as_ref())?;
         let bar = crate::progress::bar(shard.len(total), "compare shard", args.batch.quiet);
@@ -60,5 +62,9 @@ pub fn run(args: CompareArgs) -> Result<()> {
         &markdown(&result),
         &serde_json::to_string_pretty(&result)?,
         json,
-    )
+    )?;
+    if let Some(out) = svg {
+        out.write(&testbed::grid_svg::compare_grid(&result).to_svg())?;
+    }
+    Ok(())
 }

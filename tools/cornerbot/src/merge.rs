@@ -5,11 +5,12 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context, Result};
 use testbed::shard::{merge, Merged, Part};
-use testbed::{compare, physics_sweep, report};
+use testbed::{compare, grid_svg, physics_sweep, report};
 
 use crate::cli::MergeArgs;
 
 pub fn run(args: MergeArgs) -> Result<()> {
+    let svg = svg_output(args.svg.as_deref(), false)?;
     let mut parts = Vec::with_capacity(args.parts.len());
     for path in &args.parts {
         let text =
@@ -25,10 +26,18 @@ pub fn run(args: MergeArgs) -> Result<()> {
     let runs: usize = parts.iter().map(|(_, p)| p.len()).sum();
     let merged = merge(parts)?;
     eprintln!("merged {} parts, {runs} runs", args.parts.len());
-    let (table, csv) = match &merged {
-        Merged::Sweep(r) => (report::markdown(r), Some(report::csv(r))),
-        Merged::PhysicsSweep(r) => (physics_sweep::markdown(r), None),
-        Merged::Compare(r) => (compare::markdown(r), None),
+    let (table, csv, grids) = match &merged {
+        Merged::Sweep(r) => (
+            report::markdown(r),
+            Some(report::csv(r)),
+            grid_svg::sweep_grids(r),
+        ),
+        Merged::PhysicsSweep(r) => (
+            physics_sweep::markdown(r),
+            None,
+            vec![grid_svg::physics_grid(r)],
+        ),
+        Merged::Compare(r) => (compare::markdown(r), None, vec![grid_svg::compare_grid(r)]),
     };
     // The JSON is the inner result, exactly what the unsharded command writes.
     let json_text = match &merged {
@@ -46,6 +55,9 @@ pub fn run(args: MergeArgs) -> Result<()> {
             bail!("--csv: only an idealised sweep has a CSV form");
         };
         Output::create("--csv", path)?.write(&csv)?;
+    }
+    if let Some(out) = svg {
+        out.write(&grid_svg::grids_svg(&grids))?;
     }
     Ok(())
 }
@@ -135,6 +147,21 @@ pub fn present(table: &str, json_text: &str, json: Option<Output>) -> Result<()>
 /// Write JSON text, with a final newline.
 pub fn write_json(out: Output, json_text: &str) -> Result<()> {
     out.write(&format!("{json_text}\n"))
+}
+
+/// The `--svg` picture of a table, opened before any work. A picture is not printed, so "-" is
+/// refused; so is `--svg` with `--shard`, whose part file has no table yet.
+pub fn svg_output(path: Option<&Path>, sharded: bool) -> Result<Option<Output>> {
+    let Some(path) = path else {
+        return Ok(None);
+    };
+    if sharded {
+        bail!("--svg: a shard has no table; `cornerbot merge --svg FILE` draws the merged one");
+    }
+    if path.as_os_str() == "-" {
+        bail!("--svg: give a file name; a picture is not printed on standard output");
+    }
+    Output::create("--svg", path).map(Some)
 }
 
 /// The part file of a sharded run: `--shard` needs `--json`. Created before any work.

@@ -67,6 +67,8 @@ pub fn run(args: SweepArgs) -> Result<()> {
     crate::sweep::check_runs(args.runs, config.total_runs())?;
     let pool = crate::sweep::rayon_pool(args.batch.threads)?;
     let started = std::time::Instant::now();
+    // Created before the runs, so that a bad path fails at once.
+    let svg = crate::merge::svg_output(args.batch.svg.as_deref(), args.batch.shard.is_some())?;
     if let Some(shard) = args.batch.shard {
         let out = part_output(args.batch.json.as_ref())?;
         let bar = crate::progress::bar(
@@ -92,7 +94,11 @@ pub fn run(args: SweepArgs) -> Result<()> {
         &markdown(&result),
         &serde_json::to_string_pretty(&result)?,
         json,
-    )
+    )?;
+    if let Some(out) = svg {
+        out.write(&testbed::grid_svg::physics_grid(&result).to_svg())?;
+    }
+    Ok(())
 }
 
 fn report_time(runs: u64, started: std::time::Instant, pool: &rayon::ThreadPool) {

@@ -65,10 +65,11 @@ pub fn run(args: SweepArgs) -> Result<()> {
     };
     check_runs(args.runs, config.total_runs())?;
     let pool = rayon_pool(args.batch.threads)?;
+    // Created before the runs, so that a bad path fails at once.
+    let svg = crate::merge::svg_output(args.batch.svg.as_deref(), args.batch.shard.is_some())?;
     if let Some(shard) = args.batch.shard {
         return run_shard(&config, shard, &args, &pool);
     }
-    // Created before the runs, so that a bad path fails at once.
     let json = Output::create_opt("--json", args.batch.json.as_deref())?;
     let csv = Output::create_opt("--csv", args.csv.as_deref())?;
     let bar = crate::progress::bar(config.total_runs(), "sweep", args.batch.quiet);
@@ -91,6 +92,11 @@ pub fn run(args: SweepArgs) -> Result<()> {
     }
     if let Some(out) = csv {
         out.write(&report::csv(&result))?;
+    }
+    if let Some(out) = svg {
+        out.write(&testbed::grid_svg::grids_svg(
+            &testbed::grid_svg::sweep_grids(&result),
+        ))?;
     }
     Ok(())
 }
