@@ -74,7 +74,7 @@ pub struct ReplayArgs {
     /// The log file (MCAP) of a run.
     pub log: PathBuf,
     /// Re-evaluate loop closing with mapper parameters changed, KEY=VALUE (repeatable):
-    /// alpha, beta, r_star, eta=paper|renormalised, dof=n|n-minus-1, bpa=mass-conserving|printed, variant=NAME (paper, renormalised, n-minus-1, renormalised-n-minus-1, printed-bpa), max_frame, …
+    /// alpha, beta, r_star, eta=paper|renormalised, dof=n|n-minus-1, bpa=mass-conserving|printed, variant=NAME (paper, renormalised, n-minus-1, renormalised-n-minus-1, printed-bpa, printed-bpa-n-minus-1), max_frame, …
     #[arg(long = "mapper", value_name = "KEY=VALUE")]
     pub mapper: Vec<String>,
     /// Print the report as JSON.
@@ -186,7 +186,7 @@ pub struct SweepArgs {
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
     /// Mapper variants to run side by side: paper, renormalised, n-minus-1,
-    /// renormalised-n-minus-1, printed-bpa (comma separated).
+    /// renormalised-n-minus-1, printed-bpa, printed-bpa-n-minus-1 (comma separated).
     #[arg(long, value_delimiter = ',', default_value = "paper")]
     pub variant: Vec<String>,
     /// Laps after which a run with nothing accepted ends (undecided or correct never made), at
@@ -227,6 +227,11 @@ pub struct BatchArgs {
     /// With --shard: the part file.
     #[arg(long)]
     pub json: Option<PathBuf>,
+    /// Also draw the table as a picture in this SVG file: each cell coloured by its share of
+    /// correct closings, with its counts and a bar of its four outcomes. Not with --shard
+    /// (`cornerbot merge --svg` draws the merged table).
+    #[arg(long)]
+    pub svg: Option<PathBuf>,
     /// Worker threads (default: all cores). Results do not depend on it.
     #[arg(long)]
     pub threads: Option<usize>,
@@ -273,6 +278,9 @@ pub struct MergeArgs {
     /// For an idealised sweep: write one CSV row per cell to this file.
     #[arg(long)]
     pub csv: Option<PathBuf>,
+    /// Also draw the merged table as a picture in this SVG file (as `sweep --svg`).
+    #[arg(long)]
+    pub svg: Option<PathBuf>,
 }
 
 /// Settings shared by the idealised `sweep` and `trace`.
@@ -308,7 +316,7 @@ pub struct TraceArgs {
     /// Run seed.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
-    /// Mapper variant: paper, renormalised, n-minus-1, renormalised-n-minus-1, printed-bpa.
+    /// Mapper variant: paper, renormalised, n-minus-1, renormalised-n-minus-1, printed-bpa, printed-bpa-n-minus-1.
     #[arg(long, default_value = "paper")]
     pub variant: String,
     /// Laps after which the run ends if nothing is accepted (at least 1).
