@@ -183,7 +183,8 @@ def laser_scan():
             "pose": pose("Origin of the scan in its frame"),
             "start_angle": {"type": "number", "description": "Bearing of the first beam, radians"},
             "end_angle": {"type": "number", "description": "Bearing of the last beam, radians"},
-            "ranges": array({"type": "number"}, "Ranges, metres (empty: no valid reading)"),
+            "ranges": array({"type": "number"}, "Ranges, metres: the reading twice "
+                                 "(Foxglove draws no one-beam scan), or empty: no reading"),
             "intensities": array({"type": "number"}, "Intensities (unused: empty)"),
         },
     )

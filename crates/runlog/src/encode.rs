@@ -199,7 +199,9 @@ pub(crate) fn frame_transforms<'a>(
 }
 
 /// A single-beam `foxglove.LaserScan` in the sensor's own frame (identity pose, zero angles):
-/// `ranges` is `[range]`, or `[]` without a reading; `frame_id` is a JSON string literal.
+/// `ranges` is `[range, range]`, or `[]` without a reading; `frame_id` is a JSON string literal.
+/// The reading is written twice because Foxglove spaces beams by
+/// `(end_angle - start_angle) / (ranges.len() - 1)`: one beam gives 0/0 and is not drawn.
 pub(crate) fn single_beam_scan(
     out: &mut Vec<u8>,
     stamp: Timestamp,
@@ -217,6 +219,8 @@ pub(crate) fn single_beam_scan(
           \"start_angle\":0.0,\"end_angle\":0.0,\"ranges\":[",
     );
     if let Some(r) = range {
+        f64(out, r);
+        out.push(b',');
         f64(out, r);
     }
     out.extend_from_slice(b"],\"intensities\":[]}");
@@ -319,7 +323,7 @@ mod tests {
             let want = LaserScan {
                 timestamp: stamp,
                 frame_id: name.clone(),
-                ranges: range.into_iter().collect(),
+                ranges: range.map(|r| vec![r, r]).unwrap_or_default(),
                 ..LaserScan::default()
             };
             prop_assert_eq!(

@@ -168,7 +168,8 @@ pub struct PoseInFrame {
     pub pose: Pose,
 }
 
-/// A planar range scan (`foxglove.LaserScan`); cornerbot writes one single-beam scan per ranger.
+/// A planar range scan (`foxglove.LaserScan`); cornerbot writes one single-beam scan per ranger,
+/// its reading twice (Foxglove does not draw a scan of one beam: see `encode::single_beam_scan`).
 #[derive(Clone, Debug, PartialEq, Default, Serialize, Deserialize)]
 pub struct LaserScan {
     /// Time of the reading.
@@ -181,7 +182,7 @@ pub struct LaserScan {
     pub start_angle: f64,
     /// Bearing of the last beam, radians.
     pub end_angle: f64,
-    /// Ranges, metres; empty when the ranger has no valid reading.
+    /// Ranges, metres; cornerbot writes `[range, range]`, or `[]` without a valid reading.
     pub ranges: Vec<f64>,
     /// Intensities; cornerbot leaves this empty.
     pub intensities: Vec<f64>,

@@ -695,9 +695,10 @@ impl<W: Write + Send + 'static> Recorder<W> {
     }
 
     /// Record one single-beam `foxglove.LaserScan` per ranger on `/scan/<name>`, in the
-    /// sensor's frame. `ranges_m[i]` is sensor `i`'s range in metres, `None` (or a non-finite
-    /// value) for no valid reading; converting ADC counts is the caller's job. Extra entries are
-    /// an error; missing ones are recorded as no reading.
+    /// sensor's frame (the range written twice, so that Foxglove draws it). `ranges_m[i]` is
+    /// sensor `i`'s range in metres, `None` (or a non-finite value) for no valid reading;
+    /// converting ADC counts is the caller's job. Extra entries are an error; missing ones are
+    /// recorded as no reading.
     pub fn record_ranges(
         &mut self,
         log_time_ns: u64,
