@@ -159,15 +159,23 @@ pub fn parse_rows(names: &[String]) -> Result<Vec<NoiseRow>> {
             if n.trim() == NoiseRow::OWN {
                 return Ok(NoiseRow::Own);
             }
-            NoiseProfile::from_name(n.trim())
-                .map(NoiseRow::Profile)
-                .with_context(|| {
-                    format!(
-                        "--noise: unknown profile {n:?} (expected one of {}, paper:<σ%>, or own \
-                         for each scenario file's own noise)",
-                        NoiseProfile::NAMES.join(", ")
-                    )
-                })
+            let profile = NoiseProfile::from_name(n.trim()).with_context(|| {
+                format!(
+                    "--noise: unknown profile {n:?} (expected one of {}, paper:<σ%>, or own \
+                     for each scenario file's own noise)",
+                    NoiseProfile::NAMES.join(", ")
+                )
+            })?;
+            // Refused here rather than by the mapper after the sweep has started.
+            if let NoiseProfile::Paper { sigma_percent } = profile {
+                anyhow::ensure!(
+                    sigma_percent <= crate::sweep::MAX_SIGMA_PERCENT,
+                    "--noise {n}: σ% must be at most {} (the mapper's error model takes σ up \
+                     to 10 times the length)",
+                    crate::sweep::MAX_SIGMA_PERCENT
+                );
+            }
+            Ok(NoiseRow::Profile(profile))
         })
         .collect()
 }

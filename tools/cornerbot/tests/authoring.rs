@@ -255,4 +255,30 @@ fn an_error_level_beyond_the_mappers_range_names_the_flag_or_the_file() {
         err.contains("s.ron:2:16: noise.sigma_percent: must be at most 1000"),
         "{err}"
     );
+    // As a profile name of `sweep --physics`, before any run.
+    write(
+        &dir,
+        "ok.ron",
+        &format!(
+            "Scenario(world: File(\"w.ron\"), robot: \"{}\", noise: Ideal)",
+            paper_robot()
+        ),
+    );
+    let o = cornerbot_in(
+        &dir,
+        &[
+            "sweep",
+            "--physics",
+            "ok.ron",
+            "--noise",
+            "ideal,paper:5000",
+            "-q",
+        ],
+    );
+    let (_, err) = text(&o);
+    assert!(!o.status.success());
+    assert!(
+        err.contains("--noise paper:5000: σ% must be at most 1000"),
+        "{err}"
+    );
 }
