@@ -112,6 +112,48 @@ pub struct RecorderConfig {
     pub chunk_policy: ChunkPolicy,
 }
 
+impl RecorderConfig {
+    /// Check the settings a recorder refuses, without creating anything (so a bad configuration
+    /// never leaves an empty log behind).
+    pub fn validate(&self) -> Result<(), RecordError> {
+        if self.chunk_policy.flush_period_ns == 0 {
+            return Err(RecordError::Config("flush_period_ns must be > 0".into()));
+        }
+        for (i, s) in self.sensors.iter().enumerate() {
+            let ok = !s.name.is_empty()
+                && s.name
+                    .bytes()
+                    .all(|b| b.is_ascii_alphanumeric() || b == b'_' || b == b'-');
+            if !ok {
+                return Err(RecordError::Config(format!(
+                    "sensor {i} has name `{}`; use letters, digits, `_` and `-`",
+                    s.name
+                )));
+            }
+            if !geometry::is_finite(&s.pose) {
+                return Err(RecordError::Config(format!(
+                    "sensor `{}` has a non-finite pose",
+                    s.name
+                )));
+            }
+            if self.sensors[..i].iter().any(|o| o.name == s.name) {
+                return Err(RecordError::Config(format!(
+                    "two sensors are named `{}`",
+                    s.name
+                )));
+            }
+        }
+        if self.sensors.len() > usize::from(u16::MAX - worker::SCANS) {
+            return Err(RecordError::Config(format!(
+                "{} sensors; at most {} can be recorded",
+                self.sensors.len(),
+                u16::MAX - worker::SCANS
+            )));
+        }
+        Ok(())
+    }
+}
+
 /// Why recording failed.
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
@@ -219,6 +261,8 @@ impl Recorder<BufWriter<File>> {
     /// Create (truncate) the log file at `path` and start recording.
     pub fn create(path: impl AsRef<Path>, config: RecorderConfig) -> Result<Self, RecordError> {
         let path = path.as_ref();
+        // Checked first: a refused configuration must not leave an empty file behind.
+        config.validate()?;
         let file = File::create(path).map_err(|source| RecordError::Io {
             path: path.to_owned(),
             source,
@@ -234,6 +278,7 @@ impl<W: Write + Send + 'static> Recorder<W> {
     }
 
     fn with_path(writer: W, path: &Path, config: RecorderConfig) -> Result<Self, RecordError> {
+        config.validate()?;
         let RecorderConfig {
             metadata,
             attachments,
@@ -241,40 +286,6 @@ impl<W: Write + Send + 'static> Recorder<W> {
             mapper_schema,
             chunk_policy,
         } = config;
-        if chunk_policy.flush_period_ns == 0 {
-            return Err(RecordError::Config("flush_period_ns must be > 0".into()));
-        }
-        for (i, s) in sensors.iter().enumerate() {
-            let ok = !s.name.is_empty()
-                && s.name
-                    .bytes()
-                    .all(|b| b.is_ascii_alphanumeric() || b == b'_' || b == b'-');
-            if !ok {
-                return Err(RecordError::Config(format!(
-                    "sensor {i} has name `{}`; use letters, digits, `_` and `-`",
-                    s.name
-                )));
-            }
-            if !geometry::is_finite(&s.pose) {
-                return Err(RecordError::Config(format!(
-                    "sensor `{}` has a non-finite pose",
-                    s.name
-                )));
-            }
-            if sensors[..i].iter().any(|o| o.name == s.name) {
-                return Err(RecordError::Config(format!(
-                    "two sensors are named `{}`",
-                    s.name
-                )));
-            }
-        }
-        if sensors.len() > usize::from(u16::MAX - worker::SCANS) {
-            return Err(RecordError::Config(format!(
-                "{} sensors; at most {} can be recorded",
-                sensors.len(),
-                u16::MAX - worker::SCANS
-            )));
-        }
         let mut rec = Recorder {
             path: path.to_owned(),
             slots: Vec::new(),

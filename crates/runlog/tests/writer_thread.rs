@@ -1,6 +1,6 @@
 //! The writer thread's failures reach the caller as typed errors — a full disk at the latest by
 //! `finish`, every call after it an error too, a panicking writer an error — and nothing hangs;
-//! `flush` returns when the file has the data.
+//! `flush` returns when the file has the data; a refused configuration creates no file.
 
 mod common;
 
@@ -190,4 +190,23 @@ fn a_disk_full_at_creation_is_reported_by_the_first_call() {
     let (_, e) = record_until_error(&mut rec, 600 * FRAMES_PER_S).expect("an error");
     assert!(matches!(e, RecordError::Io { .. }), "{e}");
     assert!(rec.finish().is_err());
+}
+
+#[test]
+fn a_refused_configuration_leaves_no_file_behind() {
+    let dir = std::env::temp_dir().join(format!("cornerbot-refused-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("run.mcap");
+    let mut config = synthetic::config(1);
+    config.sensors[1].name = config.sensors[0].name.clone();
+    let err = Recorder::create(&path, config)
+        .err()
+        .expect("two sensors of one name are refused");
+    assert!(matches!(err, RecordError::Config(_)), "{err}");
+    assert!(
+        !path.exists(),
+        "a refused recorder created {}",
+        path.display()
+    );
+    let _ = std::fs::remove_dir_all(&dir);
 }
