@@ -166,6 +166,12 @@ pub enum RecordError {
         /// What the operating system said.
         source: io::Error,
     },
+    /// Another recorder (another run, perhaps another process) is writing this log file now.
+    #[error("{}: another run is writing this log now; give this run another log file", path.display())]
+    Busy {
+        /// The log file.
+        path: PathBuf,
+    },
     /// The writer thread stopped after an error, which an earlier call returned; nothing more
     /// is recorded.
     #[error("{}: the log writer stopped after an earlier error: {reason}", path.display())]
@@ -258,15 +264,36 @@ pub struct Recorder<W: Write + Send + 'static = BufWriter<File>> {
 }
 
 impl Recorder<BufWriter<File>> {
-    /// Create (truncate) the log file at `path` and start recording.
+    /// Create (truncate) the log file at `path` and start recording. The file is locked
+    /// (an advisory lock, held until the recorder is finished or dropped): a second recorder on
+    /// the same path, in this process or another, is refused with [`RecordError::Busy`] before
+    /// it truncates anything.
     pub fn create(path: impl AsRef<Path>, config: RecorderConfig) -> Result<Self, RecordError> {
         let path = path.as_ref();
-        // Checked first: a refused configuration must not leave an empty file behind.
-        config.validate()?;
-        let file = File::create(path).map_err(|source| RecordError::Io {
+        let io = |source| RecordError::Io {
             path: path.to_owned(),
             source,
-        })?;
+        };
+        // Checked first: a refused configuration must not leave an empty file behind.
+        config.validate()?;
+        // Opened without truncating, so that a log another run is writing survives the refusal.
+        let file = std::fs::OpenOptions::new()
+            .write(true)
+            .create(true)
+            .truncate(false)
+            .open(path)
+            .map_err(io)?;
+        match file.try_lock() {
+            Ok(()) => {}
+            Err(std::fs::TryLockError::WouldBlock) => {
+                return Err(RecordError::Busy {
+                    path: path.to_owned(),
+                })
+            }
+            // A file system without locks: record unguarded rather than not at all.
+            Err(std::fs::TryLockError::Error(_)) => {}
+        }
+        file.set_len(0).map_err(io)?;
         Self::with_path(BufWriter::with_capacity(1 << 16, file), path, config)
     }
 }

@@ -1,6 +1,7 @@
 //! The writer thread's failures reach the caller as typed errors — a full disk at the latest by
 //! `finish`, every call after it an error too, a panicking writer an error — and nothing hangs;
-//! `flush` returns when the file has the data; a refused configuration creates no file.
+//! `flush` returns when the file has the data; a refused configuration creates no file, and a
+//! log that a recorder is writing is refused to a second one without being touched.
 
 mod common;
 
@@ -208,5 +209,36 @@ fn a_refused_configuration_leaves_no_file_behind() {
         "a refused recorder created {}",
         path.display()
     );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_log_being_written_is_refused_to_a_second_recorder_and_kept_whole() {
+    let dir = std::env::temp_dir().join(format!("cornerbot-busy-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("run.mcap");
+    let mut first = Recorder::create(&path, synthetic::config(3)).unwrap();
+    let written = synthetic::record(&mut first, 3, 2 * FRAMES_PER_S, |_| {}).unwrap();
+    first.flush().unwrap();
+    let before = std::fs::metadata(&path).unwrap().len();
+    assert!(before > 0);
+
+    let err = Recorder::create(&path, synthetic::config(4))
+        .err()
+        .expect("a second recorder on a log being written is refused");
+    assert!(matches!(err, RecordError::Busy { .. }), "{err}");
+    assert!(
+        err.to_string().contains("another run is writing this log"),
+        "{err}"
+    );
+    // Refused before truncating: the first run's data is all still there and it finishes.
+    assert_eq!(std::fs::metadata(&path).unwrap().len(), before);
+    drop(first.finish().unwrap());
+    let log = LogReader::open(&path).unwrap();
+    assert_eq!(log.frames().count(), written.frames.len());
+
+    // Once the first recorder is finished, the path is free again.
+    let again = Recorder::create(&path, synthetic::config(5)).unwrap();
+    drop(again.finish().unwrap());
     let _ = std::fs::remove_dir_all(&dir);
 }

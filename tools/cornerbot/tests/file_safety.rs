@@ -1,5 +1,6 @@
 //! What the commands refuse to overwrite: a run's own inputs and outputs, files that are not MCAP
-//! logs, a damaged log being recovered, earlier board recordings, and files in the way of a link.
+//! logs, a log another run is writing, a damaged log being recovered, earlier board recordings,
+//! and files in the way of a link.
 
 mod common;
 
@@ -123,6 +124,39 @@ fn run_log_replaces_an_mcap_log_but_no_other_file() {
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(std::fs::metadata(&old).unwrap().len() > 1000);
+}
+
+#[test]
+fn run_log_refuses_a_log_another_run_is_writing() {
+    let dir = fresh_dir("run-busy");
+    let scenario = scenario_in(&dir);
+    let log = dir.join("shared.mcap");
+    let mut content = MCAP_MAGIC.to_vec();
+    content.extend_from_slice(b"another run's data so far");
+    std::fs::write(&log, &content).unwrap();
+    // This process stands for the other run: it holds the lock a recorder takes.
+    let other = std::fs::OpenOptions::new().write(true).open(&log).unwrap();
+    other.try_lock().expect("the test takes the log's lock");
+    let o = cornerbot(&[
+        "run",
+        s(&scenario),
+        "--out",
+        s(&dir.join("a")),
+        "--log",
+        s(&log),
+    ]);
+    assert!(!o.status.success());
+    assert!(
+        stderr(&o).contains("another run is writing this log"),
+        "{}",
+        stderr(&o)
+    );
+    assert_eq!(
+        std::fs::read(&log).unwrap(),
+        content,
+        "the other run's log was touched"
+    );
+    drop(other);
 }
 
 #[test]
