@@ -97,7 +97,7 @@ fn live_memory_does_not_grow_per_step() {
     let mut series = Vec::new();
     while step(&mut robot) {
         frames += 1;
-        if frames % 2_500 == 0 {
+        if frames.is_multiple_of(2_500) {
             series.push(LIVE.load(Ordering::Relaxed)); // every 50 simulated seconds
         }
     }

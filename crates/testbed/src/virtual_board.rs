@@ -246,7 +246,7 @@ pub fn identity_for(
     boot_count: u16,
 ) -> Result<BoardIdentity, VirtualBoardError> {
     let bad = VirtualBoardError::Capabilities;
-    if frame_period_us % 1000 != 0 || !(1..=255).contains(&(frame_period_us / 1000)) {
+    if !frame_period_us.is_multiple_of(1000) || !(1..=255).contains(&(frame_period_us / 1000)) {
         return Err(bad(format!(
             "frame period {frame_period_us} µs is not a whole number of ms in 1..=255"
         )));

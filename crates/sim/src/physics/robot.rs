@@ -101,7 +101,7 @@ impl PhysicsConfig {
             ));
         }
         let step = 1_000_000 / self.physics_hz;
-        if self.frame_period_us == 0 || self.frame_period_us % step != 0 {
+        if self.frame_period_us == 0 || !self.frame_period_us.is_multiple_of(step) {
             return Err((
                 "frame_period_us",
                 format!(
