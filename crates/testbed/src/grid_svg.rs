@@ -10,6 +10,7 @@ use std::fmt::Write as _;
 use crate::compare::CompareResult;
 use crate::outcome::OutcomeCounts;
 use crate::physics_sweep::PhysicsSweepResult;
+use crate::plot::escape;
 use crate::sweep::SweepResult;
 
 /// One table: `cells[row][column]`, `None` where a cell was not run.
@@ -260,21 +261,6 @@ fn fit(text: &str, width: f64, per_char: f64) -> String {
     } else {
         String::new()
     }
-}
-
-/// XML text escaping (world and scenario names come from users' files).
-fn escape(text: &str) -> String {
-    let mut out = String::with_capacity(text.len());
-    for ch in text.chars() {
-        match ch {
-            '&' => out.push_str("&amp;"),
-            '<' => out.push_str("&lt;"),
-            '>' => out.push_str("&gt;"),
-            '"' => out.push_str("&quot;"),
-            c => out.push(c),
-        }
-    }
-    out
 }
 
 fn sigma_label(s: f64) -> String {
