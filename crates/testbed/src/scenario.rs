@@ -537,7 +537,16 @@ impl Scenario {
         let circuit = file.circuit.unwrap_or(world.start);
         if let Err(e) = world.circuit(&circuit) {
             return Err(if file.circuit.is_some() {
-                invalid(&[Seg::Field("circuit")], e.to_string())
+                // The place is this file's `circuit:`; the world error would call it the world's
+                // `start`, so give only what is wrong with it.
+                let why = match &e {
+                    world::WorldError::Invalid { problem, .. } => problem.to_string(),
+                    other => other.to_string(),
+                };
+                invalid(
+                    &[Seg::Field("circuit")],
+                    format!("{why}, in world `{}`", world.name),
+                )
             } else {
                 invalid(
                     &[Seg::Field("world")],
