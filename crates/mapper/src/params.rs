@@ -26,6 +26,8 @@ pub enum BpaReading {
     /// algorithm-notes.md: t_i = max(1, Σ (1 − η_A)), Φ_i bled off by Σ (1 − η_A)/t_i; the masses
     /// sum to one by construction. The project's default.
     #[default]
+    // The alias is the spelling a RON file can write without `r#` (scenario `mapper:` sections).
+    #[serde(alias = "mass_conserving")]
     MassConserving,
     /// As printed: t_i = max(1, Σ η_A), Φ_i ← t_i Φ_i, then divided by the total (as Dempster's
     /// rule would). A named variant for comparison.
@@ -40,6 +42,7 @@ pub enum ChiSquareDof {
     #[default]
     N,
     /// n = |L_i| − 1, the textbook count when ℓ̂ is the sample mean of L_i.
+    #[serde(alias = "n_minus_one")]
     NMinusOne,
 }
 

@@ -33,7 +33,9 @@
 //!   `sensor_voltage_sigma`, `sensor_gain_sigma` (each ≥ 0, default 0) and
 //!   `scale_resample_distance` (> 0, default 2 m). The named profiles' values are in that file.
 //! - `mapper: (…)` ([`MapperParams`], `crates/mapper/src/params.rs`): `alpha`, `beta`, `r_star`,
-//!   `odometry`, `eta`, `dof`, `bpa`, `max_frame`, `nth_lap`.
+//!   `odometry`, `eta` (`paper`, `renormalised`), `dof` (`n`, `n_minus_one`), `bpa`
+//!   (`mass_conserving`, `printed`), `max_frame`, `nth_lap`. E.g. the variant
+//!   `printed-bpa-n-minus-1` is `mapper: (bpa: printed, dof: n_minus_one)`.
 //! - `behavior: (…)` ([`BehaviorParams`], `crates/behaviors/src/params.rs`, each field with its
 //!   default and meaning): `follow_distance`, `speed`, `approach_speed`, … `drift_correction`,
 //!   `arc_split`.

@@ -152,6 +152,44 @@ fn the_arc_split_study_is_the_physics_suite_with_arc_split() {
 }
 
 #[test]
+fn the_printed_n_minus_1_study_is_the_physics_suite_with_that_mapper() {
+    let study = ron_files(
+        &workspace().join("scenarios/studies/printed-n-minus-1"),
+        "w",
+    );
+    let suite = ron_files(&workspace().join("scenarios/physics"), "w");
+    assert_eq!(study.len(), suite.len());
+    for (a, b) in study.iter().zip(&suite) {
+        assert_eq!(a.file_name(), b.file_name());
+        let (a, b) = (Scenario::load(a).unwrap(), Scenario::load(b).unwrap());
+        // The mapper section sets exactly the variant's two readings (RON spellings).
+        let set = a.mapper_sets("bpa") && a.mapper_sets("dof");
+        assert!(set, "{}", a.name);
+        let p = a.mapper.clone().unwrap();
+        assert_eq!(
+            p.bpa,
+            cornerbot_testbed::mapper::BpaReading::Printed,
+            "{}",
+            a.name
+        );
+        assert_eq!(
+            p.dof,
+            cornerbot_testbed::mapper::ChiSquareDof::NMinusOne,
+            "{}",
+            a.name
+        );
+        assert!(b.mapper.is_none());
+        // Same world, robot, noise, seed, limits and start: only the mapper differs.
+        assert_eq!(
+            (&a.name, &a.world.name, a.seed, a.noise, a.limits.max_laps),
+            (&b.name, &b.world.name, b.seed, b.noise, b.limits.max_laps)
+        );
+        assert_eq!(a.robot_path, b.robot_path);
+        assert_eq!(a.behavior, b.behavior);
+    }
+}
+
+#[test]
 fn seed_and_noise_can_be_swept() {
     let s = Scenario::load(workspace().join("scenarios/physics/w1-room.ron")).unwrap();
     let a = s.clone().with_seed(5);
