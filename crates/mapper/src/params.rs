@@ -301,4 +301,17 @@ mod tests {
         assert_eq!(ChiSquareDof::NMinusOne.degrees(3), 2.0);
         assert_eq!(ChiSquareDof::NMinusOne.degrees(1), 1.0);
     }
+
+    #[test]
+    fn readings_have_a_spelling_ron_can_write_bare() {
+        let p: MapperParams =
+            serde_json::from_str(r#"{"dof": "n_minus_one", "bpa": "mass_conserving"}"#).unwrap();
+        assert_eq!(
+            (p.dof, p.bpa),
+            (ChiSquareDof::NMinusOne, BpaReading::MassConserving)
+        );
+        // Written out, they keep their kebab-case names.
+        let json = serde_json::to_string(&p).unwrap();
+        assert!(json.contains(r#""dof":"n-minus-one""#), "{json}");
+    }
 }
