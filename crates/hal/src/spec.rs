@@ -153,6 +153,15 @@ pub struct RobotSpec {
 /// The bundled description of the paper's robot (`assets/robots/paper.ron`).
 pub const PAPER_RON: &str = include_str!("../../../assets/robots/paper.ron");
 
+/// Whether a sensor name can name a log channel (`/scan/NAME`): non-empty, letters, digits,
+/// `_` and `-` only. Robot descriptions and the recorder both hold sensors to it.
+pub fn is_channel_name(name: &str) -> bool {
+    !name.is_empty()
+        && name
+            .bytes()
+            .all(|b| b.is_ascii_alphanumeric() || b == b'_' || b == b'-')
+}
+
 impl RobotSpec {
     /// The paper's robot, from the bundled `assets/robots/paper.ron`.
     ///
@@ -289,11 +298,7 @@ impl RobotSpec {
         }
         for (i, s) in self.sensors.iter().enumerate() {
             // Names become log channels (`/scan/NAME`), so they must be usable and distinct.
-            let usable = !s.name.is_empty()
-                && s.name
-                    .bytes()
-                    .all(|b| b.is_ascii_alphanumeric() || b == b'_' || b == b'-');
-            if !usable {
+            if !is_channel_name(&s.name) {
                 return Err((
                     vec![F("sensors"), I(i), F("name")],
                     format!(

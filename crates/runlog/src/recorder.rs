@@ -120,11 +120,7 @@ impl RecorderConfig {
             return Err(RecordError::Config("flush_period_ns must be > 0".into()));
         }
         for (i, s) in self.sensors.iter().enumerate() {
-            let ok = !s.name.is_empty()
-                && s.name
-                    .bytes()
-                    .all(|b| b.is_ascii_alphanumeric() || b == b'_' || b == b'-');
-            if !ok {
+            if !hal::spec::is_channel_name(&s.name) {
                 return Err(RecordError::Config(format!(
                     "sensor {i} has name `{}`; use letters, digits, `_` and `-`",
                     s.name

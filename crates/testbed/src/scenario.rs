@@ -386,6 +386,10 @@ fn shift(pos: &mut world::SourcePos, base: Location) {
     pos.line += base.line - 1;
 }
 
+/// The largest σ% a run can model: the mapper's error model is σ% of each length and takes at
+/// most 10 times the length (`odometry.sigma_length` ≤ 10).
+pub const MAX_SIGMA_PERCENT: f64 = 1000.0;
+
 impl Scenario {
     /// Read, parse and validate a scenario file.
     pub fn load(path: impl AsRef<Path>) -> Result<Scenario, ScenarioError> {
@@ -485,11 +489,12 @@ impl Scenario {
             return Err(invalid(&[Seg::Field("noise"), Seg::Field(field)], reason));
         }
         if let NoiseProfile::Paper { sigma_percent } = file.noise {
-            // The mapper's error model is that σ, and it takes at most 10 times the length.
-            if sigma_percent > 1000.0 {
+            if sigma_percent > MAX_SIGMA_PERCENT {
                 return Err(invalid(
                     &[Seg::Field("noise"), Seg::Field("sigma_percent")],
-                    format!("must be at most 1000 (σ = 10 × the length), got {sigma_percent}"),
+                    format!(
+                        "must be at most {MAX_SIGMA_PERCENT} (σ = 10 × the length), got {sigma_percent}"
+                    ),
                 ));
             }
         }

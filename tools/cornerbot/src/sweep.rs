@@ -192,8 +192,7 @@ pub(crate) fn check_max_laps(max_laps: Option<u32>) -> Result<()> {
     Ok(())
 }
 
-/// The largest σ% the mapper's error model accepts (`odometry.sigma_length` ≤ 10).
-pub(crate) const MAX_SIGMA_PERCENT: f64 = 1000.0;
+pub(crate) use testbed::scenario::MAX_SIGMA_PERCENT;
 
 /// Check one `--sigma` value: the mapper's error model needs 0 < σ ≤ 10 (σ% ≤ 1000).
 pub(crate) fn check_sigma(sigma_percent: f64) -> Result<()> {
