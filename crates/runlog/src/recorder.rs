@@ -289,7 +289,14 @@ impl Recorder<BufWriter<File>> {
             // A file system without locks: record unguarded rather than not at all.
             Err(std::fs::TryLockError::Error(_)) => {}
         }
-        file.set_len(0).map_err(io)?;
+        // Truncate only a file that has something in it. Truncating a new, empty file is not a
+        // no-op on ext4: it arms the "replace by truncate" heuristic (auto_da_alloc), and closing
+        // the log then forces block allocation and writeback of all of it on the recording
+        // thread, which measured ~1.5 ms of a 22 ms run. An old log being replaced pays that,
+        // as it would with `O_TRUNC`.
+        if file.metadata().map_err(io)?.len() != 0 {
+            file.set_len(0).map_err(io)?;
+        }
         Self::with_path(BufWriter::with_capacity(1 << 16, file), path, config)
     }
 }

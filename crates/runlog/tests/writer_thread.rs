@@ -242,3 +242,25 @@ fn a_log_being_written_is_refused_to_a_second_recorder_and_kept_whole() {
     drop(again.finish().unwrap());
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn a_log_recorded_over_a_longer_file_replaces_it_whole() {
+    let dir = std::env::temp_dir().join(format!("cornerbot-replace-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("run.mcap");
+    // What the same inputs give in memory: the file must end up exactly this.
+    let mut memory = Recorder::new(Cursor::new(Vec::new()), synthetic::config(6)).unwrap();
+    synthetic::record(&mut memory, 6, FRAMES_PER_S, |_| {}).unwrap();
+    let expected = memory.finish().unwrap().into_inner();
+
+    std::fs::write(&path, vec![0xAB; 4 * expected.len()]).unwrap();
+    let mut rec = Recorder::create(&path, synthetic::config(6)).unwrap();
+    let written = synthetic::record(&mut rec, 6, FRAMES_PER_S, |_| {}).unwrap();
+    drop(rec.finish().unwrap());
+    assert_eq!(std::fs::read(&path).unwrap(), expected);
+    assert_eq!(
+        LogReader::open(&path).unwrap().frames().count(),
+        written.frames.len()
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
