@@ -373,6 +373,21 @@ impl<C: Connector> BoardRobot<C> {
         self.stats.sensor_frames += 1;
         self.last_applied_cmd_seq = s.applied_cmd_seq;
         self.last_flags = s.flags;
+        if let Some(last) = self.last_frame {
+            if f.board_time_us.saturating_add(self.time_offset_us) <= last.board_time_us {
+                // The board's clock went back without a restart (a firmware timer fault): the
+                // `hal::Robot` contract and the log need increasing time, so re-base it as for a
+                // restart, one frame period after the last frame.
+                self.stats.time_regressions += 1;
+                let period_us = self
+                    .hello
+                    .map_or(20_000, |h| u64::from(h.caps.frame_period_ms.max(1)) * 1000);
+                self.time_offset_us = last
+                    .board_time_us
+                    .saturating_add(period_us)
+                    .saturating_sub(f.board_time_us);
+            }
+        }
         let out = SensorFrame {
             seq: f.seq,
             board_time_us: f.board_time_us.saturating_add(self.time_offset_us),

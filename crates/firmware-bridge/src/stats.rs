@@ -25,6 +25,10 @@ pub struct LinkStats {
     /// Sensor frames whose sequence number went backwards without a board restart (accepted,
     /// tracking restarted).
     pub seq_resets: u64,
+    /// Sensor frames whose board time was not after the previous frame's within one session (a
+    /// board clock that jumped back); the host's time was re-based to keep it increasing.
+    #[serde(default)]
+    pub time_regressions: u64,
     /// `next_frame` calls that returned a timeout.
     pub timeouts: u64,
     /// Times the link was declared down (port error, or silence longer than the link timeout).

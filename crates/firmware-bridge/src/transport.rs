@@ -103,7 +103,7 @@ impl Connector for SerialConnector {
             .open()
             .map_err(|e| TransportError::Open {
                 what: self.path.clone(),
-                reason: e.to_string(),
+                reason: open_reason(&self.path, &e),
             })?;
         Ok(SerialTransport {
             port,
@@ -112,6 +112,27 @@ impl Connector for SerialConnector {
     }
     fn describe(&self) -> String {
         self.path.clone()
+    }
+}
+
+/// Why `path` could not be opened as a port: the OS's words, and what the path is when it is
+/// not a device at all (the OS only says "Not a typewriter" for a regular file or /dev/null).
+fn open_reason(path: &str, e: &serialport::Error) -> String {
+    let what = match std::fs::metadata(path) {
+        Ok(m) if m.is_dir() => Some("a directory"),
+        Ok(m) if m.is_file() => Some("a regular file"),
+        // ENOTTY, as glibc and BSD word it.
+        _ if ["Not a typewriter", "Inappropriate ioctl"]
+            .iter()
+            .any(|t| e.to_string().contains(t)) =>
+        {
+            Some("a device but not a terminal")
+        }
+        _ => None,
+    };
+    match what {
+        Some(what) => format!("{e}: it is {what}, not a serial port"),
+        None => e.to_string(),
     }
 }
 
@@ -190,7 +211,8 @@ impl PseudoTerminal {
 
     /// A new pseudo-terminal, and `link` (re)pointed at it atomically — a stable name like
     /// `/dev/serial/by-id/…` that survives an unplug/replug. An existing symlink at `link` (or
-    /// at the temporary `link.new`) is replaced; any other existing file is refused.
+    /// at the temporary `link.new`) is replaced unless it points to a pty that is still open
+    /// (another board's); any other existing file is refused.
     pub fn open_with_link(link: &std::path::Path) -> Result<Self, TransportError> {
         let mut tmp = link.as_os_str().to_owned();
         tmp.push(".new");
@@ -203,6 +225,20 @@ impl PseudoTerminal {
                         reason: "exists and is not a symlink; refusing to replace it".into(),
                     });
                 }
+            }
+        }
+        // A pty's /dev/pts/N exists only while its master is open: a link whose pty still
+        // exists is another virtual board's, and re-pointing it would take that board's host.
+        if let Ok(target) = std::fs::read_link(link) {
+            if target.starts_with("/dev/pts") && target.exists() {
+                return Err(TransportError::Open {
+                    what: link.display().to_string(),
+                    reason: format!(
+                        "points to {}, which is still open (another virtual board?); stop that \
+                         board, or remove the link if the terminal is not a board's",
+                        target.display()
+                    ),
+                });
             }
         }
         let pty = Self::open()?;

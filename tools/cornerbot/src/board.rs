@@ -3,11 +3,12 @@
 //! finishes the log and sends the board a stop command before the port is closed.
 
 use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
 
 use anyhow::{bail, Context, Result};
 use testbed::behaviors::{BehaviorParams, Side};
-use testbed::firmware_bridge::{BoardConfig, BoardRobot};
-use testbed::hal::RobotSpec;
+use testbed::firmware_bridge::{BoardConfig, BoardRobot, BridgeError, LinkStats};
+use testbed::hal::{ErrorType, MotorCommand, Robot, RobotSpec, SensorFrame};
 use testbed::mapper::OdometryModel;
 use testbed::record::{RecordSetup, RunRecorder};
 use testbed::robot_run::{run_robot, RobotRunParams};
@@ -16,7 +17,67 @@ use testbed::MapperParams;
 use crate::cli::BoardArgs;
 use crate::observer::CliObserver;
 
+/// How long a run waits through sensor-frame timeouts before it ends: long enough for a board that
+/// reboots (brown-out, watchdog reset) and for the bridge to declare the link down and reconnect
+/// (PROTOCOL.md §6.3: 500 ms, then 2000 ms), which ends the wait sooner with its own error.
+const SILENCE_LIMIT: Duration = Duration::from_secs(3);
+
+/// The board as the run sees it: a sensor-frame timeout is waited through (the bridge meanwhile
+/// detects a dead link, reconnects, and keeps a restarted board's time continuous) until
+/// [`SILENCE_LIMIT`] passes without a frame.
+struct Patient {
+    board: BoardRobot,
+    silent_since: Option<Instant>,
+}
+
+impl ErrorType for Patient {
+    type Error = BridgeError;
+}
+
+impl Robot for Patient {
+    fn next_frame(&mut self) -> Result<SensorFrame, BridgeError> {
+        loop {
+            match self.board.next_frame() {
+                Ok(frame) => {
+                    self.silent_since = None;
+                    return Ok(frame);
+                }
+                Err(BridgeError::Timeout { port, .. }) => {
+                    let since = *self.silent_since.get_or_insert_with(Instant::now);
+                    if since.elapsed() >= SILENCE_LIMIT {
+                        return Err(BridgeError::Timeout {
+                            port,
+                            waited_ms: since.elapsed().as_millis() as u64,
+                        });
+                    }
+                }
+                Err(e) => return Err(e),
+            }
+        }
+    }
+
+    fn apply(&mut self, command: &MotorCommand) -> Result<(), BridgeError> {
+        self.board.apply(command)
+    }
+}
+
+/// The link counters a user needs to tell a silent board from one whose frames are all rejected.
+fn link_summary(stats: &LinkStats) -> String {
+    format!(
+        "link: {} frames accepted, {} CRC-rejected, {} missed, {} malformed, {} reconnects, {} board resets",
+        stats.frames_accepted,
+        stats.crc_rejected,
+        stats.frames_missed,
+        stats.malformed,
+        stats.reconnects,
+        stats.board_resets
+    )
+}
+
 pub fn run(args: BoardArgs) -> Result<()> {
+    if args.port.trim().is_empty() {
+        bail!("--port: empty; give the board's serial port, e.g. /dev/ttyUSB0");
+    }
     // Found as a scenario's `robot` is: here, or in a folder above (the default names the
     // workspace's `assets/robots/paper.ron`, so `board` works from anywhere inside a checkout).
     let robot_file =
@@ -61,8 +122,12 @@ pub fn run(args: BoardArgs) -> Result<()> {
         (None, false) => Some(fresh_log_path(&out)),
     };
     // The port first: a board that cannot be reached leaves no empty log behind.
-    let mut robot = BoardRobot::open_serial(&args.port, args.baud, BoardConfig::default())
+    let board = BoardRobot::open_serial(&args.port, args.baud, BoardConfig::default())
         .with_context(|| format!("opening the board on {}", args.port))?;
+    let mut robot = Patient {
+        board,
+        silent_since: None,
+    };
     let recorder = match &log {
         Some(path) => {
             if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
@@ -90,14 +155,29 @@ pub fn run(args: BoardArgs) -> Result<()> {
     let mut observer = CliObserver::new(recorder, true)?;
     let result = run_robot(&mut robot, &spec, &params, &mut observer);
     // Whatever happened: motors off, then the log finished, so nothing recorded is lost.
-    let stopped = robot.stop();
-    observer.finish()?;
-    let result = result.map_err(|e| anyhow::anyhow!("{e}"))?;
+    let stopped = robot.board.stop();
+    let finished = observer.finish();
+    let stats = robot.board.stats();
+    let result = match result {
+        Ok(r) => r,
+        Err(e) => {
+            if let Err(f) = finished {
+                bail!("{e} ({}); then {f:#}", link_summary(stats));
+            }
+            if let Some(path) = &log {
+                eprintln!("wrote {} (everything up to the error)", path.display());
+            }
+            bail!("{e} ({})", link_summary(stats));
+        }
+    };
+    finished?;
     stopped.context("sending the stop command")?;
-    let stats = robot.stats();
     eprintln!(
-        "run ended ({:?}) after {} frames, {:.1} s; link: {} frames accepted, {} CRC-rejected, {} missed",
-        result.end, result.frames, result.time_s, stats.frames_accepted, stats.crc_rejected, stats.frames_missed
+        "run ended ({:?}) after {} frames, {:.1} s; {}",
+        result.end,
+        result.frames,
+        result.time_s,
+        link_summary(stats)
     );
     if let Some(path) = &log {
         eprintln!("wrote {}", path.display());
