@@ -136,6 +136,35 @@ impl<C: Connector> BoardRobot<C> {
         self.hello.as_ref().map(|h| &h.caps)
     }
 
+    /// Whether the robot description `spec` describes this board: the encoder resolution and
+    /// ADC reference the board announced in its hello. A mismatch would scale every measured edge
+    /// (or every range) with no other sign, so it is an error ([`BridgeError::Incompatible`]).
+    pub fn check_spec(&self, spec: &hal::RobotSpec) -> Result<(), BridgeError> {
+        let Some(caps) = self.capabilities() else {
+            return Ok(());
+        };
+        let bad = |reason: String| BridgeError::Incompatible {
+            port: self.port(),
+            reason,
+        };
+        if u32::from(caps.counts_per_rev) != spec.wheels.counts_per_rev {
+            return Err(bad(format!(
+                "the board decodes {} encoder counts per wheel revolution, the robot description \
+                 says {} (wheels.counts_per_rev)",
+                caps.counts_per_rev, spec.wheels.counts_per_rev
+            )));
+        }
+        let board_ref = f64::from(caps.adc_ref_mv) / 1000.0;
+        if (board_ref - spec.adc.reference_voltage).abs() > 0.0005 {
+            return Err(bad(format!(
+                "the board's ADC reference is {board_ref} V, the robot description says {} V \
+                 (adc.reference_voltage)",
+                spec.adc.reference_voltage
+            )));
+        }
+        Ok(())
+    }
+
     /// The latest status message from the board (sent every second).
     pub fn board_status(&self) -> Option<&StatusMsg> {
         self.status.as_ref()

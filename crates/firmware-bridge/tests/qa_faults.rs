@@ -1,5 +1,6 @@
 //! Faults of the hardware path found in QA: a board clock that jumps back, a second virtual board
-//! taking a live board's link, and ports that are not serial ports.
+//! taking a live board's link, ports that are not serial ports, and a robot description that does
+//! not describe the board.
 
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
@@ -135,4 +136,30 @@ fn a_port_that_is_a_file_or_a_directory_is_named_as_such() {
         assert!(err.contains(what), "{err}");
         assert!(err.contains("not a serial port"), "{err}");
     }
+}
+
+#[test]
+fn a_robot_description_that_does_not_match_the_board_is_refused() {
+    let hub = MemoryHub::new();
+    let stop = Arc::new(AtomicBool::new(false));
+    let board = scripted_board(&hub, vec![0, 20_000], Arc::clone(&stop));
+    let robot = BoardRobot::open(hub.clone(), BoardConfig::default()).unwrap();
+    // The paper's robot is the reference board's.
+    let paper = hal::RobotSpec::paper();
+    robot.check_spec(&paper).unwrap();
+
+    let mut other = paper.clone();
+    other.wheels.counts_per_rev = 512;
+    let err = robot.check_spec(&other).unwrap_err().to_string();
+    assert!(
+        err.contains("256 encoder counts") && err.contains("says 512"),
+        "{err}"
+    );
+    let mut other = paper;
+    other.adc.reference_voltage = 3.3;
+    let err = robot.check_spec(&other).unwrap_err().to_string();
+    assert!(err.contains("5 V") && err.contains("3.3 V"), "{err}");
+    stop.store(true, Ordering::SeqCst);
+    drop(robot);
+    board.join().unwrap();
 }

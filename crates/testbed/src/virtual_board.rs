@@ -238,8 +238,8 @@ pub enum VirtualBoardError {
 }
 
 /// The board identity a virtual board announces for `spec` with frames every `frame_period_us`:
-/// the reference firmware's capabilities with the robot's encoder resolution, command watchdog
-/// and frame period (which the protocol carries in whole milliseconds, 1..=255).
+/// the reference firmware's capabilities with the robot's encoder resolution, ADC reference,
+/// command watchdog and frame period (which the protocol carries in whole milliseconds, 1..=255).
 pub fn identity_for(
     spec: &RobotSpec,
     frame_period_us: u32,
@@ -257,6 +257,13 @@ pub fn identity_for(
             spec.wheels.counts_per_rev
         ))
     })?;
+    let adc_ref_mv = (spec.adc.reference_voltage * 1000.0).round();
+    if !(1.0..=f64::from(u16::MAX)).contains(&adc_ref_mv) {
+        return Err(bad(format!(
+            "ADC reference {} V is not in 0.001..=65.535 V",
+            spec.adc.reference_voltage
+        )));
+    }
     let timeout_ms = (spec.motors.command_timeout * 1000.0).round();
     if !(1.0..=f64::from(u16::MAX)).contains(&timeout_ms) {
         return Err(bad(format!(
@@ -267,6 +274,7 @@ pub fn identity_for(
     Ok(BoardIdentity {
         caps: Capabilities {
             counts_per_rev,
+            adc_ref_mv: adc_ref_mv as u16,
             frame_period_ms: (frame_period_us / 1000) as u8,
             command_timeout_ms: timeout_ms as u16,
             ..Capabilities::REFERENCE

@@ -124,6 +124,9 @@ pub fn run(args: BoardArgs) -> Result<()> {
     // The port first: a board that cannot be reached leaves no empty log behind.
     let board = BoardRobot::open_serial(&args.port, args.baud, BoardConfig::default())
         .with_context(|| format!("opening the board on {}", args.port))?;
+    board
+        .check_spec(&spec)
+        .with_context(|| format!("robot description {}", robot_file.display()))?;
     let mut robot = Patient {
         board,
         silent_since: None,

@@ -1,7 +1,8 @@
 //! QA of `cornerbot board` and `virtual-board` as a user with hardware meets them: a board that
 //! reboots mid-run, a board whose frames all fail their CRC, ports that are not serial ports, and a
-//! second virtual board on a live board's `--link`. The boards here are the board state machine
-//! on a pseudo-terminal, in a thread of the test.
+//! second virtual board on a live board's `--link`, a robot description that does not describe
+//! the board. The boards here are the board state machine on a pseudo-terminal, in a thread of
+//! the test.
 
 #![cfg(unix)]
 
@@ -215,4 +216,45 @@ fn a_second_virtual_board_on_the_same_link_is_refused() {
     assert!(!o.status.success(), "{err}");
     assert!(err.contains(link.to_str().unwrap()), "{err}");
     assert!(err.contains(&pty) && err.contains("still open"), "{err}");
+}
+
+#[test]
+fn a_robot_description_that_does_not_describe_the_board_is_refused_before_recording() {
+    let stop = Arc::new(AtomicBool::new(false));
+    // A board that never fails (the fault comes far too late to matter).
+    let (port, board) = spawn_board(
+        Fault::CorruptAfter(Duration::from_secs(3600)),
+        Arc::clone(&stop),
+    );
+    let paper = std::fs::read_to_string(common::root().join("assets/robots/paper.ron")).unwrap();
+    assert!(paper.contains("counts_per_rev: 256"));
+    let robot = tmp_in("board_qa", "cpr512.ron");
+    std::fs::write(
+        &robot,
+        paper.replace("counts_per_rev: 256", "counts_per_rev: 512"),
+    )
+    .unwrap();
+    let log = tmp_in("board_qa", "cpr512.mcap");
+    let _ = std::fs::remove_file(&log);
+    let o = cornerbot(&[
+        "board",
+        "--port",
+        &port,
+        "--robot",
+        robot.to_str().unwrap(),
+        "--max-time",
+        "1",
+        "--log",
+        log.to_str().unwrap(),
+    ]);
+    stop.store(true, Ordering::SeqCst);
+    board.join().unwrap();
+    let (_, err) = text(&o);
+    assert!(!o.status.success(), "{err}");
+    assert!(err.contains("cpr512.ron"), "{err}");
+    assert!(
+        err.contains("256 encoder counts per wheel revolution") && err.contains("says 512"),
+        "{err}"
+    );
+    assert!(!log.exists(), "nothing is recorded for a refused run");
 }
