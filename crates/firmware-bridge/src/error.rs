@@ -16,12 +16,14 @@ pub enum BridgeError {
         waited_ms: u64,
     },
     /// The board did not answer the handshake in time.
-    #[error("{port}: no hello from the board within {waited_ms} ms (is the firmware running, is the baud rate right?)")]
+    #[error("{port}: no hello from the board within {waited_ms} ms ({hint})")]
     Handshake {
         /// Port name.
         port: String,
         /// How long we waited.
         waited_ms: u64,
+        /// What the host heard meanwhile, as a hint at the cause.
+        hint: String,
     },
     /// The link is down and could not be re-established within the reconnect timeout.
     #[error("{port}: link down, not re-established within {waited_ms} ms: {reason}")]

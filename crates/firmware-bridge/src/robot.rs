@@ -258,12 +258,26 @@ impl<C: Connector> BoardRobot<C> {
         );
         let mut next_connect = start;
         let mut buf = [0u8; 256];
+        // What the board said meanwhile, for the error if no session opens.
+        let mut beacons = false;
+        let mut refused = None;
         loop {
             let now = Instant::now();
             if now >= deadline {
+                let hint = match (refused, beacons) {
+                    (Some(reason), _) => format!(
+                        "the board answered Connect with a hello of reason {reason:?} and opened \
+                         no session"
+                    ),
+                    (None, true) => "the board's beacons arrive, but it never answered Connect: \
+                                     is the host → board line connected?"
+                        .to_owned(),
+                    (None, false) => "is the firmware running, is the baud rate right?".to_owned(),
+                };
                 return Err(BridgeError::Handshake {
                     port: self.port(),
                     waited_ms: self.config.handshake_timeout_ms,
+                    hint,
                 });
             }
             if now >= next_connect {
@@ -282,8 +296,10 @@ impl<C: Connector> BoardRobot<C> {
             self.deframer.push_all(&buf[..n], |r| match r {
                 Ok(Message::Hello(h)) if hello.is_none() => {
                     stats.frames_accepted += 1;
-                    if h.reason == HelloReason::Accepted {
-                        hello = Some(h);
+                    match h.reason {
+                        HelloReason::Accepted => hello = Some(h),
+                        HelloReason::Beacon => beacons = true,
+                        other => refused = Some(other),
                     }
                 }
                 Ok(Message::ForeignHello { version }) => {

@@ -1,6 +1,6 @@
 //! Faults of the hardware path found in QA: a board clock that jumps back, a second virtual board
-//! taking a live board's link, ports that are not serial ports, and a robot description that does
-//! not describe the board.
+//! taking a live board's link, ports that are not serial ports, a robot description that does
+//! not describe the board, and handshakes that fail although the board is talking.
 
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
@@ -162,4 +162,74 @@ fn a_robot_description_that_does_not_match_the_board_is_refused() {
     stop.store(true, Ordering::SeqCst);
     drop(robot);
     board.join().unwrap();
+}
+
+/// A board on `hub` that sends a beacon every 20 ms and, with `refuse`, answers each Connect with
+/// a hello that opens no session; it never accepts. Runs until `stop`.
+fn unwilling_board(
+    hub: &MemoryHub,
+    refuse: bool,
+    stop: Arc<AtomicBool>,
+) -> std::thread::JoinHandle<()> {
+    let mut link = hub.plug();
+    std::thread::spawn(move || {
+        let hello = |reason| {
+            let mut out = Vec::new();
+            encode_frame(
+                &Message::Hello(Hello {
+                    version: PROTOCOL_VERSION,
+                    reason,
+                    caps: Capabilities::REFERENCE,
+                    boot_count: 1,
+                    reset_cause: 1,
+                }),
+                &mut out,
+            );
+            out
+        };
+        let mut rx = Deframer::new();
+        let mut buf = [0u8; 256];
+        while !stop.load(Ordering::SeqCst) {
+            let Ok(n) = link.read(&mut buf, Duration::from_millis(20)) else {
+                return;
+            };
+            let mut connects = 0;
+            rx.push_all(&buf[..n], |r| {
+                connects += usize::from(matches!(r, Ok(Message::Connect { .. })));
+            });
+            let mut out = hello(HelloReason::Beacon);
+            if refuse && connects > 0 {
+                out.extend(hello(HelloReason::VersionRejected));
+            }
+            if link.write_all(&out).is_err() {
+                return;
+            }
+        }
+    })
+}
+
+#[test]
+fn a_failed_handshake_says_what_the_board_did_say() {
+    for (refuse, expected) in [
+        (true, "reason VersionRejected"),
+        (false, "beacons arrive, but it never answered Connect"),
+    ] {
+        let hub = MemoryHub::new();
+        let stop = Arc::new(AtomicBool::new(false));
+        let board = unwilling_board(&hub, refuse, Arc::clone(&stop));
+        let err = BoardRobot::open(
+            hub.clone(),
+            BoardConfig {
+                handshake_timeout_ms: 300,
+                ..BoardConfig::default()
+            },
+        )
+        .err()
+        .expect("no session opens")
+        .to_string();
+        stop.store(true, Ordering::SeqCst);
+        board.join().unwrap();
+        assert!(err.contains("no hello from the board"), "{err}");
+        assert!(err.contains(expected), "{err}");
+    }
 }
