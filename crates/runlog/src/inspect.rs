@@ -103,6 +103,10 @@ impl fmt::Display for LogSummary {
             Some(d) if self.data_complete => {
                 writeln!(f, "status:    all messages read; summary damaged at {d}")?
             }
+            // `recover` reads what this reader reads: for a chunk it cannot read, it is no help.
+            Some(d) if matches!(d.problem, crate::reader::Problem::Unsupported(_)) => {
+                writeln!(f, "status:    UNREADABLE from {d}")?
+            }
             Some(d) => writeln!(f, "status:    DAMAGED at {d} (run `cornerbot recover`)")?,
         }
         writeln!(

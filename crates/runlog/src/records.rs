@@ -690,6 +690,10 @@ impl Walker<'_> {
     fn summary_section(&mut self, start: usize) -> Result<(), Damage> {
         let len = self.bytes.len();
         let mut pos = start;
+        // Definitions the summary alone holds (a writer may put a channel without messages only
+        // there) count in the statistics, so the statistics are checked at the footer.
+        let mut defs = Staged::default();
+        let mut statistics = None;
         loop {
             let at = |problem| Damage {
                 offset: pos as u64,
@@ -706,6 +710,14 @@ impl Walker<'_> {
             let body = &self.bytes[fr.body.clone()];
             match fr.opcode {
                 op::FOOTER => {
+                    self.commit(std::mem::take(&mut defs));
+                    if let Some((stats_at, stats)) = statistics {
+                        self.statistics(&self.bytes[stats])
+                            .map_err(|problem| Damage {
+                                offset: stats_at as u64,
+                                problem,
+                            })?;
+                    }
                     let mut f = Fields::new(body, "footer");
                     let summary_start = f.u64("summary_start").map_err(at)?;
                     let summary_offset_start = f.u64("summary_offset_start").map_err(at)?;
@@ -772,10 +784,10 @@ impl Walker<'_> {
                         Ok(())
                     };
                 }
-                op::STATISTICS => self.statistics(body).map_err(at)?,
-                op::SCHEMA
-                | op::CHANNEL
-                | op::CHUNK_INDEX
+                op::STATISTICS => statistics = Some((pos, fr.body.clone())),
+                op::SCHEMA => self.define_schema(&mut defs, body).map_err(at)?,
+                op::CHANNEL => self.define_channel(&mut defs, body).map_err(at)?,
+                op::CHUNK_INDEX
                 | op::ATTACHMENT_INDEX
                 | op::METADATA_INDEX
                 | op::SUMMARY_OFFSET => {}

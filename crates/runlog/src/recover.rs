@@ -92,7 +92,7 @@ pub enum RecoverError {
 }
 
 /// Rebuild `output` from the readable part of `input` (they may be the same path: the input is
-/// read whole first and the output written to a temporary file, then renamed into place).
+/// read whole first and the output written to a new temporary file, then renamed into place).
 /// Fails with [`RecoverError::NothingKept`], writing nothing, if no message could be kept.
 pub fn recover(
     input: impl AsRef<Path>,
@@ -120,16 +120,47 @@ pub fn recover(
             damage: report.damage,
         });
     }
-    let mut tmp = output.as_os_str().to_owned();
-    tmp.push(".recovering");
-    let tmp = PathBuf::from(tmp);
     let io = |source| RecoverError::Io {
         path: output.to_owned(),
         source,
     };
-    std::fs::write(&tmp, &out).map_err(io)?;
-    std::fs::rename(&tmp, output).map_err(io)?;
+    let tmp = write_new_beside(output, &out).map_err(io)?;
+    if let Err(e) = std::fs::rename(&tmp, output) {
+        let _ = std::fs::remove_file(&tmp);
+        return Err(io(e));
+    }
     Ok(report)
+}
+
+/// Write `bytes` to a new file beside `output` and return its path. The file is created with
+/// `create_new`, so an existing file there (the input itself, `recover X.recovering -o X`, or
+/// anyone's file) is never written over; the next name is tried instead.
+fn write_new_beside(output: &Path, bytes: &[u8]) -> std::io::Result<PathBuf> {
+    use std::io::Write;
+    for n in 0..100 {
+        let mut tmp = output.as_os_str().to_owned();
+        tmp.push(format!(".recovering-{}-{n}", std::process::id()));
+        let tmp = PathBuf::from(tmp);
+        let mut file = match std::fs::OpenOptions::new()
+            .write(true)
+            .create_new(true)
+            .open(&tmp)
+        {
+            Ok(f) => f,
+            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => continue,
+            Err(e) => return Err(e),
+        };
+        if let Err(e) = file.write_all(bytes) {
+            drop(file);
+            let _ = std::fs::remove_file(&tmp);
+            return Err(e);
+        }
+        return Ok(tmp);
+    }
+    Err(std::io::Error::new(
+        std::io::ErrorKind::AlreadyExists,
+        "100 temporary files beside it exist already",
+    ))
 }
 
 /// [`recover`] in memory: the rebuilt file and the report.

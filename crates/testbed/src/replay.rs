@@ -262,6 +262,36 @@ pub struct ReplayReport {
     pub mapper_events: ChannelCount,
     /// The first difference; `None`: the replay reproduced the recording.
     pub divergence: Option<Divergence>,
+    /// Of a log rebuilt by `cornerbot recover`: what its recovery record says of the original.
+    /// The recording ends where the original was cut, not where the run ended.
+    pub recovered: Option<Recovered>,
+}
+
+/// What a log rebuilt by `cornerbot recover` says of its original (its
+/// [`runlog::recover::RECOVERY_RECORD`] metadata record).
+#[derive(Clone, Debug, PartialEq, Eq, Serialize)]
+pub struct Recovered {
+    /// Bytes of the original after its last readable record.
+    pub bytes_lost: Option<u64>,
+    /// Where and why the original was damaged (`none`: it was not).
+    pub damage: String,
+}
+
+impl Recovered {
+    /// From a log's metadata records; `None` if it was not written by `recover`.
+    fn from_records(records: &[runlog::MetadataRecord]) -> Option<Self> {
+        let r = records
+            .iter()
+            .find(|m| m.name == runlog::recover::RECOVERY_RECORD)?;
+        Some(Self {
+            bytes_lost: r.entries.get("bytes_lost").and_then(|b| b.parse().ok()),
+            damage: r
+                .entries
+                .get("damage")
+                .cloned()
+                .unwrap_or_else(|| "not recorded".to_owned()),
+        })
+    }
 }
 
 impl ReplayReport {
@@ -287,9 +317,28 @@ impl fmt::Display for ReplayReport {
             self.mapper_events.recorded,
         )?;
         match &self.divergence {
-            None => f.write_str("identical"),
-            Some(d) => write!(f, "first difference: {d}"),
+            None => f.write_str("identical")?,
+            Some(d) => write!(f, "first difference: {d}")?,
         }
+        match &self.recovered {
+            Some(r) if r.damage == "none" => {
+                f.write_str("; a log rebuilt by `cornerbot recover` from an undamaged one")?
+            }
+            Some(r) => {
+                write!(
+                    f,
+                    "; a log rebuilt by `cornerbot recover`: the recording ends at {:.1} s, where \
+                     the original was cut (damage: {}",
+                    self.time_s, r.damage
+                )?;
+                if let Some(lost) = r.bytes_lost {
+                    write!(f, "; {lost} bytes lost")?;
+                }
+                f.write_str(")")?;
+            }
+            None => {}
+        }
+        Ok(())
     }
 }
 
@@ -621,6 +670,7 @@ fn thorough(path: &Path, options: &ReplayOptions) -> Result<ReplayReport, Replay
         corners: comparer.corners.count(),
         mapper_events: comparer.mapper.count(),
         divergence,
+        recovered: Recovered::from_records(log.metadata()),
     };
     match damage {
         None => Ok(report),
@@ -804,6 +854,7 @@ pub fn apply_overrides(
     overrides: &[String],
 ) -> Result<MapperParams, ReplayLogError> {
     let mut v = with_optional(to_json(base));
+    let mut seen: Vec<(&str, &str)> = Vec::new();
     for given in overrides {
         let bad = |reason: String| ReplayLogError::Override {
             given: given.clone(),
@@ -813,6 +864,13 @@ pub fn apply_overrides(
             return Err(bad("expected key=value, e.g. beta=0.999".into()));
         };
         let key = resolve_key(key);
+        // A key given twice is a slip (only the last would count): say so rather than guess.
+        if let Some((_, first)) = seen.iter().find(|(k, _)| *k == key) {
+            return Err(bad(format!(
+                "`{key}` is already given (`{first}`); give each parameter once"
+            )));
+        }
+        seen.push((key, given));
         let value = value.trim();
         let value = VALUE_ALIASES
             .iter()
@@ -991,6 +1049,11 @@ pub fn reevaluate(path: &Path, overrides: &[String]) -> Result<ReevaluationRepor
     let corners = collect(log.corners())?;
     let recorded_events = collect(log.mapper_events())?;
     let Some(start) = setup.mapper else {
+        // As in `setup_of`: of a damaged log, the mapper start may lie beyond the damage, and
+        // "the run reached no corner" would mislead.
+        if let Some(damage) = damage {
+            return Err(ReplayLogError::Open(damage));
+        }
         return Err(ReplayLogError::Setup {
             path: path.to_owned(),
             offset: None,
@@ -1514,6 +1577,7 @@ mod fast {
                 corners: count(corners),
                 mapper_events: count(mapper_events),
                 divergence: None,
+                recovered: super::Recovered::from_records(&records),
             })
         })
     }

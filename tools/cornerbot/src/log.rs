@@ -15,6 +15,14 @@ pub fn inspect(args: InspectArgs) -> Result<()> {
     }
     // What was readable has been shown; a damaged file is still an error.
     if let Some(d) = &summary.damage {
+        if matches!(d.problem, runlog::Problem::Unsupported(_)) {
+            bail!(
+                "{}: unreadable from byte offset {}: {}",
+                args.log.display(),
+                d.offset,
+                d.problem
+            );
+        }
         bail!(
             "{}: damaged at byte offset {}: {} (`cornerbot recover` keeps the complete chunks)",
             args.log.display(),
