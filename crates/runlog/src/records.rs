@@ -601,9 +601,15 @@ impl Walker<'_> {
     /// The data section: from after the leading magic to the data end record.
     /// Returns the offset just past the data end record.
     fn data_section(&mut self) -> Result<usize, Damage> {
+        self.data_section_from(MAGIC.len(), false)
+    }
+
+    /// The data section from `start`; `resumed`: after a damaged stretch (see [`resync`]), so
+    /// there is no header to expect and the data-section CRC cannot match.
+    fn data_section_from(&mut self, start: usize, resumed: bool) -> Result<usize, Damage> {
         let len = self.bytes.len();
-        let mut pos = MAGIC.len();
-        let mut first = true;
+        let mut pos = start;
+        let mut first = !resumed;
         loop {
             let at = |problem| Damage {
                 offset: pos as u64,
@@ -659,7 +665,7 @@ impl Walker<'_> {
                     let mut f = Fields::new(body, "data end");
                     let crc = f.u32("data_section_crc").map_err(at)?;
                     f.end().map_err(at)?;
-                    if crc != 0 {
+                    if crc != 0 && !resumed {
                         let computed = crc32fast::hash(&self.bytes[..pos]);
                         if computed != crc {
                             return Err(at(Problem::BadCrc {
@@ -865,6 +871,64 @@ impl Walker<'_> {
         }
         Ok(())
     }
+}
+
+/// After damage in the data section, the whole chunks beyond it: from just past the last record
+/// accepted, the next offset where a chunk record frames and checks (a stored CRC that matches,
+/// its records against the definitions read so far), and every record the walk accepts from
+/// there on, again and again to the end of the data section. `scan`'s messages and chunks are
+/// extended (its damage stays the first). For `recover`: one flipped
+/// length field or torn write mid-file need not lose the rest of the run. The summary is not
+/// read (`recover` writes its own).
+pub(crate) fn resync(bytes: &[u8], scan: &mut Scan) -> Resynced {
+    let mut done = Resynced::default();
+    let mut w = Walker {
+        bytes,
+        out: std::mem::take(scan),
+    };
+    let first_damage = w.out.damage.clone();
+    while !w.out.data_complete && w.out.damage.is_some() {
+        let from = w.out.good_end as usize;
+        let Some(next) = next_chunk(&w, from + 1) else {
+            break;
+        };
+        done.skipped += (next - from) as u64;
+        w.out.damage = None;
+        match w.data_section_from(next, true) {
+            Ok(_) => done.reached_end = true,
+            Err(d) => w.out.damage = Some(d),
+        }
+        if done.reached_end {
+            break;
+        }
+    }
+    // Messages were lost all the same: the first damage is the one to report.
+    w.out.damage = first_damage;
+    *scan = w.out;
+    done
+}
+
+/// What [`resync`] did.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub(crate) struct Resynced {
+    /// Bytes of the damaged stretches skipped.
+    pub skipped: u64,
+    /// The data end record was reached after the last stretch.
+    pub reached_end: bool,
+}
+
+/// The first offset from `from` where a chunk record frames, has a stored CRC, and checks.
+fn next_chunk(w: &Walker<'_>, from: usize) -> Option<usize> {
+    let len = w.bytes.len();
+    (from..len).find(|&p| {
+        w.bytes[p] == op::CHUNK
+            && frame(w.bytes, p, len).is_ok_and(|fr| {
+                // A stored CRC of 0 means "not computed": nothing to tell a chunk from noise.
+                let crc_at = fr.body.start + 24;
+                w.bytes.get(crc_at..crc_at + 4).is_some_and(|c| c != [0; 4])
+                    && w.chunk(p, fr.body).is_ok()
+            })
+    })
 }
 
 /// Walk `bytes` as an MCAP file.

@@ -2,7 +2,8 @@
 //!
 //! A run killed mid-write leaves a file without its summary, usually ending inside a chunk.
 //! [`recover`] keeps every definition, metadata record, attachment and message that the strict
-//! walk accepted — every complete chunk before the first damage, chunk boundaries preserved —
+//! walk accepted — every complete chunk before the first damage, and every one after it that
+//! checks (a flipped bit mid-file loses only its chunk), chunk boundaries preserved —
 //! writes them to a new file with a fresh summary, and reports what was lost. The new file also
 //! carries a `cornerbot.recovery` metadata record saying what was done.
 
@@ -13,7 +14,7 @@ use std::path::{Path, PathBuf};
 use mcap::records::MessageHeader;
 use serde::Serialize;
 
-use crate::records::{scan, Damage, Problem};
+use crate::records::{resync, scan, Damage, Problem};
 
 /// Writer options of the recovered file: uncompressed, CRCs on, chunks assembled in memory
 /// (`disable_seeking`) so a chunk reaches the file only when complete.
@@ -36,8 +37,9 @@ pub struct RecoverReport {
     pub messages_recovered: u64,
     /// Whole chunks of the input whose messages were kept.
     pub chunks_recovered: u32,
-    /// Bytes of the input's data section after the last readable record: the part of the run
-    /// that is lost. 0 when the data section is whole (a damaged summary is simply rebuilt).
+    /// Bytes of the input's data section not kept: damaged stretches (whole chunks after them
+    /// are kept) and what follows the last readable record. 0 when the data section is whole (a
+    /// damaged summary is simply rebuilt).
     pub bytes_lost: u64,
     /// Log time of the last message kept, nanoseconds.
     pub last_log_time: Option<u64>,
@@ -165,7 +167,7 @@ fn write_new_beside(output: &Path, bytes: &[u8]) -> std::io::Result<PathBuf> {
 
 /// [`recover`] in memory: the rebuilt file and the report.
 pub fn recover_bytes(input: &[u8]) -> Result<(Vec<u8>, RecoverReport), RecoverError> {
-    let scan = scan(input);
+    let mut scan = scan(input);
     if let Some(d) = &scan.damage {
         if d.offset == 0
             && matches!(
@@ -190,7 +192,14 @@ pub fn recover_bytes(input: &[u8]) -> Result<(Vec<u8>, RecoverReport), RecoverEr
     let bytes_lost = if scan.data_complete {
         0
     } else {
-        scan.len - scan.good_end
+        // Damage mid-file: the whole chunks beyond it are kept too.
+        let resynced = resync(input, &mut scan);
+        let tail = if resynced.reached_end {
+            0
+        } else {
+            scan.len - scan.good_end
+        };
+        resynced.skipped + tail
     };
     let last_log_time = scan.messages.iter().map(|m| m.log_time).max();
     let library = if scan.header.library.is_empty() {

@@ -196,3 +196,72 @@ fn recover_writes_over_no_file_beside_its_output() {
     );
     std::fs::remove_file(&stray).unwrap();
 }
+
+#[test]
+fn recover_keeps_the_whole_chunks_after_a_damaged_one() {
+    // A finished log of many small chunks.
+    let mut w = mcap::WriteOptions::new()
+        .compression(None)
+        .chunk_size(Some(200))
+        .create(std::io::Cursor::new(Vec::new()))
+        .unwrap();
+    let schema = w.add_schema("foo.Bar", "jsonschema", b"{}").unwrap();
+    let channel = w
+        .add_channel(schema, "/foo", "json", &Default::default())
+        .unwrap();
+    for i in 0..100u32 {
+        let header = mcap::records::MessageHeader {
+            channel_id: channel,
+            sequence: i,
+            log_time: u64::from(i) * 1000,
+            publish_time: u64::from(i) * 1000,
+        };
+        w.write_to_known_channel(&header, format!("{{\"i\":{i}}}").as_bytes())
+            .unwrap();
+    }
+    w.finish().unwrap();
+    let bytes = w.into_inner().into_inner();
+    let whole = LogReader::from_bytes("whole.mcap", bytes.clone()).unwrap();
+    assert!(whole.chunk_count() > 5);
+
+    // A flipped bit inside the third chunk's messages, and a huge length field in the fifth
+    // chunk's record header: each costs its own chunk only.
+    let mut chunks = Vec::new(); // (offset, end) of each chunk record
+    let mut pos = MAGIC.len();
+    while bytes[pos] != 0x0F {
+        let len = u64::from_le_bytes(bytes[pos + 1..pos + 9].try_into().unwrap()) as usize;
+        if bytes[pos] == 0x06 {
+            chunks.push((pos, pos + 9 + len));
+        }
+        pos += 9 + len;
+    }
+    let in_chunk = |k: usize| {
+        whole
+            .messages()
+            .filter(|m| (chunks[k].0..chunks[k].1).contains(&(m.offset as usize)))
+            .count() as u64
+    };
+    let lost = in_chunk(2) + in_chunk(4);
+    assert!(in_chunk(2) > 0 && in_chunk(4) > 0);
+    let mut bad = bytes.clone();
+    bad[chunks[2].1 - 3] ^= 0x04;
+    bad[chunks[4].0 + 1..chunks[4].0 + 9].copy_from_slice(&u64::MAX.to_le_bytes());
+    let partial = LogReader::from_bytes_partial("bad.mcap", bad.clone()).unwrap();
+    let damage = match partial.error {
+        Some(cornerbot_runlog::ReadError::Damaged { damage, .. }) => damage,
+        other => panic!("{other:?}"),
+    };
+    assert_eq!(damage.offset, chunks[2].0 as u64);
+    let (out, report) = cornerbot_runlog::recover::recover_bytes(&bad).unwrap();
+    let fixed = LogReader::from_bytes("fixed.mcap", out).unwrap();
+    assert_eq!(report.messages_recovered, whole.message_count() - lost);
+    assert_eq!(report.chunks_recovered, whole.chunk_count() - 2);
+    assert_eq!(fixed.message_count(), report.messages_recovered);
+    assert_eq!(report.damage, Some(damage));
+    assert!(
+        report.bytes_lost > 0 && report.bytes_lost < 1000,
+        "{report:?}"
+    );
+    let last = fixed.messages().last().unwrap();
+    assert_eq!(last.data, b"{\"i\":99}");
+}

@@ -325,12 +325,21 @@ impl fmt::Display for ReplayReport {
                 f.write_str("; a log rebuilt by `cornerbot recover` from an undamaged one")?
             }
             Some(r) => {
-                write!(
-                    f,
-                    "; a log rebuilt by `cornerbot recover`: the recording ends at {:.1} s, where \
-                     the original was cut (damage: {}",
-                    self.time_s, r.damage
-                )?;
+                if self.divergence.is_none() {
+                    write!(
+                        f,
+                        "; a log rebuilt by `cornerbot recover`: the recording ends at {:.1} s, \
+                         where the original was cut",
+                        self.time_s
+                    )?;
+                } else {
+                    // `recover` keeps the whole chunks after a damaged one: a stretch is missing.
+                    f.write_str(
+                        "; a log rebuilt by `cornerbot recover`: the difference may be where a \
+                         damaged stretch of the original was left out",
+                    )?;
+                }
+                write!(f, " (damage: {}", r.damage)?;
                 if let Some(lost) = r.bytes_lost {
                     write!(f, "; {lost} bytes lost")?;
                 }

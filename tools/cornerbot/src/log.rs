@@ -62,7 +62,7 @@ pub fn recover(args: RecoverArgs) -> Result<()> {
             None => text += "no message could be kept\n",
         }
         text += &format!(
-            "lost: {} bytes of the input's {} after the last readable record\n",
+            "lost: {} bytes of the input's {} (damaged, or after the last readable record)\n",
             report.bytes_lost, report.input_bytes
         );
         if let Some(d) = &report.damage {
