@@ -136,6 +136,8 @@ pub enum EndReason {
     LapLimit,
     /// The scenario's time limit was reached.
     TimeLimit,
+    /// The observer stopped the run (e.g. Ctrl-C on `cornerbot run`) before any limit.
+    Stopped,
 }
 
 /// One corner the behaviours reported, with its ground truth.
@@ -648,6 +650,7 @@ pub fn run_physics_observed(
     let end = match core.drive(&mut robot, &mut referee, Limits::default(), observer) {
         Ok(RunEnd::Closed) => EndReason::Closed,
         Ok(RunEnd::LapLimit) => EndReason::LapLimit,
+        Ok(RunEnd::Stopped) => EndReason::Stopped,
         // The physics back end ends its stream at the scenario's time limit.
         Ok(_) => EndReason::TimeLimit,
         Err(RunError::Robot(e)) => return Err(PhysicsRunError::Physics(e)),

@@ -102,5 +102,9 @@ fn ctrl_c_finishes_the_log() {
         .channel(topic::TF)
         .is_some_and(|c| c.message_count > 0));
     assert_eq!(reader.run_metadata().unwrap().scenario_name, "ctrlc-long");
+    // The result says the run was stopped, not that it reached its time limit.
+    let result: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("result.json")).unwrap()).unwrap();
+    assert_eq!(result["end"], "stopped", "{result}");
     eprintln!("stopped by Ctrl-C after {frames} frames; the log is complete");
 }
