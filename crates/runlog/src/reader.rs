@@ -234,7 +234,8 @@ impl LogReader {
             damage,
         });
         if let Some(ReadError::Damaged { damage, .. }) = &error {
-            let nothing = matches!(damage.problem, Problem::NotMcap) && damage.offset == 0
+            let nothing = matches!(damage.problem, Problem::NotMcap | Problem::Empty)
+                && damage.offset == 0
                 || matches!(
                     damage.problem,
                     Problem::Truncated {

@@ -44,6 +44,9 @@ pub enum Problem {
     /// The file does not start with the MCAP magic bytes.
     #[error("not an MCAP file (bad leading magic bytes)")]
     NotMcap,
+    /// The file has no bytes at all (a run that was stopped before it wrote anything).
+    #[error("the file is empty (0 bytes): nothing was recorded")]
+    Empty,
     /// The file ends inside a record: it was cut short (e.g. the writer was killed).
     #[error(
         "file ends inside {} {record} record: {needed} bytes needed, {available} left",
@@ -941,7 +944,9 @@ pub(crate) fn scan(bytes: &[u8]) -> Scan {
         },
     };
     if !bytes.starts_with(MAGIC) {
-        let problem = if bytes.len() < MAGIC.len() && MAGIC.starts_with(bytes) {
+        let problem = if bytes.is_empty() {
+            Problem::Empty
+        } else if bytes.len() < MAGIC.len() && MAGIC.starts_with(bytes) {
             Problem::Truncated {
                 record: "leading magic",
                 needed: MAGIC.len() as u64,

@@ -173,6 +173,7 @@ pub fn recover_bytes(input: &[u8]) -> Result<(Vec<u8>, RecoverReport), RecoverEr
             && matches!(
                 d.problem,
                 Problem::NotMcap
+                    | Problem::Empty
                     | Problem::Truncated {
                         record: "leading magic",
                         ..

@@ -265,3 +265,20 @@ fn recover_keeps_the_whole_chunks_after_a_damaged_one() {
     let last = fixed.messages().last().unwrap();
     assert_eq!(last.data, b"{\"i\":99}");
 }
+
+#[test]
+fn an_empty_file_is_named_as_empty() {
+    let path = tmp("empty.mcap");
+    std::fs::write(&path, b"").unwrap();
+    let err = LogReader::open(&path).unwrap_err().to_string();
+    assert!(err.contains("the file is empty"), "{err}");
+    let err = LogReader::open_partial(&path).err().unwrap().to_string();
+    assert!(err.contains("the file is empty"), "{err}");
+    let err = recover(&path, tmp("empty-recovered.mcap")).unwrap_err();
+    assert!(err.to_string().contains("the file is empty"), "{err}");
+    assert!(!tmp("empty-recovered.mcap").exists());
+    // A cut magic is still a truncation.
+    std::fs::write(&path, b"\x89MC").unwrap();
+    let err = LogReader::open(&path).unwrap_err().to_string();
+    assert!(err.contains("leading magic"), "{err}");
+}
