@@ -37,6 +37,16 @@ fn article(record: &str) -> &'static str {
     }
 }
 
+/// A hint for a "file ends inside a record" whose record claims more than any log holds: then
+/// the length field itself is damaged (a flipped bit), not the file cut short.
+fn length_hint(needed: u64) -> &'static str {
+    if needed >= 1 << 40 {
+        " (more than 1 TiB: the record's length field is probably corrupt)"
+    } else {
+        ""
+    }
+}
+
 /// What is wrong with a damaged log.
 #[derive(Clone, Debug, PartialEq, Eq, Serialize, thiserror::Error)]
 #[non_exhaustive]
@@ -49,8 +59,9 @@ pub enum Problem {
     Empty,
     /// The file ends inside a record: it was cut short (e.g. the writer was killed).
     #[error(
-        "file ends inside {} {record} record: {needed} bytes needed, {available} left",
-        article(record)
+        "file ends inside {} {record} record: {needed} bytes needed, {available} left{}",
+        article(record),
+        length_hint(*needed)
     )]
     Truncated {
         /// Kind of record.
@@ -1419,6 +1430,27 @@ mod tests {
         b.extend(log_time.to_le_bytes());
         b.extend(data);
         record(op::MESSAGE, &b)
+    }
+
+    #[test]
+    fn an_absurd_record_length_is_called_corrupt_not_cut() {
+        let cut = Problem::Truncated {
+            record: "chunk",
+            needed: 20_000,
+            available: 5_000,
+        };
+        assert!(!cut.to_string().contains("corrupt"), "{cut}");
+        let flipped = Problem::Truncated {
+            record: "chunk",
+            needed: u64::MAX,
+            available: 5_000,
+        };
+        assert!(
+            flipped
+                .to_string()
+                .contains("length field is probably corrupt"),
+            "{flipped}"
+        );
     }
 
     fn string(s: &str) -> Vec<u8> {
