@@ -124,8 +124,17 @@ fn a_run_killed_mid_write_is_recovered_whole_chunk_by_chunk() {
             continue;
         }
         let report: serde_json::Value = serde_json::from_slice(out_text.as_bytes()).unwrap();
-        // The recorder writes whole chunks: a kill loses none of what reached the file.
-        assert_eq!(report["bytes_lost"].as_u64(), Some(0), "{report}");
+        // A kill can tear the chunk being written (the OS gets the file in buffer-sized
+        // writes): only that torn tail, after the last whole record, may be lost.
+        let lost = report["bytes_lost"].as_u64().unwrap();
+        match report["damage"]["offset"].as_u64() {
+            Some(at) => assert_eq!(
+                at + lost,
+                report["input_bytes"].as_u64().unwrap(),
+                "{report}"
+            ),
+            None => assert_eq!(lost, 0, "{report}"),
+        }
         assert_eq!(
             report["messages_recovered"].as_u64(),
             Some(inspected_messages(&log))
