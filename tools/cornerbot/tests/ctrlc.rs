@@ -20,8 +20,10 @@ fn tmp(name: &str) -> PathBuf {
     dir.join(name)
 }
 
-/// A run that takes minutes: the corridor ring for 100 laps with a mapper that never accepts a
-/// closure (β so close to 1 that no belief reaches it), so only the time limit would end it.
+/// A run that takes minutes: the corridor ring for 100 laps with a mapper that never makes a
+/// hypothesis (α so small that v_0 is never inside a confidence region; a β near 1 alone was
+/// reached once, when a loaded machine delivered the Ctrl-C late), so only the time limit would
+/// end it.
 fn long_scenario() -> PathBuf {
     let world = root().join("scenarios/paper/w5-corridor-loop.ron");
     let robot = root().join("assets/robots/paper.ron");
@@ -37,7 +39,7 @@ fn long_scenario() -> PathBuf {
     physics: (physics_hz: 100, frame_period_us: 20000),
     circuit: (wall: Boundary, corner: 0, side: Right),
     start: Auto(follow_distance: 0.20, setback: 0.25),
-    mapper: Some((beta: 0.999999999999)),
+    mapper: Some((alpha: 0.000000000001, beta: 0.999999999999)),
 )
 "#
     );
