@@ -14,7 +14,7 @@ use sim::physics::NoiseProfile;
 use crate::physics_run::PhysicsRunParams;
 use crate::physics_sweep::{
     run_physics_sweep, stats_table, NoiseRow, PhysicsStats, PhysicsSweepConfig, PhysicsSweepError,
-    PhysicsSweepHeader, PhysicsSweepResult,
+    PhysicsSweepHeader, PhysicsSweepResult, STATS_COLUMNS,
 };
 use crate::scenario::Scenario;
 
@@ -118,11 +118,7 @@ pub fn markdown(result: &CompareResult) -> String {
         "noise",
         result.rows.iter().map(|r| (r.noise.as_str(), &r.stats)),
     ));
-    out.push_str(
-        "\nc/i/n/u: correct / incorrect accepted / correct never made / undecided. Odometry error: \
-         RMS relative error of the measured edge lengths; drift: dead-reckoning position error at \
-         the end over the distance travelled; time and distance to close: mean over correct \
-         closings.\n",
-    );
+    out.push('\n');
+    out.push_str(STATS_COLUMNS);
     out
 }

@@ -630,8 +630,20 @@ pub fn markdown(result: &PhysicsSweepResult) -> String {
             .map(|t| (t.name.as_str(), &t.stats))
             .chain(std::iter::once(("**overall**", &result.overall))),
     ));
+    out.push('\n');
+    out.push_str(STATS_COLUMNS);
     out
 }
+
+/// What each column of [`stats_table`] means, printed under it (the JSON fields are those of
+/// [`PhysicsStats`]).
+pub const STATS_COLUMNS: &str = "c/i/n/u: correct / incorrect accepted / correct never made / \
+undecided. Precision: detected corners matched to a true corner of the same type (within the \
+match tolerance, 0.45 m by default) over all detected; recall: matched over the true corners \
+passed. Odometry error: RMS relative error of the measured edge lengths, % (cm per m); bias: \
+their mean; turn error: RMS error of the measured heading change at the corners; drift: \
+dead-reckoning position error at the end over the distance travelled; time (simulated) and true \
+distance to close: mean over correct closings; wall contacts and sim time: mean per run.\n";
 
 /// A table of [`PhysicsStats`], one row per `(label, stats)`.
 #[must_use]

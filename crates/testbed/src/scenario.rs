@@ -32,6 +32,8 @@
 //!   `wheel_scale_sigma`, `base_scale_sigma`, `slip_sigma`, `distance_sigma_percent`,
 //!   `sensor_voltage_sigma`, `sensor_gain_sigma` (each ≥ 0, default 0) and
 //!   `scale_resample_distance` (> 0, default 2 m). The named profiles' values are in that file.
+//!   A profile so noisy that the mapper's error model derived from it is out of the mapper's
+//!   range (e.g. a turn σ over 10 rad) is refused at `noise`.
 //! - `mapper: (…)` ([`MapperParams`], `crates/mapper/src/params.rs`): `alpha`, `beta`, `r_star`,
 //!   `odometry`, `eta` (`paper`, `renormalised`), `dof` (`n`, `n_minus_one`), `bpa`
 //!   (`mass_conserving`, `printed`), `max_frame`, `nth_lap`. E.g. the variant
@@ -589,6 +591,33 @@ impl Scenario {
         };
         if let Some(why) = start_blocked(&world, &robot.chassis, start) {
             return Err(start_error(why));
+        }
+
+        // The mapper's error model is derived from the noise (`physics_run::error_model`);
+        // refuse here, at the noise, a profile whose model the mapper rejects, rather than in
+        // the first run of a sweep.
+        let gives_odometry =
+            file.mapper.is_some() && mapper_fields(text).iter().any(|f| f == "odometry");
+        if let (false, Ok(c)) = (gives_odometry, world.circuit(&circuit)) {
+            let behavior = file.behavior.unwrap_or_default();
+            let edge = crate::physics_run::rms_edge(&c);
+            let odometry = crate::physics_run::error_model(
+                &file.noise.params(),
+                robot.wheels.base,
+                edge,
+                crate::physics_run::DriftDistances::of(&behavior, edge),
+            );
+            MapperParams {
+                odometry,
+                ..MapperParams::default()
+            }
+            .validate()
+            .map_err(|e| {
+                invalid(
+                    &[Seg::Field("noise")],
+                    format!("too much noise for the mapper's error model derived from it: {e}"),
+                )
+            })?;
         }
 
         Ok(Scenario {

@@ -29,6 +29,9 @@ use crate::TestbedError;
 /// Version of the part file format; [`merge`] refuses other versions.
 pub const PART_FORMAT: u32 = 1;
 
+/// At most this many missing shard indices are listed in [`MergeError::Missing`].
+pub const MAX_LISTED_MISSING: usize = 20;
+
 /// A share of a sweep's jobs: those whose index `i` has `i mod count = index`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -199,6 +202,18 @@ pub enum Merged {
     Compare(Box<CompareResult>),
 }
 
+impl Merged {
+    /// `sweep`, `physics_sweep` or `compare`, as [`Part::kind`].
+    #[must_use]
+    pub fn kind(&self) -> &'static str {
+        match self {
+            Merged::Sweep(_) => "sweep",
+            Merged::PhysicsSweep(_) => "physics_sweep",
+            Merged::Compare(_) => "compare",
+        }
+    }
+}
+
 /// Why parts do not merge. `origin` names the part (its file).
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
@@ -261,11 +276,16 @@ pub enum MergeError {
         other: String,
     },
     /// Shards missing.
-    #[error("shards missing: {} of {count} (indices {missing:?})", missing.len())]
+    #[error(
+        "shards missing: {n_missing} of {count} (indices {missing:?}{})",
+        if (*n_missing as usize) > missing.len() { " …" } else { "" }
+    )]
     Missing {
         /// Number of shards.
         count: u32,
-        /// The missing indices K.
+        /// How many are missing.
+        n_missing: u32,
+        /// The missing indices K, the first [`MAX_LISTED_MISSING`] of them.
         missing: Vec<u32>,
     },
     /// A part's runs are not exactly its shard's jobs.
@@ -357,7 +377,9 @@ pub fn merge_runs<H: PartialEq, R>(
     let first_origin = first_origin.clone();
     let (count, total) = (first.shard.count, first.total_jobs);
     let first_shard = first.shard;
-    let mut by_index: Vec<Option<usize>> = vec![None; count as usize];
+    // Keyed by K, not sized by N: N comes from the file, and a hand-edited count of billions
+    // must be refused as missing shards, not allocated.
+    let mut by_index: std::collections::BTreeMap<u32, usize> = std::collections::BTreeMap::new();
     for (i, (origin, p)) in parts.iter().enumerate() {
         if p.format != PART_FORMAT {
             return Err(MergeError::Format {
@@ -379,15 +401,14 @@ pub fn merge_runs<H: PartialEq, R>(
                 expected: first_shard,
             });
         }
-        let slot = &mut by_index[p.shard.index as usize];
-        if let Some(other) = *slot {
+        if let Some(&other) = by_index.get(&p.shard.index) {
             return Err(MergeError::Duplicate {
                 origin: origin.clone(),
                 shard: p.shard,
                 other: parts[other].0.clone(),
             });
         }
-        *slot = Some(i);
+        by_index.insert(p.shard.index, i);
         let expected = p.shard.len(total);
         let in_order = p.runs.iter().map(|r| r.job).eq(p.shard.jobs(total));
         if !in_order {
@@ -403,21 +424,25 @@ pub fn merge_runs<H: PartialEq, R>(
             });
         }
     }
-    let missing: Vec<u32> = (0..count)
-        .filter(|&k| by_index[k as usize].is_none())
-        .collect();
-    if !missing.is_empty() {
-        return Err(MergeError::Missing { count, missing });
+    let n_missing = count - by_index.len() as u32;
+    if n_missing > 0 {
+        let missing = (0..count)
+            .filter(|k| !by_index.contains_key(k))
+            .take(MAX_LISTED_MISSING)
+            .collect();
+        return Err(MergeError::Missing {
+            count,
+            n_missing,
+            missing,
+        });
     }
 
     // Interleave the shards back into job order: job i is run i / N of shard i mod N.
     let mut header = None;
     let mut runs_of: Vec<std::vec::IntoIter<ShardRun<R>>> = Vec::with_capacity(count as usize);
     let mut parts: Vec<Option<ShardPart<H, R>>> = parts.into_iter().map(|(_, p)| Some(p)).collect();
-    for slot in &by_index {
-        let p = parts[slot.expect("every shard present")]
-            .take()
-            .expect("each part used once");
+    for &slot in by_index.values() {
+        let p = parts[slot].take().expect("each part used once");
         header.get_or_insert(p.header);
         runs_of.push(p.runs.into_iter());
     }

@@ -12,7 +12,11 @@ use crate::cli::MergeArgs;
 pub fn run(args: MergeArgs) -> Result<()> {
     let svg = svg_output(args.svg.as_deref(), false)?;
     let mut parts = Vec::with_capacity(args.parts.len());
-    for path in &args.parts {
+    for (i, path) in args.parts.iter().enumerate() {
+        // Named here: the shard check would call the file a duplicate of itself.
+        if args.parts[..i].contains(path) {
+            bail!("{}: given twice", path.display());
+        }
         let text =
             std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
         let part: Part = serde_json::from_str(&text).with_context(|| {
@@ -45,16 +49,23 @@ pub fn run(args: MergeArgs) -> Result<()> {
         Merged::PhysicsSweep(r) => serde_json::to_string_pretty(r)?,
         Merged::Compare(r) => serde_json::to_string_pretty(r)?,
     };
+    // Every output checked and opened before any is written: a refused --csv must not leave
+    // the table and the JSON written behind it.
+    let csv = match (&args.csv, csv) {
+        (None, _) => None,
+        (Some(_), None) => bail!(
+            "--csv: only an idealised sweep has a CSV form; these parts are a `{}`",
+            merged.kind()
+        ),
+        (Some(path), Some(csv)) => Some((Output::create("--csv", path)?, csv)),
+    };
     present(
         &table,
         &json_text,
         Output::create_opt("--json", args.json.as_deref())?,
     )?;
-    if let Some(path) = &args.csv {
-        let Some(csv) = csv else {
-            bail!("--csv: only an idealised sweep has a CSV form");
-        };
-        Output::create("--csv", path)?.write(&csv)?;
+    if let Some((out, csv)) = csv {
+        out.write(&csv)?;
     }
     if let Some(out) = svg {
         out.write(&grid_svg::grids_svg(&grids))?;

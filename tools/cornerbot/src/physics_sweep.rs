@@ -155,7 +155,14 @@ pub fn load_scenarios(files: &[PathBuf]) -> Result<Vec<Scenario>> {
 pub fn parse_rows(names: &[String]) -> Result<Vec<NoiseRow>> {
     names
         .iter()
-        .map(|n| {
+        .enumerate()
+        .map(|(i, n)| {
+            anyhow::ensure!(
+                !n.trim().is_empty(),
+                "--noise: entry {} of {} is empty (a doubled or trailing comma?)",
+                i + 1,
+                names.len()
+            );
             if n.trim() == NoiseRow::OWN {
                 return Ok(NoiseRow::Own);
             }
