@@ -151,6 +151,25 @@ pub fn load_scenarios(files: &[PathBuf]) -> Result<Vec<Scenario>> {
         .collect()
 }
 
+/// A named noise profile of `--noise NAME`; `what_else` lists the other accepted names.
+pub fn noise_profile(name: &str, what_else: &str) -> Result<NoiseProfile> {
+    if let Some(sigma) = name.strip_prefix("paper:") {
+        let ok = sigma
+            .parse::<f64>()
+            .is_ok_and(|s| s.is_finite() && s >= 0.0);
+        anyhow::ensure!(
+            ok,
+            "--noise {name}: σ% must be a number of at least 0 (e.g. paper:8), not {sigma:?}"
+        );
+    }
+    NoiseProfile::from_name(name).with_context(|| {
+        format!(
+            "--noise: unknown profile {name:?} (expected one of {}, paper:<σ%>{what_else})",
+            NoiseProfile::NAMES.join(", ")
+        )
+    })
+}
+
 /// `--noise` rows: profile names, or `own` for each scenario's own noise.
 pub fn parse_rows(names: &[String]) -> Result<Vec<NoiseRow>> {
     names
@@ -166,13 +185,7 @@ pub fn parse_rows(names: &[String]) -> Result<Vec<NoiseRow>> {
             if n.trim() == NoiseRow::OWN {
                 return Ok(NoiseRow::Own);
             }
-            let profile = NoiseProfile::from_name(n.trim()).with_context(|| {
-                format!(
-                    "--noise: unknown profile {n:?} (expected one of {}, paper:<σ%>, or own \
-                     for each scenario file's own noise)",
-                    NoiseProfile::NAMES.join(", ")
-                )
-            })?;
+            let profile = noise_profile(n.trim(), ", or own for each scenario file's own noise")?;
             // Refused here rather than by the mapper after the sweep has started.
             if let NoiseProfile::Paper { sigma_percent } = profile {
                 anyhow::ensure!(

@@ -25,9 +25,7 @@ pub fn run(args: RunArgs) -> Result<()> {
         scenario = scenario.with_seed(seed);
     }
     if let Some(name) = &args.noise {
-        let profile = testbed::sim::physics::NoiseProfile::from_name(name).with_context(|| {
-            format!("unknown noise profile {name:?}; expected ideal, paper[:SIGMA], hard-floor or carpet")
-        })?;
+        let profile = crate::physics_sweep::noise_profile(name, "")?;
         scenario = scenario.with_noise(profile);
     }
     let out = args

@@ -160,6 +160,24 @@ fn an_empty_noise_entry_is_named() {
     assert!(err.contains("--noise: entry 2 of 3 is empty"), "{err}");
 }
 
+#[test]
+fn a_bad_paper_sigma_is_named_as_such() {
+    for args in [
+        &[
+            "compare",
+            "w1-room",
+            "--noise",
+            "ideal,paper:-1",
+            "--runs",
+            "1",
+        ][..],
+        &["run", "w1-room", "--noise", "paper:x"][..],
+    ] {
+        let err = fails(args);
+        assert!(err.contains("σ% must be a number of at least 0"), "{err}");
+    }
+}
+
 /// Part files of a 2-shard comparison of the small room.
 fn parts(group: &str) -> [PathBuf; 2] {
     let file = scenario(group, "room", "Carpet");
