@@ -281,6 +281,10 @@ pub struct MergeArgs {
     /// Also draw the merged table as a picture in this SVG file (as `sweep --svg`).
     #[arg(long)]
     pub svg: Option<PathBuf>,
+    /// Accepted as by the other table commands (merging shows no progress bar), so a script
+    /// can pass `-q` to every command.
+    #[arg(long, short)]
+    pub quiet: bool,
 }
 
 /// Settings shared by the idealised `sweep` and `trace`.

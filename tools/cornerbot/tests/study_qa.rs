@@ -238,7 +238,7 @@ fn merge_names_a_file_given_twice_and_refuses_csv_before_writing() {
         !out_json.exists(),
         "the JSON was written before --csv was refused"
     );
-    // Without --csv the same parts merge.
-    ok(&["merge", s(&p1), s(&p0), "--json", s(&out_json)]);
+    // Without --csv the same parts merge (and `-q`, which every table command takes, is fine).
+    ok(&["merge", s(&p1), s(&p0), "--json", s(&out_json), "-q"]);
     assert_eq!(json(&out_json)["header"]["noises"][1], "own");
 }
