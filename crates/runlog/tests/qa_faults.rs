@@ -132,24 +132,27 @@ fn a_compressed_chunk_is_unsupported_not_damage_to_recover() {
     assert!(!text.contains("cornerbot recover"), "{text}");
 }
 
-/// A small, finished log written with the `mcap` crate: one chunk of three messages.
-fn small_log() -> Vec<u8> {
+/// A finished log (the `mcap` crate's writer) of `messages` messages `{"i":N}` on one channel,
+/// in chunks of about `chunk_size` bytes (`None`: the writer's default).
+fn foo_log(messages: u32, chunk_size: Option<u64>) -> Vec<u8> {
     let mut w = mcap::WriteOptions::new()
         .compression(None)
+        .chunk_size(chunk_size)
         .create(std::io::Cursor::new(Vec::new()))
         .unwrap();
     let schema = w.add_schema("foo.Bar", "jsonschema", b"{}").unwrap();
     let channel = w
         .add_channel(schema, "/foo", "json", &Default::default())
         .unwrap();
-    for i in 0..3u32 {
+    for i in 0..messages {
         let header = mcap::records::MessageHeader {
             channel_id: channel,
             sequence: i,
             log_time: u64::from(i) * 1000,
             publish_time: u64::from(i) * 1000,
         };
-        w.write_to_known_channel(&header, b"{\"a\":1}").unwrap();
+        w.write_to_known_channel(&header, format!("{{\"i\":{i}}}").as_bytes())
+            .unwrap();
     }
     w.finish().unwrap();
     w.into_inner().into_inner()
@@ -176,7 +179,7 @@ fn recover_writes_over_no_file_beside_its_output() {
         std::fs::remove_file(p).unwrap();
     }
     let _ = std::fs::remove_file(&output);
-    let bytes = small_log();
+    let bytes = foo_log(3, None);
     let cut = &bytes[..bytes.len() - 100];
     std::fs::write(&input, cut).unwrap();
     let report = recover(&input, &output).unwrap();
@@ -200,27 +203,7 @@ fn recover_writes_over_no_file_beside_its_output() {
 #[test]
 fn recover_keeps_the_whole_chunks_after_a_damaged_one() {
     // A finished log of many small chunks.
-    let mut w = mcap::WriteOptions::new()
-        .compression(None)
-        .chunk_size(Some(200))
-        .create(std::io::Cursor::new(Vec::new()))
-        .unwrap();
-    let schema = w.add_schema("foo.Bar", "jsonschema", b"{}").unwrap();
-    let channel = w
-        .add_channel(schema, "/foo", "json", &Default::default())
-        .unwrap();
-    for i in 0..100u32 {
-        let header = mcap::records::MessageHeader {
-            channel_id: channel,
-            sequence: i,
-            log_time: u64::from(i) * 1000,
-            publish_time: u64::from(i) * 1000,
-        };
-        w.write_to_known_channel(&header, format!("{{\"i\":{i}}}").as_bytes())
-            .unwrap();
-    }
-    w.finish().unwrap();
-    let bytes = w.into_inner().into_inner();
+    let bytes = foo_log(100, Some(200));
     let whole = LogReader::from_bytes("whole.mcap", bytes.clone()).unwrap();
     assert!(whole.chunk_count() > 5);
 
