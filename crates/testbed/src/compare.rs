@@ -9,7 +9,6 @@
 use std::fmt::Write as _;
 
 use serde::{Deserialize, Serialize};
-use sim::physics::NoiseProfile;
 
 use crate::physics_run::PhysicsRunParams;
 use crate::physics_sweep::{
@@ -23,8 +22,9 @@ use crate::scenario::Scenario;
 pub struct CompareConfig {
     /// The scenario; its seed and noise are replaced per run.
     pub scenario: Scenario,
-    /// The profiles, in row order.
-    pub noises: Vec<NoiseProfile>,
+    /// The rows, in order: named profiles, or [`NoiseRow::Own`] for the scenario file's own
+    /// profile (the row `own`, with the seeds of that row of `sweep --physics`).
+    pub noises: Vec<NoiseRow>,
     /// Runs per profile.
     pub runs: u32,
     /// Seed of the comparison.
@@ -39,7 +39,7 @@ impl CompareConfig {
     pub fn as_sweep(&self) -> PhysicsSweepConfig {
         PhysicsSweepConfig {
             scenarios: vec![self.scenario.clone()],
-            noises: self.noises.iter().copied().map(NoiseRow::from).collect(),
+            noises: self.noises.clone(),
             runs: self.runs,
             seed: self.seed,
             params: self.params.clone(),

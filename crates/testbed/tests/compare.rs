@@ -17,7 +17,7 @@ fn two_profiles_side_by_side() {
     let scenario = Scenario::load(&path).unwrap_or_else(|e| panic!("{e}"));
     let cfg = CompareConfig {
         scenario,
-        noises: vec![NoiseProfile::Ideal, NoiseProfile::Carpet],
+        noises: vec![NoiseProfile::Ideal.into(), NoiseProfile::Carpet.into()],
         runs: 2,
         seed: 1,
         params: PhysicsRunParams {

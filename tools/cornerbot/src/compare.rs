@@ -1,9 +1,8 @@
 //! `cornerbot compare`: one physics scenario under several noise profiles, side by side.
 
 use anyhow::Result;
-use testbed::compare::{markdown, CompareResult};
+use testbed::compare::{markdown, run_compare, CompareConfig};
 use testbed::physics_run::PhysicsRunParams;
-use testbed::physics_sweep::{run_physics_sweep, PhysicsSweepConfig};
 use testbed::shard::{run_physics_sweep_shard, Part};
 
 use crate::cli::CompareArgs;
@@ -15,11 +14,10 @@ pub fn run(args: CompareArgs) -> Result<()> {
     let file = one_scenario(&args.scenario, "compare")?;
     check_max_laps(args.max_laps)?;
     let scenario = load_scenarios(&[file])?.remove(0);
-    // A one-scenario physics sweep, rows as `sweep --physics` takes them: `own` stays the row
-    // `own` (name and seeds), so it neither turns into `custom` nor clashes with a named row
-    // that happens to be the file's profile.
-    let sweep = PhysicsSweepConfig {
-        scenarios: vec![scenario],
+    // Rows as `sweep --physics` takes them: `own` stays the row `own` (name and seeds), so it
+    // neither turns into `custom` nor clashes with a named row that is the file's profile.
+    let config = CompareConfig {
+        scenario,
         noises: parse_rows(&args.noise)?,
         runs: args.runs,
         seed: args.seed,
@@ -28,7 +26,7 @@ pub fn run(args: CompareArgs) -> Result<()> {
             ..PhysicsRunParams::default()
         },
     };
-    let total = sweep.total_runs();
+    let total = config.as_sweep().total_runs();
     check_runs(args.runs, total)?;
     let pool = crate::sweep::rayon_pool(args.batch.threads)?;
     let started = std::time::Instant::now();
@@ -37,7 +35,8 @@ pub fn run(args: CompareArgs) -> Result<()> {
     if let Some(shard) = args.batch.shard {
         let out = part_output(args.batch.json.as_ref())?;
         let bar = crate::progress::bar(shard.len(total), "compare shard", args.batch.quiet);
-        let part = pool.install(|| run_physics_sweep_shard(&sweep, shard, &|| bar.inc(1)))?;
+        let part =
+            pool.install(|| run_physics_sweep_shard(&config.as_sweep(), shard, &|| bar.inc(1)))?;
         bar.finish_and_clear();
         eprintln!(
             "{} physics runs in {:.2} s",
@@ -49,8 +48,7 @@ pub fn run(args: CompareArgs) -> Result<()> {
     // Created before the runs, so that a bad path fails at once.
     let json = Output::create_opt("--json", args.batch.json.as_deref())?;
     let bar = crate::progress::bar(total, "compare", args.batch.quiet);
-    let result = pool.install(|| run_physics_sweep(&sweep, &|| bar.inc(1)))?;
-    let result = CompareResult::from_sweep(result);
+    let result = pool.install(|| run_compare(&config, &|| bar.inc(1)))?;
     bar.finish_and_clear();
     eprintln!(
         "{total} physics runs in {:.2} s ({} threads)",
