@@ -4,6 +4,7 @@
 #include <string.h>
 #include "crc32.h"
 #include "cobs.h"
+#include "rx_time.h"
 
 static int failures;
 #define CHECK(c) do { if (!(c)) { printf("FAIL %s:%d: %s\n", __FILE__, __LINE__, #c); failures++; } } while (0)
@@ -39,6 +40,16 @@ int main(void)
     /* invalid: a code byte pointing past the end */
     const uint8_t bad[] = { 0x05, 0x01, 0x02 };
     CHECK(cobs_decode(bad, sizeof bad, dec) == -1);
+
+    /* receive time stamps: waited 0, 3 ms; arrived after the loop read `now` (stamp ahead);
+     * across the wrap of the low byte and of the 32-bit tick */
+    CHECK(rx_time(1000, (uint8_t)1000) == 1000);
+    CHECK(rx_time(1000, (uint8_t)997) == 997);
+    CHECK(rx_time(1000, (uint8_t)1001) == 1001);
+    CHECK(rx_time(1000, (uint8_t)1002) == 1002);
+    CHECK(rx_time(256, 255) == 255);
+    CHECK(rx_time(255, 0) == 256);
+    CHECK(rx_time(1, 0xFF) == 0xFFFFFFFFUL);
 
     printf("%d passed, %d failed\n", failures ? 0 : 1, failures ? 1 : 0);
     return failures ? 1 : 0;

@@ -15,10 +15,13 @@
  *   get                        -> @state t_us=.. pwm=L,R enc=L,R pending=L,R
  *                                 last_cmd_us=.. last_cmd_rx_us=.. last_cmd_seq=..
  *                                 apply_us=.. stop_us=..
- *                                 cmds=.. rx=.. tx=..
+ *                                 cmds=.. rx=.. tx=.. resets=.. stack_used=.. stack_free=..
  *      last_cmd_us: when the last motor command's final byte was put on USART0's input;
  *      last_cmd_rx_us: when simavr completes its reception (RXC), one simavr byte time later;
  *      apply_us: when the PWM last changed to a non-zero duty; stop_us: when it fell to 0.
+ *      resets: resets of the MCU after power-on (watchdog, ...); stack_used: deepest stack so
+ *      far, bytes below RAMEND; stack_free: bytes between it and the end of .data/.bss/.noinit
+ *      (SRAM is painted at start).
  *   quit
  * At start it prints "@pty <path>". Time is paced to the wall clock (--speed 1.0 default;
  * --speed 0 runs as fast as possible). All times reported are simulated time.
@@ -113,6 +116,27 @@ static const uint8_t gray_ab[4] = { 0x3, 0x1, 0x0, 0x2 }; /* A<<1|B: 11 01 00 10
 /* ---- PWM watch ---- */
 static int duty_prev[2];
 static avr_cycle_count_t stop_cycle, apply_cycle;
+
+/* ---- resets and stack use ---- */
+#define PAINT 0xA5
+static void (*core_reset)(avr_t *);
+static uint64_t resets;
+static uint32_t ram_end_of_data; /* first byte after .data/.bss/.noinit */
+
+static void count_reset(avr_t *a)
+{
+    resets++;
+    core_reset(a);
+}
+
+/* Deepest stack use: the lowest byte above the static data that no longer holds the paint. */
+static uint32_t stack_free(void)
+{
+    uint32_t a = ram_end_of_data;
+    while (a <= avr->ramend && avr->data[a] == PAINT)
+        a++;
+    return a - ram_end_of_data;
+}
 
 static uint64_t cycles_to_us(avr_cycle_count_t c) { return (uint64_t)(c / (avr->frequency / 1000000u)); }
 
@@ -334,7 +358,7 @@ static void command(char *s)
         fprintf(ctl_out,
                 "@state t_us=%llu pwm=%d,%d enc=%lld,%lld pending=%lld,%lld last_cmd_us=%llu "
                 "last_cmd_rx_us=%llu last_cmd_seq=%u apply_us=%llu stop_us=%llu cmds=%llu rx=%llu "
-                "tx=%llu\n",
+                "tx=%llu resets=%llu stack_used=%u stack_free=%u\n",
                 (unsigned long long)cycles_to_us(avr->cycle), duty_permille(0), duty_permille(1),
                 (long long)enc[0].injected, (long long)enc[1].injected, (long long)encoder_pending(&enc[0]),
                 (long long)encoder_pending(&enc[1]), (unsigned long long)cycles_to_us(last_cmd_cycle),
@@ -342,7 +366,8 @@ static void command(char *s)
                 last_cmd_seq, (unsigned long long)cycles_to_us(apply_cycle),
                 (unsigned long long)cycles_to_us(stop_cycle),
                 (unsigned long long)motor_cmds, (unsigned long long)rx_bytes,
-                (unsigned long long)tx_bytes);
+                (unsigned long long)tx_bytes, (unsigned long long)resets,
+                avr->ramend + 1u - ram_end_of_data - stack_free(), stack_free());
     } else if (strncmp(s, "quit", 4) == 0) {
         fprintf(ctl_out, "@bye\n");
         fflush(ctl_out);
@@ -442,6 +467,18 @@ int main(int argc, char **argv)
     avr_init(avr);
     avr_load_firmware(avr, &fw);
     avr->frequency = freq;
+    /* Paint SRAM above the static data: avr_reset clears only the I/O space, and the C
+     * start-up writes only .data and .bss, so every non-paint byte above them is stack. */
+    ram_end_of_data = 0x100u + fw.datasize + fw.bsssize;
+#if ELF_SYMBOLS
+    for (uint32_t k = 0; k < fw.symbolcount; k++)
+        if (!strcmp(fw.symbol[k]->symbol, "_end") || !strcmp(fw.symbol[k]->symbol, "__heap_start"))
+            ram_end_of_data = fw.symbol[k]->addr & 0xFFFFu;
+#endif
+    for (uint32_t a = ram_end_of_data; a <= avr->ramend; a++)
+        avr->data[a] = PAINT;
+    core_reset = avr->reset;
+    avr->reset = count_reset;
     avr->vcc = avr->avcc = avr->aref = 5000;
     avr->sleep = no_sleep; /* pacing is ours */
     avr->log = getenv("HARNESS_LOG") ? atoi(getenv("HARNESS_LOG")) : 1;

@@ -17,6 +17,7 @@
 #include "config.h"
 #include "hw.h"
 #include "link.h"
+#include "rx_time.h"
 
 /* ---- reset cause: read MCUCSR before anything clears it, and stop a running WDT ---- */
 static uint8_t reset_cause __attribute__((section(".noinit")));
@@ -110,7 +111,7 @@ static volatile uint32_t last_cmd_ms;
  * critical sections: the division costs a few hundred cycles. */
 static uint16_t duty_ticks(int16_t permille)
 {
-    uint16_t mag = (uint16_t)(permille >= 0 ? permille : -permille);
+    uint16_t mag = permille >= 0 ? (uint16_t)permille : (uint16_t)(0u - (uint16_t)permille);
     if (mag > 1000)
         mag = 1000;
     return (uint16_t)(((uint32_t)mag * (PWM_TOP + 1u)) / 1000u); /* 0..TOP+1 */
@@ -146,9 +147,17 @@ static void motors_off(void)
     motors_active = 0;
 }
 
+/* Saturate before the wiring sign: -(-32768) does not fit an int16_t (it would stay -32768,
+ * full speed the wrong way on a wheel with sign -1). */
+static int16_t saturate(int16_t permille)
+{
+    return permille > 1000 ? 1000 : permille < -1000 ? -1000 : permille;
+}
+
 void hw_motor_command(int16_t left, int16_t right, uint32_t received_ms)
 {
-    int16_t l = (int16_t)(MOTOR_LEFT_SIGN * left), r = (int16_t)(MOTOR_RIGHT_SIGN * right);
+    int16_t l = (int16_t)(MOTOR_LEFT_SIGN * saturate(left));
+    int16_t r = (int16_t)(MOTOR_RIGHT_SIGN * saturate(right));
     uint16_t lt = duty_ticks(l), rt = duty_ticks(r);
     ATOMIC_BLOCK(ATOMIC_RESTORESTATE) {
         last_cmd_ms = received_ms;
@@ -310,8 +319,7 @@ int main(void)
         uint32_t now = millis();
         while (rx_tail != rx_head) {
             uint8_t b = rx_buf[rx_tail];
-            /* full reception time from its low byte: bytes wait far less than 256 ms here */
-            uint32_t at = now - (uint8_t)((uint8_t)now - rx_stamp[rx_tail]);
+            uint32_t at = rx_time(now, rx_stamp[rx_tail]);
             rx_tail = (uint8_t)((rx_tail + 1) % RX_SIZE);
             link_rx_byte(b, at);
         }
