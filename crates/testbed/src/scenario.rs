@@ -9,9 +9,9 @@
 //! Scenario(
 //!     name: "corridor",                       // optional, default: the world's name
 //!     description: "…",                       // optional
-//!     world: File("../paper/w5-corridor-loop.ron"),   // or Inline(World(name: …, boundary: […]))
+//!     world: File("../paper/w5-corridor-loop.ron"),   // required; or Inline(World(name: …, boundary: […]))
 //!     robot: "assets/robots/paper.ron",       // optional, this is the default
-//!     noise: HardFloor,                       // Ideal | Paper(sigma_percent: 8.0) | HardFloor
+//!     noise: HardFloor,                       // required: Ideal | Paper(sigma_percent: 8.0) | HardFloor
 //!                                             //   | Carpet | Custom((slip_sigma: 0.01, …))
 //!     seed: 1,                                // optional, default 0
 //!     limits: (max_time_s: 1800.0, max_laps: 3),  // optional, defaults 600 s, no lap limit
@@ -27,7 +27,18 @@
 //! Windows line endings and a leading UTF-8 byte order mark are accepted.
 //!
 //! # Fields of the sections
-//! These three sections reject unknown fields, and a field left out keeps its default:
+//! The scenario and every section reject unknown fields, and a field left out of a section keeps
+//! its default. Units: metres, seconds, degrees where the name says `_deg`.
+//! - `limits: (…)`: `max_time_s` (simulated seconds, > 0, default 600) and `max_laps` (> 0,
+//!   default none).
+//! - `physics: (…)`: `physics_hz` (physics steps per second, ≥ 100, dividing 1 000 000 µs,
+//!   default 100) and `frame_period_us` (time between sensor frames, µs, a whole number of physics
+//!   steps, default 20000: 50 Hz frames).
+//! - `circuit: (…)`: `wall` (`Boundary`, or `Island(i)`), `corner` (index of the start vertex
+//!   on that wall), `side` (`Left` or `Right`: which side of the robot the followed wall is on); see
+//!   `crates/world/FORMAT.md`.
+//! - `start:` `Auto(follow_distance: m, setback: m)` (both > 0, defaults 0.20 and 0.25, each may
+//!   be left out) or `Pose(x: m, y: m, heading_deg: degrees counter-clockwise from +x)`.
 //! - `noise: Custom((…))` ([`sim::physics::NoiseParams`], `crates/sim/src/physics/noise.rs`):
 //!   `wheel_scale_sigma`, `base_scale_sigma`, `slip_sigma`, `distance_sigma_percent`,
 //!   `sensor_voltage_sigma`, `sensor_gain_sigma` (each ≥ 0, default 0) and
@@ -37,7 +48,8 @@
 //! - `mapper: (…)` ([`MapperParams`], `crates/mapper/src/params.rs`): `alpha`, `beta`, `r_star`,
 //!   `odometry`, `eta` (`paper`, `renormalised`), `dof` (`n`, `n_minus_one`), `bpa`
 //!   (`mass_conserving`, `printed`), `max_frame`, `nth_lap`. E.g. the variant
-//!   `printed-bpa-n-minus-1` is `mapper: (bpa: printed, dof: n_minus_one)`.
+//!   `printed-bpa-n-minus-1` is `mapper: (bpa: printed, dof: n_minus_one)`. JSON outputs (logs,
+//!   traces, sweeps) spell these two `n-minus-one` and `mass-conserving`; both spellings are read.
 //! - `behavior: (…)` ([`BehaviorParams`], `crates/behaviors/src/params.rs`, each field with its
 //!   default and meaning): `follow_distance`, `speed`, `approach_speed`, … `drift_correction`,
 //!   `arc_split`.
@@ -131,6 +143,8 @@ impl Default for PhysicsTiming {
 
 /// How the start pose is chosen.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+// A misspelt field (`setbak`) would otherwise be dropped silently and its default used.
+#[serde(deny_unknown_fields)]
 pub enum StartPose {
     /// Near the circuit's start vertex, following the wall (see the module docs).
     Auto {
