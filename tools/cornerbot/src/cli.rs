@@ -67,6 +67,10 @@ pub struct RunArgs {
     /// Print the full result as JSON on standard output.
     #[arg(long)]
     pub json: bool,
+    /// Accepted as by the table commands, so a script can pass `-q` to every command (a
+    /// single run shows no progress bar).
+    #[arg(long, short)]
+    pub quiet: bool,
 }
 
 #[derive(Debug, Args)]

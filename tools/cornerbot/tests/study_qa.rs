@@ -242,3 +242,12 @@ fn merge_names_a_file_given_twice_and_refuses_csv_before_writing() {
     ok(&["merge", s(&p1), s(&p0), "--json", s(&out_json), "-q"]);
     assert_eq!(json(&out_json)["header"]["noises"][1], "own");
 }
+
+#[test]
+fn run_takes_q_like_the_table_commands() {
+    let out = tmp("run-q");
+    let _ = std::fs::remove_dir_all(&out);
+    let file = scenario("run-q", "room", "Ideal");
+    ok(&["run", s(&file), "--out", s(&out), "--no-log", "-q"]);
+    assert!(out.join("result.json").exists());
+}
