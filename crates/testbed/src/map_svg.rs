@@ -1,7 +1,7 @@
 //! The map of a run as SVG (`map.svg`): the true walls, the true and the odometry trajectories, the
 //! topological map (its vertices — filled circles interior, open squares exterior, numbered —
 //! joined in order by its edges), every loop-closing hypothesis made (dashed, v_k to v_0) and the
-//! accepted closure (bold). World
+//! accepted closure (bold), with a legend and a scale bar. World
 //! coordinates in metres, y up; deterministic text output.
 
 use std::fmt::Write as _;
@@ -43,7 +43,11 @@ pub struct MapPicture<'a> {
 
 const SIZE: f64 = 800.0;
 const MARGIN: f64 = 40.0;
-const LEGEND: f64 = 104.0;
+const LEGEND: f64 = 118.0;
+/// Narrowest picture: room for the legend's longest line and the title.
+const MIN_WIDTH: f64 = 480.0;
+/// The true trajectory's colour: not the accepted closure's green, which it would be taken for.
+const TRUTH: &str = "#9467bd";
 
 impl MapPicture<'_> {
     /// Render as a standalone SVG document.
@@ -71,7 +75,7 @@ impl MapPicture<'_> {
         }
         let span = (x1 - x0).max(y1 - y0).max(1e-6);
         let scale = (SIZE - 2.0 * MARGIN) / span;
-        let width = (x1 - x0) * scale + 2.0 * MARGIN;
+        let width = ((x1 - x0) * scale + 2.0 * MARGIN).max(MIN_WIDTH);
         let height = (y1 - y0) * scale + 2.0 * MARGIN + LEGEND;
         let sx = |x: f64| MARGIN + (x - x0) * scale;
         let sy = |y: f64| MARGIN + (y1 - y) * scale;
@@ -121,7 +125,7 @@ impl MapPicture<'_> {
                 p.join(" ")
             );
         };
-        line(&mut s, &self.truth, "#2ca02c", 1.5);
+        line(&mut s, &self.truth, TRUTH, 1.5);
         line(&mut s, &self.odometry, "#9ecae1", 1.0);
         let chain: Vec<[f64; 2]> = self.vertices.iter().map(|v| v.position).collect();
         line(&mut s, &chain, "#1f77b4", 1.5);
@@ -178,33 +182,73 @@ impl MapPicture<'_> {
         }
         // Legend.
         let ly = height - LEGEND + 20.0;
-        let items: [(&str, &str); 6] = [
-            ("#2ca02c", "true trajectory"),
-            ("#9ecae1", "odometry trajectory (dead reckoning)"),
+        // (colour, width, dash pattern, label), drawn as the picture draws them.
+        let items: [(&str, f64, &str, &str); 6] = [
+            (TRUTH, 1.5, "", "true trajectory"),
+            ("#9ecae1", 1.5, "", "odometry trajectory (dead reckoning)"),
             (
                 "#1f77b4",
+                1.5,
+                "",
                 "topological map: vertices (● interior, □ exterior) and edges",
             ),
-            ("#ff7f0e", "hypothesis made (v_k = v_0), dashed"),
+            ("#ff7f0e", 1.5, "6,4", "hypothesis made (v_k = v_0)"),
             (
                 "#2ca02c",
+                4.0,
+                "",
                 "accepted closure (green: correct, red: false alarm)",
             ),
-            ("black", "true walls"),
+            ("black", 3.0, "", "true walls"),
         ];
-        for (i, (colour, label)) in items.iter().enumerate() {
+        for (i, (colour, w, dash, label)) in items.iter().enumerate() {
             let y = ly + 14.0 * i as f64;
+            let dash = if dash.is_empty() {
+                String::new()
+            } else {
+                format!(r#" stroke-dasharray="{dash}""#)
+            };
             let _ = writeln!(
                 s,
-                r#"<line x1="{MARGIN}" y1="{y:.1}" x2="{:.1}" y2="{y:.1}" stroke="{colour}" stroke-width="3"/><text x="{:.1}" y="{:.1}">{}</text>"#,
+                r#"<line x1="{MARGIN}" y1="{y:.1}" x2="{:.1}" y2="{y:.1}" stroke="{colour}" stroke-width="{w}"{dash}/><text x="{:.1}" y="{:.1}">{}</text>"#,
                 MARGIN + 20.0,
                 MARGIN + 26.0,
                 y + 4.0,
                 escape(label)
             );
         }
+        // Scale bar: a round length near a fifth of the map's span, in metres.
+        let bar = nice_length(span / 5.0);
+        let y = ly + 14.0 * items.len() as f64;
+        let _ = writeln!(
+            s,
+            r#"<path d="M{MARGIN},{:.1} v4 h{:.1} v-4" fill="none" stroke="black" stroke-width="1.5"/><text x="{:.1}" y="{:.1}">{} m (world coordinates in metres, y up)</text>"#,
+            y - 2.0,
+            bar * scale,
+            MARGIN + bar * scale + 6.0,
+            y + 4.0,
+            fmt_length(bar)
+        );
         s.push_str("</svg>\n");
         s
+    }
+}
+
+/// The largest 1, 2 or 5 × 10^k not above `x` (x > 0).
+fn nice_length(x: f64) -> f64 {
+    let mag = 10f64.powf(x.log10().floor());
+    [5.0, 2.0, 1.0]
+        .into_iter()
+        .map(|m| m * mag)
+        .find(|l| *l <= x)
+        .unwrap_or(mag)
+}
+
+fn fmt_length(l: f64) -> String {
+    if l.fract() == 0.0 {
+        format!("{l:.0}")
+    } else {
+        format!("{}", (l * 1e6).round() / 1e6)
     }
 }
 

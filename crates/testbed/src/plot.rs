@@ -33,7 +33,10 @@ pub struct LineChart {
 }
 
 const W: f64 = 720.0;
+/// Height of the chart; it grows when the legend needs more room (one row per series).
 const H: f64 = 420.0;
+/// Height of one legend row.
+const LEGEND_ROW: f64 = 18.0;
 const LEFT: f64 = 64.0;
 const RIGHT: f64 = 170.0;
 const TOP: f64 = 40.0;
@@ -42,6 +45,19 @@ const COLOURS: [&str; 10] = [
     "#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b", "#e377c2", "#7f7f7f",
     "#bcbd22", "#17becf",
 ];
+/// Dash patterns for each round of the colours, so the first 40 curves all look different.
+const DASHES: [&str; 4] = ["", "8,4", "2,3", "8,3,2,3"];
+
+/// The stroke of series `i`: its colour and, from the eleventh series on, a dash pattern.
+fn style(i: usize) -> (&'static str, String) {
+    let colour = COLOURS[i % COLOURS.len()];
+    let dash = DASHES[(i / COLOURS.len()) % DASHES.len()];
+    if dash.is_empty() {
+        (colour, String::new())
+    } else {
+        (colour, format!(r#" stroke-dasharray="{dash}""#))
+    }
+}
 
 impl LineChart {
     /// Render as a standalone SVG document.
@@ -51,15 +67,17 @@ impl LineChart {
         let (y0, y1) = widen(self.y_range);
         let pw = W - LEFT - RIGHT;
         let ph = H - TOP - BOTTOM;
+        // Every legend row stays on the canvas: a long legend makes the chart taller.
+        let h = H.max(TOP + LEGEND_ROW * self.series.len() as f64 + 8.0);
         let sx = |x: f64| LEFT + (x - x0) / (x1 - x0) * pw;
         let sy = |y: f64| TOP + (1.0 - (y - y0) / (y1 - y0)) * ph;
 
         let mut s = String::new();
         let _ = writeln!(
             s,
-            r#"<svg xmlns="http://www.w3.org/2000/svg" width="{W}" height="{H}" viewBox="0 0 {W} {H}" font-family="sans-serif" font-size="12">"#
+            r#"<svg xmlns="http://www.w3.org/2000/svg" width="{W}" height="{h}" viewBox="0 0 {W} {h}" font-family="sans-serif" font-size="12">"#
         );
-        let _ = writeln!(s, r#"<rect width="{W}" height="{H}" fill="white"/>"#);
+        let _ = writeln!(s, r#"<rect width="{W}" height="{h}" fill="white"/>"#);
         let _ = writeln!(
             s,
             r#"<text x="{:.1}" y="22" font-size="15" text-anchor="middle">{}</text>"#,
@@ -109,41 +127,54 @@ impl LineChart {
         );
         for (y, label) in &self.reference_lines {
             let yy = sy(*y);
+            // The label goes inside the plot, at its left end (the legend holds the right
+            // margin), below the line unless that would leave the plot.
+            let ty = if yy + 14.0 <= TOP + ph {
+                yy + 14.0
+            } else {
+                yy - 4.0
+            };
             let _ = writeln!(
                 s,
-                r##"<line x1="{LEFT}" y1="{yy:.1}" x2="{:.1}" y2="{yy:.1}" stroke="#555" stroke-dasharray="5,4"/><text x="{:.1}" y="{:.1}" fill="#555">{}</text>"##,
+                r##"<line x1="{LEFT}" y1="{yy:.1}" x2="{:.1}" y2="{yy:.1}" stroke="#555" stroke-dasharray="5,4"/><text x="{:.1}" y="{ty:.1}" fill="#555">{}</text>"##,
                 LEFT + pw,
-                LEFT + pw + 4.0,
-                yy + 4.0,
+                LEFT + 6.0,
                 escape(label)
             );
         }
         // Curves and legend.
         for (i, series) in self.series.iter().enumerate() {
-            let colour = COLOURS[i % COLOURS.len()];
+            let (colour, dash) = style(i);
             let pts: Vec<String> = series
                 .points
                 .iter()
                 .map(|&(x, y)| format!("{:.1},{:.1}", sx(x), sy(y)))
                 .collect();
             if pts.len() == 1 {
+                // A lone point of a dashed series is an open dashed ring, so it is not taken
+                // for the filled dot of the series with the same colour.
+                let marker = if dash.is_empty() {
+                    format!(r#"r="3" fill="{colour}""#)
+                } else {
+                    format!(r#"r="4" fill="white" stroke="{colour}" stroke-width="1.5"{dash}"#)
+                };
                 let _ = writeln!(
                     s,
-                    r#"<circle cx="{}" r="3" fill="{colour}"/>"#,
+                    r#"<circle cx="{}" {marker}/>"#,
                     pts[0].replace(',', "\" cy=\"")
                 );
             } else if !pts.is_empty() {
                 let _ = writeln!(
                     s,
-                    r#"<polyline points="{}" fill="none" stroke="{colour}" stroke-width="2"/>"#,
+                    r#"<polyline points="{}" fill="none" stroke="{colour}" stroke-width="2"{dash}/>"#,
                     pts.join(" ")
                 );
             }
-            let ly = TOP + 14.0 + 18.0 * i as f64;
+            let ly = TOP + 14.0 + LEGEND_ROW * i as f64;
             let lx = LEFT + pw + 12.0;
             let _ = writeln!(
                 s,
-                r#"<line x1="{lx:.1}" y1="{ly:.1}" x2="{:.1}" y2="{ly:.1}" stroke="{colour}" stroke-width="3"/><text x="{:.1}" y="{:.1}">{}</text>"#,
+                r#"<line x1="{lx:.1}" y1="{ly:.1}" x2="{:.1}" y2="{ly:.1}" stroke="{colour}" stroke-width="3"{dash}/><text x="{:.1}" y="{:.1}">{}</text>"#,
                 lx + 18.0,
                 lx + 24.0,
                 ly + 4.0,
