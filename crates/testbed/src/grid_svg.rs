@@ -209,7 +209,7 @@ pub fn grids_svg(grids: &[OutcomeGrid]) -> String {
 
 fn legend(s: &mut String, x: f64, y: f64) {
     for (i, line) in [
-        "Cells: correct / incorrect accepted / correct never made[ / undecided at the limit: laps or time].",
+        "Cells: correct / incorrect accepted / correct never made[ / undecided at the limit].",
         "Background: % correct (red 0 %, yellow 50 %, green 100 %). Bar: the four outcomes.",
     ]
     .into_iter()
