@@ -8,8 +8,11 @@
 //! what the board sent). Timing assertions use simulated time. Skips like `tests/simavr.rs`
 //! when the AVR toolchain or simavr is missing, unless `CI` is set.
 
+#[path = "common/avr.rs"]
+mod avr;
+
 use std::io::{BufRead, BufReader, Write};
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::{Child, ChildStdin, ChildStdout, Command, Stdio};
 use std::sync::OnceLock;
 use std::time::{Duration, Instant};
@@ -23,63 +26,14 @@ use cornerbot_firmware_bridge::{Connector, Transport};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-const TOOLS: &str = "gcc-avr avr-libc simavr libsimavr-dev make gcc";
 /// Stack the firmware may use at most (of the 3.4 KB above its static data).
 const STACK_BUDGET: u64 = 512;
 
-fn in_ci() -> bool {
-    std::env::var("CI").is_ok_and(|v| !v.is_empty() && v != "0" && v != "false")
-}
-
-fn have(cmd: &str, arg: &str) -> bool {
-    Command::new(cmd)
-        .arg(arg)
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .status()
-        .is_ok_and(|s| s.success())
-}
-
-/// Build firmware and harness once per test binary; `None` means "skip" (tools absent, not CI).
+/// Firmware and harness, built once per test binary; `None` means "skip".
 fn built() -> Option<&'static (PathBuf, PathBuf)> {
     static BUILT: OnceLock<Option<(PathBuf, PathBuf)>> = OnceLock::new();
     BUILT
-        .get_or_init(|| {
-            let tools = have("avr-gcc", "--version")
-                && have("make", "--version")
-                && have("cc", "--version")
-                && Path::new("/usr/include/simavr/sim_avr.h").exists();
-            if !tools {
-                assert!(
-                    !in_ci(),
-                    "CI is set but the AVR toolchain or simavr is missing: apt-get install -y {TOOLS}"
-                );
-                // Not eprintln!: the test harness would capture it, and the skip must be visible.
-                let _ = writeln!(
-                    std::io::stderr(),
-                    "SKIPPED firmware-bridge firmware_fuzz tests: avr-gcc/simavr not found \
-                     (apt-get install -y {TOOLS}); set CI=true to make this an error"
-                );
-                return None;
-            }
-            let firmware = Path::new(env!("CARGO_MANIFEST_DIR")).join("firmware");
-            // Own build directory: tests/simavr.rs may build at the same time.
-            let build = Path::new(env!("CARGO_TARGET_TMPDIR")).join("firmware-fuzz-build");
-            let out = Command::new("make")
-                .arg("-C")
-                .arg(&firmware)
-                .arg(format!("BUILD={}", build.display()))
-                .args(["all", "harness", "check"])
-                .output()
-                .expect("run make");
-            assert!(
-                out.status.success(),
-                "firmware build failed:\n{}\n{}",
-                String::from_utf8_lossy(&out.stdout),
-                String::from_utf8_lossy(&out.stderr)
-            );
-            Some((build.join("harness"), build.join("cornerbot.elf")))
-        })
+        .get_or_init(|| avr::build("firmware_fuzz", "firmware-fuzz-build"))
         .as_ref()
 }
 

@@ -5,8 +5,11 @@
 //! Needs `gcc-avr avr-libc simavr libsimavr-dev make gcc`. Without them the tests print a skip
 //! message and pass — unless `CI` is set, where missing tools fail the run.
 
+#[path = "common/avr.rs"]
+mod avr;
+
 use std::io::{BufRead, BufReader, Write};
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::{Child, ChildStdin, ChildStdout, Command, Stdio};
 use std::sync::OnceLock;
 use std::time::{Duration, Instant};
@@ -19,61 +22,11 @@ use cornerbot_firmware_bridge::transport::{SerialConnector, SerialTransport};
 use cornerbot_firmware_bridge::{BoardConfig, BoardRobot, Connector, Transport};
 use hal::{MotorCommand, Robot, SensorFrame};
 
-const TOOLS: &str = "gcc-avr avr-libc simavr libsimavr-dev make gcc";
-
-fn in_ci() -> bool {
-    std::env::var("CI").is_ok_and(|v| !v.is_empty() && v != "0" && v != "false")
-}
-
-fn have(cmd: &str, arg: &str) -> bool {
-    Command::new(cmd)
-        .arg(arg)
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .status()
-        .is_ok_and(|s| s.success())
-}
-
-/// Build firmware and harness once per test binary; `None` means "skip" (tools absent, not CI).
+/// Firmware and harness, built once per test binary; `None` means "skip".
 fn built() -> Option<&'static (PathBuf, PathBuf)> {
     static BUILT: OnceLock<Option<(PathBuf, PathBuf)>> = OnceLock::new();
     BUILT
-        .get_or_init(|| {
-            let tools = have("avr-gcc", "--version")
-                && have("make", "--version")
-                && have("cc", "--version")
-                && Path::new("/usr/include/simavr/sim_avr.h").exists();
-            if !tools {
-                assert!(
-                    !in_ci(),
-                    "CI is set but the AVR toolchain or simavr is missing: apt-get install -y {TOOLS}"
-                );
-                // Written to the stderr handle, not with eprintln!, so the test harness does not
-                // capture it: the skip must be visible.
-                let _ = writeln!(
-                    std::io::stderr(),
-                    "SKIPPED firmware-bridge simavr tests: avr-gcc/simavr not found \
-                     (apt-get install -y {TOOLS}); set CI=true to make this an error"
-                );
-                return None;
-            }
-            let firmware = Path::new(env!("CARGO_MANIFEST_DIR")).join("firmware");
-            let build = Path::new(env!("CARGO_TARGET_TMPDIR")).join("firmware-build");
-            let out = Command::new("make")
-                .arg("-C")
-                .arg(&firmware)
-                .arg(format!("BUILD={}", build.display()))
-                .args(["all", "harness", "check"])
-                .output()
-                .expect("run make");
-            assert!(
-                out.status.success(),
-                "firmware build failed:\n{}\n{}",
-                String::from_utf8_lossy(&out.stdout),
-                String::from_utf8_lossy(&out.stderr)
-            );
-            Some((build.join("harness"), build.join("cornerbot.elf")))
-        })
+        .get_or_init(|| avr::build("simavr", "firmware-build"))
         .as_ref()
 }
 
