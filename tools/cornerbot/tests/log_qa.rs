@@ -120,7 +120,13 @@ fn a_run_killed_mid_write_is_recovered_whole_chunk_by_chunk() {
             "recover changed its input"
         );
         if !o.status.success() {
-            assert!(err.contains("no message could be kept"), "{err}");
+            // Killed between creating the log and its first write, the file is empty.
+            let why = if before.is_empty() {
+                "the file is empty"
+            } else {
+                "no message could be kept"
+            };
+            assert!(err.contains(why), "{err}");
             continue;
         }
         let report: serde_json::Value = serde_json::from_slice(out_text.as_bytes()).unwrap();
