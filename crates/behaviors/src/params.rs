@@ -105,7 +105,7 @@ pub struct BehaviorParams {
     /// error it removes). Default false: the lap then closes far better (hard floor: 99.7 %
     /// correct against 97 %), but in the self-similar worlds the wrong hypotheses the comb is
     /// built to provoke are made and confirmed more often: over the four noise profiles the two
-    /// about cancel, and the `paper:σ` rows close fewer loops (README, "The physics pipeline").
+    /// about cancel, and the `paper:σ` rows close fewer loops (docs/physics-study.md).
     pub arc_split: bool,
 }
 

@@ -145,8 +145,8 @@ fn measure_all_bundled_scenarios() {
 /// Every bundled physics scenario, at its own seed and limits, end to end: the outcome is pinned
 /// (so a change in behaviours, physics or mapper that moves it is deliberate), corner detection is
 /// perfect and the robot never touches a wall. w1 ends undecided at its 10-lap limit (the
-/// idealised sweep's): the symmetric room the mapper is slow to decide (README, "Where the gap
-/// comes from"). w2, undecided at the 3-lap limit the suite had before, now closes.
+/// idealised sweep's): the symmetric room the mapper is slow to decide (docs/mapper-study.md).
+/// w2, undecided at the 3-lap limit the suite had before, now closes.
 #[test]
 fn every_bundled_scenario_end_to_end() {
     let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/physics");
