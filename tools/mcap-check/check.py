@@ -31,28 +31,45 @@ try:
     import jsonschema
     from mcap.reader import NonSeekingReader, make_reader
 except ImportError as e:  # pragma: no cover - environment problem, not a check failure
-    sys.exit(f"check.py needs the `mcap` and `jsonschema` packages (pip install mcap jsonschema): {e}")
+    print(f"check.py needs the `mcap` and `jsonschema` packages (pip install mcap jsonschema; on an "
+          f"externally managed Python, in a venv: see tools/mcap-check/README.md): {e}",
+          file=sys.stderr)
+    sys.exit(2)
 
 MAX_REPORTED_INVALID = 20
 
 
-def load_expect(arg):
+def load_expect(ap, arg):
+    """The --expect object; bad usage (exit status 2) if it cannot be read or is no JSON object."""
     if arg is None:
         return {}
-    text = arg
+    text, where = arg, "--expect"
     if not arg.lstrip().startswith("{"):
-        with open(arg, encoding="utf-8") as f:
-            text = f.read()
-    return json.loads(text)
+        where = f"--expect {arg}"
+        try:
+            with open(arg, encoding="utf-8") as f:
+                text = f.read()
+        except OSError as e:
+            ap.error(f"{where}: cannot read: {e.strerror}")
+    try:
+        expect = json.loads(text)
+    except ValueError as e:
+        ap.error(f"{where}: not JSON: {e}")
+    if not isinstance(expect, dict):
+        ap.error(f"{where}: want a JSON object, got {type(expect).__name__}")
+    return expect
 
 
-def parse_pairs(pairs, what, convert=str):
+def parse_pairs(ap, pairs, what, convert=str):
     out = {}
     for p in pairs or []:
         topic, sep, value = p.rpartition("=")
         if not sep or not topic:
-            raise SystemExit(f"--{what} wants TOPIC=VALUE, got {p!r}")
-        out[topic] = convert(value)
+            ap.error(f"--{what} wants TOPIC=VALUE, got {p!r}")
+        try:
+            out[topic] = convert(value)
+        except ValueError:
+            ap.error(f"--{what} {p}: {value!r} is not a whole number")
     return out
 
 
@@ -66,11 +83,16 @@ def main(argv=None):
                     help="fail on channels not named in the expectations")
     args = ap.parse_args(argv)
 
-    expect = load_expect(args.expect)
+    expect = load_expect(ap, args.expect)
+    try:
+        with open(args.file, "rb"):
+            pass
+    except OSError as e:
+        ap.error(f"{args.file}: cannot open: {e.strerror}")
     channels_expected = {t: dict(spec) for t, spec in expect.get("channels", {}).items()}
-    for t, n in parse_pairs(args.count, "count", int).items():
+    for t, n in parse_pairs(ap, args.count, "count", int).items():
         channels_expected.setdefault(t, {})["count"] = n
-    for t, name in parse_pairs(args.schema, "schema").items():
+    for t, name in parse_pairs(ap, args.schema, "schema").items():
         channels_expected.setdefault(t, {})["schema"] = name
     exact = args.exact_channels or bool(expect.get("exact_channels", False))
 

@@ -10,7 +10,14 @@ draws two random masses from a seeded generator, combines them with Dempster's r
 checks that the two results agree (max |Δm| over all subsets < 1e-9, and the conflict K for
 |Θ| <= --conflict-check-max), and prints the times and their ratio.
 
-Exit status 1 if any case disagrees.
+Columns: |Θ| and kind of the case; |F1|x|F2|, the focal elements of the two inputs; pyds, its
+time per combination; cornerbot, ours (fastest of 5 in-process batches); path, the engine's
+algorithm for the case; ratio, pyds time / cornerbot time; max|Δm|, the largest difference
+between the two results over all subsets; |ΔK|, the difference in the conflict K (nan: not
+checked, |Θ| > --conflict-check-max).
+
+Exit status 1 if any case disagrees, 2 on bad usage, a missing prerequisite (pyds, cargo) or a
+failed ds_combine.
 """
 
 import argparse
@@ -22,10 +29,18 @@ import sys
 import tempfile
 import time
 
-from pyds import MassFunction
-
 TOL = 1e-9
+# `mapper::dempster::MAX_FRAME`: the engine refuses larger frames.
+MAX_FRAME = 20
+KINDS = ("dense", "sparse")
+MassFunction = None  # pyds.MassFunction, imported in main() so that --help works without pyds
 REPO = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", ".."))
+
+
+def die(msg):
+    """A usage or environment problem, not a disagreement: exit status 2."""
+    print(f"compare.py: {msg}", file=sys.stderr)
+    sys.exit(2)
 
 
 def random_dense(rng, n):
@@ -79,45 +94,92 @@ def run_rust(cases, args):
             cmd = ["cargo", "run", "--release", "--quiet", "-p", "cornerbot-mapper",
                    "--example", "ds_combine", "--", path]
         out = subprocess.run(cmd, cwd=REPO, check=True, capture_output=True, text=True)
+    except FileNotFoundError:
+        hint = ("build it with `cargo build --release -p cornerbot-mapper --example ds_combine`"
+                if args.rust_bin else "install a Rust toolchain, or pass --rust-bin")
+        die(f"{cmd[0]}: not found; {hint}")
     except subprocess.CalledProcessError as e:
-        sys.exit(f"compare.py: {' '.join(cmd)} failed:\n{e.stderr}")
+        die(f"{' '.join(cmd)} failed:\n{e.stderr}")
     finally:
         os.unlink(path)
     return {r["name"]: r for r in json.loads(out.stdout)["results"]}
 
 
 def parse_frames(text):
-    if "-" in text:
-        lo, hi = text.split("-")
-        return list(range(int(lo), int(hi) + 1))
-    return [int(x) for x in text.split(",")]
+    """`6-12` or `6,8,10`, each within 1..MAX_FRAME (an argparse type)."""
+    try:
+        if "-" in text:
+            lo, hi = text.split("-")
+            frames = list(range(int(lo), int(hi) + 1))
+        else:
+            frames = [int(x) for x in text.split(",")]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r}: want a range LO-HI or a list N,N,...")
+    if not frames:
+        raise argparse.ArgumentTypeError(f"{text!r}: empty range")
+    bad = [n for n in frames if not 1 <= n <= MAX_FRAME]
+    if bad:
+        raise argparse.ArgumentTypeError(f"{text!r}: |Θ| must be within 1..{MAX_FRAME}, got {bad[0]}")
+    return frames
+
+
+def parse_kinds(text):
+    kinds = [k for k in text.split(",") if k]
+    unknown = [k for k in kinds if k not in KINDS]
+    if unknown:
+        raise argparse.ArgumentTypeError(f"unknown kind {unknown[0]!r} (known: {', '.join(KINDS)})")
+    if not kinds:
+        raise argparse.ArgumentTypeError("no kind given (known: dense, sparse)")
+    return kinds
+
+
+def at_least(lo, convert):
+    def parse(text):
+        try:
+            x = convert(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not a number")
+        if x < lo:
+            raise argparse.ArgumentTypeError(f"must be at least {lo}, got {text}")
+        return x
+    return parse
 
 
 def main():
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--frames", default="6-12", help="|Θ| values, e.g. 6-12 or 6,8,10")
-    p.add_argument("--kinds", default="dense,sparse", help="dense and/or sparse")
-    p.add_argument("--sparse-focal", type=int, default=16, help="focal elements of sparse inputs")
-    p.add_argument("--seed", type=int, default=2005)
-    p.add_argument("--pyds-min-time", type=float, default=1.0, help="seconds of pyds per case")
-    p.add_argument("--rust-min-time", type=float, default=0.5, help="seconds of Rust per case")
+    global MassFunction
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
+                                epilog=__doc__.split("\n\n", 1)[1],
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--frames", default=parse_frames("6-12"), type=parse_frames,
+                   help=f"|Θ| values, e.g. 6-12 or 6,8,10 (1..{MAX_FRAME}; default 6-12)")
+    p.add_argument("--kinds", default=list(KINDS), type=parse_kinds,
+                   help="dense and/or sparse, comma separated (default both)")
+    p.add_argument("--sparse-focal", type=at_least(1, int), default=16,
+                   help="focal elements of sparse inputs (default 16)")
+    p.add_argument("--seed", type=int, default=2005, help="seed of the random inputs (default 2005)")
+    p.add_argument("--pyds-min-time", type=at_least(0, float), default=1.0,
+                   help="seconds of pyds per case (default 1)")
+    p.add_argument("--rust-min-time", type=at_least(0, float), default=0.5,
+                   help="seconds of Rust per case (default 0.5)")
     p.add_argument("--conflict-check-max", type=int, default=10,
-                   help="check K against pyds (one more pyds combination) up to this |Θ|")
+                   help="check K against pyds (one more pyds combination) up to this |Θ| (default 10)")
     p.add_argument("--rust-bin", help="prebuilt ds_combine binary (default: cargo run --release)")
     args = p.parse_args()
+    try:
+        from pyds import MassFunction
+    except ImportError as e:
+        die(f"needs pyds: `pip install py-dempster-shafer` (on an externally managed Python, "
+            f"in a venv: see tools/pyds-compare/README.md): {e}")
 
     rng = random.Random(args.seed)
-    frames = parse_frames(args.frames)
-    kinds = [k for k in args.kinds.split(",") if k]
+    frames, kinds = args.frames, args.kinds
     cases, inputs = [], {}
     for n in frames:
         for kind in kinds:
             if kind == "dense":
                 a, b = random_dense(rng, n), random_dense(rng, n)
-            elif kind == "sparse":
-                a, b = random_sparse(rng, n, args.sparse_focal), random_sparse(rng, n, args.sparse_focal)
             else:
-                sys.exit(f"compare.py: unknown kind {kind!r}")
+                a, b = random_sparse(rng, n, args.sparse_focal), random_sparse(rng, n, args.sparse_focal)
             name = f"{kind}-{n}"
             inputs[name] = (n, kind, a, b)
             cases.append({"name": name, "a": {"frame": n, "focal": a},

@@ -4,7 +4,7 @@
 For each σ%, over seeds 1..N of one world (default the comb, w7-comb), it prints:
 - how often the FIRST hypothesis made is a wrong one (its vertex is not physically v_0),
 - the outcomes (correct / incorrect_accepted / not made / undecided),
-- for the false alarms, the lag: edges from making the wrong hypothesis to accepting it, and how
+- for the false alarms, the lag: edges from making the wrong hypothesis to accepting it, and
   how the deciding measurement matched: with Φ > 0.97, and how many were decided by that edge
   alone (Φ > 0.99 lifting Bel from below 0.5: with Φ → 1, Algorithm 1 puts nearly all of its mass
   on the hypothesis).
@@ -16,6 +16,14 @@ P(wrong hypothesis made before the correct one) x P(it is confirmed before the c
     python3 tools/trace-stats/false_alarms.py --sigma 4,10,16 --seeds 100
 
 Only the Python standard library is needed. Run it from the repository root.
+
+It prints a Markdown table, one row per σ%: `runs` (seeds 1..N); `wrong hypothesis made first`,
+the share of runs whose first hypothesis is a wrong one; `correct`, `false alarm`, `not made`,
+`undecided`, the outcomes in runs (false alarm = incorrect_accepted, not made = correct never
+made); `false-alarm lag`, edges from making the wrong hypothesis to accepting it, as
+`edges: runs`; `deciding Φ > 0.97`, false alarms whose deciding measurement matched with
+Φ > 0.97; `decided by one edge`, false alarms in which that measurement (Φ > 0.99) lifted Bel
+from below 0.5. Exit status 2 on bad usage or when a `cornerbot trace` run fails.
 """
 
 import argparse
@@ -26,13 +34,52 @@ import subprocess
 import sys
 import tempfile
 
+REPO = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", ".."))
+
+
+def die(msg):
+    print(f"false_alarms.py: {msg}", file=sys.stderr)
+    sys.exit(2)
+
+
+def sigmas(text):
+    """Comma separated positive σ% values (an argparse type)."""
+    try:
+        values = [float(s) for s in text.split(",") if s.strip()]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r}: want numbers separated by commas, e.g. 4,10,16")
+    if not values or any(not v > 0 for v in values):
+        raise argparse.ArgumentTypeError(f"{text!r}: want positive σ% values, e.g. 4,10,16")
+    return values
+
+
+def positive_int(text):
+    try:
+        n = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number")
+    if n < 1:
+        raise argparse.ArgumentTypeError(f"must be at least 1, got {n}")
+    return n
+
+
+def default_binary():
+    """The release build of `cornerbot`, where cargo puts it (CARGO_TARGET_DIR if set)."""
+    target = os.environ.get("CARGO_TARGET_DIR") or os.path.join(REPO, "target")
+    return os.path.join(target, "release", "cornerbot")
+
 
 def trace(binary, world, sigma, seed, out_dir):
     path = os.path.join(out_dir, f"t-{sigma}-{seed}.jsonl")
-    subprocess.run(
-        [binary, "trace", world, "--sigma", str(sigma), "--seed", str(seed),
-         "--json", path, "--svg", os.path.join(out_dir, "belief.svg")],
-        check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    cmd = [binary, "trace", world, "--sigma", f"{sigma:g}", "--seed", str(seed),
+           "--json", path, "--svg", os.path.join(out_dir, "belief.svg")]
+    try:
+        subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                       text=True)
+    except OSError as e:
+        die(f"{binary}: cannot run: {e.strerror}")
+    except subprocess.CalledProcessError as e:
+        die(f"`{' '.join(cmd)}` failed (exit status {e.returncode}):\n{e.stderr.strip()}")
     return path
 
 
@@ -69,18 +116,28 @@ def read(path):
 
 
 def main():
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--world", default="w7-comb")
-    ap.add_argument("--sigma", default="4,10,16", help="comma separated σ%% values")
-    ap.add_argument("--seeds", type=int, default=100, help="runs per σ%% (seeds 1..N)")
-    ap.add_argument("--binary", default="target/release/cornerbot")
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
+                                 epilog=__doc__.split("\n\n", 1)[1],
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--world", default="w7-comb",
+                    help="world name or file, as `cornerbot trace` takes it (default w7-comb)")
+    ap.add_argument("--sigma", default=sigmas("4,10,16"), type=sigmas,
+                    help="comma separated σ%% values (default 4,10,16)")
+    ap.add_argument("--seeds", type=positive_int, default=100,
+                    help="runs per σ%% (seeds 1..N, default 100)")
+    ap.add_argument("--binary", default=default_binary(),
+                    help="the cornerbot binary (default: the release build, "
+                         "$CARGO_TARGET_DIR or target/, release/cornerbot)")
     args = ap.parse_args()
-    if not os.path.exists(args.binary):
-        sys.exit(f"{args.binary}: not found; build it with `cargo build --release -p cornerbot`")
-    print("| σ% | runs | wrong hypothesis made first | correct | false alarm | not made | undecided | false-alarm lag (edges: runs) | deciding Φ > 0.97 | decided by one edge (Φ > 0.99, Bel < 0.5 before) |")
-    print("|---:|---:|---:|---:|---:|---:|---:|---|---:|---:|")
+    if not os.path.isfile(args.binary):
+        die(f"{args.binary}: not found; build it with `cargo build --release -p cornerbot`, "
+            f"or name it with --binary")
+    header = [
+        "| σ% | runs | wrong hypothesis made first | correct | false alarm | not made | undecided | false-alarm lag (edges: runs) | deciding Φ > 0.97 | decided by one edge (Φ > 0.99, Bel < 0.5 before) |",
+        "|---:|---:|---:|---:|---:|---:|---:|---|---:|---:|",
+    ]
     with tempfile.TemporaryDirectory() as tmp:
-        for sigma in [float(s) for s in args.sigma.split(",")]:
+        for sigma in args.sigma:
             outcomes, lags, wrong_first = collections.Counter(), collections.Counter(), 0
             one_edge, close = 0, 0
             for seed in range(1, args.seeds + 1):
@@ -96,6 +153,10 @@ def main():
                         one_edge += 1
             n = args.seeds
             lag = ", ".join(f"{k}: {v}" for k, v in sorted(lags.items()))
+            # Printed with the first row, so that a failed first trace leaves no empty table.
+            for line in header:
+                print(line)
+            header = []
             print(f"| {sigma:g} | {n} | {100 * wrong_first / n:.0f} % | {outcomes['correct']} | "
                   f"{outcomes['incorrect_accepted']} | {outcomes['correct_never_made']} | "
                   f"{outcomes['undecided']} | {lag} | {close} | {one_edge} |")

@@ -4,6 +4,11 @@
 //! with a simple support function (eq. 6).
 //!
 //! `cargo bench -p cornerbot-mapper --bench dempster -- --warm-up-time 1 --measurement-time 3`
+//!
+//! The ids are `combine_dense/N`, `combine_sparse/{pairwise,dense_path,auto}/nN/kK` and
+//! `combine_simple_support/auto/N`. A filter before the options is a regular expression over them,
+//! so `-- 'combine_dense/(4|12|20)$' --warm-up-time 1 --measurement-time 3` runs three sizes only
+//! (`combine_dense/1` would also match 12 … 18).
 
 use std::hint::black_box;
 

@@ -6,7 +6,8 @@
 //! touches a wall) and `bump` (drives into walls on purpose: the solver's worst case) — each with
 //! and without the free-flight fast path. It also prints the factor against the process' CPU
 //! time (Linux `/proc/self/schedstat`), which is what wall time would be on an idle machine.
-//! Options after `--`: `--seconds N`, `--hz N`, `--profile NAME`.
+//! Options after `--`: `--seconds N` (default 600), `--hz N` (default 100), `--profile NAME`
+//! (default `hard-floor`), e.g. `cargo bench -p cornerbot-sim --bench realtime -- --seconds 60`.
 
 use cornerbot_sim::physics::{default_start_pose, NoiseProfile, PhysicsConfig, PhysicsRobot};
 use hal::{MotorCommand, Reading, Robot, RobotSpec};
@@ -81,24 +82,58 @@ fn control(spec: &RobotSpec, ranges: &[u16; 5], seq: u32) -> MotorCommand {
     MotorCommand { seq, wheels }
 }
 
-fn main() {
-    let mut seconds = 600.0;
-    let mut hz = 100;
-    let mut profile = NoiseProfile::HardFloor;
-    let args: Vec<String> = std::env::args().collect();
-    let mut i = 1;
-    while i < args.len() {
-        match args[i].as_str() {
-            "--seconds" => seconds = args[i + 1].parse().expect("--seconds N"),
-            "--hz" => hz = args[i + 1].parse().expect("--hz N"),
-            "--profile" => profile = NoiseProfile::from_name(&args[i + 1]).expect("profile name"),
-            _ => {
-                i += 1;
-                continue;
+/// Prints `msg` with the options and exits with status 2 (a bench has no error type to return).
+fn usage_error(msg: &str) -> ! {
+    eprintln!(
+        "realtime: {msg}\noptions after `--`: --seconds N (simulated seconds per run, > 0), \
+         --hz N (physics steps per second, at least 100), --profile NAME (ideal, paper, paper:<σ%>, \
+         hard-floor, carpet)"
+    );
+    std::process::exit(2)
+}
+
+/// `--seconds`, `--hz` and `--profile`. Other arguments (cargo's `--bench`, criterion options
+/// given to a whole-workspace `cargo bench -- …`) are skipped, with a note for anything but
+/// `--bench`, so that a misspelt option does not pass unnoticed.
+fn parse_args() -> (f64, u32, NoiseProfile) {
+    let (mut seconds, mut hz, mut profile) = (600.0, 100, NoiseProfile::HardFloor);
+    let mut args = std::env::args().skip(1);
+    while let Some(arg) = args.next() {
+        let mut value = |name: &str| {
+            args.next()
+                .unwrap_or_else(|| usage_error(&format!("{name} needs a value")))
+        };
+        match arg.as_str() {
+            "--seconds" => {
+                let v = value("--seconds");
+                seconds = v
+                    .parse()
+                    .ok()
+                    .filter(|s: &f64| s.is_finite() && *s > 0.0)
+                    .unwrap_or_else(|| {
+                        usage_error(&format!("--seconds {v}: not a positive number"))
+                    });
             }
+            "--hz" => {
+                let v = value("--hz");
+                hz = v.parse().ok().filter(|h| *h > 0).unwrap_or_else(|| {
+                    usage_error(&format!("--hz {v}: not a positive whole number"))
+                });
+            }
+            "--profile" => {
+                let v = value("--profile");
+                profile = NoiseProfile::from_name(&v)
+                    .unwrap_or_else(|| usage_error(&format!("--profile {v}: unknown profile")));
+            }
+            "--bench" => {}
+            other => eprintln!("realtime: ignoring argument {other:?}"),
         }
-        i += 2;
     }
+    (seconds, hz, profile)
+}
+
+fn main() {
+    let (seconds, hz, profile) = parse_args();
     let world = largest_world();
     let spec = RobotSpec::paper();
     let start = default_start_pose(&world, &world.start, 0.25, 0.3).expect("start pose");
@@ -120,7 +155,8 @@ fn main() {
                 free_flight,
                 ..PhysicsConfig::default()
             };
-            let mut robot = PhysicsRobot::new(&world, &spec, start, &config).expect("robot");
+            let mut robot = PhysicsRobot::new(&world, &spec, start, &config)
+                .unwrap_or_else(|e| usage_error(&format!("cannot set up the robot: {e}")));
             let (t, cpu0) = (Instant::now(), cpu_time());
             let mut frames = 0u64;
             while let Ok(frame) = robot.next_frame() {

@@ -10,8 +10,9 @@
 //! speed-up from above. Targets: recording adds ≤ 10 % to the run's wall time; replay ≥ 20×
 //! faster than the recording run. Below each row: the same two ratios taken within each
 //! repetition (median and quartiles), which the machine's drifting speed disturbs less.
-//! `VIEW_PERIOD=n` records the Foxglove views every n-th frame.
-//! `PROFILE=replay|floor|parts|stream|frames|record|plain` repeats one part `LOOPS` times, for a profiler.
+//! `REPS=n` (≥ 1) sets the repetitions; `VIEW_PERIOD=n` (≥ 1) records the Foxglove views every
+//! n-th frame; `PROFILE=replay|floor|parts|stream|frames|decode|record|plain` repeats one part
+//! `LOOPS` times (default 200), for a profiler. A bad value or scenario exits with status 2.
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -127,6 +128,7 @@ fn profile(what: &str, log: &Path) {
                 std::hint::black_box(n);
             }
             _ => {
+                // "parts" (main() has checked the mode).
                 let mut parts = Vec::new();
                 for mode in 0..3 {
                     let t = Instant::now();
@@ -219,12 +221,32 @@ fn profile_run(what: &str, path: &Path, s: &Scenario, p: &PhysicsRunParams, out:
     );
 }
 
+/// The modes of `PROFILE`.
+const PROFILES: [&str; 8] = [
+    "replay", "floor", "parts", "stream", "frames", "decode", "record", "plain",
+];
+
+/// Prints `msg` and exits with status 2: an example has no caller to return an error to.
+fn usage_error(msg: &str) -> ! {
+    eprintln!("record_replay_speed: {msg}");
+    std::process::exit(2)
+}
+
+/// The whole number in environment variable `name`, at least `min`; `default` when unset.
+fn env_number(name: &str, default: usize, min: usize) -> usize {
+    match std::env::var(name) {
+        Err(_) => default,
+        Ok(s) => s
+            .parse()
+            .ok()
+            .filter(|n| *n >= min)
+            .unwrap_or_else(|| usage_error(&format!("{name}={s}: want a whole number ≥ {min}"))),
+    }
+}
+
 /// `LOOPS` (default 200): how often a `PROFILE` mode repeats its part.
 fn loops() -> usize {
-    std::env::var("LOOPS")
-        .ok()
-        .and_then(|s| s.parse().ok())
-        .unwrap_or(200)
+    env_number("LOOPS", 200, 1)
 }
 
 fn median(v: &mut [f64]) -> f64 {
@@ -240,10 +262,23 @@ fn main() {
     } else {
         args
     };
-    let reps: usize = std::env::var("REPS")
-        .ok()
-        .and_then(|s| s.parse().ok())
-        .unwrap_or(7);
+    let reps = env_number("REPS", 7, 1);
+    let view_period = env_number(
+        "VIEW_PERIOD",
+        cornerbot_testbed::record::DEFAULT_VIEW_PERIOD as usize,
+        1,
+    );
+    let view_period = u32::try_from(view_period)
+        .unwrap_or_else(|_| usage_error(&format!("VIEW_PERIOD={view_period}: too large")));
+    let profile_mode = std::env::var("PROFILE").ok();
+    if let Some(what) = &profile_mode {
+        if !PROFILES.contains(&what.as_str()) {
+            usage_error(&format!(
+                "PROFILE={what}: unknown mode (known: {})",
+                PROFILES.join(", ")
+            ));
+        }
+    }
     let out = std::env::temp_dir().join("cornerbot-record-replay-speed.mcap");
     println!("| scenario | frames | sim s | run ms | recorded run ms | overhead % | log MB | replay ms | replay speed-up | reevaluate ms | floor ms | floor speed-up |");
     println!("|---|---|---|---|---|---|---|---|---|---|---|---|");
@@ -253,18 +288,14 @@ fn main() {
         } else {
             root.join(&name)
         };
-        let s = Scenario::load(&path).unwrap_or_else(|e| panic!("{e}"));
+        let s = Scenario::load(&path).unwrap_or_else(|e| usage_error(&e.to_string()));
         let p = PhysicsRunParams {
             max_laps: Some(5),
             ..PhysicsRunParams::default()
         };
-        let view_period: u32 = std::env::var("VIEW_PERIOD")
-            .ok()
-            .and_then(|s| s.parse().ok())
-            .unwrap_or(cornerbot_testbed::record::DEFAULT_VIEW_PERIOD);
-        if let Ok(what) = std::env::var("PROFILE") {
+        if let Some(what) = &profile_mode {
             if what == "record" || what == "plain" {
-                profile_run(&what, &path, &s, &p, &out);
+                profile_run(what, &path, &s, &p, &out);
                 return;
             }
             let _ = std::fs::remove_file(&out);
@@ -273,7 +304,7 @@ fn main() {
             let mut rec = RunRecorder::create(&out, setup).unwrap();
             run_physics_observed(&s, &p, &mut rec).unwrap();
             rec.finish().unwrap();
-            profile(&what, &out);
+            profile(what, &out);
             return;
         }
         let (mut plain, mut recorded, mut replay, mut reeval, mut floors) =
