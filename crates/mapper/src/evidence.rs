@@ -65,8 +65,13 @@ pub fn goodness_of_fit(lengths: &[f64], model: &OdometryModel, dof: ChiSquareDof
     let sigma = model.length_sigma(mean);
     let ss: f64 = lengths.iter().map(|l| (l - mean) * (l - mean)).sum();
     // eq. 7
-    let z2 = if sigma > 0.0 {
-        ss / (sigma * sigma)
+    let sigma2 = sigma * sigma;
+    let z2 = if sigma2.is_normal() {
+        ss / sigma2
+    } else if sigma > 0.0 {
+        // σ̂² underflows (lengths below ~1e-154 m): scale each deviation by σ̂ first, or z² would
+        // be 0/0 = NaN. Normal input never takes this branch, so its results are unchanged.
+        lengths.iter().map(|l| ((l - mean) / sigma).powi(2)).sum()
     } else if ss == 0.0 {
         0.0
     } else {

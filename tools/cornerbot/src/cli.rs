@@ -193,8 +193,8 @@ pub struct SweepArgs {
     /// renormalised-n-minus-1, printed-bpa, printed-bpa-n-minus-1 (comma separated).
     #[arg(long, value_delimiter = ',', default_value = "paper")]
     pub variant: Vec<String>,
-    /// Laps after which a run with nothing accepted ends (undecided or correct never made), at
-    /// least 1 [default: 10; with --physics: each scenario's own limit].
+    /// Laps after which a run with nothing accepted ends (undecided or correct never made), 1 to
+    /// 1000 [default: 10; with --physics: each scenario's own limit].
     #[arg(long)]
     pub max_laps: Option<u32>,
     /// The mapper and error-model settings of idealised runs.
@@ -262,7 +262,7 @@ pub struct CompareArgs {
     /// Seed: every run's seed is derived from it, the scenario name, the profile and the run.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
-    /// Laps after which a run with nothing accepted ends, at least 1 [default: the scenario's].
+    /// Laps after which a run with nothing accepted ends, 1 to 1000 [default: the scenario's].
     #[arg(long)]
     pub max_laps: Option<u32>,
     /// Output, sharding, threads and progress.
@@ -327,7 +327,7 @@ pub struct TraceArgs {
     /// Mapper variant: paper, renormalised, n-minus-1, renormalised-n-minus-1, printed-bpa, printed-bpa-n-minus-1.
     #[arg(long, default_value = "paper")]
     pub variant: String,
-    /// Laps after which the run ends if nothing is accepted (at least 1).
+    /// Laps after which the run ends if nothing is accepted (1 to 1000).
     #[arg(long, default_value_t = 10)]
     pub max_laps: u32,
     /// The mapper and error-model settings.

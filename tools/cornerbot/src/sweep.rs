@@ -186,9 +186,20 @@ pub(crate) fn check_runs(runs: u32, total: u64) -> Result<()> {
     Ok(())
 }
 
-/// Check `--max-laps`: a limit of 0 would end every run before its first corner.
+/// Largest `--max-laps`: a run reserves room for the ground truth of every step it may take, so
+/// 4·10⁹ laps aborted on a 137 GB allocation; 1000 laps is 100 times the default.
+pub(crate) const MAX_LAPS: u32 = 1000;
+
+/// Check `--max-laps`: a limit of 0 would end every run before its first corner, and a huge one
+/// would not end an undecided run in any useful time.
 pub(crate) fn check_max_laps(max_laps: Option<u32>) -> Result<()> {
     ensure!(max_laps != Some(0), "--max-laps must be at least 1");
+    if let Some(laps) = max_laps {
+        ensure!(
+            laps <= MAX_LAPS,
+            "--max-laps {laps}: at most {MAX_LAPS} laps"
+        );
+    }
     Ok(())
 }
 
