@@ -90,10 +90,11 @@ pub fn run_ideal(
     let mut mapper =
         Mapper::with_start_kind(params.clone(), start_kind).map_err(TestbedError::Params)?;
     // truth[i] = true corner of vertex v_i; v_0 is the start corner.
-    let mut truth = Vec::with_capacity(n * limits.max_laps as usize + 1);
+    let max_steps = n.saturating_mul(limits.max_laps as usize);
+    // Most runs end long before the lap limit, which may be huge: reserve for a few laps only.
+    let mut truth = Vec::with_capacity(max_steps.min(n.saturating_mul(16)) + 1);
     truth.push(0usize);
     let mut events = Vec::new();
-    let max_steps = n * limits.max_laps as usize;
     for step in IdealTraversal::new(circuit, noise, seed).take(max_steps) {
         truth.push(step.corner);
         if let Some(observe) = observe.as_mut() {

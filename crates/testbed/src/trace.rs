@@ -95,8 +95,59 @@ pub struct TraceSpec<'a> {
     pub limits: RunLimits,
 }
 
-/// Run one idealised run and keep everything.
+/// Run one idealised run and keep everything (in memory: for a long run, [`trace_ideal_to`]
+/// writes the lines as they come instead).
 pub fn trace_ideal(spec: &TraceSpec<'_>) -> Result<Trace, TestbedError> {
+    let mut lines = Vec::new();
+    let result = run_traced(spec, &mut |line| lines.push(line))?;
+    Ok(Trace { lines, result })
+}
+
+/// Run one idealised run, writing each line as JSON to `out` as it is produced, and keep only
+/// the result and the belief curves (so memory does not grow with the trace). After a write
+/// error the run goes on unwritten and [`TraceError::Write`] is returned at its end; a run that
+/// cannot start is [`TraceError::Run`].
+pub fn trace_ideal_to(
+    spec: &TraceSpec<'_>,
+    mut out: impl Write,
+) -> Result<(IdealRun, BeliefCurves), TraceError> {
+    let mut curves = BeliefCurves::default();
+    let mut failed = None;
+    let result = run_traced(spec, &mut |line| {
+        if let TraceLine::Mapper { step, event } = &line {
+            curves.add(*step, event);
+        }
+        if failed.is_none() {
+            let written = serde_json::to_writer(&mut out, &line)
+                .map_err(std::io::Error::from)
+                .and_then(|()| out.write_all(b"\n"));
+            failed = written.err();
+        }
+    })
+    .map_err(TraceError::Run)?;
+    match failed {
+        None => out.flush().map_err(TraceError::Write)?,
+        Some(e) => return Err(TraceError::Write(e)),
+    }
+    Ok((result, curves))
+}
+
+/// Why [`trace_ideal_to`] failed.
+#[derive(Debug, thiserror::Error)]
+pub enum TraceError {
+    /// The run could not start (bad parameters).
+    #[error(transparent)]
+    Run(TestbedError),
+    /// Writing a line failed (the run went on to its end, unwritten).
+    #[error("writing the trace: {0}")]
+    Write(std::io::Error),
+}
+
+/// The run of [`trace_ideal`] and [`trace_ideal_to`], each line handed to `line` in order.
+fn run_traced(
+    spec: &TraceSpec<'_>,
+    line: &mut dyn FnMut(TraceLine),
+) -> Result<IdealRun, TestbedError> {
     let TraceSpec {
         world,
         circuit,
@@ -111,7 +162,7 @@ pub fn trace_ideal(spec: &TraceSpec<'_>) -> Result<Trace, TestbedError> {
     let noise = error_model(sigma_percent, turn_scale);
     let params = cell_params(base_params, r_star, circuit, variant, noise);
     params.validate().map_err(TestbedError::Params)?;
-    let mut lines = vec![TraceLine::Header {
+    line(TraceLine::Header {
         format: TRACE_FORMAT,
         world: world.to_string(),
         sigma_percent,
@@ -119,7 +170,7 @@ pub fn trace_ideal(spec: &TraceSpec<'_>) -> Result<Trace, TestbedError> {
         variant,
         corners_per_lap: circuit.corners.len(),
         params: params.clone(),
-    }];
+    });
     let result = run_ideal(
         circuit,
         noise,
@@ -127,22 +178,24 @@ pub fn trace_ideal(spec: &TraceSpec<'_>) -> Result<Trace, TestbedError> {
         seed,
         limits,
         Some(&mut |view| {
-            lines.push(TraceLine::Step {
+            line(TraceLine::Step {
                 step: view.step,
                 input: view.input.event,
                 true_corner: view.input.corner,
                 lap: view.input.lap,
             });
-            lines.extend(view.events.iter().map(|e| TraceLine::Mapper {
-                step: view.step,
-                event: e.clone(),
-            }));
+            for e in view.events {
+                line(TraceLine::Mapper {
+                    step: view.step,
+                    event: e.clone(),
+                });
+            }
         }),
     )?;
-    lines.push(TraceLine::Result {
+    line(TraceLine::Result {
         result: result.clone(),
     });
-    Ok(Trace { lines, result })
+    Ok(result)
 }
 
 impl Trace {
@@ -177,16 +230,30 @@ pub fn belief_chart<'a>(
     title: &str,
     beta: f64,
 ) -> LineChart {
-    // Hypothesis id -> its curve; BTreeMap keeps the legend order deterministic.
-    let mut series: BTreeMap<HypothesisId, Series> = BTreeMap::new();
-    let mut last_step = 1u32;
+    let mut curves = BeliefCurves::default();
     for (step, event) in events {
-        last_step = last_step.max(step);
+        curves.add(step, event);
+    }
+    curves.chart(title, beta)
+}
+
+/// The curves of [`belief_chart`], built one mapper event at a time.
+#[derive(Clone, Debug, Default)]
+pub struct BeliefCurves {
+    /// Hypothesis id -> its curve; BTreeMap keeps the legend order deterministic.
+    series: BTreeMap<HypothesisId, Series>,
+    last_step: u32,
+}
+
+impl BeliefCurves {
+    /// Take in the mapper event emitted at measurement `step`.
+    pub fn add(&mut self, step: u32, event: &MapperEvent) {
+        self.last_step = self.last_step.max(step);
         match event {
             MapperEvent::HypothesisMade {
                 hypothesis, vertex, ..
             } => {
-                series.insert(
+                self.series.insert(
                     *hypothesis,
                     Series {
                         name: format!("H{} (v{} = v0)", vertex.0, vertex.0),
@@ -196,7 +263,7 @@ pub fn belief_chart<'a>(
             }
             MapperEvent::Belief { hypotheses, .. } => {
                 for h in hypotheses {
-                    if let Some(s) = series.get_mut(&h.hypothesis) {
+                    if let Some(s) = self.series.get_mut(&h.hypothesis) {
                         // Several Belief events can share a step (evidence, then a new
                         // hypothesis): keep the latest value for that step.
                         let x = f64::from(step);
@@ -210,13 +277,18 @@ pub fn belief_chart<'a>(
             _ => {}
         }
     }
-    LineChart {
-        title: title.to_string(),
-        x_label: "measurement (vertex) number".into(),
-        y_label: "belief Bel({H})".into(),
-        x_range: (0.0, f64::from(last_step.max(1))),
-        y_range: (0.0, 1.0),
-        series: series.into_values().collect(),
-        reference_lines: vec![(beta, format!("β = {beta}"))],
+
+    /// The chart, with β as a dashed reference line.
+    #[must_use]
+    pub fn chart(self, title: &str, beta: f64) -> LineChart {
+        LineChart {
+            title: title.to_string(),
+            x_label: "measurement (vertex) number".into(),
+            y_label: "belief Bel({H})".into(),
+            x_range: (0.0, f64::from(self.last_step.max(1))),
+            y_range: (0.0, 1.0),
+            series: self.series.into_values().collect(),
+            reference_lines: vec![(beta, format!("β = {beta}"))],
+        }
     }
 }

@@ -5,7 +5,7 @@ use std::path::PathBuf;
 
 use anyhow::{Context, Result};
 use testbed::ideal_run::RunLimits;
-use testbed::trace::{trace_ideal, TraceSpec};
+use testbed::trace::{trace_ideal_to, TraceError, TraceSpec};
 use testbed::{world_files, Outcome, Variant};
 
 use crate::cli::TraceArgs;
@@ -28,7 +28,7 @@ pub fn run(args: TraceArgs) -> Result<()> {
     if let Some(b) = args.model.beta {
         params.beta = b;
     }
-    let trace = trace_ideal(&TraceSpec {
+    let spec = TraceSpec {
         world: &world.name,
         circuit: &world.circuit,
         sigma_percent: args.sigma,
@@ -40,7 +40,7 @@ pub fn run(args: TraceArgs) -> Result<()> {
         limits: RunLimits {
             max_laps: args.max_laps,
         },
-    })?;
+    };
 
     let out_dir = args.out.clone().unwrap_or_else(|| {
         PathBuf::from(format!(
@@ -56,25 +56,29 @@ pub fn run(args: TraceArgs) -> Result<()> {
         .svg
         .clone()
         .unwrap_or_else(|| out_dir.join("belief.svg"));
-    if json.as_os_str() == "-" {
-        trace.write_jsonl(std::io::stdout().lock())?;
+    // The lines are written as the run produces them, so a long trace is not held in memory.
+    let (result, curves) = if json.as_os_str() == "-" {
+        trace_ideal_to(&spec, std::io::stdout().lock())?
     } else {
         create_parent(&json)?;
         let file =
             std::fs::File::create(&json).with_context(|| format!("creating {}", json.display()))?;
-        trace
-            .write_jsonl(std::io::BufWriter::new(file))
-            .with_context(|| format!("writing {}", json.display()))?;
-    }
+        trace_ideal_to(&spec, std::io::BufWriter::new(file)).map_err(|e| match e {
+            TraceError::Write(e) => {
+                anyhow::Error::new(e).context(format!("writing {}", json.display()))
+            }
+            run => run.into(),
+        })?
+    };
     let title = format!(
         "{} — σ% = {}, seed {}, variant {}",
         world.name, args.sigma, args.seed, variant
     );
     create_parent(&svg)?;
-    std::fs::write(&svg, trace.belief_chart(&title, params.beta).to_svg())
+    std::fs::write(&svg, curves.chart(&title, params.beta).to_svg())
         .with_context(|| format!("writing {}", svg.display()))?;
 
-    let r = &trace.result;
+    let r = &result;
     let mut err = std::io::stderr().lock();
     writeln!(
         err,
