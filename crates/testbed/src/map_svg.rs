@@ -3,6 +3,12 @@
 //! joined in order by its edges), every loop-closing hypothesis made (dashed, v_k to v_0) and the
 //! accepted closure (bold), with a legend and a scale bar. World
 //! coordinates in metres, y up; deterministic text output.
+//!
+//! A polyline is simplified in picture coordinates before it is drawn ([`simplify`]): points
+//! within a quarter pixel of the line through their neighbours are left out, and a longer line
+//! (a run of hours) is simplified more coarsely until it has at most [`MAX_LINE_POINTS`], so the
+//! picture of a 10-hour run stays a few hundred kilobytes. The data drawn is not changed:
+//! `result.json` and the log keep every sample.
 
 use std::fmt::Write as _;
 
@@ -48,6 +54,11 @@ const LEGEND: f64 = 118.0;
 const MIN_WIDTH: f64 = 480.0;
 /// The true trajectory's colour: not the accepted closure's green, which it would be taken for.
 const TRUTH: &str = "#9467bd";
+/// Most points one polyline of the picture is drawn with (see the module docs).
+pub const MAX_LINE_POINTS: usize = 5000;
+/// Largest distance, picture pixels, of a left-out point from the simplified line when the line
+/// fits [`MAX_LINE_POINTS`] at that: invisible.
+const SIMPLIFY_PX: f64 = 0.25;
 
 impl MapPicture<'_> {
     /// Render as a standalone SVG document.
@@ -115,9 +126,10 @@ impl MapPicture<'_> {
             if pts.len() < 2 {
                 return;
             }
-            let p: Vec<String> = pts
+            let screen: Vec<[f64; 2]> = pts.iter().map(|v| [sx(v[0]), sy(v[1])]).collect();
+            let p: Vec<String> = simplify(&screen, SIMPLIFY_PX, MAX_LINE_POINTS)
                 .iter()
-                .map(|v| format!("{:.1},{:.1}", sx(v[0]), sy(v[1])))
+                .map(|v| format!("{:.1},{:.1}", v[0], v[1]))
                 .collect();
             let _ = writeln!(
                 s,
@@ -232,6 +244,66 @@ impl MapPicture<'_> {
         s.push_str("</svg>\n");
         s
     }
+}
+
+/// `pts` without the points that lie within `tolerance` of the line through the points kept
+/// around them (Douglas–Peucker), the tolerance doubled until at most `max_points` are left
+/// (`max_points` ≥ 2). The first and last points are always kept; non-finite points are left out.
+#[must_use]
+pub fn simplify(pts: &[[f64; 2]], tolerance: f64, max_points: usize) -> Vec<[f64; 2]> {
+    let pts: Vec<[f64; 2]> = pts
+        .iter()
+        .copied()
+        .filter(|p| p[0].is_finite() && p[1].is_finite())
+        .collect();
+    let max_points = max_points.max(2);
+    if pts.len() <= 2 {
+        return pts;
+    }
+    let mut tolerance = if tolerance > 0.0 { tolerance } else { 1e-9 };
+    loop {
+        let keep = douglas_peucker(&pts, tolerance);
+        if keep.iter().filter(|k| **k).count() <= max_points {
+            return pts
+                .iter()
+                .zip(&keep)
+                .filter_map(|(p, k)| k.then_some(*p))
+                .collect();
+        }
+        tolerance *= 2.0;
+    }
+}
+
+/// Which points Douglas–Peucker keeps at `tolerance` (iterative: a long line needs no deep stack).
+fn douglas_peucker(pts: &[[f64; 2]], tolerance: f64) -> Vec<bool> {
+    let mut keep = vec![false; pts.len()];
+    keep[0] = true;
+    keep[pts.len() - 1] = true;
+    let mut stack = vec![(0, pts.len() - 1)];
+    while let Some((a, b)) = stack.pop() {
+        if b <= a + 1 {
+            continue;
+        }
+        let (p, q) = (pts[a], pts[b]);
+        let (dx, dy) = (q[0] - p[0], q[1] - p[1]);
+        let len = dx.hypot(dy);
+        let dist = |r: [f64; 2]| {
+            if len > 0.0 {
+                ((r[0] - p[0]) * dy - (r[1] - p[1]) * dx).abs() / len
+            } else {
+                (r[0] - p[0]).hypot(r[1] - p[1])
+            }
+        };
+        let (i, d) = (a + 1..b)
+            .map(|i| (i, dist(pts[i])))
+            .fold((a + 1, -1.0), |best, x| if x.1 > best.1 { x } else { best });
+        if d > tolerance {
+            keep[i] = true;
+            stack.push((a, i));
+            stack.push((i, b));
+        }
+    }
+    keep
 }
 
 /// The largest 1, 2 or 5 × 10^k not above `x` (x > 0).

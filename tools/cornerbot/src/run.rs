@@ -83,10 +83,8 @@ pub fn run(args: RunArgs) -> Result<()> {
         .as_ref()
         .map_or(testbed::MapperParams::default().beta, |p| p.beta);
     let [map_svg, belief_svg, result_json] = &outputs;
-    write(
-        result_json,
-        &(serde_json::to_string_pretty(&result)? + "\n"),
-    )?;
+    // Streamed, not built as one string first: a 10-hour run's result is ~100 MB of JSON.
+    write_json(result_json, &result)?;
     write(
         map_svg,
         &map_picture(&scenario, &result, &observer.events).to_svg(),
@@ -101,7 +99,7 @@ pub fn run(args: RunArgs) -> Result<()> {
     )?;
 
     if args.json {
-        crate::output::print(&(serde_json::to_string_pretty(&result)? + "\n"))?;
+        crate::output::print_json(&result)?;
     }
     eprint!("{}", summary(&scenario, &result, wall));
     for f in &outputs {
@@ -253,6 +251,18 @@ fn map_picture<'a>(
             .as_ref()
             .map(|a| ((a.vertex, 0), r.outcome == Outcome::Correct)),
     }
+}
+
+fn write_json(path: &Path, value: &PhysicsRunResult) -> Result<()> {
+    use std::io::Write as _;
+    let file =
+        std::fs::File::create(path).with_context(|| format!("writing {}", path.display()))?;
+    let mut out = std::io::BufWriter::new(file);
+    serde_json::to_writer_pretty(&mut out, value)
+        .map_err(std::io::Error::from)
+        .and_then(|()| out.write_all(b"\n"))
+        .and_then(|()| out.flush())
+        .with_context(|| format!("writing {}", path.display()))
 }
 
 fn write(path: &Path, text: &str) -> Result<()> {
