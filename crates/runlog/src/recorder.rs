@@ -257,6 +257,8 @@ pub struct Recorder<W: Write + Send + 'static = BufWriter<File>> {
     link: Option<Link<W>>,
     /// The writer thread's error, once returned to the caller.
     failure: Option<String>,
+    /// What `/scene/map` has shown so far (each map update sends only what changed).
+    map_scene: scene::MapScene,
 }
 
 impl Recorder<BufWriter<File>> {
@@ -326,6 +328,7 @@ impl<W: Write + Send + 'static> Recorder<W> {
             batch: Vec::with_capacity(BATCH_MESSAGES),
             link: None,
             failure: None,
+            map_scene: scene::MapScene::new(),
         };
 
         // Fixed registration order: the slot constants of `worker` depend on it.
@@ -818,9 +821,12 @@ impl<W: Write + Send + 'static> Recorder<W> {
         )
     }
 
-    /// Record the topological map, its hypotheses and accepted closure on `/scene/map`.
+    /// Record the topological map, its hypotheses and accepted closure on `/scene/map`: what
+    /// changed since the last call ([`scene::MapScene`]).
     pub fn record_map(&mut self, log_time_ns: u64, map: &MapView) -> Result<(), RecordError> {
-        let update = scene::map_update(foxglove::Timestamp::from_nanos(log_time_ns), map);
+        let update = self
+            .map_scene
+            .update(foxglove::Timestamp::from_nanos(log_time_ns), map);
         self.push(
             log_time_ns,
             Message::Scene {

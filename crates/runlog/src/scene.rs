@@ -9,8 +9,8 @@ use hal::CornerKind;
 use serde::{Deserialize, Serialize};
 
 use crate::foxglove::{
-    Color, KeyValuePair, LinePrimitive, LineType, Point3, Pose, SceneEntity, SceneUpdate,
-    SpherePrimitive, TextPrimitive, Timestamp, Vector3,
+    Color, KeyValuePair, LinePrimitive, LineType, Point3, Pose, SceneEntity, SceneEntityDeletion,
+    SceneEntityDeletionType, SceneUpdate, SpherePrimitive, TextPrimitive, Timestamp, Vector3,
 };
 use crate::geometry::{Point2, Segment};
 
@@ -113,9 +113,106 @@ pub fn walls_update(timestamp: Timestamp, frame_id: &str, walls: &[Segment]) -> 
 pub fn map_update(timestamp: Timestamp, map: &MapView) -> SceneUpdate {
     let frame = map.frame_id.as_str();
     let at = |i: usize| map.vertices.get(i).map(|v| point3(v.position));
-
     let mut vertices = SceneEntity::new(timestamp, frame, ids::VERTICES);
-    for (i, v) in map.vertices.iter().enumerate() {
+    push_vertices(&mut vertices, map.vertices.iter().enumerate());
+    let mut edges = SceneEntity::new(timestamp, frame, ids::EDGES);
+    let points = map
+        .edges
+        .iter()
+        .filter_map(|&(a, b)| Some([at(a)?, at(b)?]))
+        .flatten()
+        .collect();
+    edges.lines.push(lines(points, 0.01, EDGE_COLOR));
+    let [hypotheses, closure] = hypotheses_and_closure(timestamp, map);
+    SceneUpdate {
+        deletions: Vec::new(),
+        entities: vec![vertices, edges, hypotheses, closure],
+    }
+}
+
+/// Vertices per block entity of [`MapScene`] (the edges leaving them go with them).
+pub const MAP_BLOCK: usize = 16;
+
+/// The map on `/scene/map` as updates that send only what changed, so that a long run's log
+/// grows linearly with its corners (a full [`map_update`] at every corner grows quadratically:
+/// 1,724 corners of a 10-hour run re-sent the whole map each time).
+///
+/// Vertices are grouped in blocks of [`MAP_BLOCK`]: entity `map/vertices/<b>` holds vertices
+/// `b·MAP_BLOCK …` and `map/edges/<b>` the edges leaving them. An update carries the blocks that
+/// differ from what was last sent (usually just the last one), the hypotheses and the closure
+/// (`map/hypotheses`, `map/closure`, always, as they are small), and deletions of blocks the map
+/// no longer has. Foxglove keeps an entity until it is replaced or deleted, so the picture is the
+/// same as with full updates.
+#[derive(Clone, Debug, Default)]
+pub struct MapScene {
+    /// Per block: its vertices and its edges' end points, as last sent.
+    sent: Vec<(Vec<VertexView>, Vec<[Point2; 2]>)>,
+}
+
+impl MapScene {
+    /// A scene that has sent nothing yet.
+    #[must_use]
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// The update that brings what was sent to `map`.
+    pub fn update(&mut self, timestamp: Timestamp, map: &MapView) -> SceneUpdate {
+        let frame = map.frame_id.as_str();
+        let blocks = map.vertices.len().div_ceil(MAP_BLOCK);
+        let mut edges_of: Vec<Vec<[Point2; 2]>> = vec![Vec::new(); blocks];
+        for &(a, b) in &map.edges {
+            if let (Some(va), Some(vb)) = (map.vertices.get(a), map.vertices.get(b)) {
+                edges_of[a / MAP_BLOCK].push([va.position, vb.position]);
+            }
+        }
+        let mut update = SceneUpdate::default();
+        for (b, edges) in edges_of.into_iter().enumerate() {
+            let first = b * MAP_BLOCK;
+            let vertices = &map.vertices[first..(first + MAP_BLOCK).min(map.vertices.len())];
+            if self
+                .sent
+                .get(b)
+                .is_some_and(|(v, e)| v.as_slice() == vertices && *e == edges)
+            {
+                continue;
+            }
+            let mut ve = SceneEntity::new(timestamp, frame, &format!("{}/{b}", ids::VERTICES));
+            push_vertices(&mut ve, (first..).zip(vertices));
+            let mut ee = SceneEntity::new(timestamp, frame, &format!("{}/{b}", ids::EDGES));
+            let points = edges.iter().flat_map(|e| e.map(point3)).collect();
+            ee.lines.push(lines(points, 0.01, EDGE_COLOR));
+            update.entities.push(ve);
+            update.entities.push(ee);
+            let block = (vertices.to_vec(), edges);
+            match self.sent.get_mut(b) {
+                Some(s) => *s = block,
+                None => self.sent.push(block),
+            }
+        }
+        for b in blocks..self.sent.len() {
+            for id in [ids::VERTICES, ids::EDGES] {
+                update.deletions.push(SceneEntityDeletion {
+                    timestamp,
+                    deletion_type: SceneEntityDeletionType::MatchingId,
+                    id: format!("{id}/{b}"),
+                });
+            }
+        }
+        self.sent.truncate(blocks);
+        update
+            .entities
+            .extend(hypotheses_and_closure(timestamp, map));
+        update
+    }
+}
+
+/// Vertex spheres and their `v<i>` labels, `(index, vertex)`, into `entity`.
+fn push_vertices<'a>(
+    entity: &mut SceneEntity,
+    vertices: impl IntoIterator<Item = (usize, &'a VertexView)>,
+) {
+    for (i, v) in vertices {
         let color = match v.kind {
             CornerKind::Interior => INTERIOR_COLOR,
             CornerKind::Exterior => EXTERIOR_COLOR,
@@ -125,7 +222,7 @@ pub fn map_update(timestamp: Timestamp, map: &MapView) -> SceneUpdate {
             y: v.position.y,
             z: 0.0,
         };
-        vertices.spheres.push(SpherePrimitive {
+        entity.spheres.push(SpherePrimitive {
             pose: Pose {
                 position,
                 ..Pose::default()
@@ -137,7 +234,7 @@ pub fn map_update(timestamp: Timestamp, map: &MapView) -> SceneUpdate {
             },
             color,
         });
-        vertices.texts.push(TextPrimitive {
+        entity.texts.push(TextPrimitive {
             pose: Pose {
                 position: Vector3 {
                     z: 0.08,
@@ -152,16 +249,12 @@ pub fn map_update(timestamp: Timestamp, map: &MapView) -> SceneUpdate {
             text: format!("v{i}"),
         });
     }
+}
 
-    let mut edges = SceneEntity::new(timestamp, frame, ids::EDGES);
-    let points = map
-        .edges
-        .iter()
-        .filter_map(|&(a, b)| Some([at(a)?, at(b)?]))
-        .flatten()
-        .collect();
-    edges.lines.push(lines(points, 0.01, EDGE_COLOR));
-
+/// The `map/hypotheses` and `map/closure` entities of `map`.
+fn hypotheses_and_closure(timestamp: Timestamp, map: &MapView) -> [SceneEntity; 2] {
+    let frame = map.frame_id.as_str();
+    let at = |i: usize| map.vertices.get(i).map(|v| point3(v.position));
     let mut hypotheses = SceneEntity::new(timestamp, frame, ids::HYPOTHESES);
     for h in &map.hypotheses {
         let (Some(a), Some(b)) = (at(h.vertex), at(h.same_as)) else {
@@ -196,8 +289,118 @@ pub fn map_update(timestamp: Timestamp, map: &MapView) -> SceneUpdate {
         }
     }
 
-    SceneUpdate {
-        deletions: Vec::new(),
-        entities: vec![vertices, edges, hypotheses, closure],
+    [hypotheses, closure]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::collections::BTreeMap;
+
+    fn chain(n: usize) -> MapView {
+        MapView {
+            frame_id: "odom".into(),
+            vertices: (0..n)
+                .map(|i| VertexView {
+                    position: Point2 {
+                        x: (i % 7) as f64,
+                        y: (i / 7) as f64,
+                    },
+                    kind: if i % 3 == 0 {
+                        CornerKind::Exterior
+                    } else {
+                        CornerKind::Interior
+                    },
+                })
+                .collect(),
+            edges: (1..n).map(|i| (i - 1, i)).collect(),
+            hypotheses: vec![HypothesisView {
+                index: 1,
+                vertex: n - 1,
+                same_as: 0,
+                belief: 0.5,
+            }],
+            accepted: None,
+        }
+    }
+
+    /// What a viewer shows after `update`: entities by id, deletions applied first.
+    fn apply(shown: &mut BTreeMap<String, SceneEntity>, update: &SceneUpdate) {
+        for d in &update.deletions {
+            assert_eq!(d.deletion_type, SceneEntityDeletionType::MatchingId);
+            shown.remove(&d.id);
+        }
+        for e in &update.entities {
+            shown.insert(e.id.clone(), e.clone());
+        }
+    }
+
+    /// The spheres, labels and edge points of the vertex and edge entities shown, in index
+    /// order (blocks sorted by number).
+    fn drawn(
+        shown: &BTreeMap<String, SceneEntity>,
+    ) -> (Vec<SpherePrimitive>, Vec<String>, Vec<Point3>) {
+        let mut blocks: Vec<(&str, usize, &SceneEntity)> = shown
+            .values()
+            .filter_map(|e| {
+                let (kind, b) = e.id.rsplit_once('/')?;
+                Some((kind, b.parse().ok()?, e))
+            })
+            .collect();
+        blocks.sort_by_key(|&(kind, b, _)| (b, kind));
+        let (mut spheres, mut texts, mut points) = (Vec::new(), Vec::new(), Vec::new());
+        for (kind, _, e) in blocks {
+            if kind == ids::VERTICES {
+                spheres.extend(e.spheres.iter().cloned());
+                texts.extend(e.texts.iter().map(|t| t.text.clone()));
+            } else {
+                points.extend(e.lines.iter().flat_map(|l| l.points.iter().copied()));
+            }
+        }
+        (spheres, texts, points)
+    }
+
+    #[test]
+    fn incremental_updates_show_what_a_full_update_shows_and_grow_linearly() {
+        let t = Timestamp::from_nanos(1);
+        let mut scene = MapScene::new();
+        let mut shown = BTreeMap::new();
+        let mut bytes = 0;
+        let n = 300;
+        for k in 1..=n {
+            let map = chain(k);
+            let update = scene.update(t, &map);
+            bytes += serde_json::to_vec(&update).unwrap().len();
+            // At most the last block (and the one before it, at a block boundary), plus the
+            // hypotheses and the closure.
+            assert!(update.entities.len() <= 6, "{k}: {}", update.entities.len());
+            apply(&mut shown, &update);
+            let full = map_update(t, &map);
+            let (spheres, texts, points) = drawn(&shown);
+            assert_eq!(spheres, full.entities[0].spheres, "{k}");
+            let full_texts: Vec<String> = full.entities[0]
+                .texts
+                .iter()
+                .map(|t| t.text.clone())
+                .collect();
+            assert_eq!(texts, full_texts);
+            assert_eq!(points, full.entities[1].lines[0].points);
+            assert_eq!(shown[ids::HYPOTHESES], full.entities[2]);
+            assert_eq!(shown[ids::CLOSURE], full.entities[3]);
+        }
+        // Linear: about one block re-sent per corner, against the whole map each time.
+        let full_bytes: usize = (1..=n)
+            .map(|k| serde_json::to_vec(&map_update(t, &chain(k))).unwrap().len())
+            .sum();
+        assert!(bytes * 3 < full_bytes, "{bytes} against {full_bytes}");
+        // The same map again sends no block; a smaller one deletes the blocks it lost.
+        let again = scene.update(t, &chain(n));
+        assert_eq!(again.entities.len(), 2);
+        let smaller = scene.update(t, &chain(MAP_BLOCK + 1));
+        apply(&mut shown, &smaller);
+        let blocks = n.div_ceil(MAP_BLOCK);
+        assert_eq!(smaller.deletions.len(), 2 * (blocks - 2));
+        let (spheres, _, _) = drawn(&shown);
+        assert_eq!(spheres.len(), MAP_BLOCK + 1);
     }
 }

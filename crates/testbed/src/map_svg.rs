@@ -8,7 +8,10 @@
 //! within a quarter pixel of the line through their neighbours are left out, and a longer line
 //! (a run of hours) is simplified more coarsely until it has at most [`MAX_LINE_POINTS`], so the
 //! picture of a 10-hour run stays a few hundred kilobytes. The data drawn is not changed:
-//! `result.json` and the log keep every sample.
+//! `result.json` and the log keep every sample. Likewise, a map of more than
+//! [`LABEL_ALL_LIMIT`] vertices (a long run's hundreds of laps) numbers only the vertices that
+//! matter — v_0, those of the hypotheses and of the accepted closure, and the last — so the labels
+//! do not cover the map; every vertex is still drawn.
 
 use std::fmt::Write as _;
 
@@ -54,6 +57,8 @@ const LEGEND: f64 = 118.0;
 const MIN_WIDTH: f64 = 480.0;
 /// The true trajectory's colour: not the accepted closure's green, which it would be taken for.
 const TRUTH: &str = "#9467bd";
+/// Most vertices a map numbers every one of (see the module docs).
+pub const LABEL_ALL_LIMIT: usize = 100;
 /// Most points one polyline of the picture is drawn with (see the module docs).
 pub const MAX_LINE_POINTS: usize = 5000;
 /// Largest distance, picture pixels, of a left-out point from the simplified line when the line
@@ -166,6 +171,13 @@ impl MapPicture<'_> {
                 );
             }
         }
+        let labelled = |i: u32| {
+            self.vertices.len() <= LABEL_ALL_LIMIT
+                || i == 0
+                || self.vertices.last().is_some_and(|v| v.index == i)
+                || self.hypotheses.iter().any(|&(k, v0)| k == i || v0 == i)
+                || self.accepted.is_some_and(|((k, v0), _)| k == i || v0 == i)
+        };
         for v in &self.vertices {
             let (x, y) = (sx(v.position[0]), sy(v.position[1]));
             match v.kind {
@@ -184,13 +196,15 @@ impl MapPicture<'_> {
                     );
                 }
             }
-            let _ = writeln!(
-                s,
-                r##"<text x="{:.1}" y="{:.1}" fill="#333">v{}</text>"##,
-                x + 5.0,
-                y - 5.0,
-                v.index
-            );
+            if labelled(v.index) {
+                let _ = writeln!(
+                    s,
+                    r##"<text x="{:.1}" y="{:.1}" fill="#333">v{}</text>"##,
+                    x + 5.0,
+                    y - 5.0,
+                    v.index
+                );
+            }
         }
         // Legend.
         let ly = height - LEGEND + 20.0;
@@ -327,6 +341,46 @@ fn fmt_length(l: f64) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_long_map_numbers_only_the_vertices_that_matter() {
+        let vertices = |n: u32| -> Vec<MapVertex> {
+            (0..n)
+                .map(|i| MapVertex {
+                    index: i,
+                    kind: CornerKind::Interior,
+                    position: [f64::from(i % 4), f64::from(i / 4)],
+                })
+                .collect()
+        };
+        let labels = |svg: &str| -> Vec<String> {
+            svg.lines()
+                .filter(|l| l.contains("fill=\"#333\">v"))
+                .map(|l| {
+                    l.rsplit('>')
+                        .nth(1)
+                        .unwrap()
+                        .trim_end_matches("</text")
+                        .to_owned()
+                })
+                .collect()
+        };
+        let short = MapPicture {
+            vertices: vertices(LABEL_ALL_LIMIT as u32),
+            ..MapPicture::default()
+        };
+        assert_eq!(labels(&short.to_svg()).len(), LABEL_ALL_LIMIT);
+        let long = MapPicture {
+            vertices: vertices(1000),
+            hypotheses: vec![(4, 0), (8, 0)],
+            accepted: Some(((12, 0), true)),
+            ..MapPicture::default()
+        };
+        let svg = long.to_svg();
+        assert_eq!(labels(&svg), ["v0", "v4", "v8", "v12", "v999"]);
+        // Every vertex is still drawn.
+        assert_eq!(svg.matches("<circle").count(), 1000);
+    }
 
     #[test]
     fn draws_every_element() {
