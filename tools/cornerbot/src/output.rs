@@ -25,3 +25,47 @@ pub fn print_json(value: &testbed::physics_run::PhysicsRunResult) -> anyhow::Res
         other => Ok(other?),
     }
 }
+
+/// Standard output as a writer that takes everything once the pipe is closed (`… | head`), so a
+/// command streaming to it runs to its end and exits 0, as [`print`] does.
+pub struct QuietStdout {
+    out: std::io::BufWriter<std::io::StdoutLock<'static>>,
+    closed: bool,
+}
+
+impl QuietStdout {
+    pub fn new() -> Self {
+        Self {
+            out: std::io::BufWriter::new(std::io::stdout().lock()),
+            closed: false,
+        }
+    }
+
+    fn quiet(&mut self, r: std::io::Result<()>) -> std::io::Result<()> {
+        match r {
+            Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => {
+                self.closed = true;
+                Ok(())
+            }
+            other => other,
+        }
+    }
+}
+
+impl Write for QuietStdout {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        if !self.closed {
+            let r = self.out.write_all(buf);
+            self.quiet(r)?;
+        }
+        Ok(buf.len())
+    }
+
+    fn flush(&mut self) -> std::io::Result<()> {
+        if self.closed {
+            return Ok(());
+        }
+        let r = self.out.flush();
+        self.quiet(r)
+    }
+}

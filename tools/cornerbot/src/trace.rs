@@ -58,7 +58,7 @@ pub fn run(args: TraceArgs) -> Result<()> {
         .unwrap_or_else(|| out_dir.join("belief.svg"));
     // The lines are written as the run produces them, so a long trace is not held in memory.
     let (result, curves) = if json.as_os_str() == "-" {
-        trace_ideal_to(&spec, std::io::stdout().lock())?
+        trace_ideal_to(&spec, crate::output::QuietStdout::new())?
     } else {
         create_parent(&json)?;
         let file =
