@@ -26,43 +26,20 @@ or when a sweep fails.
 
 import argparse
 import json
-import os
 import subprocess
 import sys
 
-REPO = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", ".."))
+from study_args import REPO, default_binary, numbers, positive_int
+from study_args import die as _die
 
 
 def die(msg):
-    print(f"beta_per_world.py: {msg}", file=sys.stderr)
-    sys.exit(2)
+    _die("beta_per_world.py", msg)
 
 
 def betas(text):
     """Comma separated β values in (0, 1) (an argparse type)."""
-    try:
-        values = [float(s) for s in text.split(",") if s.strip()]
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r}: want numbers separated by commas, e.g. 0.9,0.99")
-    if not values or any(not 0 < v < 1 for v in values):
-        raise argparse.ArgumentTypeError(f"{text!r}: want β values between 0 and 1, e.g. 0.9,0.99")
-    return values
-
-
-def positive_int(text):
-    try:
-        n = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number")
-    if n < 1:
-        raise argparse.ArgumentTypeError(f"must be at least 1, got {n}")
-    return n
-
-
-def default_binary():
-    """The release build of `cornerbot`, where cargo puts it (CARGO_TARGET_DIR if set)."""
-    target = os.environ.get("CARGO_TARGET_DIR") or os.path.join(REPO, "target")
-    return os.path.join(target, "release", "cornerbot")
+    return numbers(text, lambda v: 0 < v < 1, "β values between 0 and 1", "0.9,0.99")
 
 
 def sweep(binary, beta, runs, seed, extra):

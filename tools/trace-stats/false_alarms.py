@@ -34,39 +34,17 @@ import subprocess
 import sys
 import tempfile
 
-REPO = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", ".."))
+from study_args import default_binary, numbers, positive_int
+from study_args import die as _die
 
 
 def die(msg):
-    print(f"false_alarms.py: {msg}", file=sys.stderr)
-    sys.exit(2)
+    _die("false_alarms.py", msg)
 
 
 def sigmas(text):
     """Comma separated positive σ% values (an argparse type)."""
-    try:
-        values = [float(s) for s in text.split(",") if s.strip()]
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r}: want numbers separated by commas, e.g. 4,10,16")
-    if not values or any(not v > 0 for v in values):
-        raise argparse.ArgumentTypeError(f"{text!r}: want positive σ% values, e.g. 4,10,16")
-    return values
-
-
-def positive_int(text):
-    try:
-        n = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number")
-    if n < 1:
-        raise argparse.ArgumentTypeError(f"must be at least 1, got {n}")
-    return n
-
-
-def default_binary():
-    """The release build of `cornerbot`, where cargo puts it (CARGO_TARGET_DIR if set)."""
-    target = os.environ.get("CARGO_TARGET_DIR") or os.path.join(REPO, "target")
-    return os.path.join(target, "release", "cornerbot")
+    return numbers(text, lambda v: v > 0, "positive σ% values", "4,10,16")
 
 
 def trace(binary, world, sigma, seed, out_dir):
