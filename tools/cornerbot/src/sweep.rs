@@ -186,8 +186,8 @@ pub(crate) fn check_runs(runs: u32, total: u64) -> Result<()> {
     Ok(())
 }
 
-/// Largest `--max-laps`: a run reserves room for the ground truth of every step it may take, so
-/// 4·10⁹ laps aborted on a 137 GB allocation; 1000 laps is 100 times the default.
+/// Largest `--max-laps`: 100 times the default. An undecided run goes on to the limit, so
+/// 4·10⁹ laps would not end in any useful time.
 pub(crate) const MAX_LAPS: u32 = 1000;
 
 /// Check `--max-laps`: a limit of 0 would end every run before its first corner, and a huge one
