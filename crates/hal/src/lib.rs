@@ -6,6 +6,27 @@
 //! shared vocabulary of the project (frames, motor commands, corner events) and holds the models
 //! every consumer of raw frames needs: the robot description ([`spec`]), the GP2D12 ranger
 //! ([`gp2d12`]) and encoder dead reckoning ([`odometry`]).
+//!
+//! Outside this workspace the crate is `cornerbot_hal` (inside it, and in these docs, `hal`);
+//! `cornerbot_testbed` re-exports it as `cornerbot_testbed::hal`.
+//!
+//! # Writing a back end
+//! Implement [`Robot`] (and [`ErrorType`], with an error type that implements [`Error`]) and hand
+//! it to `cornerbot_testbed::robot_run::run_robot` with its [`RobotSpec`]: that is the loop every
+//! back end runs (behaviours, corner events, mapper, stop rules). What a frame must hold:
+//! - `ranges`: raw 10-bit ADC counts, not volts or metres, in the order of
+//!   [`RobotSpec::sensors`]. A simulated back end gets them from its robot pose and its own ray
+//!   cast with [`RobotSpec::ranger_counts`] (mounts, beam model, calibration, ADC), adding any
+//!   noise of its own between [`RobotSpec::ranger_voltage`] and [`gp2d12::Adc::count`].
+//! - `encoders`: cumulative counts since power-up, forward positive, wrapping like a 32-bit
+//!   counter: [`spec::Wheels::encoder_count`] of each wheel's cumulative rim travel.
+//! - `seq` and `board_time_us`: see [`SensorFrame`]; frames about [`FRAME_PERIOD_US`] apart, the
+//!   rate the behaviours are tuned at.
+//!
+//! Poses are in metres and radians, counter-clockwise from +x ([`Pose2`]); the robot frame has
+//! its origin at the axle midpoint, +x forward, +y left ([`spec`]); sensor mounts give their
+//! heading in degrees. `crates/testbed/examples/scripted_robot.rs` is a complete kinematic back
+//! end in a rectangular room.
 #![warn(missing_docs)]
 
 mod corner;
@@ -18,7 +39,7 @@ pub mod source;
 pub mod spec;
 
 pub use corner::{CornerEvent, CornerKind};
-pub use frame::{MotorCommand, SensorFrame, NUM_RANGERS};
+pub use frame::{MotorCommand, SensorFrame, FRAME_PERIOD_US, NUM_RANGERS};
 pub use gp2d12::Reading;
 pub use odometry::Odometry;
 pub use pose::{wrap_angle, Pose2};

@@ -51,7 +51,17 @@ pub trait ErrorType {
 ///
 /// # For implementers
 /// Return [`ErrorKind::EndOfStream`] when there is nothing more to yield (end of a replay, run
-/// limit); never panic on bad data from the outside world.
+/// limit); never panic on bad data from the outside world. The run loop
+/// (`cornerbot_testbed::robot_run::run_robot`) ends normally on `EndOfStream` and ends with an
+/// error on any other kind, `Timeout` included: a back end whose link may come back should wait
+/// or reconnect inside `next_frame` before giving up.
+///
+/// The loop calls `next_frame` first, then `apply` once per frame with the behaviours' command
+/// for it. The simulation's first `next_frame` returns the state at time 0, before any command;
+/// later ones advance one frame period ([`FRAME_PERIOD_US`](crate::FRAME_PERIOD_US)). A
+/// simulated back end should saturate set-points to `[-1, 1]` and, to behave like the board,
+/// stop the motors after [`Motors::command_timeout`](crate::spec::Motors::command_timeout)
+/// without a command.
 pub trait Robot: ErrorType {
     /// Wait for and return the next sensor frame.
     fn next_frame(&mut self) -> Result<SensorFrame, Self::Error>;

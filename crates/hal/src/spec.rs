@@ -6,7 +6,7 @@
 
 use crate::gp2d12::{self, Adc, Calibration, Reading};
 use crate::source::{Seg, SourceError};
-use crate::{SensorFrame, NUM_RANGERS};
+use crate::{Pose2, SensorFrame, NUM_RANGERS};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -43,6 +43,16 @@ impl Wheels {
     /// Wheel travel per encoder count, metres: `2π r / CPR`.
     pub fn metres_per_count(&self) -> f64 {
         std::f64::consts::TAU * self.radius / f64::from(self.counts_per_rev)
+    }
+
+    /// The cumulative count a wheel's encoder shows after `travel` metres of cumulative rim
+    /// travel since power-up (forward positive): `⌊travel / metres_per_count⌋`, wrapped to `i32`
+    /// as the board's 32-bit counter wraps. What a simulated back end puts in
+    /// [`SensorFrame::encoders`]; [`Odometry`](crate::Odometry) takes wrapping deltas of it.
+    pub fn encoder_count(&self, travel: f64) -> i32 {
+        let c = (travel / self.metres_per_count()).floor();
+        // `as i64` saturates (NaN → 0); the `as i32` that follows wraps like the board's counter.
+        c as i64 as i32
     }
 }
 
@@ -87,6 +97,50 @@ pub struct Beam {
     pub max_range: f64,
     /// How rays are combined.
     pub mix: BeamMix,
+}
+
+impl Beam {
+    /// Direction of each ray relative to the mount's heading, radians: `rays` directions spread
+    /// evenly over `±half_angle_deg`, the axis alone for one ray (`rays` is clamped to 1‥=64).
+    pub fn ray_offsets(&self) -> impl Iterator<Item = f64> {
+        let rays = self.rays.clamp(1, 64);
+        let half = self.half_angle_deg.to_radians();
+        (0..rays).map(move |k| {
+            if rays == 1 {
+                0.0
+            } else {
+                -half + 2.0 * half * f64::from(k) / f64::from(rays - 1)
+            }
+        })
+    }
+
+    /// The noise-free output voltage of a sensor with `calibration` whose rays hit at
+    /// `distances` (metres; `None`, NaN or farther than `max_range`: nothing within `max_range`,
+    /// which reads as `max_range`), combined by [`Beam::mix`]. No distances: the no-target
+    /// voltage `V(max_range)`.
+    pub fn voltage(
+        &self,
+        calibration: &Calibration,
+        distances: impl IntoIterator<Item = Option<f64>>,
+    ) -> f64 {
+        // A NaN from a caller's ray cast counts as no hit rather than poisoning the voltage.
+        let range = |d: Option<f64>| {
+            d.filter(|d| !d.is_nan())
+                .map_or(self.max_range, |d| d.clamp(0.0, self.max_range))
+        };
+        let mut distances = distances.into_iter().map(range).peekable();
+        if distances.peek().is_none() {
+            return calibration.voltage(self.max_range);
+        }
+        match self.mix {
+            BeamMix::Nearest => calibration.voltage(distances.fold(f64::INFINITY, f64::min)),
+            BeamMix::Mean => {
+                let (sum, n) =
+                    distances.fold((0.0, 0u32), |(s, n), d| (s + calibration.voltage(d), n + 1));
+                sum / f64::from(n)
+            }
+        }
+    }
 }
 
 impl Default for Beam {
@@ -363,6 +417,44 @@ impl RobotSpec {
     pub fn readings(&self, frame: &SensorFrame) -> [Reading; NUM_RANGERS] {
         std::array::from_fn(|i| self.reading(i, frame.ranges[i]))
     }
+
+    /// The noise-free voltage of ranger `sensor` with the robot (axle midpoint) at `pose` in
+    /// the world frame, by the beam model: one ray per [`Beam::ray_offsets`] from the mount, in
+    /// world coordinates, cast by `cast(origin, unit_direction)`, which returns the distance to
+    /// the nearest wall along the ray (`None`: nothing); the hits combined by [`Beam::voltage`].
+    /// `None` for an index past the sensor list.
+    ///
+    /// This is what a simulated back end needs to fill [`SensorFrame::ranges`] (through
+    /// [`Adc::count`]; see [`RobotSpec::ranger_counts`]): it brings its own geometry in `cast`.
+    pub fn ranger_voltage(
+        &self,
+        sensor: usize,
+        pose: &Pose2,
+        mut cast: impl FnMut([f64; 2], [f64; 2]) -> Option<f64>,
+    ) -> Option<f64> {
+        let s = self.sensors.get(sensor)?;
+        let origin = pose.transform_point([s.x, s.y]);
+        let axis = pose.theta + s.heading();
+        let hits = self.beam.ray_offsets().map(|o| {
+            let (sin, cos) = (axis + o).sin_cos();
+            cast(origin, [cos, sin])
+        });
+        Some(self.beam.voltage(&s.calibration, hits))
+    }
+
+    /// The noise-free ADC counts of the five rangers with the robot at `pose`, in frame order:
+    /// [`RobotSpec::ranger_voltage`] through [`Adc::count`]. A sensor missing from an
+    /// unvalidated description reads 0.
+    pub fn ranger_counts(
+        &self,
+        pose: &Pose2,
+        mut cast: impl FnMut([f64; 2], [f64; 2]) -> Option<f64>,
+    ) -> [u16; NUM_RANGERS] {
+        std::array::from_fn(|i| {
+            self.ranger_voltage(i, pose, &mut cast)
+                .map_or(0, |v| self.adc.count(v))
+        })
+    }
 }
 
 #[cfg(test)]
@@ -438,6 +530,70 @@ mod tests {
         );
         let e = with("(name: \"right\",", "(name: \"far right\",").unwrap_err();
         assert!(e.reason.contains("name `far right` is not a usable"), "{e}");
+    }
+
+    #[test]
+    fn encoder_count_floors_and_wraps_like_the_board() {
+        let w = RobotSpec::paper().wheels;
+        let m = w.metres_per_count();
+        assert_eq!(w.encoder_count(0.0), 0);
+        assert_eq!(w.encoder_count(0.999 * m), 0);
+        assert_eq!(w.encoder_count(1.001 * m), 1);
+        assert_eq!(w.encoder_count(-0.001 * m), -1);
+        assert_eq!(w.encoder_count(f64::NAN), 0);
+        // Past i32::MAX the counter wraps, and odometry's wrapping delta stays small.
+        let top = (f64::from(i32::MAX) + 0.5) * m;
+        let (a, b) = (w.encoder_count(top), w.encoder_count(top + 3.0 * m));
+        assert_eq!((a, b), (i32::MAX, i32::MIN + 2));
+        assert_eq!(crate::odometry::count_delta(a, b), 3);
+    }
+
+    #[test]
+    fn ray_offsets_spread_over_the_cone() {
+        let mut beam = Beam::default();
+        let got: Vec<f64> = beam.ray_offsets().map(f64::to_degrees).collect();
+        assert_eq!(got.len(), 3);
+        for (g, want) in got.iter().zip([-2.0, 0.0, 2.0]) {
+            assert!((g - want).abs() < 1e-12, "{got:?}");
+        }
+        beam.rays = 1;
+        assert_eq!(beam.ray_offsets().collect::<Vec<_>>(), vec![0.0]);
+    }
+
+    #[test]
+    fn ranger_counts_follow_the_beam_model() {
+        let mut spec = RobotSpec::paper();
+        // A wall across +x at x = 0.39: the front ranger (x = 0.09, heading 0) is 30 cm from it.
+        let wall = |o: [f64; 2], d: [f64; 2]| (d[0] > 1e-9).then(|| (0.39 - o[0]) / d[0]);
+        let pose = Pose2::default();
+        let counts = spec.ranger_counts(&pose, wall);
+        let cal = Calibration::Datasheet;
+        assert_eq!(counts[2], spec.adc.count(cal.voltage(0.30)));
+        match spec.reading(2, counts[2]) {
+            Reading::Valid(d) => assert!((d - 0.30).abs() < 0.01, "{d}"),
+            other => panic!("{other:?}"),
+        }
+        // The side rangers look parallel to the wall: nothing, the no-target count.
+        let none = spec.adc.count(cal.voltage(spec.beam.max_range));
+        assert_eq!((counts[0], counts[4]), (none, none));
+        assert_eq!(spec.reading(0, counts[0]), Reading::OutOfRange);
+        // Turned by −90°, 25 cm from the left ranger's mount: the left ranger faces the wall.
+        let turned = Pose2::new(0.39 - 0.06 - 0.25, -0.02, -std::f64::consts::FRAC_PI_2);
+        let counts = spec.ranger_counts(&turned, wall);
+        assert_eq!(counts[0], spec.adc.count(cal.voltage(0.25)));
+        // Mean mix: the rays' voltages averaged; past the sensor list, nothing.
+        spec.beam.mix = BeamMix::Mean;
+        let v = spec.ranger_voltage(2, &pose, wall).unwrap();
+        let rays: Vec<f64> = spec
+            .beam
+            .ray_offsets()
+            .map(|o| cal.voltage(0.30 / o.cos()))
+            .collect();
+        assert!((v - rays.iter().sum::<f64>() / 3.0).abs() < 1e-12);
+        assert_eq!(spec.ranger_voltage(5, &pose, wall), None);
+        let none = cal.voltage(spec.beam.max_range);
+        assert_eq!(spec.beam.voltage(&cal, [Some(f64::NAN), None]), none);
+        assert_eq!(spec.beam.voltage(&cal, []), none);
     }
 
     #[test]

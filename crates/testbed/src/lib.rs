@@ -15,6 +15,11 @@
 //! - [`record`] / [`replay`]: runs recorded to MCAP, replayed and re-evaluated.
 //! - [`virtual_board`]: the physics simulation behind the board protocol on a pseudo-terminal.
 //! - [`map_svg`] / [`plot`]: pictures of runs (map.svg, belief.svg).
+//!
+//! Outside this workspace the crate is `cornerbot_testbed` (its dependencies are re-exported:
+//! `cornerbot_testbed::hal`, `…::behaviors`, `…::mapper`). To drive the behaviours and the mapper
+//! from a robot of one's own, implement `hal::Robot` and call [`robot_run::run_robot`] (its module
+//! docs; example: `cargo run --release -p cornerbot-testbed --example scripted_robot`).
 #![warn(missing_docs)]
 
 pub mod compare;

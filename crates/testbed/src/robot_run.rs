@@ -21,6 +21,19 @@
 //! explicit behaviour and mapper parameters, no ground truth; it returns when the mapper closed the
 //! loop (plus extra corners), a limit is reached, the back end ends the stream, or the observer's
 //! [`RunObserver::should_stop`] says so (e.g. on Ctrl-C).
+//!
+//! # For a back end of one's own
+//! Implement `hal::Robot` (the `hal` crate's docs say what a frame must hold and which `hal`
+//! functions compute ranger counts and encoder counts) and call [`run_robot`] with
+//! [`RobotRunParams::default()`] and the robot's `RobotSpec`. Per frame the loop calls
+//! `next_frame`, then `apply` with the behaviours' command. An error of kind
+//! `hal::ErrorKind::EndOfStream` ends the run with [`RunEnd::EndOfStream`]; any other kind,
+//! `Timeout` included, ends it with [`RunError::Robot`]. With the default behaviours the followed
+//! wall is on the right, and under [`StartVertex::FirstCorner`] the robot should start beside a
+//! wall, about `follow_distance` (0.20 m) from it; [`RobotRunResult::corners`] then begins with
+//! v_0's event, so a closed rectangle shows as v_4 = v_0. The observer's `truth` is always `None`
+//! here: ground truth reaches it only from the physics runner. Outside this workspace the crate
+//! is `cornerbot_testbed`; `crates/testbed/examples/scripted_robot.rs` is a complete example.
 
 use behaviors::{BehaviorParams, Step, WallFollower};
 use hal::{CornerEvent, CornerKind, Error as _, ErrorKind, Pose2, Robot, RobotSpec, SensorFrame};
