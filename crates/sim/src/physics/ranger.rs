@@ -97,13 +97,12 @@ impl Rangers {
                 count: 0,
             }
         });
-        let rays = (spec.beam.rays as usize).clamp(1, MAX_RAYS);
-        let half = spec.beam.half_angle_deg.to_radians();
+        // The beam model's ray directions (hal), worked out once.
         let mut offsets = [0.0; MAX_RAYS];
-        if rays > 1 {
-            for (k, o) in offsets.iter_mut().take(rays).enumerate() {
-                *o = -half + 2.0 * half * k as f64 / (rays - 1) as f64;
-            }
+        let mut rays = 0;
+        for (o, v) in offsets.iter_mut().zip(spec.beam.ray_offsets()) {
+            *o = v;
+            rays += 1;
         }
         let mut r = Self {
             units,
