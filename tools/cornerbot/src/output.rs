@@ -5,25 +5,18 @@ use std::io::Write;
 
 /// Write `text` to stdout; a broken pipe is not an error.
 pub fn print(text: &str) -> anyhow::Result<()> {
-    let mut out = std::io::stdout().lock();
-    match out.write_all(text.as_bytes()).and_then(|()| out.flush()) {
-        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),
-        other => Ok(other?),
-    }
+    let mut out = QuietStdout::new();
+    out.write_all(text.as_bytes())?;
+    Ok(out.flush()?)
 }
 
 /// Write a run's result as pretty JSON and a newline to stdout, streamed (a long run's result is ~100 MB
 /// of JSON, not worth holding as one string); a broken pipe is not an error.
 pub fn print_json(value: &testbed::physics_run::PhysicsRunResult) -> anyhow::Result<()> {
-    let mut out = std::io::BufWriter::new(std::io::stdout().lock());
-    let written = serde_json::to_writer_pretty(&mut out, value)
-        .map_err(std::io::Error::from)
-        .and_then(|()| out.write_all(b"\n"))
-        .and_then(|()| out.flush());
-    match written {
-        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),
-        other => Ok(other?),
-    }
+    let mut out = QuietStdout::new();
+    serde_json::to_writer_pretty(&mut out, value)?;
+    out.write_all(b"\n")?;
+    Ok(out.flush()?)
 }
 
 /// Standard output as a writer that takes everything once the pipe is closed (`… | head`), so a
