@@ -27,6 +27,10 @@
 //! its origin at the axle midpoint, +x forward, +y left ([`spec`]); sensor mounts give their
 //! heading in degrees. `crates/testbed/examples/scripted_robot.rs` is a complete kinematic back
 //! end in a rectangular room.
+//!
+//! A back end that also knows where the robot truly is implements [`GroundTruth`] ([`truth`]):
+//! `cornerbot_testbed::scored_run::run_scored` then scores its run against the world (corner
+//! precision and recall, odometry error per edge, the loop outcome), as the physics runs are.
 #![warn(missing_docs)]
 
 mod corner;
@@ -37,6 +41,7 @@ mod pose;
 mod robot;
 pub mod source;
 pub mod spec;
+pub mod truth;
 
 pub use corner::{CornerEvent, CornerKind};
 pub use frame::{MotorCommand, SensorFrame, FRAME_PERIOD_US, NUM_RANGERS};
@@ -45,3 +50,4 @@ pub use odometry::Odometry;
 pub use pose::{wrap_angle, Pose2};
 pub use robot::{Error, ErrorKind, ErrorType, Robot};
 pub use spec::RobotSpec;
+pub use truth::{GroundTruth, Truth};

@@ -9,16 +9,28 @@
 //! (`RobotSpec::ranger_counts`, `Wheels::encoder_count`). No noise, no collisions: the walls are
 //! only what the rangers see.
 //!
-//! `cargo run --release -p cornerbot-testbed --example scripted_robot` prints the corner events
-//! and how the run ended. `crates/testbed/tests/backend_qa.rs` runs it as a test.
+//! It knows where it truly is, so it also implements `hal::GroundTruth` and runs a second time
+//! through `testbed::scored_run::run_scored`, scored against its room as the physics runs are:
+//! the room as a `world::World`, its circuit of true corners, the start pose. The two runs see
+//! the same frames (the truth does not change the run).
+//!
+//! `cargo run --release -p cornerbot-testbed --example scripted_robot` prints the corner events,
+//! how the run ended, and the score: corner precision and recall, odometry error per edge, the
+//! loop outcome. `crates/testbed/tests/backend_qa.rs` and `tests/scored_backend.rs` run it as
+//! tests.
 
 // Outside this workspace the crates are `cornerbot_testbed`, `cornerbot_hal`, …; the testbed
-// re-exports `hal`, so one dependency is enough.
+// re-exports `hal` and `world`, so one dependency is enough.
 use cornerbot_testbed::hal::{self, odometry::integrate};
 use cornerbot_testbed::robot_run::{
     run_robot, NoObserver, RobotRunParams, RobotRunResult, RunError,
 };
-use hal::{ErrorKind, MotorCommand, Pose2, Robot, RobotSpec, SensorFrame, FRAME_PERIOD_US};
+use cornerbot_testbed::scored_run::{run_scored, ScoredRunParams, ScoredRunResult, ScoredWorld};
+use cornerbot_testbed::world::{Polygon, StartSpec, World};
+use hal::{
+    ErrorKind, GroundTruth, MotorCommand, Pose2, Robot, RobotSpec, SensorFrame, Truth,
+    FRAME_PERIOD_US,
+};
 
 /// Integration sub-step of the kinematics, microseconds (the frame period is 20 ms).
 const SUBSTEP_US: u64 = 1_000;
@@ -53,6 +65,8 @@ pub struct ScriptedRobot {
     speed: [f64; 2],
     /// Cumulative rim travel of each wheel, metres (what the encoders count).
     travel: [f64; 2],
+    /// True path length of the axle midpoint, metres.
+    path_length: f64,
     time_us: u64,
     last_command_us: u64,
     end_us: u64,
@@ -71,6 +85,7 @@ impl ScriptedRobot {
             setpoint: [0.0; 2],
             speed: [0.0; 2],
             travel: [0.0; 2],
+            path_length: 0.0,
             time_us: 0,
             last_command_us: 0,
             end_us: (duration_s * 1e6) as u64,
@@ -137,9 +152,23 @@ impl ScriptedRobot {
         self.travel[0] += moved[0];
         self.travel[1] += moved[1];
         let ds = 0.5 * (moved[0] + moved[1]);
+        self.path_length += ds.abs(); // the arc's length: no slip, no collisions
         let dtheta = (moved[1] - moved[0]) / self.spec.wheels.base;
         self.pose = integrate(self.pose, ds, dtheta);
         self.time_us += SUBSTEP_US;
+    }
+}
+
+/// The truth at the last frame's time: the script advances only in `next_frame`. No
+/// collisions and no ranger timing of its own, so those fields stay zero.
+impl GroundTruth for ScriptedRobot {
+    fn truth(&self) -> Truth {
+        let radius = self.spec.wheels.radius;
+        Truth {
+            wheel_rotation: self.travel.map(|t| t / radius),
+            wheel_speed: self.speed,
+            ..Truth::at(self.time_us as f64 * 1e-6, self.pose, self.path_length)
+        }
     }
 }
 
@@ -185,21 +214,55 @@ impl Robot for ScriptedRobot {
 /// Room size, metres: not square, so the lap is not symmetric under a half turn.
 pub const ROOM: [f64; 2] = [2.4, 1.6];
 
-/// Run the scripted robot round [`ROOM`]: it starts on the bottom wall, 20 cm from it (the
-/// default follow distance), heading +x with the wall on its right (the default side), so it goes
-/// counter-clockwise and every corner is interior.
+/// Where the robot starts: on the bottom wall, 20 cm from it (the default follow distance),
+/// heading +x with the wall on its right (the default side), so it goes counter-clockwise and
+/// every corner is interior.
+pub const START: Pose2 = Pose2::new(0.6, 0.20, 0.0);
+
+/// Run the scripted robot round [`ROOM`] from [`START`] (no ground truth).
 pub fn run(duration_s: f64) -> Result<(RobotRunResult, Pose2), RunError<ScriptedError>> {
     let spec = RobotSpec::paper();
-    let mut robot = ScriptedRobot::new(
-        spec.clone(),
-        ROOM[0],
-        ROOM[1],
-        Pose2::new(0.6, 0.20, 0.0),
-        duration_s,
-    );
+    let mut robot = ScriptedRobot::new(spec.clone(), ROOM[0], ROOM[1], START, duration_s);
     let params = RobotRunParams::default();
     let result = run_robot(&mut robot, &spec, &params, &mut NoObserver)?;
     Ok((result, robot.pose()))
+}
+
+/// [`ROOM`] as a world: its walls, and the circuit followed with the wall on the right from
+/// vertex 0, the corner `(0, 0)` that the robot leaves from [`START`].
+pub fn room_world() -> Result<World, cornerbot_testbed::world::WorldError> {
+    let [w, h] = ROOM;
+    let world = World {
+        name: "scripted-room".to_string(),
+        description: "The scripted robot's room.".to_string(),
+        boundary: Polygon {
+            vertices: vec![[0.0, 0.0], [w, 0.0], [w, h], [0.0, h]],
+        },
+        islands: Vec::new(),
+        start: StartSpec::default(),
+    };
+    world.validate()?;
+    Ok(world)
+}
+
+/// The same run as [`run`], scored against [`room_world`]: precision and recall of the corner
+/// detections, odometry error per edge, the loop outcome.
+pub fn score(duration_s: f64) -> Result<ScoredRunResult, Box<dyn std::error::Error>> {
+    let spec = RobotSpec::paper();
+    let world = ScoredWorld {
+        circuit: room_world()?.default_circuit()?,
+        start: START,
+        leaves_corner_0: true,
+    };
+    let mut robot = ScriptedRobot::new(spec.clone(), ROOM[0], ROOM[1], START, duration_s);
+    let params = ScoredRunParams::default();
+    Ok(run_scored(
+        &mut robot,
+        &spec,
+        &world,
+        &params,
+        &mut NoObserver,
+    )?)
 }
 
 fn main() {
@@ -243,5 +306,35 @@ fn main() {
         result.odometry.x,
         result.odometry.y,
         result.odometry.theta.to_degrees()
+    );
+
+    let scored = match score(300.0) {
+        Ok(r) => r,
+        Err(e) => {
+            eprintln!("scripted_robot (scored): {e}");
+            std::process::exit(1);
+        }
+    };
+    let d = &scored.detection;
+    println!(
+        "scored against the room: {} corners detected, precision {:.3}, recall {:.3} ({} missed, {} spurious)",
+        d.detected, d.precision, d.recall, d.missed, d.spurious
+    );
+    let e = &scored.edges;
+    println!(
+        "odometry error per edge: length RMS {:.2} % over {} edges (max {:.3} m), turn RMS {:.2}° over {} corners",
+        100.0 * e.rms_relative,
+        e.edges,
+        e.max_abs_m,
+        e.turn_rms_deg,
+        e.turns
+    );
+    println!(
+        "loop outcome: {:?} (v0 is true corner {:?}; accepted {:?}); end {:?}, {:.2} m travelled",
+        scored.outcome,
+        scored.start_corner,
+        scored.accepted.map(|a| (a.vertex, a.true_corner)),
+        scored.end,
+        scored.distance_m
     );
 }

@@ -11,15 +11,18 @@
 //! - [`trace`]: one run with every mapper event (JSON lines) and its belief chart.
 //! - [`scenario`]: scenario files (RON), validated into a [`scenario::Scenario`].
 //! - [`robot_run`]: the run loop over any `hal::Robot` (frames → behaviours → mapper), with an
-//!   observer hook; [`physics_run`] wraps it for physics with ground-truth scoring.
+//!   observer hook; [`scored_run`] adds ground-truth scoring for any back end that knows its
+//!   truth (`hal::GroundTruth`); [`physics_run`] is that with the rapier2d back end.
 //! - [`record`] / [`replay`]: runs recorded to MCAP, replayed and re-evaluated.
 //! - [`virtual_board`]: the physics simulation behind the board protocol on a pseudo-terminal.
 //! - [`map_svg`] / [`plot`]: pictures of runs (map.svg, belief.svg).
 //!
 //! Outside this workspace the crate is `cornerbot_testbed` (its dependencies are re-exported:
-//! `cornerbot_testbed::hal`, `…::behaviors`, `…::mapper`). To drive the behaviours and the mapper
-//! from a robot of one's own, implement `hal::Robot` and call [`robot_run::run_robot`] (its module
-//! docs; example: `cargo run --release -p cornerbot-testbed --example scripted_robot`).
+//! `cornerbot_testbed::hal`, `…::behaviors`, `…::mapper`, `…::world`). To drive the behaviours
+//! and the mapper from a robot of one's own, implement `hal::Robot` and call
+//! [`robot_run::run_robot`] (its module docs); if it knows where it truly is, implement
+//! `hal::GroundTruth` too and call [`scored_run::run_scored`] to have the run scored against its
+//! world (example: `cargo run --release -p cornerbot-testbed --example scripted_robot`).
 #![warn(missing_docs)]
 
 pub mod compare;
@@ -35,6 +38,7 @@ pub mod replay;
 pub mod report;
 pub mod robot_run;
 pub mod scenario;
+pub mod scored_run;
 pub mod seed;
 pub mod shard;
 pub mod sweep;
@@ -51,7 +55,7 @@ pub use outcome::{Outcome, OutcomeCounts};
 pub use runlog;
 pub use variant::Variant;
 /// The crates a run is built from, re-exported so the command line needs only this one.
-pub use {behaviors, firmware_bridge, hal, mapper, sim};
+pub use {behaviors, firmware_bridge, hal, mapper, sim, world};
 
 /// Errors of the testbed.
 #[derive(Debug, thiserror::Error)]

@@ -2,11 +2,11 @@
 //! behaviours ([`behaviors::WallFollower`]) → the [`mapper::Mapper`], until the loop is closed (plus a
 //! margin of extra corners) or a limit is reached; then scored against the world's ground truth.
 //!
-//! The loop itself (frames → behaviours → commands, corners → mapper, the closing stop rule) is
-//! the one every back end shares, [`crate::robot_run`]; this module adds the physics back end's
-//! ground truth: corner matching, lap limit, r* from the world, trajectory and scores. An
-//! observer ([`run_physics_observed`], e.g. [`crate::record::RunRecorder`]) sees the run without
-//! changing it.
+//! The loop and its scoring are those every back end that knows its ground truth gets,
+//! [`crate::scored_run::run_scored`] (over the shared loop, [`crate::robot_run`]); this module
+//! adds what the physics back end's scenario decides: the robot and its start, the mapper's error
+//! model from the noise profile, the lap limit. An observer ([`run_physics_observed`], e.g.
+//! [`crate::record::RunRecorder`]) sees the run without changing it.
 //!
 //! # The start vertex
 //! The robot starts on a wall, not at a corner, so the first edge it measures is partial and would
@@ -16,17 +16,8 @@
 //! scenario's `Auto` start this is normally circuit corner 1.
 //!
 //! # Scoring
-//! - Each corner *detection* (the frame a corner is confirmed, `Step::detected`) is matched to the
-//!   nearest true corner of the same kind to the robot's **true** pose at that frame, within
-//!   [`PhysicsRunParams::match_tolerance`]; unmatched detections are spurious. Matched corners are
-//!   unwrapped along the circuit (the robot goes round in order): a step of `k > 1` corners means
-//!   `k − 1` corners were missed; a step of 0 (the same corner twice) counts as spurious.
-//!   Precision = correct detections / detections; recall = correct detections / (correct + missed).
-//! - Odometry error per edge: the event's `path_length` against the robot's true travel between
-//!   the same two frames (the physics back end's `Truth::path_length`); the heading change against
-//!   the true turn of the circuit corner, for edges whose both ends matched consecutive corners.
-//! - Loop outcome ([`Outcome::score`], as in the idealised run): correct when the accepted vertex is
-//!   physically the same true corner as `v_0`.
+//! As [`crate::scored_run`] says (corner precision and recall, odometry error per edge against
+//! `Truth::path_length`, loop outcome), with [`PhysicsRunParams::match_tolerance`].
 //!
 //! # The mapper's error model
 //! Unless the scenario or the run parameters set mapper parameters, the mapper is given the error
@@ -35,21 +26,27 @@
 //! edge of [`REFERENCE_EDGE`] metres, with floors for what the behaviours add (where a manoeuvre
 //! ends varies by a centimetre or two from lap to lap; the wall-heading estimate by about a
 //! degree). r* is half the distance from the start corner to the nearest other corner of its kind
-//! (as the sweeps do, [`RStar`]).
+//! (as the sweeps do, [`crate::sweep::RStar`]).
 
-use behaviors::{BehaviorParams, Phase, Side, Step};
-use hal::{CornerEvent, CornerKind, Pose2};
+use behaviors::{BehaviorParams, Side};
+use hal::CornerKind;
 use mapper::{MapperParams, OdometryModel};
 use serde::{Deserialize, Serialize};
-use sim::physics::{BuildError, NoiseParams, PhysicsError, PhysicsRobot, Truth};
+use sim::physics::{BuildError, NoiseParams, PhysicsError, PhysicsRobot};
 use world::{Circuit, WorldError};
 
-use crate::robot_run::{
-    Core, Limits, NoObserver, Referee, RunEnd, RunError, RunObserver, StartVertex,
-};
+use crate::robot_run::{NoObserver, RunEnd, RunError, RunObserver};
 use crate::scenario::{Scenario, StartPose};
-use crate::sweep::RStar;
+use crate::scored_run::{run_scored, ScoredRunParams, ScoredWorld};
 use crate::Outcome;
+
+/// The scoring types, defined with the scoring ([`crate::scored_run`]).
+pub use crate::scored_run::{
+    DetectedCorner, DetectionScore, EdgeErrors, ScoredClosure, TrajectoryPoint,
+};
+
+/// The accepted closure of a physics run, with its ground truth.
+pub type PhysicsClosure = ScoredClosure;
 
 /// Edge length used by [`error_model`] when none is given, metres (about one wall of the paper
 /// worlds).
@@ -138,97 +135,6 @@ pub enum EndReason {
     TimeLimit,
     /// The observer stopped the run (e.g. Ctrl-C on `cornerbot run`) before any limit.
     Stopped,
-}
-
-/// One corner the behaviours reported, with its ground truth.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct DetectedCorner {
-    /// The event as given to the mapper (the first one is v_0's and is not given).
-    pub event: CornerEvent,
-    /// The mapper vertex it became (0 = v_0).
-    pub vertex: u32,
-    /// Simulated time of the detection (manoeuvre start), seconds.
-    pub detected_at_s: f64,
-    /// True pose at the detection.
-    pub true_pose: Pose2,
-    /// The matched true corner (index into the circuit), if any.
-    pub true_corner: Option<usize>,
-    /// Distance from the true pose to the matched corner, metres.
-    pub match_distance: Option<f64>,
-    /// The matched corner was already the last one matched (a double detection).
-    pub duplicate: bool,
-    /// True corners skipped since the previous matched detection.
-    pub missed_before: u32,
-    /// The encoders' travel over the edge (between the two events' frames), metres. The event's
-    /// path length is this travel unless `arc_split` moved part of an exterior arc to the next
-    /// edge.
-    pub travel: f64,
-    /// The robot's true travel over the edge (between the two events' frames), metres.
-    pub true_path: f64,
-}
-
-/// Corner detection scores.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct DetectionScore {
-    /// Corner events reported.
-    pub detected: u32,
-    /// Detections matched to the next true corner(s) in order.
-    pub correct: u32,
-    /// Unmatched or duplicate detections.
-    pub spurious: u32,
-    /// True corners passed without a detection.
-    pub missed: u32,
-    /// correct / detected (1 when nothing was detected).
-    pub precision: f64,
-    /// correct / (correct + missed) (1 when nothing was due).
-    pub recall: f64,
-}
-
-/// Odometry error over the edges.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct EdgeErrors {
-    /// Edges scored (the first, partial, one included for lengths).
-    pub edges: u32,
-    /// Mean of (measured − true travel) / true travel.
-    pub mean_relative: f64,
-    /// Root mean square of the relative length error.
-    pub rms_relative: f64,
-    /// Largest |measured − true travel|, metres.
-    pub max_abs_m: f64,
-    /// Edges with both ends on consecutive true corners, for which the turn is scored.
-    pub turns: u32,
-    /// Root mean square of (measured heading change − true corner turn), degrees.
-    pub turn_rms_deg: f64,
-}
-
-/// The accepted closure with its ground truth.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct PhysicsClosure {
-    /// The accepted vertex v_k.
-    pub vertex: u32,
-    /// Its true corner, if its detection matched one.
-    pub true_corner: Option<usize>,
-    /// Bel({H_k}) at acceptance.
-    pub belief: f64,
-    /// The vertex at which the decision was taken.
-    pub at_vertex: u32,
-    /// Simulated time of the decision, seconds.
-    pub time_s: f64,
-    /// True distance travelled by then, metres.
-    pub distance_m: f64,
-}
-
-/// One trajectory sample.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct TrajectoryPoint {
-    /// Simulated time, seconds.
-    pub t: f64,
-    /// True pose.
-    pub truth: Pose2,
-    /// Encoder odometry, expressed in the world frame from the true start pose.
-    pub odometry: Pose2,
-    /// The behaviour's phase.
-    pub phase: Phase,
 }
 
 /// The result of one physics run.
@@ -381,180 +287,6 @@ pub fn rms_edge(circuit: &Circuit) -> f64 {
     (sum / circuit.corners.len() as f64).sqrt()
 }
 
-/// The circuit re-indexed to start at corner `start`.
-fn rotated(circuit: &Circuit, start: usize) -> Circuit {
-    let mut corners = circuit.corners.clone();
-    if !corners.is_empty() {
-        let k = start % corners.len();
-        corners.rotate_left(k);
-    }
-    Circuit { corners }
-}
-
-struct Matcher<'a> {
-    circuit: &'a Circuit,
-    tolerance: f64,
-    /// Unwrapped index of the last matched corner (`None`: nothing to count misses from).
-    last: Option<u64>,
-    score: DetectionScore,
-}
-
-impl Matcher<'_> {
-    /// (true corner, distance, duplicate, missed before).
-    fn matched(
-        &mut self,
-        kind: CornerKind,
-        pose: Pose2,
-    ) -> (Option<usize>, Option<f64>, bool, u32) {
-        self.score.detected += 1;
-        let best = self
-            .circuit
-            .corners
-            .iter()
-            .enumerate()
-            .filter(|(_, c)| c.kind == kind)
-            .map(|(i, c)| (i, (c.position[0] - pose.x).hypot(c.position[1] - pose.y)))
-            .filter(|&(_, d)| d <= self.tolerance)
-            .min_by(|a, b| a.1.total_cmp(&b.1));
-        let Some((j, d)) = best else {
-            self.score.spurious += 1;
-            return (None, None, false, 0);
-        };
-        let n = self.circuit.corners.len() as u64;
-        let (duplicate, missed) = match self.last {
-            None => {
-                self.last = Some(j as u64);
-                (false, 0)
-            }
-            Some(last) => {
-                let advance = (j as u64 + n - last % n) % n;
-                if advance == 0 {
-                    (true, 0)
-                } else {
-                    self.last = Some(last + advance);
-                    (false, (advance - 1) as u32)
-                }
-            }
-        };
-        if duplicate {
-            self.score.spurious += 1;
-        } else {
-            self.score.correct += 1;
-            self.score.missed += missed;
-        }
-        (Some(j), Some(d), duplicate, missed)
-    }
-}
-
-/// The physics runner's scoring, hooked into the shared loop ([`crate::robot_run`]).
-struct PhysicsReferee<'a> {
-    matcher: Matcher<'a>,
-    circuit: &'a Circuit,
-    n: usize,
-    explicit_mapper: Option<MapperParams>,
-    /// The scenario's mapper settings, and whether it gives `odometry` and `r_star` itself (if
-    /// not, the derived ones are kept).
-    scenario_mapper: Option<(MapperParams, bool, bool)>,
-    model: OdometryModel,
-    max_laps: Option<u32>,
-    start: Pose2,
-    trajectory_hz: f64,
-    corners: Vec<DetectedCorner>,
-    detection: Option<(f64, Pose2)>,
-    last_event_path: f64,
-    accepted_at: Option<(f64, f64)>,
-    trajectory: Vec<TrajectoryPoint>,
-    next_sample: f64,
-}
-
-impl Referee<PhysicsRobot> for PhysicsReferee<'_> {
-    fn truth(&mut self, robot: &PhysicsRobot) -> Option<Truth> {
-        Some(robot.truth())
-    }
-
-    fn corner(&mut self, event: &CornerEvent, travel: f64, truth: Option<&Truth>) {
-        let Some(truth) = truth else { return };
-        let (detected_at_s, true_pose) =
-            self.detection.take().unwrap_or((truth.time_s, truth.pose));
-        let (true_corner, match_distance, duplicate, missed_before) =
-            self.matcher.matched(event.kind, true_pose);
-        let vertex = self.corners.len() as u32;
-        self.corners.push(DetectedCorner {
-            event: *event,
-            vertex,
-            detected_at_s,
-            true_pose,
-            true_corner,
-            match_distance,
-            duplicate,
-            missed_before,
-            travel,
-            true_path: truth.path_length - self.last_event_path,
-        });
-        self.last_event_path = truth.path_length;
-    }
-
-    fn mapper_params(&mut self) -> MapperParams {
-        if let Some(p) = &self.explicit_mapper {
-            return p.clone();
-        }
-        let mut p = MapperParams {
-            odometry: self.model,
-            ..MapperParams::default()
-        };
-        // r* from the true corner of v_0 (the testbed knows the world, module docs).
-        let from = self
-            .corners
-            .first()
-            .and_then(|c| c.true_corner)
-            .unwrap_or(1 % self.n.max(1));
-        let r = RStar::default().for_circuit(&rotated(self.circuit, from));
-        if r.is_finite() {
-            p.r_star = r;
-        }
-        match &self.scenario_mapper {
-            None => p,
-            // The file's settings, over the derived error model and r* unless it gives them.
-            Some((m, odometry, r_star)) => MapperParams {
-                odometry: if *odometry { m.odometry } else { p.odometry },
-                r_star: if *r_star { m.r_star } else { p.r_star },
-                ..m.clone()
-            },
-        }
-    }
-
-    fn accepted(&mut self, truth: Option<&Truth>) {
-        if let Some(t) = truth {
-            self.accepted_at = Some((t.time_s, t.path_length));
-        }
-    }
-
-    fn stop(&mut self) -> Option<RunEnd> {
-        match (self.max_laps, self.matcher.last) {
-            (Some(laps), Some(last)) if last >= u64::from(laps) * self.n as u64 => {
-                Some(RunEnd::LapLimit)
-            }
-            _ => None,
-        }
-    }
-
-    fn frame(&mut self, step: &Step, truth: Option<&Truth>, odometry: &Pose2) {
-        let Some(truth) = truth else { return };
-        if self.trajectory_hz > 0.0 && truth.time_s + 1e-9 >= self.next_sample {
-            self.trajectory.push(TrajectoryPoint {
-                t: truth.time_s,
-                truth: truth.pose,
-                odometry: self.start.compose(odometry),
-                phase: step.phase,
-            });
-            self.next_sample += 1.0 / self.trajectory_hz;
-        }
-        if step.detected.is_some() {
-            self.detection = Some((truth.time_s, truth.pose));
-        }
-    }
-}
-
 /// Run one scenario end to end. See the [module docs](self).
 pub fn run_physics(
     scenario: &Scenario,
@@ -600,15 +332,8 @@ pub fn run_physics_observed(
         });
     }
     let circuit = scenario.world.circuit(&scenario.circuit)?;
-    let n = circuit.corners.len();
     let mut robot: PhysicsRobot = scenario.physics_robot()?;
     let behavior = scenario_behavior(scenario, &params.behavior);
-    let mut core = Core::new(
-        &scenario.robot,
-        behavior,
-        StartVertex::FirstCorner,
-        Some(params.extra_corners),
-    )?;
     let noise = scenario.noise.params();
     let edge = rms_edge(&circuit);
     let model = error_model(
@@ -617,42 +342,54 @@ pub fn run_physics_observed(
         edge,
         DriftDistances::of(&behavior, edge),
     );
-
-    let mut referee = PhysicsReferee {
-        matcher: Matcher {
-            circuit: &circuit,
-            tolerance: params.match_tolerance,
-            // With the automatic start the robot leaves corner 0: misses count from there.
-            last: matches!(scenario.start_rule, StartPose::Auto { .. }).then_some(0),
-            score: DetectionScore::default(),
-        },
-        circuit: &circuit,
-        n,
-        explicit_mapper: params.mapper.clone(),
-        scenario_mapper: scenario.mapper.clone().map(|m| {
-            (
-                m,
-                scenario.mapper_sets("odometry"),
-                scenario.mapper_sets("r_star"),
-            )
-        }),
-        model,
-        max_laps: params.max_laps.or(scenario.limits.max_laps),
-        start: scenario.start,
-        trajectory_hz: params.trajectory_hz,
-        corners: Vec::new(),
-        detection: None,
-        last_event_path: 0.0,
-        accepted_at: None,
-        trajectory: Vec::new(),
-        next_sample: 0.0,
+    // Which mapper parameters, and whether r* comes from the world (module docs).
+    let (mapper, r_star_from_world) = match (&params.mapper, &scenario.mapper) {
+        (Some(p), _) => (p.clone(), false),
+        (None, None) => (
+            MapperParams {
+                odometry: model,
+                ..MapperParams::default()
+            },
+            true,
+        ),
+        // The file's settings, over the derived error model and r* unless it gives them.
+        (None, Some(m)) => {
+            let r_star = scenario.mapper_sets("r_star");
+            let p = MapperParams {
+                odometry: if scenario.mapper_sets("odometry") {
+                    m.odometry
+                } else {
+                    model
+                },
+                r_star: if r_star {
+                    m.r_star
+                } else {
+                    MapperParams::default().r_star
+                },
+                ..m.clone()
+            };
+            (p, !r_star)
+        }
     };
-    let end = match core.drive(&mut robot, &mut referee, Limits::default(), observer) {
-        Ok(RunEnd::Closed) => EndReason::Closed,
-        Ok(RunEnd::LapLimit) => EndReason::LapLimit,
-        Ok(RunEnd::Stopped) => EndReason::Stopped,
-        // The physics back end ends its stream at the scenario's time limit.
-        Ok(_) => EndReason::TimeLimit,
+    let world = ScoredWorld {
+        circuit,
+        start: scenario.start,
+        // With the automatic start the robot leaves corner 0: misses count from there.
+        leaves_corner_0: matches!(scenario.start_rule, StartPose::Auto { .. }),
+    };
+    let run = ScoredRunParams {
+        behavior,
+        mapper,
+        r_star_from_world,
+        extra_corners: params.extra_corners,
+        max_laps: params.max_laps.or(scenario.limits.max_laps),
+        max_time_s: None,
+        max_frames: None,
+        match_tolerance: params.match_tolerance,
+        trajectory_hz: params.trajectory_hz,
+    };
+    let scored = match run_scored(&mut robot, &scenario.robot, &world, &run, observer) {
+        Ok(r) => r,
         Err(RunError::Robot(e)) => return Err(PhysicsRunError::Physics(e)),
         Err(RunError::Behavior(e)) => return Err(PhysicsRunError::Behavior(e)),
         Err(RunError::Mapper(e)) => return Err(PhysicsRunError::Mapper(e)),
@@ -661,114 +398,39 @@ pub fn run_physics_observed(
         }
         Err(RunError::Observer(e)) => return Err(PhysicsRunError::Observer(e)),
     };
-
-    let truth = robot.truth();
-    let PhysicsReferee {
-        matcher,
-        corners,
-        accepted_at,
-        trajectory,
-        ..
-    } = referee;
-    let truth_of = |v: u32| corners.get(v as usize).and_then(|c| c.true_corner);
-    let start_corner = corners.first().and_then(|c| c.true_corner);
-    let (accepted, made, correct_made) = match &core.mapper {
-        Some(m) => {
-            let accepted = m.accepted().map(|a| {
-                let (time_s, distance_m) = accepted_at.unwrap_or((truth.time_s, truth.path_length));
-                PhysicsClosure {
-                    vertex: a.vertex.0,
-                    true_corner: truth_of(a.vertex.0),
-                    belief: a.belief,
-                    at_vertex: a.at_vertex.0,
-                    time_s,
-                    distance_m,
-                }
-            });
-            let correct_made = start_corner.is_some()
-                && m.made()
-                    .iter()
-                    .any(|h| truth_of(h.vertex.0) == start_corner);
-            (accepted, m.made().len() as u32, correct_made)
-        }
-        None => (None, 0, false),
+    let end = match scored.end {
+        RunEnd::Closed => EndReason::Closed,
+        RunEnd::LapLimit => EndReason::LapLimit,
+        RunEnd::Stopped => EndReason::Stopped,
+        // The physics back end ends its stream at the scenario's time limit.
+        _ => EndReason::TimeLimit,
     };
-    let outcome = Outcome::score(
-        accepted.map(|a| start_corner.is_some() && a.true_corner == start_corner),
-        correct_made,
-    );
-
-    let mut score = matcher.score;
-    score.precision = if score.detected == 0 {
-        1.0
-    } else {
-        f64::from(score.correct) / f64::from(score.detected)
-    };
-    let due = score.correct + score.missed;
-    score.recall = if due == 0 {
-        1.0
-    } else {
-        f64::from(score.correct) / f64::from(due)
-    };
-    let laps = matcher.last.map_or(0.0, |l| l as f64 / n.max(1) as f64);
-    let mapper_params_used = core.mapper_start.as_ref().map(|s| &s.params);
+    let mapper_params_used = scored.mapper.as_ref().map(|s| &s.params);
 
     Ok(PhysicsRunResult {
         scenario: scenario.name.clone(),
         seed: scenario.seed,
         noise: scenario.noise.name(),
-        outcome,
+        outcome: scored.outcome,
         end,
-        accepted,
-        start_corner,
-        hypotheses_made: made,
-        correct_made,
-        corners_per_lap: n as u32,
-        laps,
-        edges: edge_errors(&corners, &circuit),
-        corners,
-        detection: score,
-        wall_contacts: truth.contact_count,
-        contact_time_s: truth.contact_time_s,
-        time_s: truth.time_s,
-        distance_m: truth.path_length,
-        frames: core.frames,
+        accepted: scored.accepted,
+        start_corner: scored.start_corner,
+        hypotheses_made: scored.hypotheses_made,
+        correct_made: scored.correct_made,
+        corners_per_lap: scored.corners_per_lap,
+        laps: scored.laps,
+        corners: scored.corners,
+        detection: scored.detection,
+        edges: scored.edges,
+        wall_contacts: scored.wall_contacts,
+        contact_time_s: scored.contact_time_s,
+        time_s: scored.time_s,
+        distance_m: scored.distance_m,
+        frames: scored.frames,
         mapper_model: mapper_params_used.map_or(model, |p| p.odometry),
         r_star: mapper_params_used.map(|p| p.r_star),
-        trajectory,
+        trajectory: scored.trajectory,
     })
-}
-
-fn edge_errors(corners: &[DetectedCorner], circuit: &Circuit) -> EdgeErrors {
-    let mut e = EdgeErrors::default();
-    let (mut sum, mut sum2, mut turn2) = (0.0, 0.0, 0.0);
-    for (i, c) in corners.iter().enumerate() {
-        if c.true_path > 0.05 {
-            let rel = (c.travel - c.true_path) / c.true_path;
-            sum += rel;
-            sum2 += rel * rel;
-            e.max_abs_m = e.max_abs_m.max((c.travel - c.true_path).abs());
-            e.edges += 1;
-        }
-        let consecutive = i > 0
-            && !c.duplicate
-            && c.missed_before == 0
-            && corners[i - 1].true_corner.is_some()
-            && c.true_corner.is_some();
-        if let (true, Some(j)) = (consecutive, c.true_corner) {
-            let err = c.event.heading_change - circuit.corners[j].turn;
-            turn2 += err * err;
-            e.turns += 1;
-        }
-    }
-    if e.edges > 0 {
-        e.mean_relative = sum / f64::from(e.edges);
-        e.rms_relative = (sum2 / f64::from(e.edges)).sqrt();
-    }
-    if e.turns > 0 {
-        e.turn_rms_deg = (turn2 / f64::from(e.turns)).sqrt().to_degrees();
-    }
-    e
 }
 
 #[cfg(test)]

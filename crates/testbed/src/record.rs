@@ -18,7 +18,7 @@ use std::path::{Path, PathBuf};
 
 use behaviors::{BehaviorParams, Step};
 use hal::gp2d12::ReadingTable;
-use hal::{CornerEvent, Pose2, Reading, RobotSpec, SensorFrame};
+use hal::{CornerEvent, Pose2, Reading, RobotSpec, SensorFrame, Truth};
 use mapper::{Mapper, MapperEvent};
 use runlog::foxglove::LogLevel;
 use runlog::scene::{HypothesisView, MapView, VertexView};
@@ -26,7 +26,6 @@ use runlog::{
     ChunkPolicy, FileAttachment, Point2, RecordError, Recorder, RecorderConfig, RunMetadata,
     Segment, SensorMount,
 };
-use sim::physics::Truth;
 
 use crate::physics_run::{scenario_behavior, PhysicsRunParams};
 use crate::robot_run::{MapperStart, ObserverError, RunObserver};

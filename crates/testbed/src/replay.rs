@@ -27,12 +27,11 @@ use std::path::{Path, PathBuf};
 use std::sync::mpsc;
 
 use behaviors::{BehaviorParams, Step};
-use hal::{CornerEvent, MotorCommand, Pose2, RobotSpec, SensorFrame};
+use hal::{CornerEvent, MotorCommand, Pose2, RobotSpec, SensorFrame, Truth};
 use mapper::{Mapper, MapperEvent, MapperParams};
 use runlog::{LogReader, ReadError, ReplayError, ReplayRobot, RunMetadata, Stamped};
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
-use sim::physics::Truth;
 
 use crate::record::{extra, MAPPER_START_SCHEMA, MAPPER_START_TOPIC};
 use crate::robot_run::{
@@ -1141,11 +1140,10 @@ mod fast {
     use std::sync::mpsc;
 
     use behaviors::Step;
-    use hal::{CornerEvent, MotorCommand, Pose2, SensorFrame};
+    use hal::{CornerEvent, MotorCommand, Pose2, SensorFrame, Truth};
     use mapper::{Mapper, MapperEvent};
     use runlog::{ChunkStream, ReadError, ReplayError, RunMetadata, Stamped};
     use serde_json::Value;
-    use sim::physics::Truth;
 
     use super::{run_params, same_corner, to_json, ChannelCount, ReplayOptions, ReplayReport};
     use super::{ReplaySetup, MAPPER_START_SCHEMA, MAPPER_START_TOPIC};

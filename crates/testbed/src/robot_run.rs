@@ -1,7 +1,8 @@
 //! The control loop every back end shares — physics, replay and the board: sensor frames →
 //! [`WallFollower`] → motor commands; corner events → [`Mapper`]; stop rules — over any
 //! [`hal::Robot`], with an observer hook ([`RunObserver`]) that sees everything the loop does (the
-//! recorder is one) and, for the simulation, ground truth beside it.
+//! recorder is one) and, for a back end that knows it ([`hal::GroundTruth`]), ground truth beside
+//! it.
 //!
 //! # The start vertex
 //! With [`StartVertex::FirstCorner`] (the default, and what the physics runner uses) the robot
@@ -32,14 +33,19 @@
 //! wall is on the right, and under [`StartVertex::FirstCorner`] the robot should start beside a
 //! wall, about `follow_distance` (0.20 m) from it; [`RobotRunResult::corners`] then begins with
 //! v_0's event, so a closed rectangle shows as v_4 = v_0. The observer's `truth` is always `None`
-//! here: ground truth reaches it only from the physics runner. Outside this workspace the crate
-//! is `cornerbot_testbed`; `crates/testbed/examples/scripted_robot.rs` is a complete example.
+//! here. A back end that knows where it truly is implements `hal::GroundTruth` as well and runs
+//! through [`crate::scored_run::run_scored`] instead: the same loop, with its truth given to the
+//! observer every frame and the run scored against its world (corner precision and recall,
+//! odometry error per edge, loop outcome), as the physics runs are. Outside this workspace the
+//! crate is `cornerbot_testbed`; `crates/testbed/examples/scripted_robot.rs` is a complete
+//! example of both.
 
 use behaviors::{BehaviorParams, Step, WallFollower};
-use hal::{CornerEvent, CornerKind, Error as _, ErrorKind, Pose2, Robot, RobotSpec, SensorFrame};
+use hal::{
+    CornerEvent, CornerKind, Error as _, ErrorKind, Pose2, Robot, RobotSpec, SensorFrame, Truth,
+};
 use mapper::{Mapper, MapperEvent, MapperParams};
 use serde::{Deserialize, Serialize};
-use sim::physics::Truth;
 
 /// What an observer returns when it cannot go on (e.g. the log's disk is full); the run stops.
 pub type ObserverError = Box<dyn std::error::Error + Send + Sync>;
@@ -50,8 +56,9 @@ pub type ObserverError = Box<dyn std::error::Error + Send + Sync>;
 /// [`RunError::Observer`].
 pub trait RunObserver {
     /// One control step: the frame, what the behaviours made of it (`step.command` was applied),
-    /// the encoder odometry pose after the frame (relative to the first frame), and the true pose
-    /// when the back end knows it.
+    /// the encoder odometry pose after the frame (relative to the first frame), and the ground
+    /// truth at the frame's time when the back end knows it (`hal::GroundTruth`, in a
+    /// [`crate::scored_run::run_scored`] or physics run).
     fn frame(
         &mut self,
         t_ns: u64,
@@ -250,7 +257,8 @@ pub struct RobotRunResult {
     pub path_length: f64,
 }
 
-/// What a back end with ground truth adds to the loop (the physics runner's scoring). Called in
+/// What a back end with ground truth adds to the loop (the scoring of
+/// [`crate::scored_run`]). Called in
 /// this order per frame: `truth`; on a corner event `corner`, then (first corner)
 /// `mapper_params` or (later) `accepted` when the mapper accepts; `stop`; finally `frame`.
 pub(crate) trait Referee<R: ?Sized> {

@@ -54,9 +54,9 @@ use firmware_bridge::codec::Deframer;
 use firmware_bridge::faults::{FaultConfig, FaultCounts, FaultInjector};
 use firmware_bridge::message::{permille_to_wheel, reset_cause, Capabilities, Message};
 use firmware_bridge::{Transport, TransportError};
-use hal::{Error as _, ErrorKind, MotorCommand, Robot, RobotSpec};
+use hal::{Error as _, ErrorKind, GroundTruth, MotorCommand, Robot, RobotSpec, Truth};
 use serde::{Deserialize, Serialize};
-use sim::physics::{BuildError, PhysicsError, PhysicsRobot, Truth};
+use sim::physics::{BuildError, PhysicsError, PhysicsRobot};
 
 use crate::scenario::Scenario;
 
@@ -309,6 +309,13 @@ enum Sampled {
     Failed(PhysicsError),
 }
 
+/// The simulation's truth at the last frame the board sent.
+impl GroundTruth for VirtualBoard {
+    fn truth(&self) -> Truth {
+        self.sim.truth()
+    }
+}
+
 impl VirtualBoard {
     /// A freshly booted board in front of `sim` (which should not have been advanced yet: its first
     /// frame becomes the board's first).
@@ -332,7 +339,8 @@ impl VirtualBoard {
         Ok(Self::new(scenario.physics_robot()?, id))
     }
 
-    /// The simulation (ground truth via [`PhysicsRobot::truth`]).
+    /// The simulation (ground truth via [`PhysicsRobot::truth`], or the board's
+    /// [`GroundTruth`]).
     pub fn sim(&self) -> &PhysicsRobot {
         &self.sim
     }

@@ -7,11 +7,11 @@ use std::sync::Arc;
 
 use anyhow::{Context, Result};
 use testbed::behaviors::Step;
+use testbed::hal::Truth;
 use testbed::hal::{CornerEvent, Pose2, SensorFrame};
 use testbed::mapper::{Mapper, MapperEvent};
 use testbed::record::RunRecorder;
 use testbed::robot_run::{MapperStart, ObserverError, RunObserver};
-use testbed::sim::physics::Truth;
 use testbed::MapperParams;
 
 pub struct CliObserver {

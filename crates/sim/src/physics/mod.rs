@@ -3,8 +3,8 @@
 //! by ray casting — in a `world::World`, behind `hal::Robot`.
 //!
 //! What it yields is exactly what the ATmega64 board sends (`hal::SensorFrame`: raw 10-bit
-//! counts, cumulative encoder counts); ground truth is beside it ([`PhysicsRobot::truth`]), never
-//! through the trait.
+//! counts, cumulative encoder counts); ground truth is beside it ([`PhysicsRobot::truth`], also
+//! through `hal::GroundTruth`), never through `hal::Robot`.
 //!
 //! - [`noise`]: [`NoiseParams`] and the named [`NoiseProfile`]s (`ideal`, `paper`, `hard-floor`,
 //!   `carpet`).
@@ -22,7 +22,9 @@ mod ranger;
 mod robot;
 mod walls;
 
+/// Ground truth, defined in `hal` (any back end may know it); re-exported where it began.
+pub use hal::{GroundTruth, Truth};
 pub use noise::{NoiseParams, NoiseProfile};
 pub use ranger::{UPDATE_PERIOD_MEAN, UPDATE_PERIOD_SPREAD};
-pub use robot::{BuildError, PhysicsConfig, PhysicsError, PhysicsRobot, Truth};
+pub use robot::{BuildError, PhysicsConfig, PhysicsError, PhysicsRobot};
 pub use walls::{default_start_pose, start_blocked, START_CLEARANCE};

@@ -25,7 +25,7 @@ use super::drive::Drive;
 use super::noise::NoiseParams;
 use super::ranger::Rangers;
 use super::walls::{insert_walls, start_blocked, WALL_FRICTION};
-use hal::{ErrorKind, MotorCommand, Pose2, Robot, RobotSpec, SensorFrame, NUM_RANGERS};
+use hal::{ErrorKind, GroundTruth, MotorCommand, Pose2, Robot, RobotSpec, SensorFrame, Truth};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rapier2d::prelude::{
@@ -168,35 +168,6 @@ impl hal::Error for PhysicsError {
             PhysicsError::Diverged { .. } => ErrorKind::Other,
         }
     }
-}
-
-/// Ground truth beside the frames, for scoring and logging (never through `hal::Robot`).
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct Truth {
-    /// Simulated time, seconds.
-    pub time_s: f64,
-    /// True pose of the axle midpoint; heading cumulative (not wrapped).
-    pub pose: Pose2,
-    /// Cumulative rotation of the left and right wheel, radians.
-    pub wheel_rotation: [f64; 2],
-    /// Current rim speeds (nominal radius), m/s.
-    pub wheel_speed: [f64; 2],
-    /// True path length of the axle midpoint, metres.
-    pub path_length: f64,
-    /// The chassis touches a wall now.
-    pub in_contact: bool,
-    /// Number of times a contact began (transitions from free to touching).
-    pub contact_count: u64,
-    /// Total time spent touching a wall, seconds.
-    pub contact_time_s: f64,
-    /// Measurements taken by each ranger since power-up.
-    pub ranger_updates: [u64; NUM_RANGERS],
-    /// Time of each ranger's last measurement, seconds.
-    pub ranger_last_update_s: [f64; NUM_RANGERS],
-    /// Physics steps resolved by the rapier solver (a wall within reach).
-    pub solver_steps: u64,
-    /// Physics steps integrated in free flight (no wall within reach).
-    pub free_flight_steps: u64,
 }
 
 /// The rapier2d simulation of the paper's robot in a world. See the [module docs](self).
@@ -355,7 +326,7 @@ impl PhysicsRobot {
         self.time_us as f64 * 1e-6
     }
 
-    /// Ground truth now.
+    /// Ground truth now (also through [`GroundTruth`]).
     pub fn truth(&self) -> Truth {
         Truth {
             time_s: self.time_s(),
@@ -490,6 +461,13 @@ impl PhysicsRobot {
         }
         self.in_contact = touching;
         Ok(())
+    }
+}
+
+/// The truth at the last frame's time (the simulation advances only in `next_frame`).
+impl GroundTruth for PhysicsRobot {
+    fn truth(&self) -> Truth {
+        PhysicsRobot::truth(self)
     }
 }
 
