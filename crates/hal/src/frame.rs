@@ -42,7 +42,9 @@ pub struct MotorCommand {
     /// Sequence number chosen by the host, incremented by one per command.
     pub seq: u32,
     /// Left and right wheel set-points as a fraction of the motor's maximum speed, in `[-1, 1]`
-    /// (values outside are saturated by the back end). Positive drives the robot forward.
+    /// (values outside are saturated by the back end). Positive drives the robot forward. A NaN
+    /// set-point stops that wheel, the safe value: the physics back end and the board bridge
+    /// both do so, and a back end of one's own should too.
     pub wheels: [f32; 2],
 }
 
