@@ -1,6 +1,7 @@
 //! `inspect`: what a log holds — duration, channels with counts and rates, metadata,
 //! attachments, and damage — as one serialisable struct with a human-readable `Display`.
 
+use std::collections::BTreeMap;
 use std::fmt;
 use std::path::Path;
 
@@ -45,6 +46,8 @@ pub struct LogSummary {
     pub message_count: u64,
     /// Whole chunks read.
     pub chunk_count: u32,
+    /// Whole chunks read, by compression: `none`, `zstd`, `lz4`.
+    pub chunk_compressions: BTreeMap<String, u32>,
     /// Channels, by id.
     pub channels: Vec<ChannelInfo>,
     /// Metadata records, in file order.
@@ -73,6 +76,11 @@ impl LogReader {
             duration_s: self.duration_ns() as f64 * 1e-9,
             message_count: self.message_count(),
             chunk_count: self.chunk_count(),
+            chunk_compressions: self
+                .chunk_compressions()
+                .iter()
+                .map(|(c, &n)| (if c.is_empty() { "none" } else { c }.to_owned(), n))
+                .collect(),
             channels: self.channels(),
             metadata: self.metadata().to_vec(),
             attachments: self
@@ -109,9 +117,27 @@ impl fmt::Display for LogSummary {
             }
             Some(d) => writeln!(f, "status:    DAMAGED at {d} (run `cornerbot recover`)")?,
         }
+        // Which compressions the chunks use: `mcap compress`ed logs say so here.
+        let compressions = match self.chunk_compressions.len() {
+            0 => String::new(),
+            1 if self.chunk_compressions.contains_key("none") => ", uncompressed".to_owned(),
+            1 => self
+                .chunk_compressions
+                .keys()
+                .map(|c| format!(", {c}"))
+                .collect(),
+            _ => {
+                let each: Vec<String> = self
+                    .chunk_compressions
+                    .iter()
+                    .map(|(c, n)| format!("{n} {c}"))
+                    .collect();
+                format!(": {}", each.join(", "))
+            }
+        };
         writeln!(
             f,
-            "duration:  {:.3} s ({} messages in {} chunks)",
+            "duration:  {:.3} s ({} messages in {} chunks{compressions})",
             self.duration_s, self.message_count, self.chunk_count
         )?;
         writeln!(f, "channels:")?;

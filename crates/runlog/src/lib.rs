@@ -18,6 +18,9 @@
 //!   truncated one.
 //! - [`inspect`]: a serialisable summary of a log (duration, channels, rates, metadata).
 //!
+//! Every reader also reads chunks compressed with `zstd` or `lz4` (as `mcap compress` leaves
+//! them), with the same results; the recorder writes uncompressed chunks.
+//!
 //! The file layout — every channel, schema and metadata key — is documented in `FORMAT.md`.
 #![warn(missing_docs)]
 

@@ -378,6 +378,11 @@ impl LogReader {
         self.scan.chunks
     }
 
+    /// Whole chunks read, by compression (`""`: uncompressed; `zstd`, `lz4`).
+    pub fn chunk_compressions(&self) -> &std::collections::BTreeMap<String, u32> {
+        &self.scan.compressions
+    }
+
     /// Log time of the first message, nanoseconds.
     pub fn start_time_ns(&self) -> Option<u64> {
         self.order.first().map(|&i| self.scan.messages[i].log_time)
@@ -408,7 +413,7 @@ impl LogReader {
             log_time_ns: m.log_time,
             publish_time_ns: m.publish_time,
             offset: m.offset,
-            data: &self.bytes[m.data.clone()],
+            data: self.scan.payload(&self.bytes, m),
         }
     }
 
@@ -528,7 +533,7 @@ impl LogReader {
             .map(|m| Stamped {
                 log_time_ns: m.log_time,
                 offset: m.offset,
-                value: &self.bytes[m.data.clone()],
+                value: self.scan.payload(&self.bytes, m),
             })
             .collect())
     }
@@ -683,7 +688,7 @@ impl<T: DeserializeOwned> Iterator for Decoded<'_, T> {
             if !self.ids.contains(&m.channel_id) {
                 continue;
             }
-            let data = &self.log.bytes[m.data.clone()];
+            let data = self.log.scan.payload(&self.log.bytes, m);
             if let Some(value) = (self.fast)(data) {
                 return Some(Ok(Stamped {
                     log_time_ns: m.log_time,

@@ -10,6 +10,12 @@
 //! For a finished file there is also an indexed read ([`index`], [`scan_indexed`]): the summary
 //! says where the chunks holding some channels are, and only those (with the metadata and
 //! attachment records) are walked, each checked as in the full walk.
+//!
+//! Chunks compressed with `zstd` (a Zstandard frame) or `lz4` (an LZ4 frame), as `mcap compress`
+//! and other writers leave them, are decompressed ([`decompress`]) into buffers the [`Scan`]
+//! owns ([`Scan::inflated`]); their messages' payload ranges point there. Damage inside such a
+//! chunk is reported at the chunk record's file offset, the reason naming the offset inside the
+//! decompressed records. Uncompressed chunks are walked in place, as before.
 
 use std::collections::BTreeMap;
 use std::ops::Range;
@@ -93,7 +99,8 @@ pub enum Problem {
         /// Checksum of the bytes read.
         computed: u32,
     },
-    /// Valid MCAP this reader does not handle (e.g. compressed chunks).
+    /// Valid MCAP this reader does not handle (e.g. a chunk compressed with neither `zstd` nor
+    /// `lz4`).
     #[error("unsupported: {0}")]
     Unsupported(String),
 }
@@ -165,10 +172,13 @@ pub(crate) struct MessageRef {
     pub publish_time: u64,
     /// File offset of the message record.
     pub offset: u64,
-    /// Payload bytes in the file.
+    /// Payload bytes: in the file, or (`inflated`) in a decompressed chunk's records.
     pub data: Range<usize>,
     /// Index of the chunk holding it (`None`: outside any chunk).
     pub chunk: Option<u32>,
+    /// `Some(i)`: `data` is in [`Scan::inflated`]`[i]` (the message is in a compressed chunk,
+    /// and `offset` is that chunk record's).
+    pub inflated: Option<u32>,
 }
 
 /// An attachment record.
@@ -202,11 +212,114 @@ pub(crate) struct Scan {
     pub attachments: Vec<AttachmentRef>,
     /// Number of whole chunks read.
     pub chunks: u32,
+    /// Whole chunks read, by compression (`""`: uncompressed).
+    pub compressions: BTreeMap<String, u32>,
+    /// The decompressed records of the compressed chunks read (see [`MessageRef::inflated`]).
+    pub inflated: Vec<Vec<u8>>,
     /// The data end record was reached (and its CRC matched): no message was lost.
     pub data_complete: bool,
     /// End of the last data-section record accepted.
     pub good_end: u64,
     pub damage: Option<Damage>,
+}
+
+impl Scan {
+    /// The payload of `m`, whose uncompressed data lies in `bytes` (the bytes walked).
+    #[inline]
+    pub fn payload<'b>(&'b self, bytes: &'b [u8], m: &MessageRef) -> &'b [u8] {
+        match m.inflated {
+            None => &bytes[m.data.clone()],
+            Some(i) => &self.inflated[i as usize][m.data.clone()],
+        }
+    }
+}
+
+/// Largest decompressed chunk read, bytes (256 MiB). Writers chunk far smaller (the recorder
+/// ~1 MiB, the mcap tools a few MiB); a larger `uncompressed_size` is a corrupt length or a
+/// decompression bomb, refused before anything is allocated for it.
+pub const MAX_CHUNK_BYTES: u64 = 256 << 20;
+
+/// The compressions [`decompress`] reads, as named in a chunk record.
+pub const COMPRESSIONS: [&str; 2] = ["zstd", "lz4"];
+
+/// The records of a chunk compressed with `compression`, decompressed: exactly `size` bytes
+/// (the chunk's `uncompressed_size`) or an error — never more than `size + 1` bytes are decoded.
+pub(crate) fn decompress(compression: &str, data: &[u8], size: u64) -> Result<Vec<u8>, Problem> {
+    use std::io::Read;
+    let bad = |reason: String| Problem::Malformed {
+        record: "chunk",
+        reason,
+    };
+    if !COMPRESSIONS.contains(&compression) {
+        return Err(Problem::Unsupported(format!(
+            "chunk compressed with `{compression}`; this reader reads uncompressed chunks and \
+             those compressed with `zstd` or `lz4`"
+        )));
+    }
+    if size > MAX_CHUNK_BYTES {
+        return Err(bad(format!(
+            "uncompressed_size {size} of a {compression} chunk is above the {} MiB this reader \
+             accepts (a corrupt length, or a decompression bomb)",
+            MAX_CHUNK_BYTES >> 20
+        )));
+    }
+    // Grown as decoded: a corrupt size alone allocates little.
+    let mut out = Vec::with_capacity((size as usize).min(data.len().saturating_mul(16)));
+    let limit = size + 1;
+    let decoded = if compression == "lz4" {
+        // Concatenated frames decode to the concatenation of their contents.
+        lz4_flex::frame::FrameDecoder::new(data)
+            .take(limit)
+            .read_to_end(&mut out)
+            .map(drop)
+            .map_err(|e| e.to_string())
+    } else {
+        zstd_frames(data, limit, &mut out)
+    };
+    if let Err(e) = decoded {
+        return Err(bad(format!("{compression} data does not decode: {e}")));
+    }
+    if out.len() as u64 != size {
+        let got = if out.len() as u64 > size {
+            "more".to_owned()
+        } else {
+            out.len().to_string()
+        };
+        return Err(bad(format!(
+            "{compression} data decodes to {got} bytes, uncompressed_size says {size}"
+        )));
+    }
+    Ok(out)
+}
+
+/// Decode the Zstandard frames of `data` one after the other into `out`, at most `limit`
+/// bytes in all.
+fn zstd_frames(mut data: &[u8], limit: u64, out: &mut Vec<u8>) -> Result<(), String> {
+    use std::io::Read;
+    while !data.is_empty() && (out.len() as u64) < limit {
+        let left = limit - out.len() as u64;
+        let decoder =
+            ruzstd::decoding::StreamingDecoder::new(&mut data).map_err(|e| e.to_string())?;
+        decoder
+            .take(left)
+            .read_to_end(out)
+            .map_err(|e| e.to_string())?;
+    }
+    Ok(())
+}
+
+/// `problem`, found at byte `at` of the decompressed records of a chunk compressed with
+/// `compression`: the damage itself is reported at the chunk record.
+fn inside(problem: Problem, at: usize, compression: &str) -> Problem {
+    match problem {
+        Problem::Malformed { record, reason } => Problem::Malformed {
+            record,
+            reason: format!(
+                "{reason} (at byte {at} of the chunk's {compression}-decompressed records)"
+            ),
+        },
+        other => other,
+    }
 }
 
 /// Reads little-endian fields of one record body.
@@ -365,6 +478,10 @@ struct Staged {
     schemas: BTreeMap<u16, SchemaDef>,
     channels: BTreeMap<u16, ChannelDef>,
     messages: Vec<MessageRef>,
+    /// The chunk's compression (`""`: none).
+    compression: String,
+    /// A compressed chunk's records, decompressed (its messages' data are ranges in it).
+    inflated: Option<Vec<u8>>,
 }
 
 impl Staged {
@@ -444,14 +561,19 @@ impl Walker<'_> {
         }
     }
 
+    /// The message record whose body is `body` of `bytes` (the file, or a decompressed chunk's
+    /// records: `inflated`).
+    #[allow(clippy::too_many_arguments)]
     fn message(
         &self,
         staged: &mut Staged,
+        bytes: &[u8],
         body: Range<usize>,
         offset: u64,
         chunk: Option<u32>,
+        inflated: bool,
     ) -> Result<(), Problem> {
-        let mut f = Fields::new(&self.bytes[body.clone()], "message");
+        let mut f = Fields::new(&bytes[body.clone()], "message");
         let channel_id = f.u16("channel_id")?;
         let sequence = f.u32("sequence")?;
         let log_time = f.u64("log_time")?;
@@ -469,14 +591,30 @@ impl Walker<'_> {
             offset,
             data: body.start + f.pos..body.end,
             chunk,
+            inflated: inflated.then_some(0),
         });
         Ok(())
     }
 
-    fn commit(&mut self, staged: Staged) {
+    fn commit(&mut self, mut staged: Staged) {
         self.out.schemas.extend(staged.schemas);
         self.out.channels.extend(staged.channels);
+        if let Some(buf) = staged.inflated {
+            let i = Some(self.out.inflated.len() as u32);
+            for m in &mut staged.messages {
+                m.inflated = i;
+            }
+            self.out.inflated.push(buf);
+        }
         self.out.messages.extend(staged.messages);
+    }
+
+    /// Commit a whole chunk's contents, counting the chunk.
+    fn commit_chunk(&mut self, mut staged: Staged) {
+        let compression = std::mem::take(&mut staged.compression);
+        self.commit(staged);
+        self.out.chunks += 1;
+        *self.out.compressions.entry(compression).or_default() += 1;
     }
 
     /// Parse a chunk record and its contents; returns the staged contents.
@@ -494,59 +632,49 @@ impl Walker<'_> {
         let n = f.len_u64("records").map_err(at)?;
         let records = f.range(n, "records").map_err(at)?;
         f.end().map_err(at)?;
-        if !compression.is_empty() {
-            return Err(at(Problem::Unsupported(format!(
-                "chunk compressed with `{compression}`; this reader reads uncompressed chunks \
-                 (as the cornerbot recorder writes)"
-            ))));
-        }
-        if uncompressed_size != n as u64 {
-            return Err(at(f.bad(format!(
-                "uncompressed_size {uncompressed_size} differs from the {n} bytes of records"
-            ))));
-        }
         let records = body.start + records.start..body.start + records.end;
-        if crc != 0 {
-            let computed = crc32fast::hash(&self.bytes[records.clone()]);
-            if computed != crc {
-                return Err(at(Problem::BadCrc {
-                    what: "chunk",
-                    stored: crc,
-                    computed,
-                }));
-            }
-        }
         let chunk = Some(self.out.chunks);
         let mut staged = Staged::default();
-        let mut p = records.start;
-        while p < records.end {
-            let inner_at = |problem| Damage {
-                offset: p as u64,
-                problem,
-            };
-            let fr = frame(self.bytes, p, records.end).map_err(|problem| match problem {
-                // Inside a chunk the length was already checked, so running out is corruption.
-                Problem::Truncated { record, .. } => Problem::Malformed {
-                    record,
-                    reason: "runs past the end of its chunk".into(),
-                },
-                other => other,
-            });
-            let fr = fr.map_err(inner_at)?;
-            let b = &self.bytes[fr.body.clone()];
-            let r = match fr.opcode {
-                op::SCHEMA => self.define_schema(&mut staged, b),
-                op::CHANNEL => self.define_channel(&mut staged, b),
-                op::MESSAGE => self.message(&mut staged, fr.body.clone(), p as u64, chunk),
-                o if o >= 0x80 => Ok(()),
-                o => Err(Problem::Malformed {
-                    record: record_name(o),
-                    reason: format!("opcode {o:#04x} is not allowed inside a chunk"),
-                }),
-            };
-            r.map_err(inner_at)?;
-            p = fr.body.end;
+        if compression.is_empty() {
+            if uncompressed_size != n as u64 {
+                return Err(at(f.bad(format!(
+                    "uncompressed_size {uncompressed_size} differs from the {n} bytes of records"
+                ))));
+            }
+            if crc != 0 {
+                let computed = crc32fast::hash(&self.bytes[records.clone()]);
+                if computed != crc {
+                    return Err(at(Problem::BadCrc {
+                        what: "chunk",
+                        stored: crc,
+                        computed,
+                    }));
+                }
+            }
+            self.chunk_records(&mut staged, self.bytes, records, None, chunk)?;
+        } else {
+            let inflated =
+                decompress(&compression, &self.bytes[records], uncompressed_size).map_err(at)?;
+            if crc != 0 {
+                let computed = crc32fast::hash(&inflated);
+                if computed != crc {
+                    return Err(at(Problem::BadCrc {
+                        what: if compression == "lz4" {
+                            "decompressed lz4 chunk"
+                        } else {
+                            "decompressed zstd chunk"
+                        },
+                        stored: crc,
+                        computed,
+                    }));
+                }
+            }
+            let all = 0..inflated.len();
+            let place = Some((pos, compression.as_str()));
+            self.chunk_records(&mut staged, &inflated, all, place, chunk)?;
+            staged.inflated = Some(inflated);
         }
+        staged.compression = compression;
         if let Some(m) = staged
             .messages
             .iter()
@@ -564,6 +692,62 @@ impl Walker<'_> {
             });
         }
         Ok(staged)
+    }
+
+    /// Walk the records of a chunk, `range` of `bytes`: the file (`compressed`: `None`), or the
+    /// decompressed records of the compressed chunk record at file offset `compressed.0`.
+    fn chunk_records(
+        &self,
+        staged: &mut Staged,
+        bytes: &[u8],
+        range: Range<usize>,
+        compressed: Option<(usize, &str)>,
+        chunk: Option<u32>,
+    ) -> Result<(), Damage> {
+        let mut p = range.start;
+        while p < range.end {
+            let inner_at = |problem| match compressed {
+                None => Damage {
+                    offset: p as u64,
+                    problem,
+                },
+                Some((chunk_at, compression)) => Damage {
+                    offset: chunk_at as u64,
+                    problem: inside(problem, p, compression),
+                },
+            };
+            let fr = frame(bytes, p, range.end).map_err(|problem| match problem {
+                // Inside a chunk the length was already checked, so running out is corruption.
+                Problem::Truncated { record, .. } => Problem::Malformed {
+                    record,
+                    reason: "runs past the end of its chunk".into(),
+                },
+                other => other,
+            });
+            let fr = fr.map_err(inner_at)?;
+            let b = &bytes[fr.body.clone()];
+            let offset = compressed.map_or(p, |c| c.0) as u64;
+            let r = match fr.opcode {
+                op::SCHEMA => self.define_schema(staged, b),
+                op::CHANNEL => self.define_channel(staged, b),
+                op::MESSAGE => self.message(
+                    staged,
+                    bytes,
+                    fr.body.clone(),
+                    offset,
+                    chunk,
+                    compressed.is_some(),
+                ),
+                o if o >= 0x80 => Ok(()),
+                o => Err(Problem::Malformed {
+                    record: record_name(o),
+                    reason: format!("opcode {o:#04x} is not allowed inside a chunk"),
+                }),
+            };
+            r.map_err(inner_at)?;
+            p = fr.body.end;
+        }
+        Ok(())
     }
 
     fn metadata(&mut self, pos: usize, body: &[u8]) -> Result<(), Problem> {
@@ -653,15 +837,21 @@ impl Walker<'_> {
                     match fr.opcode {
                         op::SCHEMA => self.define_schema(&mut staged, body),
                         op::CHANNEL => self.define_channel(&mut staged, body),
-                        _ => self.message(&mut staged, fr.body.clone(), pos as u64, None),
+                        _ => self.message(
+                            &mut staged,
+                            self.bytes,
+                            fr.body.clone(),
+                            pos as u64,
+                            None,
+                            false,
+                        ),
                     }
                     .map_err(at)?;
                     self.commit(staged);
                 }
                 op::CHUNK => {
                     let staged = self.chunk(pos, fr.body.clone())?;
-                    self.commit(staged);
-                    self.out.chunks += 1;
+                    self.commit_chunk(staged);
                 }
                 op::MESSAGE_INDEX => {
                     let mut f = Fields::new(body, "message index");
@@ -1188,8 +1378,9 @@ pub(crate) fn indexed_header(bytes: &[u8]) -> Option<Header> {
 /// One record of a data section held alone in `bytes` (exactly, from its opcode), checked as
 /// [`scan_indexed`] checks it against the summary's definitions in `known`.
 pub(crate) enum IndexedRecord {
-    /// A chunk: its messages (offsets and data ranges relative to `bytes`).
-    Chunk(Vec<MessageRef>),
+    /// A chunk: its messages (offsets relative to `bytes`; data ranges relative to `bytes`, or
+    /// for a compressed chunk to its decompressed records, the second field).
+    Chunk(Vec<MessageRef>, Option<Vec<u8>>),
     /// A metadata record (offset relative to `bytes`).
     Metadata(MetadataRecord),
     /// An attachment record.
@@ -1210,7 +1401,8 @@ pub(crate) fn indexed_record(bytes: &[u8], known: &mut Scan) -> Option<IndexedRe
     let out = match fr.opcode {
         op::CHUNK => w.chunk(0, fr.body.clone()).ok().and_then(|staged| {
             // The summary defines every channel and schema.
-            (!staged.contradicts(&w.out)).then_some(IndexedRecord::Chunk(staged.messages))
+            (!staged.contradicts(&w.out))
+                .then_some(IndexedRecord::Chunk(staged.messages, staged.inflated))
         }),
         op::METADATA => w
             .metadata(0, &bytes[fr.body.clone()])
@@ -1289,8 +1481,7 @@ pub(crate) fn scan_indexed(
                 for m in &mut staged.messages {
                     m.offset += shift;
                 }
-                w.commit(staged);
-                w.out.chunks += 1;
+                w.commit_chunk(staged);
             }
             op::METADATA => {
                 w.metadata(p.at, &bytes[fr.body.clone()]).ok()?;
@@ -1503,7 +1694,7 @@ mod tests {
         let mut out = Vec::new();
         let fast = chunk_messages(bytes, &[false, true, true], &mut out).map(|()| out);
         let full = match indexed_record(bytes, &mut known()) {
-            Some(IndexedRecord::Chunk(m)) => Some(
+            Some(IndexedRecord::Chunk(m, None)) => Some(
                 m.iter()
                     .map(|m| ChunkMessage {
                         channel_id: m.channel_id,

@@ -5,7 +5,9 @@
 //! walk accepted — every complete chunk before the first damage, and every one after it that
 //! checks (a flipped bit mid-file loses only its chunk), chunk boundaries preserved —
 //! writes them to a new file with a fresh summary, and reports what was lost. The new file also
-//! carries a `cornerbot.recovery` metadata record saying what was done.
+//! carries a `cornerbot.recovery` metadata record saying what was done. Chunks of the input
+//! compressed with `zstd` or `lz4` are kept like any other, but the output is written
+//! uncompressed ([`RecoverReport::input_compressions`] says what the input used).
 
 use std::collections::BTreeMap;
 use std::io::Cursor;
@@ -49,6 +51,9 @@ pub struct RecoverReport {
     pub output_bytes: u64,
     /// Where and why reading the input stopped; `None` if it was undamaged.
     pub damage: Option<Damage>,
+    /// The input's chunks kept, by compression (`none`, `zstd`, `lz4`); the output's chunks
+    /// are all uncompressed.
+    pub input_compressions: BTreeMap<String, u32>,
 }
 
 /// Why recovery failed.
@@ -273,7 +278,7 @@ pub fn recover_bytes(input: &[u8]) -> Result<(Vec<u8>, RecoverReport), RecoverEr
             log_time: m.log_time,
             publish_time: m.publish_time,
         };
-        w.write_to_known_channel(&header, &input[m.data.clone()])
+        w.write_to_known_channel(&header, scan.payload(input, m))
             .map_err(write_err)?;
     }
     w.finish().map_err(write_err)?;
@@ -286,6 +291,11 @@ pub fn recover_bytes(input: &[u8]) -> Result<(Vec<u8>, RecoverReport), RecoverEr
         input_bytes: scan.len,
         output_bytes: out.len() as u64,
         damage: scan.damage,
+        input_compressions: scan
+            .compressions
+            .into_iter()
+            .map(|(c, n)| (if c.is_empty() { "none".to_owned() } else { c }, n))
+            .collect(),
     };
     Ok((out, report))
 }

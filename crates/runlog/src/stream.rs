@@ -9,7 +9,9 @@
 //! problem at all is `None` (no offset, no reason), and the caller then reads the file with
 //! `LogReader`, which says what and where the problem is. It also checks, as it goes, that on
 //! every wanted channel the log times never decrease in file order — so file order is
-//! `LogReader`'s log-time order — and reports `None` otherwise.
+//! `LogReader`'s log-time order — and reports `None` otherwise. Compressed chunks (`zstd`,
+//! `lz4`) are decompressed and checked by the full chunk check; uncompressed ones take the
+//! allocation-free fast check.
 
 use std::fs::File;
 use std::path::{Path, PathBuf};
@@ -55,6 +57,8 @@ pub struct ChunkStream {
     buf: Vec<u8>,
     /// The messages of the chunk last read (reused).
     messages: Vec<ChunkMessage>,
+    /// The decompressed records of the chunk last read, if it was compressed.
+    inflated: Vec<u8>,
 }
 
 impl std::fmt::Debug for Index {
@@ -195,6 +199,7 @@ impl ChunkStream {
             next: 0,
             buf,
             messages: Vec::new(),
+            inflated: Vec::new(),
         })
     }
 
@@ -264,13 +269,19 @@ impl ChunkStream {
     pub fn chunk(&mut self, i: usize, mut each: impl FnMut(StreamMessage<'_>)) -> Option<()> {
         let (offset, length) = *self.chunks.get(i)?;
         read_at(&mut self.file, offset, length, &mut self.buf)?;
-        let bytes = &self.buf[..length];
+        let mut bytes = &self.buf[..length];
         if records::chunk_messages(bytes, &self.known_ids, &mut self.messages).is_none() {
-            // Not the common case (or damaged): the full check decides.
-            let IndexedRecord::Chunk(messages) = records::indexed_record(bytes, &mut self.known)?
+            // Not the common case (or damaged, or compressed): the full check decides.
+            let IndexedRecord::Chunk(messages, inflated) =
+                records::indexed_record(bytes, &mut self.known)?
             else {
                 return None;
             };
+            if let Some(inflated) = inflated {
+                // A compressed chunk: the payloads are in its decompressed records.
+                self.inflated = inflated;
+                bytes = &self.inflated;
+            }
             self.messages.clear();
             self.messages.extend(messages.iter().map(|m| ChunkMessage {
                 channel_id: m.channel_id,

@@ -108,7 +108,7 @@ fn channels_only_in_the_summary_count_in_its_statistics() {
 }
 
 #[test]
-fn a_compressed_chunk_is_unsupported_not_damage_to_recover() {
+fn an_unknown_compression_is_unsupported_not_damage_to_recover() {
     let mut f = MAGIC.to_vec();
     record(&mut f, 0x01, &header());
     let chunk_at = f.len() as u64;
@@ -117,11 +117,12 @@ fn a_compressed_chunk_is_unsupported_not_damage_to_recover() {
         chunk.extend_from_slice(&n.to_le_bytes());
     }
     chunk.extend_from_slice(&0u32.to_le_bytes());
-    string(&mut chunk, "zstd");
+    // `zstd` and `lz4` are read (tests/compressed.rs); other compressions are not.
+    string(&mut chunk, "bz2");
     chunk.extend_from_slice(&4u64.to_le_bytes());
-    chunk.extend_from_slice(b"\x28\xb5\x2f\xfd");
+    chunk.extend_from_slice(b"BZh9");
     record(&mut f, 0x06, &chunk);
-    let path = tmp("zstd.mcap");
+    let path = tmp("bz2.mcap");
     std::fs::write(&path, &f).unwrap();
     let summary = summarize(&path).unwrap();
     let damage = summary.damage.as_ref().unwrap();

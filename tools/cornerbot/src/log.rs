@@ -68,6 +68,19 @@ pub fn recover(args: RecoverArgs) -> Result<()> {
         if let Some(d) = &report.damage {
             text += &format!("input damaged at byte offset {}: {}\n", d.offset, d.problem);
         }
+        let compressed: Vec<&str> = report
+            .input_compressions
+            .keys()
+            .filter(|c| *c != "none")
+            .map(String::as_str)
+            .collect();
+        if !compressed.is_empty() {
+            text += &format!(
+                "the input's chunks were compressed ({}); the recovered file's are not \
+                 (`mcap compress` it to archive it compressed)\n",
+                compressed.join(", ")
+            );
+        }
         crate::output::print(&text)?;
     }
     Ok(())

@@ -207,7 +207,8 @@ fn a_mapper_key_given_twice_is_refused() {
     assert!(o.status.success(), "{}", text(&o).1);
 }
 
-/// A log whose one chunk is compressed with `zstd` (not a valid frame: it is never opened).
+/// A log whose one chunk is compressed with `bz2`, which no cornerbot reader reads (`zstd` and
+/// `lz4` are: tests/compressed_logs.rs).
 fn zstd_log(path: &Path) -> u64 {
     fn record(out: &mut Vec<u8>, opcode: u8, body: &[u8]) {
         out.push(opcode);
@@ -226,9 +227,9 @@ fn zstd_log(path: &Path) -> u64 {
     let at = f.len() as u64;
     let mut chunk = [0u64, 0, 100].map(u64::to_le_bytes).concat();
     chunk.extend_from_slice(&0u32.to_le_bytes());
-    string(&mut chunk, "zstd");
+    string(&mut chunk, "bz2");
     chunk.extend_from_slice(&4u64.to_le_bytes());
-    chunk.extend_from_slice(b"\x28\xb5\x2f\xfd");
+    chunk.extend_from_slice(b"BZh9");
     record(&mut f, 0x06, &chunk);
     std::fs::write(path, f).unwrap();
     at
@@ -245,7 +246,7 @@ fn inspect_of_a_compressed_chunk_does_not_send_you_to_recover() {
     assert!(out.contains("UNREADABLE"), "{out}");
     assert!(
         err.contains(&format!("zstd.mcap: unreadable from byte offset {at}"))
-            && err.contains("compressed with `zstd`"),
+            && err.contains("compressed with `bz2`"),
         "{err}"
     );
     assert!(!format!("{out}{err}").contains("cornerbot recover"));
