@@ -329,11 +329,15 @@ fn main() {
         e.turn_rms_deg,
         e.turns
     );
+    let corner =
+        |c: Option<usize>| c.map_or("no true corner".to_owned(), |c| format!("true corner {c}"));
+    let accepted = scored.accepted.map_or("nothing accepted".to_owned(), |a| {
+        format!("accepted v{} = v0, {}", a.vertex, corner(a.true_corner))
+    });
     println!(
-        "loop outcome: {:?} (v0 is true corner {:?}; accepted {:?}); end {:?}, {:.2} m travelled",
+        "loop outcome: {:?} (v0 is {}; {accepted}); run ended {:?} after {:.2} m",
         scored.outcome,
-        scored.start_corner,
-        scored.accepted.map(|a| (a.vertex, a.true_corner)),
+        corner(scored.start_corner),
         scored.end,
         scored.distance_m
     );
