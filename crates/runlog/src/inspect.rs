@@ -7,8 +7,10 @@ use std::path::Path;
 
 use serde::Serialize;
 
+use crate::mapped;
 use crate::metadata::MetadataRecord;
-use crate::reader::{ChannelInfo, Damage, LogReader, ReadError};
+use crate::reader::{self, ChannelInfo, Damage, LogReader, ReadError};
+use crate::records::{self, Scan};
 
 /// An attached file, without its contents.
 #[derive(Clone, Debug, PartialEq, Eq, Serialize)]
@@ -57,42 +59,63 @@ pub struct LogSummary {
 }
 
 /// Summarise the log at `path`, damaged or not; `Err` only if it cannot be read as MCAP at all.
+/// Every record is checked as by [`LogReader::open_partial`], whose [`LogReader::summary`] this
+/// equals, but the file is mapped and the messages only counted, so memory does not grow with
+/// the file (a compressed chunk's records live only while it is checked).
 pub fn summarize(path: impl AsRef<Path>) -> Result<LogSummary, ReadError> {
-    Ok(LogReader::open_partial(path)?.log.summary())
+    let path = path.as_ref();
+    let bytes = mapped::load(path).map_err(|source| ReadError::Io {
+        path: path.to_owned(),
+        source,
+    })?;
+    let scan = records::count(&bytes);
+    reader::not_mcap(path, &scan)?;
+    Ok(summary_of(path, &scan))
 }
 
 impl LogReader {
     /// This log's summary.
     pub fn summary(&self) -> LogSummary {
-        LogSummary {
-            path: self.path().display().to_string(),
-            file_bytes: self.file_len(),
-            library: self.library().to_owned(),
-            complete: self.damage().is_none(),
-            data_complete: self.is_data_complete(),
-            damage: self.damage().cloned(),
-            start_time_ns: self.start_time_ns(),
-            end_time_ns: self.end_time_ns(),
-            duration_s: self.duration_ns() as f64 * 1e-9,
-            message_count: self.message_count(),
-            chunk_count: self.chunk_count(),
-            chunk_compressions: self
-                .chunk_compressions()
-                .iter()
-                .map(|(c, &n)| (if c.is_empty() { "none" } else { c }.to_owned(), n))
-                .collect(),
-            channels: self.channels(),
-            metadata: self.metadata().to_vec(),
-            attachments: self
-                .attachments()
-                .into_iter()
-                .map(|a| AttachmentInfo {
-                    name: a.name,
-                    media_type: a.media_type,
-                    bytes: a.data.len() as u64,
-                })
-                .collect(),
-        }
+        summary_of(self.path(), self.scan())
+    }
+}
+
+/// The summary of the walk `scan` of the file at `path`.
+fn summary_of(path: &Path, scan: &Scan) -> LogSummary {
+    let start_time_ns = reader::start_time_ns(scan);
+    let end_time_ns = reader::end_time_ns(scan);
+    let duration_ns = match (start_time_ns, end_time_ns) {
+        (Some(a), Some(b)) => b - a,
+        _ => 0,
+    };
+    LogSummary {
+        path: path.display().to_string(),
+        file_bytes: scan.len,
+        library: scan.header.library.clone(),
+        complete: scan.damage.is_none(),
+        data_complete: scan.data_complete,
+        damage: scan.damage.clone(),
+        start_time_ns,
+        end_time_ns,
+        duration_s: duration_ns as f64 * 1e-9,
+        message_count: scan.message_count,
+        chunk_count: scan.chunks,
+        chunk_compressions: scan
+            .compressions
+            .iter()
+            .map(|(c, &n)| (if c.is_empty() { "none" } else { c }.to_owned(), n))
+            .collect(),
+        channels: reader::channel_infos(scan),
+        metadata: scan.metadata.clone(),
+        attachments: scan
+            .attachments
+            .iter()
+            .map(|a| AttachmentInfo {
+                name: a.name.clone(),
+                media_type: a.media_type.clone(),
+                bytes: a.data.len() as u64,
+            })
+            .collect(),
     }
 }
 

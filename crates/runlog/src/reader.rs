@@ -161,6 +161,8 @@ impl LogReader {
     /// Read the log at `path`, keeping what is readable. `Err` only when the file cannot be read
     /// or is not MCAP at all.
     pub fn open_partial(path: impl AsRef<Path>) -> Result<PartialLog, ReadError> {
+        // Read, not mapped as by `summarize` and `recover`: a reader may live long, and the
+        // shared lock guarding a map would keep a recorder from replacing the log meanwhile.
         let path = path.as_ref();
         let bytes = std::fs::read(path).map_err(|source| ReadError::Io {
             path: path.to_owned(),
@@ -229,24 +231,7 @@ impl LogReader {
     ) -> Result<PartialLog, ReadError> {
         let path = path.into();
         let scan = scan(&bytes);
-        let error = scan.damage.clone().map(|damage| ReadError::Damaged {
-            path: path.clone(),
-            damage,
-        });
-        if let Some(ReadError::Damaged { damage, .. }) = &error {
-            let nothing = matches!(damage.problem, Problem::NotMcap | Problem::Empty)
-                && damage.offset == 0
-                || matches!(
-                    damage.problem,
-                    Problem::Truncated {
-                        record: "leading magic",
-                        ..
-                    }
-                );
-            if nothing {
-                return Err(error.expect("matched above"));
-            }
-        }
+        let error = not_mcap(&path, &scan)?;
         Ok(PartialLog {
             log: Self::from_scan(path, bytes, scan),
             error,
@@ -325,42 +310,7 @@ impl LogReader {
 
     /// Every channel, by id, with counts and rates of the messages read.
     pub fn channels(&self) -> Vec<ChannelInfo> {
-        let mut out: Vec<ChannelInfo> = self
-            .scan
-            .channels
-            .iter()
-            .map(|(&id, c)| {
-                let schema = self.scan.schemas.get(&c.schema_id);
-                ChannelInfo {
-                    id,
-                    topic: c.topic.clone(),
-                    schema_name: schema.map(|s| s.name.clone()).unwrap_or_default(),
-                    schema_encoding: schema.map(|s| s.encoding.clone()).unwrap_or_default(),
-                    message_encoding: c.message_encoding.clone(),
-                    message_count: 0,
-                    first_log_time_ns: None,
-                    last_log_time_ns: None,
-                    rate_hz: None,
-                }
-            })
-            .collect();
-        for &i in &self.order {
-            let m = &self.scan.messages[i];
-            if let Ok(k) = out.binary_search_by_key(&m.channel_id, |c| c.id) {
-                let c = &mut out[k];
-                c.message_count += 1;
-                c.first_log_time_ns.get_or_insert(m.log_time);
-                c.last_log_time_ns = Some(m.log_time);
-            }
-        }
-        for c in &mut out {
-            if let (Some(a), Some(b)) = (c.first_log_time_ns, c.last_log_time_ns) {
-                if c.message_count >= 2 && b > a {
-                    c.rate_hz = Some((c.message_count - 1) as f64 / ((b - a) as f64 * 1e-9));
-                }
-            }
-        }
-        out
+        channel_infos(&self.scan)
     }
 
     /// The channel on `topic`, if there is one (the first by id).
@@ -370,7 +320,7 @@ impl LogReader {
 
     /// Messages read.
     pub fn message_count(&self) -> u64 {
-        self.scan.messages.len() as u64
+        self.scan.message_count
     }
 
     /// Whole chunks read.
@@ -385,12 +335,12 @@ impl LogReader {
 
     /// Log time of the first message, nanoseconds.
     pub fn start_time_ns(&self) -> Option<u64> {
-        self.order.first().map(|&i| self.scan.messages[i].log_time)
+        start_time_ns(&self.scan)
     }
 
     /// Log time of the last message, nanoseconds.
     pub fn end_time_ns(&self) -> Option<u64> {
-        self.order.last().map(|&i| self.scan.messages[i].log_time)
+        end_time_ns(&self.scan)
     }
 
     /// Log time from the first message to the last, nanoseconds (0 when empty).
@@ -399,6 +349,11 @@ impl LogReader {
             (Some(a), Some(b)) => b - a,
             _ => 0,
         }
+    }
+
+    /// The walk's result, for the summary.
+    pub(crate) fn scan(&self) -> &Scan {
+        &self.scan
     }
 
     fn raw(&self, m: &MessageRef) -> RawMessage<'_> {
@@ -572,6 +527,71 @@ impl LogReader {
     pub fn mapper_events(&self) -> Decoded<'_, serde_json::Value> {
         self.json(topic::MAPPER, None)
     }
+}
+
+/// `Err` if the walk found no MCAP file at all (nothing to read), else the damage, if any, as
+/// the error beside what was read.
+pub(crate) fn not_mcap(path: &Path, scan: &Scan) -> Result<Option<ReadError>, ReadError> {
+    let error = scan.damage.clone().map(|damage| ReadError::Damaged {
+        path: path.to_owned(),
+        damage,
+    });
+    if let Some(ReadError::Damaged { damage, .. }) = &error {
+        let nothing = matches!(damage.problem, Problem::NotMcap | Problem::Empty)
+            && damage.offset == 0
+            || matches!(
+                damage.problem,
+                Problem::Truncated {
+                    record: "leading magic",
+                    ..
+                }
+            );
+        if nothing {
+            return Err(error.expect("matched above"));
+        }
+    }
+    Ok(error)
+}
+
+/// Every channel of `scan`, by id, with counts and rates of the messages read (from the walk's
+/// tallies, so the same whether it kept the messages or counted them).
+pub(crate) fn channel_infos(scan: &Scan) -> Vec<ChannelInfo> {
+    scan.channels
+        .iter()
+        .map(|(&id, c)| {
+            let schema = scan.schemas.get(&c.schema_id);
+            let tally = scan.tally.get(&id);
+            let count = tally.map_or(0, |t| t.count);
+            let (first, last) = (tally.map(|t| t.first), tally.map(|t| t.last));
+            let rate_hz = match (first, last) {
+                (Some(a), Some(b)) if count >= 2 && b > a => {
+                    Some((count - 1) as f64 / ((b - a) as f64 * 1e-9))
+                }
+                _ => None,
+            };
+            ChannelInfo {
+                id,
+                topic: c.topic.clone(),
+                schema_name: schema.map(|s| s.name.clone()).unwrap_or_default(),
+                schema_encoding: schema.map(|s| s.encoding.clone()).unwrap_or_default(),
+                message_encoding: c.message_encoding.clone(),
+                message_count: count,
+                first_log_time_ns: first,
+                last_log_time_ns: last,
+                rate_hz,
+            }
+        })
+        .collect()
+}
+
+/// Log time of the first message `scan` read, nanoseconds.
+pub(crate) fn start_time_ns(scan: &Scan) -> Option<u64> {
+    scan.tally.values().map(|t| t.first).min()
+}
+
+/// Log time of the last message `scan` read, nanoseconds.
+pub(crate) fn end_time_ns(scan: &Scan) -> Option<u64> {
+    scan.tally.values().map(|t| t.last).max()
 }
 
 /// The indexed read of [`LogReader::open_channels`]: the parts of the file read, one after the

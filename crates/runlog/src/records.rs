@@ -16,6 +16,10 @@
 //! owns ([`Scan::inflated`]); their messages' payload ranges point there. Damage inside such a
 //! chunk is reported at the chunk record's file offset, the reason naming the offset inside the
 //! decompressed records. Uncompressed chunks are walked in place, as before.
+//!
+//! The same walk can count instead of keep ([`count`]): every record is checked as by [`scan`],
+//! but no [`MessageRef`] outlives its chunk — what `inspect` needs, in memory that does not grow
+//! with the file; `recover` then walks the accepted chunks again ([`kept_messages`]) to write them.
 
 use std::collections::BTreeMap;
 use std::ops::Range;
@@ -199,6 +203,16 @@ pub(crate) struct Header {
     pub library: String,
 }
 
+/// What the messages of one channel add up to.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub(crate) struct Tally {
+    pub count: u64,
+    /// Earliest log time.
+    pub first: u64,
+    /// Latest log time.
+    pub last: u64,
+}
+
 /// Everything readable in a file, and where reading stopped if it did.
 #[derive(Clone, Debug, Default)]
 pub(crate) struct Scan {
@@ -206,8 +220,19 @@ pub(crate) struct Scan {
     pub header: Header,
     pub schemas: BTreeMap<u16, SchemaDef>,
     pub channels: BTreeMap<u16, ChannelDef>,
-    /// In file order.
+    /// `true`: the walk counts messages ([`Self::tally`]) and notes where they are
+    /// ([`Self::sources`]) but keeps no [`MessageRef`] — memory that does not grow with the file
+    /// (`inspect`, `recover`). Every record is checked the same way either way.
+    pub count_only: bool,
+    /// In file order (empty when [`Self::count_only`]).
     pub messages: Vec<MessageRef>,
+    /// Messages accepted, kept or not.
+    pub message_count: u64,
+    /// Messages accepted per channel id, kept or not.
+    pub tally: BTreeMap<u16, Tally>,
+    /// With [`Self::count_only`]: the file offset of every chunk and lone message record whose
+    /// messages were accepted, in the order accepted (see [`kept_messages`]).
+    pub sources: Vec<u64>,
     pub metadata: Vec<MetadataRecord>,
     pub attachments: Vec<AttachmentRef>,
     /// Number of whole chunks read.
@@ -596,9 +621,28 @@ impl Walker<'_> {
         Ok(())
     }
 
-    fn commit(&mut self, mut staged: Staged) {
+    /// Accept `staged`, read from the record at file offset `pos`.
+    fn commit(&mut self, mut staged: Staged, pos: usize) {
         self.out.schemas.extend(staged.schemas);
         self.out.channels.extend(staged.channels);
+        for m in &staged.messages {
+            let t = self.out.tally.entry(m.channel_id).or_insert(Tally {
+                count: 0,
+                first: m.log_time,
+                last: m.log_time,
+            });
+            t.count += 1;
+            t.first = t.first.min(m.log_time);
+            t.last = t.last.max(m.log_time);
+        }
+        self.out.message_count += staged.messages.len() as u64;
+        if self.out.count_only {
+            if !staged.messages.is_empty() {
+                self.out.sources.push(pos as u64);
+            }
+            // The messages (and a compressed chunk's records) end with the chunk.
+            return;
+        }
         if let Some(buf) = staged.inflated {
             let i = Some(self.out.inflated.len() as u32);
             for m in &mut staged.messages {
@@ -610,9 +654,9 @@ impl Walker<'_> {
     }
 
     /// Commit a whole chunk's contents, counting the chunk.
-    fn commit_chunk(&mut self, mut staged: Staged) {
+    fn commit_chunk(&mut self, mut staged: Staged, pos: usize) {
         let compression = std::mem::take(&mut staged.compression);
-        self.commit(staged);
+        self.commit(staged, pos);
         self.out.chunks += 1;
         *self.out.compressions.entry(compression).or_default() += 1;
     }
@@ -847,11 +891,11 @@ impl Walker<'_> {
                         ),
                     }
                     .map_err(at)?;
-                    self.commit(staged);
+                    self.commit(staged, pos);
                 }
                 op::CHUNK => {
                     let staged = self.chunk(pos, fr.body.clone())?;
-                    self.commit_chunk(staged);
+                    self.commit_chunk(staged, pos);
                 }
                 op::MESSAGE_INDEX => {
                     let mut f = Fields::new(body, "message index");
@@ -920,7 +964,7 @@ impl Walker<'_> {
             let body = &self.bytes[fr.body.clone()];
             match fr.opcode {
                 op::FOOTER => {
-                    self.commit(std::mem::take(&mut defs));
+                    self.commit(std::mem::take(&mut defs), pos);
                     if let Some((stats_at, stats)) = statistics {
                         self.statistics(&self.bytes[stats])
                             .map_err(|problem| Damage {
@@ -1032,7 +1076,7 @@ impl Walker<'_> {
         }
         let o = &self.out;
         let checks = [
-            ("messages", message_count, o.messages.len() as u64),
+            ("messages", message_count, o.message_count),
             ("schemas", schema_count.into(), o.schemas.len() as u64),
             ("channels", channel_count.into(), o.channels.len() as u64),
             (
@@ -1054,10 +1098,7 @@ impl Walker<'_> {
                 )));
             }
         }
-        let mut found: BTreeMap<u16, u64> = BTreeMap::new();
-        for m in &o.messages {
-            *found.entry(m.channel_id).or_default() += 1;
-        }
+        let mut found: BTreeMap<u16, u64> = o.tally.iter().map(|(&id, t)| (id, t.count)).collect();
         for pair in counts.chunks_exact(10) {
             let id = u16::from_le_bytes([pair[0], pair[1]]);
             let mut c = [0u8; 8];
@@ -1135,12 +1176,23 @@ fn next_chunk(w: &Walker<'_>, from: usize) -> Option<usize> {
     })
 }
 
-/// Walk `bytes` as an MCAP file.
+/// Walk `bytes` as an MCAP file, keeping a [`MessageRef`] per message.
 pub(crate) fn scan(bytes: &[u8]) -> Scan {
+    walk(bytes, false)
+}
+
+/// Walk `bytes` as [`scan`] does, checking every record the same way, but only counting the
+/// messages (see [`Scan::count_only`]).
+pub(crate) fn count(bytes: &[u8]) -> Scan {
+    walk(bytes, true)
+}
+
+fn walk(bytes: &[u8], count_only: bool) -> Scan {
     let mut w = Walker {
         bytes,
         out: Scan {
             len: bytes.len() as u64,
+            count_only,
             ..Scan::default()
         },
     };
@@ -1170,6 +1222,75 @@ pub(crate) fn scan(bytes: &[u8]) -> Scan {
         Err(d) => w.out.damage = Some(d),
     }
     w.out
+}
+
+/// The messages a counting walk ([`count`], then perhaps [`resync`]) of `bytes` accepted, in
+/// the order it accepted them, each given to `each` with its payload: the records of
+/// [`Scan::sources`] are walked again, one at a time, with the same code. A message's `chunk` is
+/// the index of its source when that is a chunk (`None`: a message outside any chunk), so
+/// consecutive messages share it exactly when they share a chunk.
+pub(crate) fn kept_messages<E>(
+    bytes: &[u8],
+    scan: &mut Scan,
+    mut each: impl FnMut(&MessageRef, &[u8]) -> Result<(), E>,
+) -> Result<(), Rewalk<E>> {
+    let sources = std::mem::take(&mut scan.sources);
+    let w = Walker {
+        bytes,
+        out: std::mem::take(scan),
+    };
+    let result = (|| {
+        for (i, &pos) in sources.iter().enumerate() {
+            let changed = Err(Rewalk::Changed(pos));
+            let Ok(p) = usize::try_from(pos) else {
+                return changed;
+            };
+            let Ok(fr) = frame(bytes, p, bytes.len()) else {
+                return changed;
+            };
+            let (staged, chunk) = match fr.opcode {
+                op::CHUNK => match w.chunk(p, fr.body) {
+                    Ok(staged) => (staged, u32::try_from(i).ok()),
+                    Err(_) => return changed,
+                },
+                op::MESSAGE => {
+                    let mut staged = Staged::default();
+                    if w.message(&mut staged, bytes, fr.body, pos, None, false)
+                        .is_err()
+                    {
+                        return changed;
+                    }
+                    (staged, None)
+                }
+                _ => return changed,
+            };
+            for m in &staged.messages {
+                let data = match &staged.inflated {
+                    None => bytes.get(m.data.clone()),
+                    Some(buf) => buf.get(m.data.clone()),
+                };
+                let Some(data) = data else {
+                    return changed;
+                };
+                let m = MessageRef { chunk, ..m.clone() };
+                each(&m, data).map_err(Rewalk::Stopped)?;
+            }
+        }
+        Ok(())
+    })();
+    *scan = w.out;
+    scan.sources = sources;
+    result
+}
+
+/// Why [`kept_messages`] stopped.
+#[derive(Debug)]
+pub(crate) enum Rewalk<E> {
+    /// The record at this file offset no longer reads as it did (the bytes changed between the
+    /// walks).
+    Changed(u64),
+    /// `each` failed.
+    Stopped(E),
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -1481,7 +1602,7 @@ pub(crate) fn scan_indexed(
                 for m in &mut staged.messages {
                     m.offset += shift;
                 }
-                w.commit_chunk(staged);
+                w.commit_chunk(staged, p.at);
             }
             op::METADATA => {
                 w.metadata(p.at, &bytes[fr.body.clone()]).ok()?;
@@ -1606,6 +1727,93 @@ pub(crate) fn chunk_messages(
 mod tests {
     use super::*;
     use proptest::prelude::*;
+
+    /// A recorder log of `frames` 20 ms frames with commands and poses, a chunk per 100 ms
+    /// (compressed logs: tests/big_logs.rs).
+    fn recorded(frames: u32) -> Vec<u8> {
+        use crate::recorder::{Recorder, RecorderConfig};
+        let config = RecorderConfig {
+            chunk_policy: crate::ChunkPolicy {
+                flush_period_ns: 100_000_000,
+                ..crate::ChunkPolicy::default()
+            },
+            ..RecorderConfig::default()
+        };
+        let mut rec = Recorder::new(std::io::Cursor::new(Vec::new()), config).unwrap();
+        for i in 0..frames {
+            let t = u64::from(i) * 20_000_000;
+            let frame = hal::SensorFrame {
+                seq: i,
+                board_time_us: t / 1000,
+                ranges: [i as u16; 5],
+                encoders: [i as i32, 0],
+            };
+            rec.record_frame(t, &frame).unwrap();
+            let cmd = hal::MotorCommand {
+                seq: i,
+                wheels: [0.1, -0.1],
+            };
+            rec.record_command(t, &cmd).unwrap();
+            rec.record_odometry(t, &hal::Pose2::new(f64::from(i), 0.0, 0.0))
+                .unwrap();
+        }
+        rec.finish().unwrap().into_inner()
+    }
+
+    #[test]
+    fn the_counting_walk_keeps_no_message_and_counts_what_the_full_walk_keeps() {
+        let bytes = recorded(500);
+        let full = scan(&bytes);
+        let mut counted = count(&bytes);
+        assert!(full.damage.is_none() && counted.damage.is_none());
+        // What `inspect` needs, and no per-message storage: at most one source per chunk.
+        assert!(counted.messages.is_empty() && counted.inflated.is_empty());
+        assert!(counted.sources.len() as u32 <= counted.chunks);
+        assert!(counted.message_count >= 1500);
+        assert_eq!(counted.message_count, full.messages.len() as u64);
+        assert_eq!(counted.tally, full.tally);
+        let mut tally: BTreeMap<u16, Tally> = BTreeMap::new();
+        for m in &full.messages {
+            let t = tally.entry(m.channel_id).or_insert(Tally {
+                count: 0,
+                first: m.log_time,
+                last: m.log_time,
+            });
+            t.count += 1;
+            t.first = t.first.min(m.log_time);
+            t.last = t.last.max(m.log_time);
+        }
+        assert_eq!(counted.tally, tally);
+        // Walked again from the sources: the messages the full walk kept, in its order.
+        let mut again = Vec::new();
+        kept_messages(&bytes, &mut counted, |m, data| {
+            again.push((
+                m.channel_id,
+                m.sequence,
+                m.log_time,
+                m.offset,
+                data.to_vec(),
+            ));
+            Ok::<(), ()>(())
+        })
+        .expect("the bytes did not change");
+        let want: Vec<_> = full
+            .messages
+            .iter()
+            .map(|m| {
+                let data = full.payload(&bytes, m).to_vec();
+                (m.channel_id, m.sequence, m.log_time, m.offset, data)
+            })
+            .collect();
+        assert_eq!(again, want);
+        // Damage is found at the same place either way.
+        for cut in [bytes.len() / 3, bytes.len() - 20] {
+            let (a, b) = (scan(&bytes[..cut]), count(&bytes[..cut]));
+            assert_eq!(a.damage, b.damage);
+            assert_eq!(a.chunks, b.chunks);
+            assert_eq!(a.messages.len() as u64, b.message_count);
+        }
+    }
 
     fn record(opcode: u8, body: &[u8]) -> Vec<u8> {
         let mut r = vec![opcode];

@@ -5,18 +5,21 @@
 //! walk accepted — every complete chunk before the first damage, and every one after it that
 //! checks (a flipped bit mid-file loses only its chunk), chunk boundaries preserved —
 //! writes them to a new file with a fresh summary, and reports what was lost. The new file also
-//! carries a `cornerbot.recovery` metadata record saying what was done. Chunks of the input
+//! carries a `cornerbot.recovery` metadata record saying what was done. The input is mapped and
+//! the output written straight to its file, so memory does not grow with the log. Chunks of the input
 //! compressed with `zstd` or `lz4` are kept like any other, but the output is written
 //! uncompressed ([`RecoverReport::input_compressions`] says what the input used).
 
 use std::collections::BTreeMap;
-use std::io::Cursor;
+use std::io::{BufWriter, Cursor, Seek, Write};
 use std::path::{Path, PathBuf};
 
 use mcap::records::MessageHeader;
 use serde::Serialize;
 
-use crate::records::{resync, scan, Damage, Problem};
+use crate::records::{
+    count, kept_messages, resync, scan, Damage, MessageRef, Problem, Rewalk, Scan,
+};
 
 /// Writer options of the recovered file: uncompressed, CRCs on, chunks assembled in memory
 /// (`disable_seeking`) so a chunk reaches the file only when complete.
@@ -99,18 +102,57 @@ pub enum RecoverError {
 }
 
 /// Rebuild `output` from the readable part of `input` (they may be the same path: the input is
-/// read whole first and the output written to a new temporary file, then renamed into place).
-/// Fails with [`RecoverError::NothingKept`], writing nothing, if no message could be kept.
+/// mapped, or read whole, first and the output written to a new temporary file, then renamed
+/// into place). Fails with [`RecoverError::NothingKept`], writing nothing, if no message could
+/// be kept. The input is walked twice — once counting what can be kept, then again writing it
+/// straight to the file — so memory does not grow with it; the output is byte for byte what
+/// [`recover_bytes`] builds in memory.
 pub fn recover(
     input: impl AsRef<Path>,
     output: impl AsRef<Path>,
 ) -> Result<RecoverReport, RecoverError> {
     let (input, output) = (input.as_ref(), output.as_ref());
-    let bytes = std::fs::read(input).map_err(|source| RecoverError::Io {
+    let bytes = crate::mapped::load(input).map_err(|source| RecoverError::Io {
         path: input.to_owned(),
         source,
     })?;
-    let (out, report) = recover_bytes(&bytes).map_err(|e| match e {
+    let in_paths = |e| named(e, input, output);
+    let mut plan = plan(&bytes, count(&bytes)).map_err(in_paths)?;
+    if plan.scan.message_count == 0 {
+        return Err(RecoverError::NothingKept {
+            path: input.to_owned(),
+            damage: plan.scan.damage,
+        });
+    }
+    let io = |source| RecoverError::Io {
+        path: output.to_owned(),
+        source,
+    };
+    let (tmp, file) = create_new_beside(output).map_err(io)?;
+    let written = write_kept(&bytes, &mut plan, BufWriter::with_capacity(1 << 16, file))
+        .map_err(in_paths)
+        .and_then(|mut w| {
+            let n = w.stream_position().map_err(io)?;
+            w.into_inner().map_err(|e| io(e.into_error()))?;
+            Ok(n)
+        });
+    let report = match written {
+        Ok(n) => plan.report(n),
+        Err(e) => {
+            let _ = std::fs::remove_file(&tmp);
+            return Err(e);
+        }
+    };
+    if let Err(e) = std::fs::rename(&tmp, output) {
+        let _ = std::fs::remove_file(&tmp);
+        return Err(io(e));
+    }
+    Ok(report)
+}
+
+/// `e`, from the walk of `input` or the writing of `output`, naming them.
+fn named(e: RecoverError, input: &Path, output: &Path) -> RecoverError {
+    match e {
         RecoverError::NotMcap { damage, .. } => RecoverError::NotMcap {
             path: input.to_owned(),
             damage,
@@ -119,50 +161,31 @@ pub fn recover(
             path: output.to_owned(),
             source,
         },
-        other => other,
-    })?;
-    if report.messages_recovered == 0 {
-        return Err(RecoverError::NothingKept {
+        RecoverError::Io { source, path } if path.as_os_str().is_empty() => RecoverError::Io {
             path: input.to_owned(),
-            damage: report.damage,
-        });
+            source,
+        },
+        other => other,
     }
-    let io = |source| RecoverError::Io {
-        path: output.to_owned(),
-        source,
-    };
-    let tmp = write_new_beside(output, &out).map_err(io)?;
-    if let Err(e) = std::fs::rename(&tmp, output) {
-        let _ = std::fs::remove_file(&tmp);
-        return Err(io(e));
-    }
-    Ok(report)
 }
 
-/// Write `bytes` to a new file beside `output` and return its path. The file is created with
+/// Create a new file beside `output` and return its path and the file. It is created with
 /// `create_new`, so an existing file there (the input itself, `recover X.recovering -o X`, or
 /// anyone's file) is never written over; the next name is tried instead.
-fn write_new_beside(output: &Path, bytes: &[u8]) -> std::io::Result<PathBuf> {
-    use std::io::Write;
+fn create_new_beside(output: &Path) -> std::io::Result<(PathBuf, std::fs::File)> {
     for n in 0..100 {
         let mut tmp = output.as_os_str().to_owned();
         tmp.push(format!(".recovering-{}-{n}", std::process::id()));
         let tmp = PathBuf::from(tmp);
-        let mut file = match std::fs::OpenOptions::new()
+        match std::fs::OpenOptions::new()
             .write(true)
             .create_new(true)
             .open(&tmp)
         {
-            Ok(f) => f,
+            Ok(f) => return Ok((tmp, f)),
             Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => continue,
             Err(e) => return Err(e),
-        };
-        if let Err(e) = file.write_all(bytes) {
-            drop(file);
-            let _ = std::fs::remove_file(&tmp);
-            return Err(e);
         }
-        return Ok(tmp);
     }
     Err(std::io::Error::new(
         std::io::ErrorKind::AlreadyExists,
@@ -170,9 +193,36 @@ fn write_new_beside(output: &Path, bytes: &[u8]) -> std::io::Result<PathBuf> {
     ))
 }
 
-/// [`recover`] in memory: the rebuilt file and the report.
-pub fn recover_bytes(input: &[u8]) -> Result<(Vec<u8>, RecoverReport), RecoverError> {
-    let mut scan = scan(input);
+/// What a walk of the input found, and what the output will say about it.
+struct Plan {
+    /// The walk (after [`resync`] when the data section is damaged).
+    scan: Scan,
+    bytes_lost: u64,
+}
+
+impl Plan {
+    /// The report, for an output of `output_bytes`.
+    fn report(self, output_bytes: u64) -> RecoverReport {
+        let scan = self.scan;
+        RecoverReport {
+            messages_recovered: scan.message_count,
+            chunks_recovered: scan.chunks,
+            bytes_lost: self.bytes_lost,
+            last_log_time: crate::reader::end_time_ns(&scan),
+            input_bytes: scan.len,
+            output_bytes,
+            damage: scan.damage,
+            input_compressions: scan
+                .compressions
+                .into_iter()
+                .map(|(c, n)| (if c.is_empty() { "none".to_owned() } else { c }, n))
+                .collect(),
+        }
+    }
+}
+
+/// Refuse an input that is not MCAP; else take in the whole chunks beyond mid-file damage.
+fn plan(input: &[u8], mut scan: Scan) -> Result<Plan, RecoverError> {
     if let Some(d) = &scan.damage {
         if d.offset == 0
             && matches!(
@@ -191,10 +241,6 @@ pub fn recover_bytes(input: &[u8]) -> Result<(Vec<u8>, RecoverReport), RecoverEr
             });
         }
     }
-    let write_err = |source| RecoverError::Write {
-        path: PathBuf::new(),
-        source,
-    };
     let bytes_lost = if scan.data_complete {
         0
     } else {
@@ -207,7 +253,24 @@ pub fn recover_bytes(input: &[u8]) -> Result<(Vec<u8>, RecoverReport), RecoverEr
         };
         resynced.skipped + tail
     };
-    let last_log_time = scan.messages.iter().map(|m| m.log_time).max();
+    Ok(Plan { scan, bytes_lost })
+}
+
+fn write_err(source: mcap::McapError) -> RecoverError {
+    RecoverError::Write {
+        path: PathBuf::new(),
+        source,
+    }
+}
+
+/// Start the output in `out`: header, definitions, metadata, attachments and the recovery
+/// record — everything before the messages.
+fn write_head<W: Write + Seek>(
+    input: &[u8],
+    plan: &Plan,
+    out: W,
+) -> Result<mcap::Writer<W>, RecoverError> {
+    let scan = &plan.scan;
     let library = if scan.header.library.is_empty() {
         crate::recorder::LIBRARY
     } else {
@@ -215,7 +278,7 @@ pub fn recover_bytes(input: &[u8]) -> Result<(Vec<u8>, RecoverReport), RecoverEr
     };
     let mut w = write_options(library)
         .profile(scan.header.profile.as_str())
-        .create(Cursor::new(Vec::new()))
+        .create(out)
         .map_err(write_err)?;
     for (&id, s) in &scan.schemas {
         w.add_schema_with_id(id, &s.name, &s.encoding, &s.data)
@@ -245,8 +308,8 @@ pub fn recover_bytes(input: &[u8]) -> Result<(Vec<u8>, RecoverReport), RecoverEr
     }
     let recovery: BTreeMap<String, String> = [
         ("input_bytes", scan.len.to_string()),
-        ("bytes_lost", bytes_lost.to_string()),
-        ("messages_recovered", scan.messages.len().to_string()),
+        ("bytes_lost", plan.bytes_lost.to_string()),
+        ("messages_recovered", scan.message_count.to_string()),
         ("chunks_recovered", scan.chunks.to_string()),
         (
             "damage",
@@ -264,39 +327,64 @@ pub fn recover_bytes(input: &[u8]) -> Result<(Vec<u8>, RecoverReport), RecoverEr
     })
     .map_err(write_err)?;
     w.flush().map_err(write_err)?;
+    Ok(w)
+}
 
-    // Keep the input's chunk boundaries: finish a chunk wherever the input's chunk changes.
+/// Write one kept message, finishing the output's chunk wherever the input's chunk changes
+/// (`chunk`: the input chunk of the message before), so the input's chunk boundaries are kept.
+fn write_message<W: Write + Seek>(
+    w: &mut mcap::Writer<W>,
+    chunk: &mut Option<u32>,
+    m: &MessageRef,
+    data: &[u8],
+) -> Result<(), RecoverError> {
+    if m.chunk != *chunk {
+        w.flush().map_err(write_err)?;
+        *chunk = m.chunk;
+    }
+    let header = MessageHeader {
+        channel_id: m.channel_id,
+        sequence: m.sequence,
+        log_time: m.log_time,
+        publish_time: m.publish_time,
+    };
+    w.write_to_known_channel(&header, data).map_err(write_err)
+}
+
+/// The whole output of a counting walk's `plan` of `input`, written to `out` (returned): the
+/// messages are read again chunk by chunk ([`kept_messages`]) as they are written.
+fn write_kept<W: Write + Seek>(input: &[u8], plan: &mut Plan, out: W) -> Result<W, RecoverError> {
+    let mut w = write_head(input, plan, out)?;
     let mut chunk = None;
-    for m in &scan.messages {
-        if m.chunk != chunk {
-            w.flush().map_err(write_err)?;
-            chunk = m.chunk;
-        }
-        let header = MessageHeader {
-            channel_id: m.channel_id,
-            sequence: m.sequence,
-            log_time: m.log_time,
-            publish_time: m.publish_time,
-        };
-        w.write_to_known_channel(&header, scan.payload(input, m))
-            .map_err(write_err)?;
+    kept_messages(input, &mut plan.scan, |m, data| {
+        write_message(&mut w, &mut chunk, m, data)
+    })
+    .map_err(|e| match e {
+        Rewalk::Changed(offset) => RecoverError::Io {
+            path: PathBuf::new(),
+            source: std::io::Error::new(
+                std::io::ErrorKind::InvalidData,
+                format!("byte {offset}: the input changed while it was being recovered"),
+            ),
+        },
+        Rewalk::Stopped(e) => e,
+    })?;
+    w.finish().map_err(write_err)?;
+    Ok(w.into_inner())
+}
+
+/// [`recover`] in memory: the rebuilt file and the report. The messages are kept in memory
+/// between reading and writing ([`recover`] reads them twice instead); the output is the same.
+pub fn recover_bytes(input: &[u8]) -> Result<(Vec<u8>, RecoverReport), RecoverError> {
+    let plan = plan(input, scan(input))?;
+    let mut w = write_head(input, &plan, Cursor::new(Vec::new()))?;
+    let mut chunk = None;
+    for m in &plan.scan.messages {
+        write_message(&mut w, &mut chunk, m, plan.scan.payload(input, m))?;
     }
     w.finish().map_err(write_err)?;
     let out = w.into_inner().into_inner();
-    let report = RecoverReport {
-        messages_recovered: scan.messages.len() as u64,
-        chunks_recovered: scan.chunks,
-        bytes_lost,
-        last_log_time,
-        input_bytes: scan.len,
-        output_bytes: out.len() as u64,
-        damage: scan.damage,
-        input_compressions: scan
-            .compressions
-            .into_iter()
-            .map(|(c, n)| (if c.is_empty() { "none".to_owned() } else { c }, n))
-            .collect(),
-    };
+    let report = plan.report(out.len() as u64);
     Ok((out, report))
 }
 
