@@ -163,7 +163,7 @@ pub enum RecordError {
         source: io::Error,
     },
     /// Another recorder (another run, perhaps another process) is writing this log file now.
-    #[error("{}: another run is writing this log now; give this run another log file", path.display())]
+    #[error("{}: another run is writing this log now (or `cornerbot inspect` or `recover` is reading it); give this run another log file", path.display())]
     Busy {
         /// The log file.
         path: PathBuf,
