@@ -162,7 +162,8 @@ pub enum RecordError {
         /// What the operating system said.
         source: io::Error,
     },
-    /// Another recorder (another run, perhaps another process) is writing this log file now.
+    /// Another recorder (another run, perhaps another process) is writing this log file now, or
+    /// `inspect` or `recover` holds its shared lock while reading it.
     #[error("{}: another run is writing this log now (or `cornerbot inspect` or `recover` is reading it); give this run another log file", path.display())]
     Busy {
         /// The log file.
