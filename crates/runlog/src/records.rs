@@ -213,6 +213,20 @@ pub(crate) struct Tally {
     pub last: u64,
 }
 
+impl Tally {
+    /// Count a message logged at `log_time` on `channel` in `tallies`.
+    pub fn add(tallies: &mut BTreeMap<u16, Tally>, channel: u16, log_time: u64) {
+        let t = tallies.entry(channel).or_insert(Tally {
+            count: 0,
+            first: log_time,
+            last: log_time,
+        });
+        t.count += 1;
+        t.first = t.first.min(log_time);
+        t.last = t.last.max(log_time);
+    }
+}
+
 /// Everything readable in a file, and where reading stopped if it did.
 #[derive(Clone, Debug, Default)]
 pub(crate) struct Scan {
@@ -626,14 +640,7 @@ impl Walker<'_> {
         self.out.schemas.extend(staged.schemas);
         self.out.channels.extend(staged.channels);
         for m in &staged.messages {
-            let t = self.out.tally.entry(m.channel_id).or_insert(Tally {
-                count: 0,
-                first: m.log_time,
-                last: m.log_time,
-            });
-            t.count += 1;
-            t.first = t.first.min(m.log_time);
-            t.last = t.last.max(m.log_time);
+            Tally::add(&mut self.out.tally, m.channel_id, m.log_time);
         }
         self.out.message_count += staged.messages.len() as u64;
         if self.out.count_only {
@@ -1774,14 +1781,7 @@ mod tests {
         assert_eq!(counted.tally, full.tally);
         let mut tally: BTreeMap<u16, Tally> = BTreeMap::new();
         for m in &full.messages {
-            let t = tally.entry(m.channel_id).or_insert(Tally {
-                count: 0,
-                first: m.log_time,
-                last: m.log_time,
-            });
-            t.count += 1;
-            t.first = t.first.min(m.log_time);
-            t.last = t.last.max(m.log_time);
+            Tally::add(&mut tally, m.channel_id, m.log_time);
         }
         assert_eq!(counted.tally, tally);
         // Walked again from the sources: the messages the full walk kept, in its order.
