@@ -16,7 +16,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::sync::OnceLock;
 
-use common::{cornerbot, text, tmp_in};
+use common::{cornerbot, text};
 use compress::{chunks, compressed_copy};
 
 fn s(p: &Path) -> &str {
@@ -25,21 +25,12 @@ fn s(p: &Path) -> &str {
 
 /// A fresh, empty folder for one test.
 fn fresh_dir(name: &str) -> PathBuf {
-    let dir = tmp_in("compressed_logs", name);
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
+    common::fresh_dir("compressed_logs", name)
 }
 
 /// The corridor run's log, made once for all tests.
 fn corridor_log() -> &'static Path {
-    static LOG: OnceLock<PathBuf> = OnceLock::new();
-    LOG.get_or_init(|| {
-        let dir = fresh_dir("corridor");
-        let o = cornerbot(&["run", "corridor", "--out", s(&dir)]);
-        assert!(o.status.success(), "{}", text(&o).1);
-        dir.join("run.mcap")
-    })
+    common::corridor_log("compressed_logs")
 }
 
 /// The corridor log compressed with `compression`, made once each.

@@ -8,7 +8,7 @@ use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
-use common::{cornerbot, root, text, tmp_in};
+use common::{cornerbot, root, text};
 use serde_json::Value;
 
 fn s(p: &Path) -> &str {
@@ -17,10 +17,7 @@ fn s(p: &Path) -> &str {
 
 /// A fresh, empty folder for one test.
 fn fresh_dir(name: &str) -> PathBuf {
-    let dir = tmp_in("docs_qa", name);
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
+    common::fresh_dir("docs_qa", name)
 }
 
 fn doc(path: &str) -> String {

@@ -5,9 +5,8 @@
 mod common;
 
 use std::path::{Path, PathBuf};
-use std::sync::OnceLock;
 
-use common::{cornerbot, text, tmp_in};
+use common::{cornerbot, text};
 
 fn s(p: &Path) -> &str {
     p.to_str().unwrap()
@@ -15,21 +14,12 @@ fn s(p: &Path) -> &str {
 
 /// A fresh, empty folder for one test.
 fn fresh_dir(name: &str) -> PathBuf {
-    let dir = tmp_in("log_qa", name);
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
+    common::fresh_dir("log_qa", name)
 }
 
-/// The corridor run's log (about 0.1 s of work, 25 MB), made once for all tests.
+/// The corridor run's log, made once for all tests.
 fn corridor_log() -> &'static Path {
-    static LOG: OnceLock<PathBuf> = OnceLock::new();
-    LOG.get_or_init(|| {
-        let dir = fresh_dir("corridor");
-        let o = cornerbot(&["run", "corridor", "--out", s(&dir)]);
-        assert!(o.status.success(), "{}", text(&o).1);
-        dir.join("run.mcap")
-    })
+    common::corridor_log("log_qa")
 }
 
 /// `log` cut to `fraction` of its bytes, at `path`.

@@ -39,6 +39,27 @@ pub fn tmp_in(group: &str, name: &str) -> PathBuf {
     dir.join(name)
 }
 
+/// The fresh, empty folder `name` in the scratch folder `group` (anything left there from an
+/// earlier run removed).
+pub fn fresh_dir(group: &str, name: &str) -> PathBuf {
+    let dir = tmp_in(group, name);
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// The log of the flagship corridor run (about 0.1 s of work, 25 MB), made in `group` the first
+/// time a test of this test crate asks for it.
+pub fn corridor_log(group: &str) -> &'static Path {
+    static LOG: std::sync::OnceLock<PathBuf> = std::sync::OnceLock::new();
+    LOG.get_or_init(|| {
+        let dir = fresh_dir(group, "corridor");
+        let o = cornerbot(&["run", "corridor", "--out", dir.to_str().unwrap()]);
+        assert!(o.status.success(), "{}", text(&o).1);
+        dir.join("run.mcap")
+    })
+}
+
 /// `cornerbot virtual-board` serving the w2 L-room in lock step (it exits 2 s after its host
 /// goes), and the pseudo-terminal it prints.
 #[cfg(unix)]
