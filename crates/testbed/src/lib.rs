@@ -7,6 +7,7 @@
 //! - [`physics_sweep`]: the Fig. 3 table through the physics pipeline (noise profiles × scenarios).
 //! - [`compare`]: one scenario under several noise profiles, side by side.
 //! - [`shard`]: sweeps split for a batch scheduler (`--shard K/N`) and merged back.
+//! - [`parallel`]: the parallel map they run on, its results and its first error in job order.
 //! - [`report`]: the Fig. 3 table (markdown) and CSV; [`grid_svg`]: the same table as a picture.
 //! - [`trace`]: one run with every mapper event (JSON lines) and its belief chart.
 //! - [`scenario`]: scenario files (RON), validated into a [`scenario::Scenario`].
@@ -30,6 +31,7 @@ pub mod grid_svg;
 pub mod ideal_run;
 pub mod map_svg;
 pub mod outcome;
+pub mod parallel;
 pub mod physics_run;
 pub mod physics_sweep;
 pub mod plot;

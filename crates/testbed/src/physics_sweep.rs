@@ -16,7 +16,7 @@
 
 use std::fmt::Write as _;
 
-use rayon::prelude::*;
+use crate::parallel::map_in_order;
 use serde::{Deserialize, Serialize};
 /// The physics back end's noise profiles (the rows), re-exported for the command line.
 pub use sim::physics::{NoiseParams, NoiseProfile};
@@ -552,14 +552,12 @@ pub fn run_physics_sweep(
     progress: &(dyn Fn() + Sync),
 ) -> Result<PhysicsSweepResult, PhysicsSweepError> {
     config.validate()?;
-    let runs = (0..config.total_runs())
-        .into_par_iter()
-        .map(|job| {
-            let r = config.run_job(job);
-            progress();
-            r
-        })
-        .collect::<Result<Vec<_>, _>>()?;
+    // `validate` capped the total at `MAX_TOTAL_RUNS`, which fits a usize.
+    let runs = map_in_order(config.total_runs() as usize, |job| {
+        let r = config.run_job(job as u64);
+        progress();
+        r
+    })?;
     Ok(PhysicsSweepResult::assemble(config.header(), &runs))
 }
 

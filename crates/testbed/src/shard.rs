@@ -15,7 +15,7 @@
 use std::fmt;
 use std::str::FromStr;
 
-use rayon::prelude::*;
+use crate::parallel::map_in_order;
 use serde::{Deserialize, Serialize};
 
 use crate::compare::CompareResult;
@@ -467,14 +467,12 @@ pub fn run_sweep_shard(
     let jobs = config.jobs();
     let total = jobs.len() as u64;
     let mine: Vec<u64> = shard.jobs(total).collect();
-    let runs = mine
-        .par_iter()
-        .map(|&job| {
-            let r = config.run_job(&jobs[job as usize]);
-            progress();
-            r.map(|summary| ShardRun { job, summary })
-        })
-        .collect::<Result<Vec<_>, _>>()?;
+    let runs = map_in_order(mine.len(), |i| {
+        let job = mine[i];
+        let r = config.run_job(&jobs[job as usize]);
+        progress();
+        r.map(|summary| ShardRun { job, summary })
+    })?;
     Ok(ShardPart {
         format: PART_FORMAT,
         shard,
@@ -493,14 +491,12 @@ pub fn run_physics_sweep_shard(
     config.validate()?;
     let total = config.total_runs();
     let mine: Vec<u64> = shard.jobs(total).collect();
-    let runs = mine
-        .par_iter()
-        .map(|&job| {
-            let r = config.run_job(job);
-            progress();
-            r.map(|summary| ShardRun { job, summary })
-        })
-        .collect::<Result<Vec<_>, _>>()?;
+    let runs = map_in_order(mine.len(), |i| {
+        let job = mine[i];
+        let r = config.run_job(job);
+        progress();
+        r.map(|summary| ShardRun { job, summary })
+    })?;
     Ok(ShardPart {
         format: PART_FORMAT,
         shard,

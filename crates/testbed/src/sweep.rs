@@ -5,8 +5,8 @@
 
 use std::path::PathBuf;
 
+use crate::parallel::map_in_order;
 use mapper::{MapperParams, OdometryModel};
-use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use sim::ideal::IdealNoise;
 use world::Circuit;
@@ -378,14 +378,11 @@ pub fn run_sweep(
 ) -> Result<SweepResult, TestbedError> {
     config.validate()?;
     let jobs = config.jobs();
-    let results: Vec<RunSummary> = jobs
-        .par_iter()
-        .map(|job| {
-            let r = config.run_job(job);
-            progress();
-            r
-        })
-        .collect::<Result<_, _>>()?;
+    let results: Vec<RunSummary> = map_in_order(jobs.len(), |i| {
+        let r = config.run_job(&jobs[i]);
+        progress();
+        r
+    })?;
     Ok(assemble(config.header(), &results))
 }
 
