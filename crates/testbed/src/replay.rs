@@ -1005,8 +1005,11 @@ impl fmt::Display for ClosingOutcome {
         }
         write!(
             f,
-            ", {} hypotheses made over {} corners",
-            self.hypotheses.len(),
+            ", {} made over {} corners",
+            match self.hypotheses.len() {
+                1 => "1 hypothesis".to_owned(),
+                n => format!("{n} hypotheses"),
+            },
             self.corners_observed
         )
     }

@@ -143,13 +143,16 @@ fn summary(scenario: &Scenario, r: &PhysicsRunResult, wall_s: f64) -> String {
         );
     }
     s += &format!(
-        "corners: {} detected, precision {:.3}, recall {:.3} ({} missed, {} spurious); {} hypotheses made\n",
+        "corners: {} detected, precision {:.3}, recall {:.3} ({} missed, {} spurious); {} made\n",
         r.detection.detected,
         r.detection.precision,
         r.detection.recall,
         r.detection.missed,
         r.detection.spurious,
-        r.hypotheses_made
+        match r.hypotheses_made {
+            1 => "1 hypothesis".to_owned(),
+            n => format!("{n} hypotheses"),
+        }
     );
     s += &format!(
         "odometry: edge length error RMS {:.1} %, turn error RMS {:.1}°; wall contacts {}\n",

@@ -95,8 +95,12 @@ pub fn run(args: TraceArgs) -> Result<()> {
     }
     writeln!(
         err,
-        "{} measurements, {} hypotheses made",
-        r.steps, r.hypotheses_made
+        "{} measurements, {} made",
+        r.steps,
+        match r.hypotheses_made {
+            1 => "1 hypothesis".to_owned(),
+            n => format!("{n} hypotheses"),
+        }
     )?;
     if json.as_os_str() != "-" {
         writeln!(err, "wrote {}", json.display())?;
