@@ -184,6 +184,9 @@ impl Calibration {
 
     /// Distance (m) for a voltage on the valid band, or `None` outside
     /// `[V(80 cm), V(10 cm)]`.
+    ///
+    /// Invariant: for a valid calibration, `distance(voltage(d)) = d` on 10–80 cm, whatever a
+    /// table holds outside the band (tested).
     pub fn distance(&self, v: f64) -> Option<f64> {
         let (vmin, vmax) = (self.voltage_at_max_range(), self.voltage_at_min_range());
         self.distance_in_band(v, vmin, vmax)
@@ -197,7 +200,24 @@ impl Calibration {
         let d = match self {
             Calibration::Fit { k, d0, v0 } => k / (v - v0) - d0,
             _ => {
-                let pts = self.points().unwrap_or(&DATASHEET);
+                let all = self.points().unwrap_or(&DATASHEET);
+                // Only the segments that touch 10–80 cm must be monotone (`validate`); points
+                // beyond (a measured fold-back, a noisy tail) may not be, and would mislead the
+                // binary search. Search the band's segments only: from the last point at or
+                // before 10 cm to the first at or after 80 cm.
+                let n = all.len();
+                if n < 2 {
+                    return None;
+                }
+                let first = all
+                    .partition_point(|p| p[0] <= MIN_RANGE)
+                    .saturating_sub(1)
+                    .min(n - 2);
+                let last = all
+                    .partition_point(|p| p[0] < MAX_RANGE)
+                    .max(first + 1)
+                    .min(n - 1);
+                let pts = &all[first..=last];
                 // Voltages fall with distance: find the segment [a, b] with v(a) ≥ v ≥ v(b).
                 let i = pts.partition_point(|p| p[1] > v).clamp(1, pts.len() - 1);
                 let (a, b) = (pts[i - 1], pts[i]);
