@@ -26,6 +26,10 @@ use statrs::function::erf::erfc;
 /// P(|X| <= `radius`) for X ~ N(`mean`, `cov`) in the plane (eq. 6). `cov` must be symmetric
 /// positive semi-definite (its off-diagonal entries are averaged; negative eigenvalues from
 /// rounding are clamped to 0). The result is in [0, 1].
+///
+/// Invariant: in [0, 1] and never NaN for any input; non-decreasing in `radius`, → 1 as
+/// `radius` → ∞; 1 − exp(−r²/2σ²) for a centred isotropic Gaussian; unchanged when the mean,
+/// the covariance and the radius are rotated or scaled together (tested).
 pub fn disc_probability(mean: [f64; 2], cov: [[f64; 2]; 2], radius: f64) -> f64 {
     let finite = mean.iter().all(|v| v.is_finite())
         && cov.iter().flatten().all(|v| v.is_finite())
@@ -100,6 +104,18 @@ pub fn disc_probability(mean: [f64; 2], cov: [[f64; 2]; 2], radius: f64) -> f64 
     for w in cuts.windows(2) {
         total += adaptive_gk(&integrand, w[0], w[1], 1e-12, 0);
     }
+    if !total.is_finite() && r != 1.0 {
+        // The density (up to 1/σ₁) times the chord (up to r*) overflowed: a σ₁ below ~1e-135 of
+        // r*. The same probability in units of r* cannot overflow (the chord is at most 1). Only
+        // inputs that gave NaN take this branch, so every other result is unchanged.
+        let s = 1.0 / r;
+        let s2 = s * s;
+        return disc_probability(
+            [mean[0] * s, mean[1] * s],
+            [[a * s2, b * s2], [b * s2, c * s2]],
+            1.0,
+        );
+    }
     total.clamp(0.0, 1.0)
 }
 
@@ -170,7 +186,13 @@ fn gk15(f: &impl Fn(f64) -> f64, a: f64, b: f64) -> (f64, f64) {
 /// Adaptive bisection on the Gauss–Kronrod error estimate.
 pub(crate) fn adaptive_gk(f: &impl Fn(f64) -> f64, a: f64, b: f64, tol: f64, depth: u32) -> f64 {
     let (k, err) = gk15(f, a, b);
-    if err <= tol.max(1e-15 * k.abs()) || depth >= 40 || b - a <= 1e-15 * (a.abs() + b.abs()) {
+    // A non-finite estimate cannot improve by bisection (and NaN never meets the tolerance, which
+    // would cost 2^40 evaluations): hand it back for the caller to deal with.
+    if !k.is_finite()
+        || err <= tol.max(1e-15 * k.abs())
+        || depth >= 40
+        || b - a <= 1e-15 * (a.abs() + b.abs())
+    {
         return k;
     }
     let m = 0.5 * (a + b);

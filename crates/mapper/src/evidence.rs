@@ -32,7 +32,7 @@ pub struct Fit {
     pub mean: f64,
     /// σ̂, the error model at ℓ̂, metres.
     pub sigma: f64,
-    /// z² of eq. 7.
+    /// z² of eq. 7, >= 0 (∞ for non-finite lengths).
     pub z2: f64,
     /// Φ_i of eq. 8, in [0, 1].
     pub phi: f64,
@@ -49,7 +49,9 @@ pub fn corresponding_edges(j: usize, loop_length: usize) -> impl Iterator<Item =
 }
 
 /// z² and Φ for a set of measurements of one physical edge (eqs. 7–8). Fewer than one measurement
-/// gives Φ = 1 (no evidence against); non-finite arithmetic gives Φ = 0, never NaN.
+/// gives Φ = 1 (no evidence against); non-finite arithmetic gives z² = ∞ and Φ = 0, never NaN.
+///
+/// Invariant: z² >= 0 (never NaN) and Φ ∈ [0, 1] for any lengths and any model.
 pub fn goodness_of_fit(lengths: &[f64], model: &OdometryModel, dof: ChiSquareDof) -> Fit {
     let n = lengths.len();
     if n == 0 {
@@ -77,6 +79,10 @@ pub fn goodness_of_fit(lengths: &[f64], model: &OdometryModel, dof: ChiSquareDof
     } else {
         f64::INFINITY
     };
+    // Non-finite lengths (∞ − ∞, or NaN with a floor keeping σ̂ normal) make z² NaN: treat them as
+    // the worst possible fit, so that z² >= 0 always holds. The mapper refuses such lengths before
+    // they get here, so its results are unchanged.
+    let z2 = if z2.is_nan() { f64::INFINITY } else { z2 };
     // eq. 8: upper tail of χ² with n (or n − 1) degrees of freedom.
     let phi = chi2_upper_tail(dof.degrees(n), z2);
     Fit {
@@ -120,6 +126,9 @@ pub struct NormalisedPhi {
 }
 
 /// Computes Φ_0 and normalises (Sec. III-C); `phi_raw[b − 1]` is Φ of the hypothesis at bit b.
+///
+/// Invariant: for any input (NaN, negative, > 1 entries included) the output is in [0, 1] and
+/// sums to 1, a valid input for Algorithm 1.
 pub fn normalise(phi_raw: &[f64]) -> NormalisedPhi {
     let clean = |p: f64| if p.is_nan() { 0.0 } else { p.clamp(0.0, 1.0) };
     let max = phi_raw.iter().copied().map(clean).fold(0.0, f64::max);

@@ -38,12 +38,16 @@ impl std::fmt::Display for HypothesisId {
 }
 
 /// χ² quantile with 2 degrees of freedom at level `alpha`: −2 ln(1 − α) (Sec. III-A, R^α).
+///
+/// Invariant: P(χ²₂ > χ²₂(α)) = 1 − α, increasing in α.
 pub fn chi2_2dof_quantile(alpha: f64) -> f64 {
     -2.0 * (-alpha).ln_1p()
 }
 
 /// Squared Mahalanobis distance Δᵀ Σ⁻¹ Δ of an offset `delta` under the 2×2 covariance `cov`,
 /// with the regulariser of the module header (finite for any finite PSD `cov`).
+///
+/// Invariant: >= 0 and never NaN, 0 at Δ = 0, quadratic in Δ, ∝ 1/scale of Σ, rotation invariant.
 pub fn mahalanobis2(delta: [f64; 2], cov: [[f64; 2]; 2]) -> f64 {
     let tr = cov[0][0] + cov[1][1];
     let reg = 1e-12 * tr.max(0.0) + 1e-18;

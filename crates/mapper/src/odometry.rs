@@ -18,7 +18,12 @@
 //! `algorithm-notes.md`. The 2×2 position block of Σ_i is the covariance of U_{v_i,v_0}.
 //!
 //! Invariants (tested): Σ stays symmetric positive semi-definite; exact measurements of a closed
-//! polygon return the mean to the origin; the trace of Σ never decreases.
+//! polygon return the mean to the origin; each step adds G Q Gᵀ ⪰ 0 to F Σ Fᵀ, so the heading
+//! variance never decreases. The trace of Σ (and the position variance) CAN decrease: after a
+//! U-turn the heading error of the way out cancels part of the lateral error on the way back
+//! (`tests/numeric_props.rs`). Splitting an edge at a straight-through corner leaves the mean
+//! unchanged and, σ being proportional to the length, lowers the along-track variance by
+//! 2 σ_ℓ² ℓ₁ ℓ₂.
 
 use hal::CornerKind;
 use serde::{Deserialize, Serialize};

@@ -75,6 +75,9 @@ fn ngram_bits(kinds: &[CornerKind], n: usize) -> f64 {
 
 /// The measures of the module header for corner kinds `kinds` (of v_1 … v_n) and path lengths
 /// `lengths` (ℓ_1 … ℓ_n), bins from `model`.
+///
+/// Invariant: every entropy is in [0, log₂ min(outcomes, samples)] (1, 2, 3 bits for kinds,
+/// pairs, triples); `total_bits = structure_bits + length_bits`.
 pub fn self_similarity(
     kinds: &[CornerKind],
     lengths: &[f64],
