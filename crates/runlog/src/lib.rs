@@ -24,11 +24,14 @@
 //! [`LogReader`] holds the whole file and every message's place in it.
 //!
 //! Every reader also reads chunks compressed with `zstd` or `lz4` (as `mcap compress` leaves
-//! them), with the same results; the recorder writes uncompressed chunks.
+//! them), with the same results. The recorder writes uncompressed chunks unless asked
+//! ([`RecorderConfig::compression`], [`Compression`]); [`recover_with`] can keep or change a
+//! log's compression.
 //!
 //! The file layout — every channel, schema and metadata key — is documented in `FORMAT.md`.
 #![warn(missing_docs)]
 
+pub mod compression;
 pub mod foxglove;
 pub mod geometry;
 pub mod inspect;
@@ -46,9 +49,11 @@ mod decode;
 mod encode;
 mod mapped;
 mod mcap_writer;
+mod recompress;
 mod records;
 mod worker;
 
+pub use compression::Compression;
 pub use decode::{
     motor_command as motor_command_from_json, sensor_frame as sensor_frame_from_json,
     MotorCommandReader,
@@ -62,7 +67,8 @@ pub use reader::{
     ChannelInfo, Damage, LogReader, PartialLog, Problem, RawMessage, ReadError, Stamped,
 };
 pub use recorder::{ChunkPolicy, RecordError, Recorder, RecorderConfig};
-pub use recover::{recover, RecoverError, RecoverReport};
+pub use records::MAX_CHUNK_BYTES;
+pub use recover::{recover, recover_with, RecoverError, RecoverOptions, RecoverReport};
 pub use replay::{CommandDivergence, ReplayError, ReplayRobot};
 pub use schema::JsonSchema;
 pub use stream::{ChunkStream, StreamMessage};

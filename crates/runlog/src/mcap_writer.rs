@@ -12,8 +12,10 @@
 //! [`McapWriter::finish_chunks`] the project chunk is written first, then the views chunk, so a
 //! replay reads only the project chunks (found through the summary's chunk indexes) and skips
 //! the ~80 % of the file that only Foxglove looks at. A lane's chunk is also finished once it
-//! holds more than `max_chunk_bytes`. Chunks are uncompressed, CRC'd, written whole, each
-//! followed by its message indexes (one per channel, by channel id). A channel's definition
+//! holds more than `max_chunk_bytes`. Chunks are CRC'd (over the uncompressed records, as the
+//! spec says), compressed if asked ([`Compression`]; a chunk larger than the readers accept
+//! decompressed stays uncompressed), written whole, each followed by its message indexes (one per
+//! channel, by channel id). A channel's definition
 //! goes into its own lane before its first message (its schema too, unless already written), so
 //! every chunk reads on its own given the chunks before it.
 //!
@@ -22,6 +24,7 @@
 use std::collections::BTreeMap;
 use std::io::{self, Write};
 
+use crate::compression::Compression;
 use crate::records::{op, MAGIC};
 
 /// Which chunk sequence a channel's messages go to (see the module docs).
@@ -124,7 +127,11 @@ struct ChunkIndex {
     length: u64,
     message_index_offsets: Vec<(u16, u64)>,
     message_index_length: u64,
+    /// Uncompressed size of the records.
     records: u64,
+    compression: Compression,
+    /// Size of the records as written (= `records` when uncompressed).
+    compressed: u64,
 }
 
 struct AttachmentIndex {
@@ -151,6 +158,9 @@ pub(crate) struct McapWriter<W: Write> {
     /// CRC of everything written so far (the data section, until `finish`).
     data_crc: crc32fast::Hasher,
     max_chunk_bytes: usize,
+    compression: Compression,
+    /// The compressed records of the chunk being finished (kept for its capacity).
+    packed: Vec<u8>,
     schemas: Vec<Schema>,
     channels: Vec<Channel>,
     lanes: [OpenChunk; 2],
@@ -162,13 +172,21 @@ pub(crate) struct McapWriter<W: Write> {
 }
 
 impl<W: Write> McapWriter<W> {
-    /// Start a file: magic and header (empty profile, `library`).
-    pub(crate) fn new(out: W, library: &str, max_chunk_bytes: u64) -> io::Result<Self> {
+    /// Start a file: magic and header (empty profile, `library`); chunks compressed with
+    /// `compression`.
+    pub(crate) fn new(
+        out: W,
+        library: &str,
+        max_chunk_bytes: u64,
+        compression: Compression,
+    ) -> io::Result<Self> {
         let mut w = Self {
             out,
             position: 0,
             data_crc: crc32fast::Hasher::new(),
             max_chunk_bytes: usize::try_from(max_chunk_bytes).unwrap_or(usize::MAX),
+            compression,
+            packed: Vec::new(),
             schemas: Vec::new(),
             channels: Vec::new(),
             lanes: Default::default(),
@@ -328,27 +346,43 @@ impl<W: Write> McapWriter<W> {
         crc.update(&chunk.records);
         let (start, end) = chunk.bounds.unwrap_or((0, 0));
         let offset = self.position;
+        let mut packed = std::mem::take(&mut self.packed);
+        packed.clear();
+        let compression = self.compression.compress(&chunk.records, &mut packed);
+        let name = compression.mcap_name();
+        let body: &[u8] = if compression == Compression::None {
+            &chunk.records
+        } else {
+            &packed
+        };
+        let stored = body.len() as u64;
 
         let mut head = std::mem::take(&mut self.scratch);
         head.clear();
         head.push(op::CHUNK);
-        // Body: 8 + 8 + 8 + 4 + 4 (empty compression) + 8 bytes of fields, then the records.
-        u64(&mut head, 40 + records);
+        // Body: 8 + 8 + 8 + 4 + (4 + name) + 8 bytes of fields, then the (compressed) records.
+        u64(&mut head, 40 + name.len() as u64 + stored);
         u64(&mut head, start);
         u64(&mut head, end);
         u64(&mut head, records);
+        // The CRC of the uncompressed records.
         u32(&mut head, crc.clone().finalize());
-        u32(&mut head, 0);
-        u64(&mut head, records);
+        bytes32(&mut head, name.as_bytes())?;
+        u64(&mut head, stored);
         let head_len = head.len() as u64;
         let written = self
             .out
             .write_all(&head)
-            .and_then(|()| self.out.write_all(&chunk.records));
+            .and_then(|()| self.out.write_all(body));
         self.data_crc.update(&head);
-        self.data_crc.combine(&crc);
-        self.position += head_len + records;
+        if compression == Compression::None {
+            self.data_crc.combine(&crc);
+        } else {
+            self.data_crc.update(body);
+        }
+        self.position += head_len + stored;
         self.scratch = head;
+        self.packed = packed;
         written?;
 
         // Message indexes, by channel id.
@@ -377,10 +411,12 @@ impl<W: Write> McapWriter<W> {
             start,
             end,
             offset,
-            length: head_len + records,
+            length: head_len + stored,
             message_index_offsets,
             message_index_length: indexes.len() as u64,
             records,
+            compression,
+            compressed: stored,
         });
         for &s in &chunk.schemas {
             self.schemas[usize::from(s) - 1].written = true;
@@ -544,8 +580,8 @@ impl<W: Write> McapWriter<W> {
                     u64(b, o);
                 }
                 u64(b, c.message_index_length);
-                u32(b, 0); // compression: none
-                u64(b, c.records);
+                bytes32(b, c.compression.mcap_name().as_bytes())?;
+                u64(b, c.compressed);
                 u64(b, c.records);
                 Ok(())
             })?;

@@ -33,7 +33,8 @@
 //! [`RecordError::WriterPanicked`]. No call blocks on a writer thread that has stopped.
 //!
 //! # Faults
-//! Messages go into uncompressed chunks that are assembled in memory and written whole: one chunk
+//! Messages go into chunks that are assembled in memory, compressed if asked
+//! ([`RecorderConfig::compression`]) and written whole: one chunk
 //! sequence for the `/cornerbot/*` channels a replay needs and one for the Foxglove views (see
 //! `FORMAT.md`). When a message's log time reaches the next [`ChunkPolicy::flush_period_ns`]
 //! boundary (every second by default), the batch is handed over and the writer thread finishes
@@ -58,6 +59,7 @@ use std::thread::JoinHandle;
 use hal::{CornerEvent, MotorCommand, SensorFrame};
 use serde::{Deserialize, Serialize};
 
+use crate::compression::Compression;
 use crate::foxglove::{self, Log, LogLevel};
 use crate::geometry::{self, Segment, SensorMount};
 use crate::mcap_writer::Lane;
@@ -110,6 +112,11 @@ pub struct RecorderConfig {
     pub mapper_schema: Option<JsonSchema>,
     /// Chunking and flushing.
     pub chunk_policy: ChunkPolicy,
+    /// How chunks are compressed (default: not at all, the same bytes as before compression
+    /// existed). The CRC of a chunk is over its uncompressed records; the writer thread pays for
+    /// the compression, and a chunk larger than the readers accept decompressed
+    /// ([`crate::MAX_CHUNK_BYTES`]) is written uncompressed.
+    pub compression: Compression,
 }
 
 impl RecorderConfig {
@@ -318,6 +325,7 @@ impl<W: Write + Send + 'static> Recorder<W> {
             sensors,
             mapper_schema,
             chunk_policy,
+            compression,
         } = config;
         let mut rec = Recorder {
             path: path.to_owned(),
@@ -366,6 +374,7 @@ impl<W: Write + Send + 'static> Recorder<W> {
             writer,
             library: LIBRARY,
             max_chunk_bytes: chunk_policy.max_chunk_bytes,
+            compression,
             channels,
             metadata: vec![
                 (RUN_RECORD.to_owned(), metadata.run_record()),

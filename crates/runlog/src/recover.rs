@@ -7,8 +7,11 @@
 //! writes them to a new file with a fresh summary, and reports what was lost. The new file also
 //! carries a `cornerbot.recovery` metadata record saying what was done. The input is mapped and
 //! the output written straight to its file, so memory does not grow with the log. Chunks of the input
-//! compressed with `zstd` or `lz4` are kept like any other, but the output is written
-//! uncompressed ([`RecoverReport::input_compressions`] says what the input used).
+//! compressed with `zstd` or `lz4` are kept like any other. [`recover`] writes the output
+//! uncompressed; [`recover_with`] keeps the input's compression when all its kept chunks use one
+//! (or uses the one asked for), compressing the uncompressed output's chunks in a second pass
+//! ([`RecoverReport::input_compressions`] and [`RecoverReport::output_compression`] say what
+//! each uses).
 
 use std::collections::BTreeMap;
 use std::io::{BufWriter, Cursor, Seek, Write};
@@ -17,6 +20,7 @@ use std::path::{Path, PathBuf};
 use mcap::records::MessageHeader;
 use serde::Serialize;
 
+use crate::compression::Compression;
 use crate::records::{
     count, kept_messages, resync, scan, Damage, MessageRef, Problem, Rewalk, Scan,
 };
@@ -54,9 +58,31 @@ pub struct RecoverReport {
     pub output_bytes: u64,
     /// Where and why reading the input stopped; `None` if it was undamaged.
     pub damage: Option<Damage>,
-    /// The input's chunks kept, by compression (`none`, `zstd`, `lz4`); the output's chunks
-    /// are all uncompressed.
+    /// The input's chunks kept, by compression (`none`, `zstd`, `lz4`).
     pub input_compressions: BTreeMap<String, u32>,
+    /// The compression of the output's chunks (`none`, `lz4`, `zstd`).
+    pub output_compression: String,
+}
+
+/// How [`recover_with`] writes its output.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct RecoverOptions {
+    /// The output's chunk compression; `None`: the input's, when all its kept chunks use one
+    /// (else uncompressed).
+    pub compression: Option<Compression>,
+}
+
+impl RecoverOptions {
+    /// The compression of the output of a walk that kept chunks of `compressions` (by MCAP name).
+    fn output(&self, compressions: &BTreeMap<String, u32>) -> Compression {
+        self.compression.unwrap_or_else(|| {
+            let mut names = compressions.keys();
+            match (names.next(), names.next()) {
+                (Some(only), None) => Compression::from_mcap_name(only).unwrap_or_default(),
+                _ => Compression::None,
+            }
+        })
+    }
 }
 
 /// Why recovery failed.
@@ -111,6 +137,24 @@ pub fn recover(
     input: impl AsRef<Path>,
     output: impl AsRef<Path>,
 ) -> Result<RecoverReport, RecoverError> {
+    recover_with(
+        input,
+        output,
+        &RecoverOptions {
+            compression: Some(Compression::None),
+        },
+    )
+}
+
+/// [`recover`], the output's chunks compressed as `options` say. With a compression, the
+/// uncompressed output is written first, then its chunks compressed into the final file (the
+/// first is mapped, so memory still does not grow with the log); uncompressed, the output is
+/// exactly [`recover`]'s.
+pub fn recover_with(
+    input: impl AsRef<Path>,
+    output: impl AsRef<Path>,
+    options: &RecoverOptions,
+) -> Result<RecoverReport, RecoverError> {
     let (input, output) = (input.as_ref(), output.as_ref());
     let bytes = crate::mapped::load(input).map_err(|source| RecoverError::Io {
         path: input.to_owned(),
@@ -136,8 +180,17 @@ pub fn recover(
             w.into_inner().map_err(|e| io(e.into_error()))?;
             Ok(n)
         });
-    let report = match written {
-        Ok(n) => plan.report(n),
+    let compression = options.output(&plan.scan.compressions);
+    let written = written.and_then(|n| {
+        if compression == Compression::None {
+            return Ok((tmp.clone(), n));
+        }
+        let packed = compress_file(&tmp, output, compression);
+        let _ = std::fs::remove_file(&tmp);
+        packed
+    });
+    let (tmp, report) = match written {
+        Ok((file, n)) => (file, plan.report(n, compression)),
         Err(e) => {
             let _ = std::fs::remove_file(&tmp);
             return Err(e);
@@ -148,6 +201,34 @@ pub fn recover(
         return Err(io(e));
     }
     Ok(report)
+}
+
+/// The finished uncompressed output `tmp` with its chunks compressed with `compression`, into
+/// another new file beside `output`: that file and its size.
+fn compress_file(
+    tmp: &Path,
+    output: &Path,
+    compression: Compression,
+) -> Result<(PathBuf, u64), RecoverError> {
+    let io = |source| RecoverError::Io {
+        path: output.to_owned(),
+        source,
+    };
+    let bytes = crate::mapped::load(tmp).map_err(io)?;
+    let (packed, file) = create_new_beside(output).map_err(io)?;
+    let done = crate::recompress::compress_chunks(
+        &bytes,
+        compression,
+        BufWriter::with_capacity(1 << 16, file),
+    )
+    .and_then(|(w, n)| w.into_inner().map(|_| n).map_err(|e| e.into_error()));
+    match done {
+        Ok(n) => Ok((packed, n)),
+        Err(e) => {
+            let _ = std::fs::remove_file(&packed);
+            Err(io(e))
+        }
+    }
 }
 
 /// `e`, from the walk of `input` or the writing of `output`, naming them.
@@ -201,8 +282,8 @@ struct Plan {
 }
 
 impl Plan {
-    /// The report, for an output of `output_bytes`.
-    fn report(self, output_bytes: u64) -> RecoverReport {
+    /// The report, for an output of `output_bytes` compressed with `compression`.
+    fn report(self, output_bytes: u64, compression: Compression) -> RecoverReport {
         let scan = self.scan;
         RecoverReport {
             messages_recovered: scan.message_count,
@@ -217,6 +298,7 @@ impl Plan {
                 .into_iter()
                 .map(|(c, n)| (if c.is_empty() { "none".to_owned() } else { c }, n))
                 .collect(),
+            output_compression: compression.name().to_owned(),
         }
     }
 }
@@ -376,6 +458,20 @@ fn write_kept<W: Write + Seek>(input: &[u8], plan: &mut Plan, out: W) -> Result<
 /// [`recover`] in memory: the rebuilt file and the report. The messages are kept in memory
 /// between reading and writing ([`recover`] reads them twice instead); the output is the same.
 pub fn recover_bytes(input: &[u8]) -> Result<(Vec<u8>, RecoverReport), RecoverError> {
+    recover_bytes_with(
+        input,
+        &RecoverOptions {
+            compression: Some(Compression::None),
+        },
+    )
+}
+
+/// [`recover_bytes`], the output's chunks compressed as `options` say; the output is what
+/// [`recover_with`] writes.
+pub fn recover_bytes_with(
+    input: &[u8],
+    options: &RecoverOptions,
+) -> Result<(Vec<u8>, RecoverReport), RecoverError> {
     let plan = plan(input, scan(input))?;
     let mut w = write_head(input, &plan, Cursor::new(Vec::new()))?;
     let mut chunk = None;
@@ -383,14 +479,44 @@ pub fn recover_bytes(input: &[u8]) -> Result<(Vec<u8>, RecoverReport), RecoverEr
         write_message(&mut w, &mut chunk, m, plan.scan.payload(input, m))?;
     }
     w.finish().map_err(write_err)?;
-    let out = w.into_inner().into_inner();
-    let report = plan.report(out.len() as u64);
+    let mut out = w.into_inner().into_inner();
+    let compression = options.output(&plan.scan.compressions);
+    if compression != Compression::None {
+        out = crate::recompress::compress_chunks(&out, compression, Vec::new())
+            .map_err(|source| RecoverError::Io {
+                path: PathBuf::new(),
+                source,
+            })?
+            .0;
+    }
+    let report = plan.report(out.len() as u64, compression);
     Ok((out, report))
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_input_compression_is_kept_only_when_it_is_one() {
+        let map = |names: &[(&str, u32)]| -> BTreeMap<String, u32> {
+            names.iter().map(|&(k, n)| (k.to_owned(), n)).collect()
+        };
+        let keep = RecoverOptions::default();
+        assert_eq!(keep.output(&map(&[("zstd", 3)])), Compression::Zstd);
+        assert_eq!(keep.output(&map(&[("lz4", 3)])), Compression::Lz4);
+        assert_eq!(keep.output(&map(&[("", 3)])), Compression::None);
+        assert_eq!(keep.output(&map(&[("", 1), ("lz4", 3)])), Compression::None);
+        assert_eq!(
+            keep.output(&map(&[("lz4", 1), ("zstd", 3)])),
+            Compression::None
+        );
+        assert_eq!(keep.output(&map(&[])), Compression::None);
+        let zstd = RecoverOptions {
+            compression: Some(Compression::Zstd),
+        };
+        assert_eq!(zstd.output(&map(&[("lz4", 1), ("", 3)])), Compression::Zstd);
+    }
 
     #[test]
     fn nothing_kept_is_an_error_and_writes_nothing() {

@@ -95,6 +95,7 @@ pub(crate) struct Start<W> {
     pub writer: W,
     pub library: &'static str,
     pub max_chunk_bytes: u64,
+    pub compression: crate::compression::Compression,
     pub channels: Vec<Definition>,
     pub metadata: Vec<(String, BTreeMap<String, String>)>,
     pub attachments: Vec<FileAttachment>,
@@ -105,7 +106,12 @@ pub(crate) struct Start<W> {
 
 impl<W: Write> Start<W> {
     fn write(self) -> std::io::Result<Worker<W>> {
-        let mut file = McapWriter::new(self.writer, self.library, self.max_chunk_bytes)?;
+        let mut file = McapWriter::new(
+            self.writer,
+            self.library,
+            self.max_chunk_bytes,
+            self.compression,
+        )?;
         for c in &self.channels {
             file.add_channel(
                 Lane::Project,

@@ -11,7 +11,8 @@
 //! faster than the recording run. Below each row: the same two ratios taken within each
 //! repetition (median and quartiles), which the machine's drifting speed disturbs less.
 //! `REPS=n` (≥ 1) sets the repetitions; `VIEW_PERIOD=n` (≥ 1) records the Foxglove views every
-//! n-th frame; `PROFILE=replay|floor|parts|stream|frames|decode|record|plain` repeats one part
+//! n-th frame; `COMPRESSION=none|lz4|zstd` (default none) compresses the recorded log's chunks
+//! (the scenario column then names it); `PROFILE=replay|floor|parts|stream|frames|decode|record|plain` repeats one part
 //! `LOOPS` times (default 200), for a profiler. A bad value or scenario exits with status 2.
 
 use std::path::{Path, PathBuf};
@@ -21,7 +22,7 @@ use cornerbot_testbed::physics_run::{run_physics, run_physics_observed, PhysicsR
 use cornerbot_testbed::record::{RecordSetup, RunRecorder};
 use cornerbot_testbed::replay::{reevaluate, replay_log, ReplayOptions, ReplaySetup};
 use cornerbot_testbed::robot_run::{run_robot, NoObserver, RobotRunParams, StartVertex};
-use cornerbot_testbed::runlog::{LogReader, ReplayRobot};
+use cornerbot_testbed::runlog::{Compression, LogReader, ReplayRobot};
 use cornerbot_testbed::scenario::Scenario;
 
 /// The floor of a replay: the behaviours and the mapper on the log's frames already decoded in
@@ -200,6 +201,7 @@ fn profile(what: &str, log: &Path) {
 
 /// `PROFILE=record|plain`: repeat the recorded run (or the run without a log) `LOOPS` times.
 fn profile_run(what: &str, path: &Path, s: &Scenario, p: &PhysicsRunParams, out: &Path) {
+    let compression = compression();
     let loops = loops();
     let mut times = Vec::new();
     for _ in 0..loops {
@@ -208,7 +210,9 @@ fn profile_run(what: &str, path: &Path, s: &Scenario, p: &PhysicsRunParams, out:
         if what == "plain" {
             std::hint::black_box(run_physics(s, p).unwrap());
         } else {
-            let setup = RecordSetup::for_scenario_file(path, s, p, vec!["bench".into()]).unwrap();
+            let mut setup =
+                RecordSetup::for_scenario_file(path, s, p, vec!["bench".into()]).unwrap();
+            setup.compression = compression;
             let mut rec = RunRecorder::create(out, setup).unwrap();
             run_physics_observed(s, p, &mut rec).unwrap();
             rec.finish().unwrap();
@@ -244,6 +248,16 @@ fn env_number(name: &str, default: usize, min: usize) -> usize {
     }
 }
 
+/// `COMPRESSION` (default none): the recorded log's chunk compression.
+fn compression() -> Compression {
+    match std::env::var("COMPRESSION") {
+        Err(_) => Compression::None,
+        Ok(s) => s
+            .parse()
+            .unwrap_or_else(|e| usage_error(&format!("COMPRESSION={s}: {e}"))),
+    }
+}
+
 /// `LOOPS` (default 200): how often a `PROFILE` mode repeats its part.
 fn loops() -> usize {
     env_number("LOOPS", 200, 1)
@@ -270,6 +284,7 @@ fn main() {
     );
     let view_period = u32::try_from(view_period)
         .unwrap_or_else(|_| usage_error(&format!("VIEW_PERIOD={view_period}: too large")));
+    let compression = compression();
     let profile_mode = std::env::var("PROFILE").ok();
     if let Some(what) = &profile_mode {
         if !PROFILES.contains(&what.as_str()) {
@@ -299,8 +314,9 @@ fn main() {
                 return;
             }
             let _ = std::fs::remove_file(&out);
-            let setup =
+            let mut setup =
                 RecordSetup::for_scenario_file(&path, &s, &p, vec!["bench".into()]).unwrap();
+            setup.compression = compression;
             let mut rec = RunRecorder::create(&out, setup).unwrap();
             run_physics_observed(&s, &p, &mut rec).unwrap();
             rec.finish().unwrap();
@@ -322,6 +338,7 @@ fn main() {
             let mut setup =
                 RecordSetup::for_scenario_file(&path, &s, &p, vec!["bench".into()]).unwrap();
             setup.view_period = view_period;
+            setup.compression = compression;
             let mut rec = RunRecorder::create(&out, setup).unwrap();
             let b = run_physics_observed(&s, &p, &mut rec).unwrap();
             rec.finish().unwrap();
@@ -361,7 +378,11 @@ fn main() {
         let size = std::fs::metadata(&out).map(|m| m.len()).unwrap_or(0) as f64 / 1e6;
         println!(
             "| {} | {} | {:.0} | {:.1} | {:.1} | {:+.0} | {:.1} | {:.1} | {:.1}× | {:.2} | {:.2} | {:.1}× |",
-            s.name,
+            if compression == Compression::None {
+                s.name.clone()
+            } else {
+                format!("{} ({compression})", s.name)
+            },
             a.frames,
             a.time_s,
             pl * 1e3,

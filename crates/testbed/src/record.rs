@@ -23,8 +23,8 @@ use mapper::{Mapper, MapperEvent};
 use runlog::foxglove::LogLevel;
 use runlog::scene::{HypothesisView, MapView, VertexView};
 use runlog::{
-    ChunkPolicy, FileAttachment, Point2, RecordError, Recorder, RecorderConfig, RunMetadata,
-    Segment, SensorMount,
+    ChunkPolicy, Compression, FileAttachment, Point2, RecordError, Recorder, RecorderConfig,
+    RunMetadata, Segment, SensorMount,
 };
 
 use crate::physics_run::{scenario_behavior, PhysicsRunParams};
@@ -83,6 +83,8 @@ pub struct RecordSetup {
     pub walls: Vec<Segment>,
     /// Chunking and flushing.
     pub chunk_policy: ChunkPolicy,
+    /// How the log's chunks are compressed (default none: [`RecorderConfig::compression`]).
+    pub compression: Compression,
     /// Record the Foxglove views of the robot (`/tf`, `/odom`, `/ground_truth`, `/scan/*`) on
     /// every n-th frame (≥ 1; 1: every frame). The project channels — frames, commands, corner
     /// and mapper events — are always recorded in full. Default [`DEFAULT_VIEW_PERIOD`].
@@ -188,6 +190,7 @@ impl RecordSetup {
             robot: scenario.robot.clone(),
             walls,
             chunk_policy: ChunkPolicy::default(),
+            compression: Compression::None,
             view_period: DEFAULT_VIEW_PERIOD,
         })
     }
@@ -220,6 +223,7 @@ impl RecordSetup {
             robot: robot.clone(),
             walls: Vec::new(),
             chunk_policy: ChunkPolicy::default(),
+            compression: Compression::None,
             view_period: DEFAULT_VIEW_PERIOD,
         })
     }
@@ -250,6 +254,7 @@ impl RunRecorder {
             robot,
             walls,
             chunk_policy,
+            compression,
             view_period,
         } = setup;
         let config = RecorderConfig {
@@ -258,6 +263,7 @@ impl RunRecorder {
             sensors: SensorMount::all_from(&robot),
             mapper_schema: None,
             chunk_policy,
+            compression,
         };
         let readings = robot
             .sensors

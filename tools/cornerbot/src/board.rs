@@ -137,13 +137,14 @@ pub fn run(args: BoardArgs) -> Result<()> {
                 std::fs::create_dir_all(dir)
                     .with_context(|| format!("creating {}", dir.display()))?;
             }
-            let setup = RecordSetup::for_robot(
+            let mut setup = RecordSetup::for_robot(
                 "board",
                 &robot_file,
                 &spec,
                 &params.behavior,
                 std::env::args().collect(),
             )?;
+            setup.compression = args.log_compression.into();
             Some(
                 RunRecorder::create(path, setup)
                     .with_context(|| format!("creating {}", path.display()))?,

@@ -3,7 +3,7 @@
 
 use std::path::PathBuf;
 
-use clap::{Args, Parser, Subcommand};
+use clap::{Args, Parser, Subcommand, ValueEnum};
 
 /// cornerbot: a testbed for sensing-limited mobile robots — wall following, corner maps and
 /// evidential (Dempster-Shafer) loop closing after Beevers & Huang, ICRA 2005.
@@ -64,6 +64,10 @@ pub struct RunArgs {
     /// Do not record an MCAP log.
     #[arg(long)]
     pub no_log: bool,
+    /// Compress the log's chunks: none, lz4 (fast, ~3× smaller) or zstd (~5× smaller, more
+    /// work for the writer thread). Foxglove and the `mcap` tools read all three.
+    #[arg(long, value_enum, default_value_t = LogCompression::None, conflicts_with = "no_log")]
+    pub log_compression: LogCompression,
     /// Print the full result as JSON on standard output.
     #[arg(long)]
     pub json: bool,
@@ -117,6 +121,31 @@ pub struct BoardArgs {
     /// Do not record an MCAP log.
     #[arg(long)]
     pub no_log: bool,
+    /// Compress the log's chunks: none, lz4 (fast, ~3× smaller) or zstd (~5× smaller, more
+    /// work for the writer thread). Foxglove and the `mcap` tools read all three.
+    #[arg(long, value_enum, default_value_t = LogCompression::None, conflicts_with = "no_log")]
+    pub log_compression: LogCompression,
+}
+
+/// A log's chunk compression, as the command line names it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum LogCompression {
+    /// Uncompressed chunks.
+    None,
+    /// LZ4 frames.
+    Lz4,
+    /// Zstandard frames.
+    Zstd,
+}
+
+impl From<LogCompression> for testbed::runlog::Compression {
+    fn from(c: LogCompression) -> Self {
+        match c {
+            LogCompression::None => Self::None,
+            LogCompression::Lz4 => Self::Lz4,
+            LogCompression::Zstd => Self::Zstd,
+        }
+    }
 }
 
 #[derive(Debug, Args)]
@@ -162,6 +191,10 @@ pub struct RecoverArgs {
     /// It may replace an MCAP file other than LOG, never another file.
     #[arg(long, short)]
     pub output: Option<PathBuf>,
+    /// The recovered log's chunk compression [default: the input's, when all its complete
+    /// chunks use one; else none].
+    #[arg(long, value_enum)]
+    pub compression: Option<LogCompression>,
     /// Print the report as JSON.
     #[arg(long)]
     pub json: bool,

@@ -46,7 +46,10 @@ pub fn recover(args: RecoverArgs) -> Result<()> {
         );
     }
     crate::files::check_log_target(&output, "-o", &[])?;
-    let report = runlog::recover(&args.log, &output)?;
+    let options = runlog::RecoverOptions {
+        compression: args.compression.map(Into::into),
+    };
+    let report = runlog::recover_with(&args.log, &output, &options)?;
     if args.json {
         crate::output::print(&(serde_json::to_string_pretty(&report)? + "\n"))?;
     } else {
@@ -68,19 +71,27 @@ pub fn recover(args: RecoverArgs) -> Result<()> {
         if let Some(d) = &report.damage {
             text += &format!("input damaged at byte offset {}: {}\n", d.offset, d.problem);
         }
-        let compressed: Vec<&str> = report
+        let input: Vec<&str> = report
             .input_compressions
             .keys()
-            .filter(|c| *c != "none")
             .map(String::as_str)
             .collect();
-        if !compressed.is_empty() {
-            text += &format!(
-                "the input's chunks were compressed ({}); the recovered file's are not \
-                 (`mcap compress` it to archive it compressed)\n",
-                compressed.join(", ")
-            );
-        }
+        let asked = if args.compression.is_some() {
+            "as asked"
+        } else if input.len() == 1 {
+            "as the input's"
+        } else {
+            "the input's chunks mix compressions"
+        };
+        text += &format!(
+            "chunk compression: input {}, output {} ({asked})\n",
+            if input.is_empty() {
+                "-".to_owned()
+            } else {
+                input.join(", ")
+            },
+            report.output_compression
+        );
         crate::output::print(&text)?;
     }
     Ok(())

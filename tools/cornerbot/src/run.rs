@@ -56,12 +56,13 @@ pub fn run(args: RunArgs) -> Result<()> {
 
     let recorder = match &log_path {
         Some(path) => {
-            let setup = RecordSetup::for_scenario_file(
+            let mut setup = RecordSetup::for_scenario_file(
                 &scenario_file,
                 &scenario,
                 &params,
                 std::env::args().collect(),
             )?;
+            setup.compression = args.log_compression.into();
             Some(
                 RunRecorder::create(path, setup)
                     .with_context(|| format!("creating {}", path.display()))?,
