@@ -132,16 +132,18 @@ fn a_cut_compressed_log_is_recovered_with_every_complete_chunk() {
         let recovered = dir.join("cut.recovered.mcap");
         let (inspected, _) = json(&["inspect", s(&recovered), "--json"]);
         assert_eq!(inspected["message_count"], report["messages_recovered"]);
-        assert!(inspected["chunk_compressions"]["none"].as_u64().is_some());
+        // `recover` keeps the input's compression (`--compression` overrides it).
+        assert!(inspected["chunk_compressions"][c].as_u64().is_some());
+        assert_eq!(report["output_compression"], c);
         let o = cornerbot(&["replay", s(&recovered)]);
         assert!(o.status.success(), "{}", text(&o).1);
         assert!(text(&o).0.contains("identical"));
 
-        // The text report says the output is uncompressed.
+        // The text report says what each uses.
         let o = cornerbot(&["recover", s(&input), "-o", s(&dir.join("again.mcap"))]);
         let (out, _) = text(&o);
         assert!(
-            out.contains(&format!("chunks were compressed ({c})")),
+            out.contains(&format!("input {c}, output {c} (as the input's)")),
             "{out}"
         );
     }
