@@ -64,8 +64,9 @@ pub struct RunArgs {
     /// Do not record an MCAP log.
     #[arg(long)]
     pub no_log: bool,
-    /// Compress the log's chunks: none, lz4 (fast, ~3× smaller) or zstd (~5× smaller, more
-    /// work for the writer thread). Foxglove and the `mcap` tools read all three.
+    /// Compress the log's chunks: none, lz4 (~3.5× smaller, a little more work for the writer
+    /// thread) or zstd (about as small, ~10× lz4's work). Foxglove and the `mcap` tools read
+    /// all three.
     #[arg(long, value_enum, default_value_t = LogCompression::None, conflicts_with = "no_log")]
     pub log_compression: LogCompression,
     /// Print the full result as JSON on standard output.
@@ -121,8 +122,9 @@ pub struct BoardArgs {
     /// Do not record an MCAP log.
     #[arg(long)]
     pub no_log: bool,
-    /// Compress the log's chunks: none, lz4 (fast, ~3× smaller) or zstd (~5× smaller, more
-    /// work for the writer thread). Foxglove and the `mcap` tools read all three.
+    /// Compress the log's chunks: none, lz4 (~3.5× smaller, a little more work for the writer
+    /// thread) or zstd (about as small, ~10× lz4's work). Foxglove and the `mcap` tools read
+    /// all three.
     #[arg(long, value_enum, default_value_t = LogCompression::None, conflicts_with = "no_log")]
     pub log_compression: LogCompression,
 }
