@@ -18,6 +18,7 @@ use std::path::PathBuf;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
+use common::python::require_python;
 use common::synthetic::{self, FRAMES_PER_S};
 use cornerbot_runlog::recover::{recover_bytes, recover_bytes_with};
 use cornerbot_runlog::{
@@ -336,37 +337,9 @@ fn a_killed_compressed_writer_leaves_recoverable_chunks() {
 
 // ---- the reference Python reader ----
 
-fn python_ready() -> Result<(), String> {
-    let out = Command::new("python3")
-        .args(["-c", "import mcap, jsonschema, zstandard, lz4"])
-        .output()
-        .map_err(|e| format!("python3 not runnable: {e}"))?;
-    if out.status.success() {
-        Ok(())
-    } else {
-        Err(format!(
-            "python3 lacks mcap/jsonschema/zstandard/lz4: {}",
-            String::from_utf8_lossy(&out.stderr).trim()
-        ))
-    }
-}
-
-fn require_python() -> bool {
-    match python_ready() {
-        Ok(()) => true,
-        Err(why) if std::env::var_os("CI").is_some() => {
-            panic!("{why} (CI must run this check: pip install mcap jsonschema zstandard lz4)")
-        }
-        Err(why) => {
-            eprintln!("SKIPPED: {why}");
-            false
-        }
-    }
-}
-
 #[test]
 fn python_mcap_reads_and_validates_our_compressed_logs() {
-    if !require_python() {
+    if !require_python(&["mcap", "jsonschema", "zstandard", "lz4"]) {
         return;
     }
     let tools = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../tools/mcap-check");

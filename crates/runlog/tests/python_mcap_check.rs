@@ -10,43 +10,16 @@ mod common;
 use std::path::PathBuf;
 use std::process::Command;
 
+use common::python::require_python;
 use common::synthetic;
 
 fn tools() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../tools/mcap-check")
 }
 
-fn python_ready() -> Result<(), String> {
-    let out = Command::new("python3")
-        .args(["-c", "import mcap, jsonschema"])
-        .output()
-        .map_err(|e| format!("python3 not runnable: {e}"))?;
-    if out.status.success() {
-        Ok(())
-    } else {
-        Err(format!(
-            "python3 lacks mcap/jsonschema: {}",
-            String::from_utf8_lossy(&out.stderr).trim()
-        ))
-    }
-}
-
-fn require_python() -> bool {
-    match python_ready() {
-        Ok(()) => true,
-        Err(why) if std::env::var_os("CI").is_some() => {
-            panic!("{why} (CI must run this check: pip install mcap jsonschema)")
-        }
-        Err(why) => {
-            eprintln!("SKIPPED: {why}");
-            false
-        }
-    }
-}
-
 #[test]
 fn python_mcap_reads_and_validates_our_log() {
-    if !require_python() {
+    if !require_python(&["mcap", "jsonschema"]) {
         return;
     }
     let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("python_mcap_check");
@@ -80,7 +53,7 @@ fn python_mcap_reads_and_validates_our_log() {
 
 #[test]
 fn python_checker_passes_its_own_tests() {
-    if !require_python() {
+    if !require_python(&["mcap", "jsonschema"]) {
         return;
     }
     let out = Command::new("python3")

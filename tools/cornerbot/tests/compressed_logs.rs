@@ -11,6 +11,8 @@
 mod common;
 #[path = "../../../crates/runlog/tests/common/compress.rs"]
 mod compress;
+#[path = "../../../crates/runlog/tests/common/python.rs"]
+mod python;
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -18,6 +20,7 @@ use std::sync::OnceLock;
 
 use common::{cornerbot, text};
 use compress::{chunks, compressed_copy};
+use python::require_python;
 
 fn s(p: &Path) -> &str {
     p.to_str().unwrap()
@@ -230,34 +233,6 @@ fn damage_in_a_compressed_chunk_is_a_clean_error_with_its_offset() {
 // ---------------------------------------------------------------------------------------------
 // Independent encoder: the Python `mcap` writer.
 
-fn python_ready() -> Result<(), String> {
-    let out = Command::new("python3")
-        .args(["-c", "import mcap, zstandard, lz4.frame"])
-        .output()
-        .map_err(|e| format!("python3 not runnable: {e}"))?;
-    if out.status.success() {
-        Ok(())
-    } else {
-        Err(format!(
-            "python3 lacks mcap/zstandard/lz4: {}",
-            String::from_utf8_lossy(&out.stderr).trim()
-        ))
-    }
-}
-
-fn require_python() -> bool {
-    match python_ready() {
-        Ok(()) => true,
-        Err(why) if std::env::var_os("CI").is_some() => {
-            panic!("{why} (CI must run this check: pip install mcap zstandard lz4)")
-        }
-        Err(why) => {
-            eprintln!("SKIPPED: {why}");
-            false
-        }
-    }
-}
-
 /// Re-write a log with the Python `mcap` writer: every schema, channel, message, metadata
 /// record and attachment, chunks compressed with argv[3] (`ZSTD` or `LZ4`).
 const REWRITE: &str = r#"
@@ -293,7 +268,7 @@ print(n)
 
 #[test]
 fn logs_the_python_mcap_writer_compresses_replay_identically() {
-    if !require_python() {
+    if !require_python(&["mcap", "zstandard", "lz4.frame"]) {
         return;
     }
     let dir = fresh_dir("python");

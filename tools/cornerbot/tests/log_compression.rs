@@ -9,11 +9,14 @@
 //! CI (`CI` set), where it fails.
 
 mod common;
+#[path = "../../../crates/runlog/tests/common/python.rs"]
+mod python;
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use common::{cornerbot, text};
+use python::require_python;
 
 const COMPRESSED: [&str; 2] = ["lz4", "zstd"];
 
@@ -304,37 +307,9 @@ fn a_board_run_records_a_compressed_log() {
     assert!(text(&o).0.contains("identical"), "{}", text(&o).0);
 }
 
-fn python_ready() -> Result<(), String> {
-    let out = Command::new("python3")
-        .args(["-c", "import mcap, jsonschema, zstandard, lz4"])
-        .output()
-        .map_err(|e| format!("python3 not runnable: {e}"))?;
-    if out.status.success() {
-        Ok(())
-    } else {
-        Err(format!(
-            "python3 lacks mcap/jsonschema/zstandard/lz4: {}",
-            String::from_utf8_lossy(&out.stderr).trim()
-        ))
-    }
-}
-
-fn require_python() -> bool {
-    match python_ready() {
-        Ok(()) => true,
-        Err(why) if std::env::var_os("CI").is_some() => {
-            panic!("{why} (CI must run this check: pip install mcap jsonschema zstandard lz4)")
-        }
-        Err(why) => {
-            eprintln!("SKIPPED: {why}");
-            false
-        }
-    }
-}
-
 #[test]
 fn python_mcap_reads_and_validates_compressed_run_logs() {
-    if !require_python() {
+    if !require_python(&["mcap", "jsonschema", "zstandard", "lz4"]) {
         return;
     }
     let check = common::root().join("tools/mcap-check/check.py");
