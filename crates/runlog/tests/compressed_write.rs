@@ -8,16 +8,16 @@
 //! `lz4` (`.ci/run` installs them). Where they are missing it says so and passes — except under
 //! CI (`CI` set), where it fails.
 //!
-//! The killed-writer test runs this test binary again as its child: with `CHILD_ENV` set, the
-//! test records a slow compressed synthetic run into that path until it is killed.
+//! The killed-writer test runs this test binary again as its child (`common::killed`), which
+//! records a slow zstd-compressed synthetic run until it is killed.
 
 mod common;
 
 use std::collections::BTreeMap;
 use std::path::PathBuf;
-use std::process::{Command, Stdio};
-use std::time::{Duration, Instant};
+use std::process::Command;
 
+use common::killed::{self, CHILD_FRAMES};
 use common::python::require_python;
 use common::synthetic::{self, FRAMES_PER_S};
 use cornerbot_runlog::recover::{recover_bytes, recover_bytes_with};
@@ -241,52 +241,16 @@ fn recover_keeps_or_changes_the_compression() {
 
 // ---- a killed compressed writer ----
 
-const CHILD_ENV: &str = "CORNERBOT_RUNLOG_TEST_COMPRESSED_CHILD_OUT";
 const TEST_NAME: &str = "a_killed_compressed_writer_leaves_recoverable_chunks";
-/// The child stops by itself after this many frames (~2 minutes), should the parent not kill it.
-const CHILD_FRAMES: u64 = 60_000;
-
-fn child(path: &str) {
-    let mut rec = Recorder::create(path, config(99, Compression::Zstd)).unwrap();
-    synthetic::record(&mut rec, 99, CHILD_FRAMES, |_| {
-        std::thread::sleep(Duration::from_millis(2))
-    })
-    .unwrap();
-    rec.finish().unwrap();
-}
 
 #[test]
 fn a_killed_compressed_writer_leaves_recoverable_chunks() {
-    if let Ok(path) = std::env::var(CHILD_ENV) {
-        child(&path);
+    if killed::run_as_child(|| config(99, Compression::Zstd)) {
         return;
     }
     let path = common::temp_path("killed-zstd.mcap");
     let fixed_path = common::temp_path("killed-zstd.recovered.mcap");
-    let mut proc = Command::new(std::env::current_exe().unwrap())
-        .args(["--exact", TEST_NAME, "--nocapture", "--test-threads=1"])
-        .env(CHILD_ENV, &path)
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
-    // Wait until at least 4 seconds of log time are on disk, then kill mid-run.
-    let deadline = Instant::now() + Duration::from_secs(60);
-    let seen = loop {
-        std::thread::sleep(Duration::from_millis(50));
-        let frames = LogReader::open_partial(&path)
-            .map(|p| p.log.frames().count() as u64)
-            .unwrap_or(0);
-        if frames >= 4 * FRAMES_PER_S {
-            break frames;
-        }
-        assert!(Instant::now() < deadline, "child wrote too little in 60 s");
-        if let Some(status) = proc.try_wait().unwrap() {
-            panic!("child exited early: {status}");
-        }
-    };
-    proc.kill().unwrap(); // SIGKILL on Unix
-    proc.wait().unwrap();
+    let seen = killed::record_and_kill(TEST_NAME, &path);
 
     assert!(
         LogReader::open(&path).is_err(),

@@ -1,64 +1,24 @@
 //! A writer killed with SIGKILL mid-run leaves a file whose complete chunks are all readable,
 //! and `recover` turns it into a valid, indexed file holding exactly those chunks' messages.
 //!
-//! The test binary runs itself as the child: with `CHILD_ENV` set, the test below records a slow
-//! synthetic run (2 ms of wall time per 20 ms frame) into that path until it is killed.
+//! The test binary runs itself as the child (`common::killed`).
 
 mod common;
 
-use std::process::{Command, Stdio};
-use std::time::{Duration, Instant};
-
+use common::killed::{self, CHILD_FRAMES};
 use common::synthetic::{self, FRAMES_PER_S};
-use cornerbot_runlog::{recover, LogReader, Problem, Recorder};
+use cornerbot_runlog::{recover, LogReader, Problem};
 
-const CHILD_ENV: &str = "CORNERBOT_RUNLOG_TEST_CHILD_OUT";
 const TEST_NAME: &str = "killed_writer_leaves_recoverable_chunks";
-/// The child stops by itself after this many frames (~2 minutes), should the parent not kill it.
-const CHILD_FRAMES: u64 = 60_000;
-
-fn child(path: &str) {
-    let mut rec = Recorder::create(path, synthetic::config(99)).unwrap();
-    synthetic::record(&mut rec, 99, CHILD_FRAMES, |_| {
-        std::thread::sleep(Duration::from_millis(2))
-    })
-    .unwrap();
-    rec.finish().unwrap();
-}
 
 #[test]
 fn killed_writer_leaves_recoverable_chunks() {
-    if let Ok(path) = std::env::var(CHILD_ENV) {
-        child(&path);
+    if killed::run_as_child(|| synthetic::config(99)) {
         return;
     }
     let path = common::temp_path("killed.mcap");
     let fixed_path = common::temp_path("killed.recovered.mcap");
-    let mut proc = Command::new(std::env::current_exe().unwrap())
-        .args(["--exact", TEST_NAME, "--nocapture", "--test-threads=1"])
-        .env(CHILD_ENV, &path)
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
-
-    // Wait until at least 4 seconds of log time are on disk, then kill mid-run.
-    let deadline = Instant::now() + Duration::from_secs(60);
-    let seen = loop {
-        std::thread::sleep(Duration::from_millis(50));
-        let frames = LogReader::open_partial(&path)
-            .map(|p| p.log.frames().count() as u64)
-            .unwrap_or(0);
-        if frames >= 4 * FRAMES_PER_S {
-            break frames;
-        }
-        assert!(Instant::now() < deadline, "child wrote too little in 60 s");
-        if let Some(status) = proc.try_wait().unwrap() {
-            panic!("child exited early: {status}");
-        }
-    };
-    proc.kill().unwrap(); // SIGKILL on Unix
-    proc.wait().unwrap();
+    let seen = killed::record_and_kill(TEST_NAME, &path);
 
     // The killed file is not a complete log…
     let err = LogReader::open(&path).unwrap_err();

@@ -1,6 +1,7 @@
 //! Helpers shared by the integration tests.
 #![allow(dead_code)]
 
+pub mod killed;
 pub mod python;
 pub mod schema_check;
 pub mod synthetic;
