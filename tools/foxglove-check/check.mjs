@@ -6,13 +6,16 @@
 // For each channel whose schema name is a Foxglove well-known type (`foxglove.*`) it checks:
 //   - the encodings are `jsonschema` / `json`;
 //   - the schema the log embeds has the same object layout as the official one: at every object,
-//     the same property names, the same required fields, the same types and enum numbers;
+//     the same property names, the same required fields, the same types and enum numbers. Two
+//     narrowings are notes, not failures (failures with --strict-layout): requiring more of the
+//     official fields (cornerbot requires `sec` and `nsec` of every time), and an array whose
+//     items are an empty-`properties` placeholder, where every message must then leave it empty;
 //   - every message parses as JSON, validates against the official schema (ajv), and has no
 //     field the official schema does not declare (Foxglove would silently ignore it).
 // It reads every message of every channel (so every chunk is decompressed and CRC-checked), prints
 // one summary line per channel, and names each failure by channel, log time and JSON pointer.
 //
-//   node tools/foxglove-check/check.mjs LOG.mcap [LOG2.mcap …] [--max-reported N]
+//   node tools/foxglove-check/check.mjs LOG.mcap [LOG2.mcap …] [--max-reported N] [--strict-layout]
 //
 // Exit status: 0 all checks passed, 1 a check failed, 2 bad usage or an unreadable file.
 
@@ -36,7 +39,7 @@ const versions = Object.fromEntries(
   ),
 );
 
-const USAGE = "usage: check.mjs LOG.mcap [LOG.mcap …] [--max-reported N]";
+const USAGE = "usage: check.mjs LOG.mcap [LOG.mcap …] [--max-reported N] [--strict-layout]";
 
 /** One failure: where (channel, log time, JSON pointer) and why. */
 class Failures {
@@ -101,8 +104,19 @@ const typeOf = (node) => (node.type === undefined ? undefined : [node.type].flat
  * (`want`): property names, required fields, types and enum numbers at every object and array
  * item, each named by its JSON pointer in the schema.
  */
-function layoutDiff(got, want, ptr = "", out = []) {
+function layoutDiff(got, want, ptr = "", out = [], notes = [], placeholders = []) {
   const at = ptr || "/";
+  // A documented narrowing (FORMAT.md), a note rather than a failure unless --strict-layout:
+  // an array the log never fills may describe its items by an empty `properties` placeholder;
+  // the messages are then held to an empty array there.
+  if (
+    got && typeof got === "object" && got.properties && Object.keys(got.properties).length === 0 &&
+    want.properties && Object.keys(want.properties).length > 0 && ptr.endsWith("/items")
+  ) {
+    notes.push(`${at}: items not described (placeholder); messages must leave this array empty`);
+    placeholders.push(ptr.slice(0, -"/items".length));
+    return { out, notes, placeholders };
+  }
   if (!got || typeof got !== "object") {
     out.push(`${at}: embedded schema has no object here`);
     return out;
@@ -118,7 +132,7 @@ function layoutDiff(got, want, ptr = "", out = []) {
   const gp = got.properties ?? {};
   for (const p of Object.keys(wp)) {
     if (!(p in gp)) out.push(`${at}: property "${p}" missing (official has it)`);
-    else layoutDiff(gp[p], wp[p], `${ptr}/properties/${escPtr(p)}`, out);
+    else layoutDiff(gp[p], wp[p], `${ptr}/properties/${escPtr(p)}`, out, notes, placeholders);
   }
   for (const p of Object.keys(gp)) {
     if (!(p in wp)) out.push(`${at}: property "${p}" is not in the official schema`);
@@ -126,12 +140,26 @@ function layoutDiff(got, want, ptr = "", out = []) {
   const wr = [...(want.required ?? [])].sort();
   const gr = [...(got.required ?? [])].sort();
   if (JSON.stringify(wr) !== JSON.stringify(gr)) {
-    out.push(`${at}: required ${JSON.stringify(gr)}, official ${JSON.stringify(wr)}`);
+    const text = `${at}: required ${JSON.stringify(gr)}, official ${JSON.stringify(wr)}`;
+    // Requiring more of the official properties is stricter, never incompatible: a note.
+    const stricter = wr.every((r) => gr.includes(r)) && gr.every((r) => r in wp);
+    (stricter ? notes : out).push(text);
   }
   if (want.items && typeof want.items === "object" && !Array.isArray(want.items)) {
-    layoutDiff(got.items, want.items, `${ptr}/items`, out);
+    layoutDiff(got.items, want.items, `${ptr}/items`, out, notes, placeholders);
   }
-  return out;
+  return { out, notes, placeholders };
+}
+
+/** `schema` with `maxItems: 0` on the array nodes at the given schema pointers. */
+function emptied(schema, pointers) {
+  const copy = structuredClone(schema);
+  for (const ptr of pointers) {
+    let node = copy;
+    for (const part of ptr.split("/").slice(1)) node = node[part.replaceAll("~1", "/").replaceAll("~0", "~")];
+    node.maxItems = 0;
+  }
+  return copy;
 }
 
 /** What ajv said, one string per error: JSON pointer of the field and the reason. */
@@ -142,6 +170,9 @@ function ajvErrors(errors) {
   const shown = all.filter((e) => !(e.keyword === "const" && oneOfAt.has(e.instancePath)));
   return shown.map((e) => {
     const where = e.instancePath || "/";
+    if (e.keyword === "maxItems" && e.params.limit === 0) {
+      return `${where}: not empty, but the embedded schema does not describe its items`;
+    }
     if (e.keyword === "additionalProperties") {
       return `${where}/${escPtr(e.params.additionalProperty)}: field not in the official schema`;
     }
@@ -170,7 +201,8 @@ const decompressHandlers = {
 };
 
 /** Checks one log; returns its number of failures, or throws when it cannot be read at all. */
-async function checkLog(path, maxReported) {
+async function checkLog(path, maxReported, strictLayout) {
+  const notes = new Set(); // narrowings, once per schema
   const handle = await open(path, "r");
   try {
     const { size } = await handle.stat();
@@ -204,13 +236,17 @@ async function checkLog(path, maxReported) {
       } catch (e) {
         fails.add(ch.topic, `embedded schema "${name}" is not JSON: ${e.message}`);
       }
+      let placeholders = [];
       if (embedded !== undefined) {
         const diff = layoutDiff(embedded, want);
-        for (const d of diff) fails.add(ch.topic, `embedded schema ${name} differs from the official one at ${d}`);
-        row.layout = diff.length ? "DIFFERS" : "same";
+        placeholders = diff.placeholders;
+        if (strictLayout) diff.out.push(...diff.notes.splice(0));
+        for (const d of diff.out) fails.add(ch.topic, `embedded schema ${name} differs from the official one at ${d}`);
+        for (const n of diff.notes) notes.add(`${name} ${n}`);
+        row.layout = diff.out.length ? "DIFFERS" : diff.notes.length ? `same (narrower: ${diff.notes.length} note(s))` : "same";
       }
       row.validate = ajvFor(want).compile(want);
-      row.validateClosed = ajvFor(want).compile(closed(want));
+      row.validateClosed = ajvFor(want).compile(closed(emptied(want, placeholders)));
     }
 
     let total = 0;
@@ -240,6 +276,7 @@ async function checkLog(path, maxReported) {
       }
     }
 
+    for (const n of notes) console.log(`note: embedded ${n}`);
     const foxglove = [...checks.values()].filter((r) => r.name.startsWith("foxglove."));
     if (foxglove.length === 0) fails.add("(log)", "no channel has a foxglove.* schema");
     for (const r of [...checks.values()].sort((a, b) => a.topic.localeCompare(b.topic))) {
@@ -256,6 +293,7 @@ async function checkLog(path, maxReported) {
 async function main(argv) {
   const logs = [];
   let maxReported = 20;
+  let strictLayout = false;
   for (let i = 0; i < argv.length; i++) {
     if (argv[i] === "--max-reported") {
       maxReported = Number(argv[++i]);
@@ -263,6 +301,8 @@ async function main(argv) {
         console.error(`--max-reported wants a whole number, got ${JSON.stringify(argv[i])}\n${USAGE}`);
         return 2;
       }
+    } else if (argv[i] === "--strict-layout") {
+      strictLayout = true;
     } else if (argv[i] === "-h" || argv[i] === "--help") {
       console.log(USAGE);
       return 0;
@@ -280,7 +320,7 @@ async function main(argv) {
   let failed = 0;
   for (const log of logs) {
     try {
-      failed += await checkLog(log, maxReported);
+      failed += await checkLog(log, maxReported, strictLayout);
     } catch (e) {
       console.error(`${log}: cannot read: ${e.message}`);
       return 2;

@@ -27,7 +27,7 @@ const goodLog = (t) => ({
 });
 
 /** Writes a log with one `foxglove.Log` channel; returns its path. */
-async function writeLog(name, { schema = official.Log, messages = [goodLog(5)], compress } = {}) {
+async function writeLog(name, { schema = official.Log, messages = [goodLog(5)], compress, schemaName = "foxglove.Log", topic = "/log" } = {}) {
   await zstd.isLoaded;
   const buf = new TempBuffer();
   const w = new McapWriter({
@@ -36,11 +36,11 @@ async function writeLog(name, { schema = official.Log, messages = [goodLog(5)], 
   });
   await w.start({ profile: "", library: "foxglove-check test" });
   const schemaId = await w.registerSchema({
-    name: "foxglove.Log",
+    name: schemaName,
     encoding: "jsonschema",
     data: new TextEncoder().encode(JSON.stringify(schema)),
   });
-  const channelId = await w.registerChannel({ topic: "/log", schemaId, messageEncoding: "json", metadata: new Map() });
+  const channelId = await w.registerChannel({ topic, schemaId, messageEncoding: "json", metadata: new Map() });
   let seq = 0;
   for (const m of messages) {
     await w.addMessage({
@@ -57,6 +57,9 @@ async function writeLog(name, { schema = official.Log, messages = [goodLog(5)], 
   writeFileSync(path, buf.get());
   return path;
 }
+
+const writeScene = (name, schema, messages) =>
+  writeLog(name, { schema, messages, schemaName: "foxglove.SceneUpdate", topic: "/scene" });
 
 function check(...args) {
   const r = spawnSync(process.execPath, [CHECK, ...args], { encoding: "utf8" });
@@ -104,12 +107,43 @@ test("an embedded schema that differs from the official one fails", async () => 
   delete schema.properties.file;
   schema.required = schema.required.filter((f) => f !== "file");
   schema.properties.line.type = "number";
-  schema.properties.timestamp.required = ["sec", "nsec"];
   const r = check(await writeLog("schema", { schema, messages: [goodLog(1)] }));
   assert.equal(r.status, 1, r.out);
   assert.match(r.out, /differs from the official one at \/: property "file" missing/);
   assert.match(r.out, /at \/properties\/line: type number, official integer/);
-  assert.match(r.out, /at \/properties\/timestamp: required \["nsec","sec"\], official \[\]/);
+});
+
+test("requiring more official fields is a note, a failure with --strict-layout", async () => {
+  const schema = structuredClone(official.Log);
+  schema.properties.timestamp.required = ["sec", "nsec"];
+  const log = await writeLog("stricter", { schema, messages: [goodLog(1)] });
+  const r = check(log);
+  assert.equal(r.status, 0, r.out);
+  assert.match(r.out, /note: embedded foxglove\.Log \/properties\/timestamp: required \["nsec","sec"\], official \[\]/);
+  assert.match(r.out, /embedded schema same \(narrower: 1 note\(s\)\)/);
+  const strict = check("--strict-layout", log);
+  assert.equal(strict.status, 1, strict.out);
+  assert.match(strict.out, /FAIL \/log: embedded schema foxglove\.Log differs .* at \/properties\/timestamp: required/);
+});
+
+test("an array described by a placeholder must stay empty", async () => {
+  const schema = structuredClone(official.SceneUpdate);
+  schema.properties.entities.items.properties.cubes.items = { title: "foxglove.CubePrimitive", type: "object", properties: {} };
+  const entity = (cubes) => ({
+    timestamp: { sec: 0, nsec: 0 }, frame_id: "world", id: "e", lifetime: { sec: 0, nsec: 0 },
+    frame_locked: false, metadata: [], arrows: [], cubes, spheres: [], cylinders: [], lines: [],
+    triangles: [], texts: [], models: [],
+  });
+  const cube = { pose: { position: { x: 0, y: 0, z: 0 }, orientation: { x: 0, y: 0, z: 0, w: 1 } },
+    size: { x: 1, y: 1, z: 1 }, color: { r: 1, g: 1, b: 1, a: 1 } };
+  const ok = await writeScene("placeholder-ok", schema, [{ deletions: [], entities: [entity([])] }]);
+  const bad = await writeScene("placeholder-bad", schema, [{ deletions: [], entities: [entity([cube])] }]);
+  const r = check(ok);
+  assert.equal(r.status, 0, r.out);
+  assert.match(r.out, /cubes\/items: items not described \(placeholder\)/);
+  const rb = check(bad);
+  assert.equal(rb.status, 1, rb.out);
+  assert.match(rb.out, /\/entities\/0\/cubes: not empty, but the embedded schema does not describe its items/);
 });
 
 test("bad usage and unreadable files exit with status 2", async () => {

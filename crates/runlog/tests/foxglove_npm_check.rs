@@ -31,7 +31,8 @@ fn text(out: &Output) -> String {
 }
 
 fn run(cmd: &mut Command, what: &str) -> Result<Output, String> {
-    cmd.output().map_err(|e| format!("{what} not runnable: {e}"))
+    cmd.output()
+        .map_err(|e| format!("{what} not runnable: {e}"))
 }
 
 /// `npm ci` unless `node_modules` already holds the install of the current lock file.
@@ -153,8 +154,8 @@ fn foxglove_libraries_read_and_validate_our_logs() {
         }
     }
     assert!(
-        out.lines().any(|l| l.trim_start().starts_with("/scan/")
-            && l.contains("foxglove.LaserScan")),
+        out.lines()
+            .any(|l| l.trim_start().starts_with("/scan/") && l.contains("foxglove.LaserScan")),
         "no scan channel checked:\n{out}"
     );
     assert!(out.contains("foxglove-check: all checks passed"), "{out}");
@@ -170,9 +171,5 @@ fn foxglove_checker_passes_its_own_tests() {
         .current_dir(tool())
         .output()
         .unwrap();
-    assert!(
-        out.status.success(),
-        "node --test failed:\n{}",
-        text(&out)
-    );
+    assert!(out.status.success(), "node --test failed:\n{}", text(&out));
 }
