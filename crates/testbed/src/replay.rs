@@ -429,6 +429,15 @@ fn to_json<T: Serialize>(v: &T) -> Value {
     serde_json::to_value(v).unwrap_or(Value::Null)
 }
 
+/// A replayed command as a value, for a report: parsed from the text the recorder writes, so its
+/// f32 wheels print as the recorded ones do (`0.59902066`, not the f64 widening
+/// `0.5990206599235535`, which would look like a difference where there is none).
+fn command_json(c: &MotorCommand) -> Value {
+    let mut text = Vec::new();
+    runlog::motor_command_json(&mut text, c);
+    serde_json::from_slice(&text).unwrap_or_else(|_| to_json(c))
+}
+
 /// Bit-exact equality of commands (`-0.0 ≠ 0.0`).
 fn same_command(a: &MotorCommand, b: &MotorCommand) -> bool {
     a.seq == b.seq
@@ -504,7 +513,7 @@ impl RunObserver for Comparer<'_> {
                 .is_some_and(|(text, offset)| self.same_command(text, offset, &step.command));
             self.divergence =
                 self.commands
-                    .judged(t_ns, &step.command, same, command_text_json, to_json);
+                    .judged(t_ns, &step.command, same, command_text_json, command_json);
         }
         Ok(())
     }

@@ -152,7 +152,8 @@ impl From<LogCompression> for testbed::runlog::Compression {
 
 #[derive(Debug, Args)]
 pub struct VirtualBoardArgs {
-    /// The scenario file (scenarios/physics/…).
+    /// The scenario file (scenarios/physics/…), or a bundled scenario's name (corridor,
+    /// w2-l-room, …).
     pub scenario: PathBuf,
     /// Run the board's clock on simulated time, as fast as the host answers each frame, instead
     /// of a real 50 Hz board.
@@ -165,7 +166,8 @@ pub struct VirtualBoardArgs {
     #[arg(long, default_value_t = 5.0)]
     pub host_gone: f64,
     /// Also make this symlink point at the pseudo-terminal (a stable device name). An existing
-    /// symlink is replaced; any other existing file is refused.
+    /// symlink is replaced unless its pseudo-terminal is still open (another virtual board's);
+    /// any other existing file is refused.
     #[arg(long)]
     pub link: Option<PathBuf>,
     /// Override the scenario's seed.

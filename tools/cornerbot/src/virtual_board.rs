@@ -11,8 +11,10 @@ use testbed::virtual_board::{run_virtual_board, Pacing, VirtualBoardOptions};
 use crate::cli::VirtualBoardArgs;
 
 pub fn run(args: VirtualBoardArgs) -> Result<()> {
-    let mut scenario = Scenario::load(&args.scenario)
-        .with_context(|| format!("loading {}", args.scenario.display()))?;
+    // A file or a bundled scenario's name, as for `run`.
+    let scenario_file = crate::physics_sweep::one_scenario(&args.scenario, "virtual-board")?;
+    let mut scenario = Scenario::load(&scenario_file)
+        .with_context(|| format!("loading {}", scenario_file.display()))?;
     if let Some(seed) = args.seed {
         scenario = scenario.with_seed(seed);
     }
