@@ -107,38 +107,17 @@ fn read_text(path: &Path) -> Result<String, RecordSetupError> {
 /// machine for a checkout-relative run), else as it is; `.` and `dir/..` taken out either way
 /// (`scenarios/physics/../paper/w1-room.ron` → `scenarios/paper/w1-room.ron`).
 fn display_name(path: &Path) -> String {
-    let path = lexically_clean(path);
+    let path = crate::world_files::lexically_clean(path);
     std::env::current_dir()
         .ok()
         .and_then(|cwd| {
-            path.strip_prefix(lexically_clean(&cwd))
+            path.strip_prefix(crate::world_files::lexically_clean(&cwd))
                 .ok()
                 .map(Path::to_path_buf)
         })
         .unwrap_or(path)
         .display()
         .to_string()
-}
-
-/// `path` without `.` components and with each `name/..` pair removed, by its text alone: a name
-/// for people to read, not a path to open (a symbolic link followed by `..` may lead elsewhere).
-fn lexically_clean(path: &Path) -> PathBuf {
-    use std::path::Component;
-    let mut out = PathBuf::new();
-    for c in path.components() {
-        match c {
-            Component::CurDir => {}
-            Component::ParentDir
-                if matches!(out.components().next_back(), Some(Component::Normal(_))) =>
-            {
-                out.pop();
-            }
-            // `/..` is `/`.
-            Component::ParentDir if out.has_root() && out.parent().is_none() => {}
-            c => out.push(c),
-        }
-    }
-    out
 }
 
 fn json<T: serde::Serialize>(what: &'static str, v: &T) -> Result<String, RecordSetupError> {
@@ -504,27 +483,5 @@ impl RunObserver for RunRecorder {
         }
         self.record_map(t_ns, mapper)?;
         Ok(())
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn names_lose_dots_and_dir_dot_dot_pairs() {
-        let clean = |p: &str| lexically_clean(Path::new(p)).display().to_string();
-        assert_eq!(
-            clean("scenarios/physics/../paper/w1-room.ron"),
-            "scenarios/paper/w1-room.ron"
-        );
-        assert_eq!(
-            clean("/w/crates/testbed/../../scenarios/./physics/w2.ron"),
-            "/w/scenarios/physics/w2.ron"
-        );
-        assert_eq!(clean("../../a/b"), "../../a/b");
-        assert_eq!(clean("a/../../b"), "../b");
-        assert_eq!(clean("/../a"), "/a");
-        assert_eq!(clean("./a"), "a");
     }
 }

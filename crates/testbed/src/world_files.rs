@@ -19,14 +19,38 @@ pub fn bundled(relative: &str) -> PathBuf {
     if here.is_dir() {
         return here;
     }
-    let checkout = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../..")
-        .join(relative);
+    // Cleaned (`…/crates/testbed/../../scenarios` → `…/scenarios`): the path shows in messages.
+    let checkout = lexically_clean(
+        &Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../..")
+            .join(relative),
+    );
     if checkout.is_dir() {
         checkout
     } else {
         here
     }
+}
+
+/// `path` without `.` components and with each `name/..` pair removed, by its text alone: a name
+/// for people to read, not a path to open (a symbolic link followed by `..` may lead elsewhere).
+pub(crate) fn lexically_clean(path: &Path) -> PathBuf {
+    use std::path::Component;
+    let mut out = PathBuf::new();
+    for c in path.components() {
+        match c {
+            Component::CurDir => {}
+            Component::ParentDir
+                if matches!(out.components().next_back(), Some(Component::Normal(_))) =>
+            {
+                out.pop();
+            }
+            // `/..` is `/`.
+            Component::ParentDir if out.has_root() && out.parent().is_none() => {}
+            c => out.push(c),
+        }
+    }
+    out
 }
 
 /// Expand paths into world files: folders become their `*.ron` files in name order; a
@@ -107,4 +131,26 @@ pub fn load(files: &[PathBuf]) -> Result<Vec<SweepWorld>, TestbedError> {
             })
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn names_lose_dots_and_dir_dot_dot_pairs() {
+        let clean = |p: &str| lexically_clean(Path::new(p)).display().to_string();
+        assert_eq!(
+            clean("scenarios/physics/../paper/w1-room.ron"),
+            "scenarios/paper/w1-room.ron"
+        );
+        assert_eq!(
+            clean("/w/crates/testbed/../../scenarios/./physics/w2.ron"),
+            "/w/scenarios/physics/w2.ron"
+        );
+        assert_eq!(clean("../../a/b"), "../../a/b");
+        assert_eq!(clean("a/../../b"), "../b");
+        assert_eq!(clean("/../a"), "/a");
+        assert_eq!(clean("./a"), "a");
+    }
 }

@@ -345,8 +345,8 @@ pub struct IdealModelArgs {
     /// Other mapper settings, KEY=VALUE (repeatable), as for `replay --mapper`: e.g.
     /// max_frame=4, nth_lap.window=2 with nth_lap.min_count=2, alpha=0.95; applied together. The error model, r* and the
     /// variant's η, dof and b.p.a. reading come from --sigma, --turn-scale, --r-star and
-    /// --variant, so those keys are refused, as is a key also given by its own flag (--alpha,
-    /// --beta).
+    /// --variant, so those keys are refused, as is a key also given by its own flag (--beta;
+    /// on `sweep` also --alpha).
     #[arg(long = "mapper", value_name = "KEY=VALUE")]
     pub mapper: Vec<String>,
 }
