@@ -101,8 +101,9 @@ pub fn disc_probability(mean: [f64; 2], cov: [[f64; 2]; 2], radius: f64) -> f64 
     };
 
     let mut total = 0.0;
+    let mut budget = GK_BUDGET;
     for w in cuts.windows(2) {
-        total += adaptive_gk(&integrand, w[0], w[1], 1e-12, 0);
+        total += adaptive_gk(&integrand, w[0], w[1], 1e-12, 0, &mut budget);
     }
     if !total.is_finite() && r != 1.0 {
         // The density (up to 1/σ₁) times the chord (up to r*) overflowed: a σ₁ below ~1e-135 of
@@ -183,20 +184,37 @@ fn gk15(f: &impl Fn(f64) -> f64, a: f64, b: f64) -> (f64, f64) {
     (k * h, (k - g).abs() * h)
 }
 
-/// Adaptive bisection on the Gauss–Kronrod error estimate.
-pub(crate) fn adaptive_gk(f: &impl Fn(f64) -> f64, a: f64, b: f64, tol: f64, depth: u32) -> f64 {
+/// The most Gauss–Kronrod panels one [`disc_probability`] may evaluate (15 points each). The
+/// mapper's inputs need a few dozen; the budget only stops inputs whose rounding noise never
+/// meets the tolerance (an integrand of ~1e100 next to a tolerance of 1e-12), which would
+/// otherwise bisect every panel to depth 40: 2^40 panels, a hang.
+pub(crate) const GK_BUDGET: u32 = 1 << 14;
+
+/// Adaptive bisection on the Gauss–Kronrod error estimate, evaluating at most `budget` panels
+/// (decremented; once spent, each panel's estimate is taken as it is).
+pub(crate) fn adaptive_gk(
+    f: &impl Fn(f64) -> f64,
+    a: f64,
+    b: f64,
+    tol: f64,
+    depth: u32,
+    budget: &mut u32,
+) -> f64 {
     let (k, err) = gk15(f, a, b);
-    // A non-finite estimate cannot improve by bisection (and NaN never meets the tolerance, which
-    // would cost 2^40 evaluations): hand it back for the caller to deal with.
+    *budget = budget.saturating_sub(1);
+    // A non-finite estimate cannot improve by bisection (and NaN never meets the tolerance):
+    // hand it back for the caller to deal with.
     if !k.is_finite()
         || err <= tol.max(1e-15 * k.abs())
         || depth >= 40
+        || *budget < 2
         || b - a <= 1e-15 * (a.abs() + b.abs())
     {
         return k;
     }
     let m = 0.5 * (a + b);
-    adaptive_gk(f, a, m, 0.5 * tol, depth + 1) + adaptive_gk(f, m, b, 0.5 * tol, depth + 1)
+    adaptive_gk(f, a, m, 0.5 * tol, depth + 1, budget)
+        + adaptive_gk(f, m, b, 0.5 * tol, depth + 1, budget)
 }
 
 #[cfg(test)]
@@ -207,14 +225,57 @@ mod tests {
     use rand_distr::StandardNormal;
 
     #[test]
+    fn a_noisy_integrand_spends_the_budget_and_stops() {
+        // Rounding noise of a huge integrand never meets the tolerance: without the budget every
+        // panel would be bisected to depth 40 (2^40 panels).
+        let calls = std::cell::Cell::new(0u64);
+        let noisy = |x: f64| {
+            calls.set(calls.get() + 1);
+            1e100 * (1.0 + f64::from((x.to_bits() % 7) as u32) * 1e-12)
+        };
+        let mut budget = GK_BUDGET;
+        let v = adaptive_gk(&noisy, 0.0, 1.0, 1e-12, 0, &mut budget);
+        assert!((v / 1e100 - 1.0).abs() < 1e-11, "{v}");
+        assert_eq!(budget, 0);
+        // Each panel is 15 points; a spent budget still finishes the pending right halves.
+        assert!(
+            calls.get() <= 15 * u64::from(GK_BUDGET + 41),
+            "{} calls",
+            calls.get()
+        );
+    }
+
+    #[test]
+    fn a_tiny_spread_on_the_disc_edge_is_about_one_half() {
+        // σ = 1 µm centred on the edge of a 0.3 m disc: bisection near the edge never met the
+        // tolerance and took hours before the panel budget.
+        let p = disc_probability([0.0, 0.3], [[1e-12, 0.0], [0.0, 1e-12]], 0.3);
+        assert!((p - 0.5).abs() < 1e-5, "{p}");
+    }
+
+    #[test]
     fn quadrature_weights_and_a_known_integral() {
         let sum: f64 = 2.0 * WGK[..7].iter().sum::<f64>() + WGK[7];
         assert!((sum - 2.0).abs() < 1e-15);
         let gsum: f64 = 2.0 * WG[..3].iter().sum::<f64>() + WG[3];
         assert!((gsum - 2.0).abs() < 1e-15);
-        let v = adaptive_gk(&|x: f64| x.cos(), 0.0, std::f64::consts::PI / 2.0, 1e-14, 0);
+        let v = adaptive_gk(
+            &|x: f64| x.cos(),
+            0.0,
+            std::f64::consts::PI / 2.0,
+            1e-14,
+            0,
+            &mut { GK_BUDGET },
+        );
         assert!((v - 1.0).abs() < 1e-14);
-        let v = adaptive_gk(&|x: f64| (1.0 - x * x).max(0.0).sqrt(), -1.0, 1.0, 1e-12, 0);
+        let v = adaptive_gk(
+            &|x: f64| (1.0 - x * x).max(0.0).sqrt(),
+            -1.0,
+            1.0,
+            1e-12,
+            0,
+            &mut { GK_BUDGET },
+        );
         assert!((v - std::f64::consts::PI / 2.0).abs() < 1e-9);
     }
 
