@@ -19,7 +19,8 @@ pub enum Compression {
     None,
     /// LZ4 frames (`lz4_flex`): fast, about 3× smaller JSON logs.
     Lz4,
-    /// Zstandard frames (`ruzstd`, its fastest level, ~ zstd level 1): smaller, slower to write.
+    /// Zstandard frames (`ruzstd`, its fastest level, ~ zstd level 1): no smaller than lz4 on
+    /// cornerbot's logs and far slower to write (docs/logging-performance.md).
     Zstd,
 }
 
@@ -103,12 +104,10 @@ impl FromStr for Compression {
     type Err = UnknownCompression;
 
     fn from_str(s: &str) -> Result<Self, Self::Err> {
-        match s {
-            "none" => Ok(Compression::None),
-            "lz4" => Ok(Compression::Lz4),
-            "zstd" => Ok(Compression::Zstd),
-            _ => Err(UnknownCompression(s.to_owned())),
-        }
+        Compression::ALL
+            .into_iter()
+            .find(|c| c.name() == s)
+            .ok_or_else(|| UnknownCompression(s.to_owned()))
     }
 }
 
