@@ -7,6 +7,7 @@ mod common;
 #[path = "common/compress.rs"]
 mod compress;
 
+use common::read_back::{messages, project, streamed};
 use common::synthetic::{self, FRAMES_PER_S};
 use compress::{chunks, compressed_copy};
 use cornerbot_runlog::{recover, ChunkStream, LogReader, Problem, ReadError};
@@ -18,47 +19,11 @@ fn original() -> Vec<u8> {
     synthetic::run_bytes(11, 4 * FRAMES_PER_S).0
 }
 
-type Message = (String, u32, u64, u64, Vec<u8>);
-
-fn messages(log: &LogReader, wanted: impl Fn(&str) -> bool) -> Vec<Message> {
-    log.messages()
-        .filter(|m| wanted(m.topic))
-        .map(|m| {
-            let topic = m.topic.to_owned();
-            (
-                topic,
-                m.sequence,
-                m.log_time_ns,
-                m.publish_time_ns,
-                m.data.to_vec(),
-            )
-        })
-        .collect()
-}
-
-fn project(topic: &str) -> bool {
-    topic.starts_with("/cornerbot/")
-}
-
 fn metadata(log: &LogReader) -> Vec<(String, Vec<(String, String)>)> {
     log.metadata()
         .iter()
         .map(|m| (m.name.clone(), m.entries.clone().into_iter().collect()))
         .collect()
-}
-
-/// What a `ChunkStream` over `path` yields (channel, log time, payload), and whether its
-/// `finish` accepts the pass.
-fn streamed(path: &std::path::Path) -> (Vec<(u16, u64, Vec<u8>)>, bool) {
-    let mut s = ChunkStream::open(path, project).expect("opens through the summary");
-    let mut out = Vec::new();
-    for i in 0..s.chunk_count() {
-        s.chunk(i, |m| {
-            out.push((m.channel_id, m.log_time_ns, m.data.to_vec()))
-        })
-        .expect("chunk reads");
-    }
-    (out, s.finish())
 }
 
 #[test]

@@ -19,11 +19,12 @@ use std::process::Command;
 
 use common::killed::{self, CHILD_FRAMES};
 use common::python::require_python;
+use common::read_back::{self, messages, project};
 use common::synthetic::{self, FRAMES_PER_S};
 use cornerbot_runlog::recover::{recover_bytes, recover_bytes_with};
 use cornerbot_runlog::{
-    recover, recover_with, summarize, ChunkStream, Compression, LogReader, Problem, Recorder,
-    RecorderConfig, RecoverOptions,
+    recover, recover_with, summarize, Compression, LogReader, Problem, Recorder, RecorderConfig,
+    RecoverOptions,
 };
 
 const COMPRESSED: [Compression; 2] = [Compression::Lz4, Compression::Zstd];
@@ -43,36 +44,10 @@ fn run(seed: u64, frames: u64, compression: Compression) -> Vec<u8> {
     rec.finish().unwrap().into_inner()
 }
 
-type Message = (String, u32, u64, u64, Vec<u8>);
-
-fn messages(log: &LogReader) -> Vec<Message> {
-    log.messages()
-        .map(|m| {
-            (
-                m.topic.to_owned(),
-                m.sequence,
-                m.log_time_ns,
-                m.publish_time_ns,
-                m.data.to_vec(),
-            )
-        })
-        .collect()
-}
-
-fn project(topic: &str) -> bool {
-    topic.starts_with("/cornerbot/")
-}
-
+/// `read_back::streamed`, whose pass must finish clean.
 fn streamed(path: &std::path::Path) -> Vec<(u16, u64, Vec<u8>)> {
-    let mut s = ChunkStream::open(path, project).expect("opens through the summary");
-    let mut out = Vec::new();
-    for i in 0..s.chunk_count() {
-        s.chunk(i, |m| {
-            out.push((m.channel_id, m.log_time_ns, m.data.to_vec()))
-        })
-        .expect("chunk reads");
-    }
-    assert!(s.finish());
+    let (out, finished) = read_back::streamed(path);
+    assert!(finished);
     out
 }
 
@@ -106,7 +81,7 @@ fn compressed_logs_read_as_the_uncompressed_one_on_every_path() {
         let got = LogReader::open(&path).unwrap();
         assert_eq!(got.chunk_count(), chunks, "{c}: the same chunk boundaries");
         assert_eq!(got.chunk_compressions(), &only(c, chunks), "{c}");
-        assert_eq!(messages(&got), messages(&expect), "{c}");
+        assert_eq!(messages(&got, |_| true), messages(&expect, |_| true), "{c}");
         // The same records (at other offsets: the chunks before them shrank).
         let records = |l: &LogReader| -> Vec<_> {
             l.metadata()
@@ -184,7 +159,11 @@ fn recover_keeps_or_changes_the_compression() {
         );
         assert_eq!(report.output_bytes, std::fs::metadata(&out).unwrap().len());
         let got = LogReader::open(&out).unwrap();
-        assert_eq!(messages(&got), messages(&partial.log), "{c}");
+        assert_eq!(
+            messages(&got, |_| true),
+            messages(&partial.log, |_| true),
+            "{c}"
+        );
         assert_eq!(got.run_metadata().unwrap(), synthetic::config(8).metadata);
         assert!(got.chunk_compressions().keys().all(|k| k == c.mcap_name()));
         assert_eq!(
@@ -218,8 +197,8 @@ fn recover_keeps_or_changes_the_compression() {
         recover(&input, &plain_out).unwrap();
         assert!(std::fs::read(&none).unwrap() == std::fs::read(&plain_out).unwrap());
         assert_eq!(
-            messages(&LogReader::open(&none).unwrap()),
-            messages(&partial.log)
+            messages(&LogReader::open(&none).unwrap(), |_| true),
+            messages(&partial.log, |_| true)
         );
 
         // And the other way: an uncompressed log recovered compressed.
@@ -234,7 +213,7 @@ fn recover_keeps_or_changes_the_compression() {
         assert!(packed.len() * 2 < plain_recovered.len());
         let a = LogReader::from_bytes("packed.mcap", packed).unwrap();
         let b = LogReader::from_bytes("plain.mcap", plain_recovered.clone()).unwrap();
-        assert_eq!(messages(&a), messages(&b), "{c}");
+        assert_eq!(messages(&a, |_| true), messages(&b, |_| true), "{c}");
         assert!(a.chunk_compressions().keys().all(|k| k == c.mcap_name()));
     }
 }

@@ -3,6 +3,7 @@
 
 pub mod killed;
 pub mod python;
+pub mod read_back;
 pub mod schema_check;
 pub mod synthetic;
 
