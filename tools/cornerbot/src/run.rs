@@ -51,7 +51,9 @@ pub fn run(args: RunArgs) -> Result<()> {
         );
         crate::files::check_log_target(log, "--log", &others)?;
     }
-    std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
+    // A run refused or failed before it wrote anything (another run holds the log, a robot file
+    // that cannot be read) leaves no empty folders behind.
+    let _made = MadeFolders::create(&out)?;
     let params = PhysicsRunParams::default();
 
     let recorder = match &log_path {
@@ -110,6 +112,35 @@ pub fn run(args: RunArgs) -> Result<()> {
         eprintln!("wrote {} (cornerbot inspect / replay it)", p.display());
     }
     Ok(())
+}
+
+/// The folders `create` made for the output folder (it and any missing parents). Dropped, it
+/// removes those that are still empty, deepest first: a folder with anything in it (a log, a
+/// result, a file a user put there meanwhile) is kept, so removing never loses data.
+struct MadeFolders(Vec<PathBuf>);
+
+impl MadeFolders {
+    fn create(out: &Path) -> Result<Self> {
+        let mut missing = Vec::new();
+        let mut dir = Some(out);
+        while let Some(d) = dir.filter(|d| !d.as_os_str().is_empty() && !d.exists()) {
+            missing.push(d.to_path_buf());
+            dir = d.parent();
+        }
+        std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+        Ok(Self(missing))
+    }
+}
+
+impl Drop for MadeFolders {
+    fn drop(&mut self) {
+        for d in &self.0 {
+            // Fails, harmlessly, on a folder that is not empty.
+            if std::fs::remove_dir(d).is_err() {
+                break;
+            }
+        }
+    }
 }
 
 /// The files a run writes into its output folder besides the log.

@@ -141,7 +141,7 @@ fn run_log_refuses_a_log_another_run_is_writing() {
         "run",
         s(&scenario),
         "--out",
-        s(&dir.join("a")),
+        s(&dir.join("a/b/c")),
         "--log",
         s(&log),
     ]);
@@ -156,6 +156,20 @@ fn run_log_refuses_a_log_another_run_is_writing() {
         content,
         "the other run's log was touched"
     );
+    // The refused run leaves no empty output folders behind, parents included.
+    assert!(!dir.join("a").exists(), "the refused run left its folders");
+    // An output folder that existed before is kept, even empty.
+    std::fs::create_dir(dir.join("kept")).unwrap();
+    let o = cornerbot(&[
+        "run",
+        s(&scenario),
+        "--out",
+        s(&dir.join("kept")),
+        "--log",
+        s(&log),
+    ]);
+    assert!(!o.status.success());
+    assert!(dir.join("kept").is_dir());
     drop(other);
 }
 
