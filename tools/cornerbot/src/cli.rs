@@ -36,7 +36,7 @@ pub enum Command {
     /// with --mapper, re-evaluate loop closing on the recorded corner events with other parameters.
     Replay(ReplayArgs),
     /// Drive the real board (or a virtual one) over a serial port: the same behaviours, mapper
-    /// and MCAP recording as `run`. Ctrl-C stops the motors before closing.
+    /// and MCAP recording as `run`. Ctrl-C (or SIGTERM, SIGHUP) stops the motors before closing.
     Board(BoardArgs),
     /// Serve a scenario's physics simulation behind the board's serial protocol on a
     /// pseudo-terminal; `cornerbot board --port PATH` (or any host) can drive it.

@@ -1,6 +1,7 @@
 //! What `run` and `board` watch a run with: everything goes to the recorder (if any), the mapper's
-//! events are kept for belief.svg, progress can be narrated on stderr, and Ctrl-C ends the run
-//! cleanly so the log is finished and nothing recorded is lost.
+//! events are kept for belief.svg, progress can be narrated on stderr, and Ctrl-C (or SIGTERM,
+//! SIGHUP: a scheduler's cancel, a closed terminal) ends the run cleanly so the log is finished and
+//! nothing recorded is lost.
 
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
@@ -27,12 +28,12 @@ pub struct CliObserver {
 }
 
 impl CliObserver {
-    /// An observer whose run Ctrl-C stops.
+    /// An observer whose run Ctrl-C, SIGTERM or SIGHUP stops.
     pub fn new(recorder: Option<RunRecorder>, narrate: bool) -> Result<Self> {
         let stop = Arc::new(AtomicBool::new(false));
         let on_signal = Arc::clone(&stop);
         ctrlc::set_handler(move || on_signal.store(true, Ordering::SeqCst))
-            .context("installing the Ctrl-C handler")?;
+            .context("installing the handler for Ctrl-C, SIGTERM and SIGHUP")?;
         Ok(Self {
             recorder,
             events: Vec::new(),

@@ -1,5 +1,5 @@
 //! `cornerbot virtual-board SCENARIO`: the physics simulation behind the board protocol on a
-//! pseudo-terminal. Prints the device path, serves until the host is gone, a time limit, or Ctrl-C.
+//! pseudo-terminal. Prints the device path, serves until the host is gone, a time limit, or Ctrl-C (or SIGTERM, SIGHUP).
 
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
@@ -46,7 +46,7 @@ pub fn run(args: VirtualBoardArgs) -> Result<()> {
     let stop = Arc::new(AtomicBool::new(false));
     let on_signal = Arc::clone(&stop);
     ctrlc::set_handler(move || on_signal.store(true, Ordering::SeqCst))
-        .context("installing the Ctrl-C handler")?;
+        .context("installing the handler for Ctrl-C, SIGTERM and SIGHUP")?;
     let report = run_virtual_board(&scenario, &options, &stop, |path| {
         // The one line a host needs; flushed at once so scripts can read it.
         let _ = crate::output::print(&format!("{path}\n"));
