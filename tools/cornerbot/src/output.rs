@@ -1,22 +1,31 @@
 //! Writing to standard output: a closed pipe (`cornerbot … | head`) ends output quietly instead of
-//! panicking as `print!` would.
+//! panicking as `print!` would, and any other failure (a full disk behind `> FILE`) is an error
+//! that says it was standard output that could not be written.
 
 use std::io::Write;
+
+use anyhow::Context as _;
+
+/// What a failed write to standard output is reported as (the OS error alone names no file).
+pub const STDOUT: &str = "writing to standard output";
 
 /// Write `text` to stdout; a broken pipe is not an error.
 pub fn print(text: &str) -> anyhow::Result<()> {
     let mut out = QuietStdout::new();
-    out.write_all(text.as_bytes())?;
-    Ok(out.flush()?)
+    out.write_all(text.as_bytes())
+        .and_then(|()| out.flush())
+        .context(STDOUT)
 }
 
 /// Write a run's result as pretty JSON and a newline to stdout, streamed (a long run's result is ~100 MB
 /// of JSON, not worth holding as one string); a broken pipe is not an error.
 pub fn print_json(value: &testbed::physics_run::PhysicsRunResult) -> anyhow::Result<()> {
     let mut out = QuietStdout::new();
-    serde_json::to_writer_pretty(&mut out, value)?;
-    out.write_all(b"\n")?;
-    Ok(out.flush()?)
+    serde_json::to_writer_pretty(&mut out, value)
+        .map_err(std::io::Error::from)
+        .and_then(|()| out.write_all(b"\n"))
+        .and_then(|()| out.flush())
+        .context(STDOUT)
 }
 
 /// Standard output as a writer that takes everything once the pipe is closed (`… | head`), so a
