@@ -1,7 +1,7 @@
-//! Guards for the files a command writes: is this the same file as that one, and may this
-//! existing file be replaced.
+//! Guards for the files a command writes: is this the same file as that one, may this
+//! existing file be replaced, and writing a file whole or not at all.
 
-use std::io::Read;
+use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context, Result};
@@ -83,6 +83,90 @@ fn starts_with_mcap_magic(path: &Path) -> std::io::Result<bool> {
     Ok(head == MCAP_MAGIC)
 }
 
+/// Write the file at `path` with what `fill` writes, whole or not at all.
+///
+/// A regular file (or a new one) is written to a new file beside it, which replaces it only once
+/// everything is written and on disk: a full disk or a quota never leaves a cut file under `path`
+/// (a JSON file cut in the middle, a trace that ends early but looks complete), and an earlier
+/// file is kept as it was. `sync_all` is what reports a write that a network file system or a
+/// quota refuses only at close. A device or FIFO (`/dev/stdout`, a named pipe) is written in
+/// place: it can be neither replaced nor truncated. An I/O error names `path`.
+pub fn write_whole<T>(path: &Path, fill: impl FnOnce(&mut dyn Write) -> Result<T>) -> Result<T> {
+    let named = |e: anyhow::Error| {
+        if e.is::<std::io::Error>() {
+            e.context(format!("writing {}", path.display()))
+        } else {
+            e
+        }
+    };
+    let beside = match std::fs::metadata(path) {
+        Ok(m) if m.is_dir() => bail!("writing {}: is a directory, not a file", path.display()),
+        Ok(m) if !m.is_file() => None,
+        // A symlink to nowhere: written through, to where it points, as `File::create` does.
+        Err(_) if std::fs::symlink_metadata(path).is_ok() => None,
+        _ => {
+            // Through a symlink, the file it points to is replaced, not the link.
+            let target = std::fs::canonicalize(path).unwrap_or_else(|_| path.to_owned());
+            match create_new_beside(&target) {
+                Ok((tmp, file)) => Some((target, tmp, file)),
+                // A file we may write in a folder we may not add to: written in place.
+                Err(e) if e.kind() == std::io::ErrorKind::PermissionDenied && target.exists() => {
+                    None
+                }
+                Err(e) => return Err(named(e.into())),
+            }
+        }
+    };
+    let Some((target, tmp, file)) = beside else {
+        let written = (|| {
+            let mut out = std::io::BufWriter::new(std::fs::File::create(path)?);
+            let value = fill(&mut out)?;
+            out.flush()?;
+            Ok(value)
+        })();
+        return written.map_err(named);
+    };
+    let written = (|| {
+        if let Ok(old) = std::fs::metadata(&target) {
+            file.set_permissions(old.permissions())?;
+        }
+        let mut out = std::io::BufWriter::with_capacity(1 << 16, file);
+        let value = fill(&mut out)?;
+        let file = out.into_inner().map_err(|e| e.into_error())?;
+        file.sync_all()?;
+        drop(file);
+        std::fs::rename(&tmp, &target)?;
+        Ok(value)
+    })();
+    if written.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    written.map_err(named)
+}
+
+/// A new file beside `path` (`PATH.partial-PID-N`), created with `create_new` so that no
+/// existing file is ever written over, and its name.
+fn create_new_beside(path: &Path) -> std::io::Result<(PathBuf, std::fs::File)> {
+    for n in 0..100 {
+        let mut name = path.as_os_str().to_owned();
+        name.push(format!(".partial-{}-{n}", std::process::id()));
+        let name = PathBuf::from(name);
+        match std::fs::OpenOptions::new()
+            .write(true)
+            .create_new(true)
+            .open(&name)
+        {
+            Ok(f) => return Ok((name, f)),
+            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => continue,
+            Err(e) => return Err(e),
+        }
+    }
+    Err(std::io::Error::new(
+        std::io::ErrorKind::AlreadyExists,
+        "100 temporary files beside it exist already",
+    ))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -100,6 +184,35 @@ mod tests {
         // Not yet existing, spelled two ways.
         let later = dir.join("new/x.mcap");
         assert!(same_file(&later, &dir.join("new/../new/./x.mcap")));
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn a_file_written_whole_or_not_at_all() {
+        let dir = std::env::temp_dir().join(format!("cornerbot-whole-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let f = dir.join("result.json");
+        std::fs::write(&f, "earlier").unwrap();
+        // A writer that fails half-way (a full disk): the earlier file is kept, nothing is left.
+        let e = write_whole::<()>(&f, |w| {
+            w.write_all(b"{\"half\": ")?;
+            Err(std::io::Error::new(std::io::ErrorKind::StorageFull, "test disk full").into())
+        })
+        .unwrap_err();
+        assert!(
+            format!("{e:#}").contains("writing") && format!("{e:#}").contains("test disk full")
+        );
+        assert_eq!(std::fs::read_to_string(&f).unwrap(), "earlier");
+        assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 1);
+        // Through a symlink, the file it points to is replaced and the link kept.
+        #[cfg(unix)]
+        {
+            let link = dir.join("link.json");
+            std::os::unix::fs::symlink(&f, &link).unwrap();
+            write_whole(&link, |w| Ok(w.write_all(b"new")?)).unwrap();
+            assert!(std::fs::symlink_metadata(&link).unwrap().is_symlink());
+            assert_eq!(std::fs::read_to_string(&f).unwrap(), "new");
+        }
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }

@@ -75,8 +75,8 @@ pub fn run(args: MergeArgs) -> Result<()> {
 
 /// An output file (or "-": standard output), opened before any work so that a bad path fails at
 /// once rather than after every run. An existing file keeps its content until the new text is
-/// written, and a file opened here but never written is removed again: a failed run loses
-/// nothing and leaves nothing behind.
+/// written whole (a full disk keeps it as it was), and a file opened here but never written is
+/// removed again: a failed run loses nothing and leaves nothing behind.
 pub struct Output {
     path: PathBuf,
     file: Option<std::fs::File>,
@@ -118,17 +118,23 @@ impl Output {
         self.file.is_none()
     }
 
-    /// Replace the file's content with `text` and say so on standard error (or print it, for
-    /// standard output).
+    /// Replace the file's content with `text`, whole or not at all ([`crate::files::write_whole`]),
+    /// and say so on standard error (or print it, for standard output). A device or FIFO is
+    /// written in place, through the handle opened at the start (a FIFO's reader is already there).
     pub fn write(mut self, text: &str) -> Result<()> {
         use std::io::Write as _;
-        let Some(mut file) = self.file.take() else {
+        let Some(file) = self.file.as_mut() else {
             return crate::output::print(text);
         };
-        file.set_len(0)
-            .and_then(|()| file.write_all(text.as_bytes()))
-            .and_then(|()| file.flush())
-            .with_context(|| format!("writing {}", self.path.display()))?;
+        if file.metadata().is_ok_and(|m| m.is_file()) {
+            crate::files::write_whole(&self.path, |w| Ok(w.write_all(text.as_bytes())?))?;
+        } else {
+            file.write_all(text.as_bytes())
+                .and_then(|()| file.flush())
+                .with_context(|| format!("writing {}", self.path.display()))?;
+        }
+        // Written: nothing for `drop` to remove.
+        self.file = None;
         eprintln!("wrote {}", self.path.display());
         Ok(())
     }

@@ -257,18 +257,15 @@ fn map_picture<'a>(
     }
 }
 
+/// Written whole or not at all ([`crate::files::write_whole`]): a full disk never leaves a
+/// result.json cut in the middle.
 fn write_json(path: &Path, value: &PhysicsRunResult) -> Result<()> {
-    use std::io::Write as _;
-    let file =
-        std::fs::File::create(path).with_context(|| format!("writing {}", path.display()))?;
-    let mut out = std::io::BufWriter::new(file);
-    serde_json::to_writer_pretty(&mut out, value)
-        .map_err(std::io::Error::from)
-        .and_then(|()| out.write_all(b"\n"))
-        .and_then(|()| out.flush())
-        .with_context(|| format!("writing {}", path.display()))
+    crate::files::write_whole(path, |out| {
+        serde_json::to_writer_pretty(&mut *out, value).map_err(std::io::Error::from)?;
+        Ok(out.write_all(b"\n")?)
+    })
 }
 
 fn write(path: &Path, text: &str) -> Result<()> {
-    std::fs::write(path, text).with_context(|| format!("writing {}", path.display()))
+    crate::files::write_whole(path, |out| Ok(out.write_all(text.as_bytes())?))
 }

@@ -58,16 +58,18 @@ pub fn run(args: TraceArgs) -> Result<()> {
         .unwrap_or_else(|| out_dir.join("belief.svg"));
     // The lines are written as the run produces them, so a long trace is not held in memory.
     let (result, curves) = if json.as_os_str() == "-" {
-        trace_ideal_to(&spec, crate::output::QuietStdout::new())?
+        trace_ideal_to(&spec, crate::output::QuietStdout::new()).map_err(|e| match e {
+            TraceError::Write(e) => anyhow::Error::new(e).context(crate::output::STDOUT),
+            run => run.into(),
+        })?
     } else {
         create_parent(&json)?;
-        let file =
-            std::fs::File::create(&json).with_context(|| format!("creating {}", json.display()))?;
-        trace_ideal_to(&spec, std::io::BufWriter::new(file)).map_err(|e| match e {
-            TraceError::Write(e) => {
-                anyhow::Error::new(e).context(format!("writing {}", json.display()))
-            }
-            run => run.into(),
+        // Whole or not at all: a trace cut by a full disk would end early yet look complete.
+        crate::files::write_whole(&json, |out| {
+            trace_ideal_to(&spec, out).map_err(|e| match e {
+                TraceError::Write(e) => e.into(),
+                run => run.into(),
+            })
         })?
     };
     let title = format!(
@@ -75,8 +77,8 @@ pub fn run(args: TraceArgs) -> Result<()> {
         world.name, args.sigma, args.seed, variant
     );
     create_parent(&svg)?;
-    std::fs::write(&svg, curves.chart(&title, params.beta).to_svg())
-        .with_context(|| format!("writing {}", svg.display()))?;
+    let chart = curves.chart(&title, params.beta).to_svg();
+    crate::files::write_whole(&svg, |out| Ok(out.write_all(chart.as_bytes())?))?;
 
     let r = &result;
     let mut err = std::io::stderr().lock();
