@@ -1,6 +1,23 @@
 //! `cornerbot` — the command-line program: parse, run, map the error chain to an exit code.
 //! All the work is in the `testbed` crate; this binary only presents it.
 
+/// `eprintln!` and `eprint!` for the whole program (defined before the modules, so they shadow
+/// the standard ones everywhere), which never panic: a full or closed standard error (a batch
+/// job's log on a disk over quota, `2>&-`) must not end a command with a panic before it has
+/// written its results. What cannot be said is lost; the exit code still says how it went.
+macro_rules! eprintln {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stderr(), $($arg)*);
+    }};
+}
+macro_rules! eprint {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        let _ = write!(std::io::stderr(), $($arg)*);
+    }};
+}
+
 mod board;
 mod cli;
 mod compare;
