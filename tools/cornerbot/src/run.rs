@@ -72,13 +72,36 @@ pub fn run(args: RunArgs) -> Result<()> {
         }
         None => None,
     };
+    // The earlier run's outputs in this folder go now, not when they are replaced at the end: a
+    // run that then fails (a full disk, a physics error) must not leave another run's result
+    // beside its own log. (A refused run, above, has touched nothing.)
+    for f in &outputs {
+        match std::fs::remove_file(f) {
+            Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
+                return Err(e).with_context(|| format!("removing the earlier {}", f.display()));
+            }
+            _ => {}
+        }
+    }
     let mut observer = CliObserver::new(recorder, false)?;
     let started = std::time::Instant::now();
     let result = run_physics_observed(&scenario, &params, &mut observer);
     let wall = started.elapsed().as_secs_f64();
     // Finish the log whatever happened, so nothing recorded is lost.
-    observer.finish()?;
-    let result = result.with_context(|| format!("running {}", scenario_file.display()))?;
+    let finished = observer.finish();
+    let result = result.with_context(|| format!("running {}", scenario_file.display()));
+    if let Err(e) = finished {
+        let e = e.context(format!(
+            "the run's results ({}) were not written",
+            OUTPUTS.join(", ")
+        ));
+        return Err(match result {
+            // Both said: the run's own error would otherwise be lost behind the log's.
+            Err(run) => e.context(format!("{run:#}")),
+            Ok(_) => e,
+        });
+    }
+    let result = result?;
 
     // β the mapper actually ran with (scenario or profile may set it).
     let beta = observer

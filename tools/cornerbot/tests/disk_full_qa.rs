@@ -317,3 +317,23 @@ fn a_log_that_fills_a_real_disk_is_named_and_recoverable() {
         "{report}"
     );
 }
+
+#[test]
+fn a_failed_rerun_leaves_no_earlier_result_beside_its_log() {
+    // A finished run, then another run into the same folder whose log outgrows a 64 KiB quota.
+    let dir = fresh_dir(GROUP, "rerun");
+    let o = common::cornerbot(&["run", "w2-l-room", "--seed", "2", "--out", s(&dir)]);
+    assert!(o.status.success(), "{}", text(&o).1);
+    assert!(dir.join("result.json").is_file());
+    let o = cornerbot_limited(64, &["run", "w2-l-room", "--seed", "7", "--out", s(&dir)]);
+    let err = failed(&o, "run");
+    assert!(
+        err.contains(s(&dir.join("run.mcap")))
+            && err
+                .contains("the run's results (map.svg, belief.svg, result.json) were not written"),
+        "{err}"
+    );
+    // Only the new run's partial log is left: no result of seed 2 that a script would pair with
+    // the log of seed 7.
+    assert_eq!(names(&dir), ["run.mcap"]);
+}
