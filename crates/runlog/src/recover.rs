@@ -196,7 +196,14 @@ pub fn recover_with(
             return Err(e);
         }
     };
-    if let Err(e) = std::fs::rename(&tmp, output) {
+    // On disk before it replaces anything (the output may be the input itself): a crash or power
+    // cut after the rename must find the recovered log, not an empty file; and a quota or network
+    // file system that refuses data only when it is flushed is reported here, naming the output.
+    let synced = std::fs::OpenOptions::new()
+        .write(true)
+        .open(&tmp)
+        .and_then(|f| f.sync_all());
+    if let Err(e) = synced.and_then(|()| std::fs::rename(&tmp, output)) {
         let _ = std::fs::remove_file(&tmp);
         return Err(io(e));
     }
