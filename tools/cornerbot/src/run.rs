@@ -150,6 +150,9 @@ impl MadeFolders {
             missing.push(d.to_path_buf());
             dir = d.parent();
         }
+        if out.exists() && !out.is_dir() {
+            anyhow::bail!("--out {}: exists and is not a folder", out.display());
+        }
         std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
         Ok(Self(missing))
     }

@@ -170,6 +170,20 @@ fn run_log_refuses_a_log_another_run_is_writing() {
     ]);
     assert!(!o.status.success());
     assert!(dir.join("kept").is_dir());
+    // An output "folder" that is a file is named as such (not "File exists").
+    std::fs::write(dir.join("plain"), "x").unwrap();
+    let o = cornerbot(&[
+        "run",
+        s(&scenario),
+        "--out",
+        s(&dir.join("plain")),
+        "--no-log",
+    ]);
+    assert!(
+        stderr(&o).contains("exists and is not a folder"),
+        "{}",
+        stderr(&o)
+    );
     drop(other);
 }
 
