@@ -104,11 +104,11 @@ impl FromStr for Shard {
         let k: u32 = k
             .trim()
             .parse()
-            .map_err(|_| err("K is not a whole number"))?;
+            .map_err(|_| err("K is not a whole number of 0 or more"))?;
         let n: u32 = n
             .trim()
             .parse()
-            .map_err(|_| err("N is not a whole number"))?;
+            .map_err(|_| err("N is not a whole number from 1 to 4294967295"))?;
         if n == 0 {
             return Err(err("N must be at least 1"));
         }
@@ -154,7 +154,62 @@ pub enum Part {
     Compare(ShardPart<PhysicsSweepHeader, PhysicsRunSummary>),
 }
 
+/// The `kind` of a part file, read before the rest (see [`Part::from_json`]).
+#[derive(Deserialize)]
+#[serde(rename_all = "snake_case")]
+enum PartKind {
+    Sweep,
+    PhysicsSweep,
+    Compare,
+}
+
+/// Just the `kind` of a part file; every other key is skipped.
+#[derive(Deserialize)]
+struct KindOnly {
+    kind: PartKind,
+}
+
+/// A part file of a known kind: [`ShardPart`] with the `kind` key that [`Part`]'s tag adds.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Tagged<H, R> {
+    /// Already read by [`KindOnly`].
+    #[serde(rename = "kind")]
+    _kind: serde::de::IgnoredAny,
+    format: u32,
+    shard: Shard,
+    total_jobs: u64,
+    header: H,
+    runs: Vec<ShardRun<R>>,
+}
+
+impl<H, R> From<Tagged<H, R>> for ShardPart<H, R> {
+    fn from(t: Tagged<H, R>) -> Self {
+        ShardPart {
+            format: t.format,
+            shard: t.shard,
+            total_jobs: t.total_jobs,
+            header: t.header,
+            runs: t.runs,
+        }
+    }
+}
+
 impl Part {
+    /// Read a part file's text: what `serde_json::from_str::<Part>` accepts, but an error inside
+    /// the part says where it is (line and column). serde buffers an internally tagged enum
+    /// before reading its content, and errors found in the buffer have no position; so the
+    /// `kind` is read first and the part then straight from the text.
+    pub fn from_json(text: &str) -> Result<Part, serde_json::Error> {
+        Ok(match serde_json::from_str::<KindOnly>(text)?.kind {
+            PartKind::Sweep => Part::Sweep(serde_json::from_str::<Tagged<_, _>>(text)?.into()),
+            PartKind::PhysicsSweep => {
+                Part::PhysicsSweep(serde_json::from_str::<Tagged<_, _>>(text)?.into())
+            }
+            PartKind::Compare => Part::Compare(serde_json::from_str::<Tagged<_, _>>(text)?.into()),
+        })
+    }
+
     /// `sweep`, `physics_sweep` or `compare`, as in the file.
     #[must_use]
     pub fn kind(&self) -> &'static str {
