@@ -262,7 +262,9 @@ pub struct SweepArgs {
 pub struct BatchArgs {
     /// Run only shard K of N (0 <= K < N): the jobs whose index i has i mod N = K. Writes a part
     /// file (--json) for `cornerbot merge`.
-    #[arg(long, value_name = "K/N")]
+    // A value starting with `-` is still the value: `-1/4` is refused as a shard, not taken for
+    // an unknown flag with a tip (`-- -1`) that would make it a world name.
+    #[arg(long, value_name = "K/N", allow_hyphen_values = true)]
     pub shard: Option<testbed::shard::Shard>,
     /// Write the full result as JSON to this file ("-": standard output, instead of the table).
     /// With --shard: the part file.

@@ -10,8 +10,10 @@ use testbed::{compare, grid_svg, physics_sweep, report};
 use crate::cli::MergeArgs;
 
 pub fn run(args: MergeArgs) -> Result<()> {
+    check_outputs(&args)?;
     let svg = svg_output(args.svg.as_deref(), false)?;
     let mut parts = Vec::with_capacity(args.parts.len());
+    let mut empty = Vec::new();
     for (i, path) in args.parts.iter().enumerate() {
         // Named here: the shard check would call the file a duplicate of itself.
         if args.parts[..i].contains(path) {
@@ -19,13 +21,26 @@ pub fn run(args: MergeArgs) -> Result<()> {
         }
         let text =
             std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-        let part: Part = serde_json::from_str(&text).with_context(|| {
+        // A shard creates its part file before its runs and fills it at the end, so a killed
+        // shard leaves it empty: collected, to name every such shard at once.
+        if text.trim().is_empty() {
+            empty.push(path.display().to_string());
+            continue;
+        }
+        let part = Part::from_json(&text).with_context(|| {
             format!(
                 "{}: not a part file (written by `--shard K/N --json FILE`)",
                 path.display()
             )
         })?;
         parts.push((path.display().to_string(), part));
+    }
+    if !empty.is_empty() {
+        bail!(
+            "{}: empty; a shard leaves its part file empty until it has finished (it was killed, \
+             failed or is still running): run it again",
+            empty.join(", ")
+        );
     }
     let runs: usize = parts.iter().map(|(_, p)| p.len()).sum();
     let merged = merge(parts)?;
@@ -69,6 +84,40 @@ pub fn run(args: MergeArgs) -> Result<()> {
     }
     if let Some(out) = svg {
         out.write(&grid_svg::grids_svg(&grids))?;
+    }
+    Ok(())
+}
+
+/// Refuse an output that is one of the part files (the merged result would replace a shard's
+/// work) or the file of another output, before any file is opened.
+fn check_outputs(args: &MergeArgs) -> Result<()> {
+    let outputs: Vec<(&str, &Path)> = [
+        ("--json", &args.json),
+        ("--csv", &args.csv),
+        ("--svg", &args.svg),
+    ]
+    .into_iter()
+    .filter_map(|(flag, path)| Some((flag, path.as_deref()?)))
+    .filter(|(_, path)| path.as_os_str() != "-")
+    .collect();
+    for (i, &(flag, path)) in outputs.iter().enumerate() {
+        if let Some(part) = args.parts.iter().find(|p| crate::files::same_file(path, p)) {
+            bail!(
+                "{flag} {}: that is the part file {}; refusing to overwrite it with the merged \
+                 result",
+                path.display(),
+                part.display()
+            );
+        }
+        if let Some((other, _)) = outputs[..i]
+            .iter()
+            .find(|(_, p)| crate::files::same_file(path, p))
+        {
+            bail!(
+                "{flag} {}: also the {other} file; give each output its own file",
+                path.display()
+            );
+        }
     }
     Ok(())
 }
