@@ -13,7 +13,17 @@ use crate::sweep::{check_max_laps, check_runs};
 pub fn run(args: CompareArgs) -> Result<()> {
     let file = one_scenario(&args.scenario, "compare")?;
     check_max_laps(args.max_laps)?;
-    let scenario = load_scenarios(&[file])?.remove(0);
+    let scenario = load_scenarios(std::slice::from_ref(&file))?.remove(0);
+    crate::files::check_outputs(
+        &[
+            ("--json", args.batch.json.as_deref()),
+            ("--svg", args.batch.svg.as_deref()),
+        ],
+        &crate::physics_sweep::scenario_inputs(
+            std::slice::from_ref(&file),
+            std::slice::from_ref(&scenario),
+        ),
+    )?;
     // Rows as `sweep --physics` takes them: `own` stays the row `own` (name and seeds), so it
     // neither turns into `custom` nor clashes with a named row that is the file's profile.
     let config = CompareConfig {

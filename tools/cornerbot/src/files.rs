@@ -46,6 +46,34 @@ pub fn same_file(a: &Path, b: &Path) -> bool {
     identity(a) == identity(b)
 }
 
+/// Refuse, before any file is opened, an output (each `(flag, path)`; "-", standard output, is
+/// not a file) that is one of the command's inputs (each `(path, what it is)`, e.g. "the world
+/// file") or the file of an earlier output: `sweep W.ron --json W.ron` would replace the world
+/// it reads, and `--json F --csv F` would keep only the last.
+pub fn check_outputs(outputs: &[(&str, Option<&Path>)], inputs: &[(&Path, String)]) -> Result<()> {
+    let outputs: Vec<(&str, &Path)> = outputs
+        .iter()
+        .filter_map(|&(flag, path)| Some((flag, path?)))
+        .filter(|(_, path)| path.as_os_str() != "-")
+        .collect();
+    for (i, &(flag, path)) in outputs.iter().enumerate() {
+        if let Some((input, what)) = inputs.iter().find(|(p, _)| same_file(path, p)) {
+            bail!(
+                "{flag} {}: that is {what} {}; refusing to overwrite an input",
+                path.display(),
+                input.display()
+            );
+        }
+        if let Some((other, _)) = outputs[..i].iter().find(|(_, p)| same_file(path, p)) {
+            bail!(
+                "{flag} {}: also the {other} file; give each output its own file",
+                path.display()
+            );
+        }
+    }
+    Ok(())
+}
+
 /// Refuse to write an MCAP log to `path` (given by `flag`) if it is one of `others` (each with
 /// what it is), or exists and is not an MCAP log: a log may replace an earlier log, never
 /// anything else.

@@ -91,35 +91,19 @@ pub fn run(args: MergeArgs) -> Result<()> {
 /// Refuse an output that is one of the part files (the merged result would replace a shard's
 /// work) or the file of another output, before any file is opened.
 fn check_outputs(args: &MergeArgs) -> Result<()> {
-    let outputs: Vec<(&str, &Path)> = [
-        ("--json", &args.json),
-        ("--csv", &args.csv),
-        ("--svg", &args.svg),
-    ]
-    .into_iter()
-    .filter_map(|(flag, path)| Some((flag, path.as_deref()?)))
-    .filter(|(_, path)| path.as_os_str() != "-")
-    .collect();
-    for (i, &(flag, path)) in outputs.iter().enumerate() {
-        if let Some(part) = args.parts.iter().find(|p| crate::files::same_file(path, p)) {
-            bail!(
-                "{flag} {}: that is the part file {}; refusing to overwrite it with the merged \
-                 result",
-                path.display(),
-                part.display()
-            );
-        }
-        if let Some((other, _)) = outputs[..i]
-            .iter()
-            .find(|(_, p)| crate::files::same_file(path, p))
-        {
-            bail!(
-                "{flag} {}: also the {other} file; give each output its own file",
-                path.display()
-            );
-        }
-    }
-    Ok(())
+    let parts: Vec<(&Path, String)> = args
+        .parts
+        .iter()
+        .map(|p| (p.as_path(), "the part file".to_string()))
+        .collect();
+    crate::files::check_outputs(
+        &[
+            ("--json", args.json.as_deref()),
+            ("--csv", args.csv.as_deref()),
+            ("--svg", args.svg.as_deref()),
+        ],
+        &parts,
+    )
 }
 
 /// An output file (or "-": standard output), opened before any work so that a bad path fails at

@@ -38,6 +38,13 @@ pub fn run(args: SweepArgs) -> Result<()> {
         world_files::expand(&args.worlds, &world_files::bundled(PHYSICS_SCENARIOS))?
     };
     let scenarios = load_scenarios(&files)?;
+    crate::files::check_outputs(
+        &[
+            ("--json", args.batch.json.as_deref()),
+            ("--svg", args.batch.svg.as_deref()),
+        ],
+        &scenario_inputs(&files, &scenarios),
+    )?;
     crate::sweep::unique_names(
         "scenario",
         scenarios.iter().map(|s| s.name.as_str()).zip(files.iter()),
@@ -142,6 +149,29 @@ pub fn one_scenario(given: &std::path::Path, command: &str) -> Result<PathBuf> {
         )
     })?;
     Ok(file)
+}
+
+/// The files `scenarios` (loaded from `files`) read, each with what it is: what no output may
+/// replace ([`crate::files::check_outputs`]).
+pub fn scenario_inputs<'a>(
+    files: &'a [PathBuf],
+    scenarios: &'a [Scenario],
+) -> Vec<(&'a std::path::Path, String)> {
+    let mut inputs = Vec::new();
+    for (file, s) in files.iter().zip(scenarios) {
+        inputs.push((file.as_path(), "the scenario file".to_string()));
+        inputs.push((
+            s.robot_path.as_path(),
+            format!("the robot file of scenario {}", s.name),
+        ));
+        if let Some(w) = &s.world_path {
+            inputs.push((
+                w.as_path(),
+                format!("the world file of scenario {}", s.name),
+            ));
+        }
+    }
+    inputs
 }
 
 pub fn load_scenarios(files: &[PathBuf]) -> Result<Vec<Scenario>> {

@@ -23,6 +23,18 @@ pub fn run(args: SweepArgs) -> Result<()> {
     };
     let files = world_files::expand(&paths, &bundled)?;
     let worlds = world_files::load(&files)?;
+    let inputs: Vec<_> = files
+        .iter()
+        .map(|f| (f.as_path(), "the world file".to_string()))
+        .collect();
+    crate::files::check_outputs(
+        &[
+            ("--json", args.batch.json.as_deref()),
+            ("--csv", args.csv.as_deref()),
+            ("--svg", args.batch.svg.as_deref()),
+        ],
+        &inputs,
+    )?;
     unique_names(
         "world",
         worlds.iter().map(|w| w.name.as_str()).zip(files.iter()),

@@ -56,6 +56,13 @@ pub fn run(args: TraceArgs) -> Result<()> {
         .svg
         .clone()
         .unwrap_or_else(|| out_dir.join("belief.svg"));
+    crate::files::check_outputs(
+        &[("--json", Some(&json)), ("--svg", Some(&svg))],
+        &files
+            .iter()
+            .map(|f| (f.as_path(), "the world file".to_string()))
+            .collect::<Vec<_>>(),
+    )?;
     // The lines are written as the run produces them, so a long trace is not held in memory.
     let (result, curves) = if json.as_os_str() == "-" {
         trace_ideal_to(&spec, crate::output::QuietStdout::new()).map_err(|e| match e {

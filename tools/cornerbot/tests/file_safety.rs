@@ -364,3 +364,69 @@ fn board_never_replaces_an_earlier_recording() {
     );
     assert!(dir.join("board-2.mcap").is_file());
 }
+
+/// No output may replace one of the command's inputs, nor another output's file: each command
+/// refuses before anything is written, and the input is left as it was.
+#[test]
+fn outputs_never_replace_the_inputs_or_each_other() {
+    let dir = fresh_dir("outputs-vs-inputs");
+    let scenario = scenario_in(&dir);
+    let (world, robot) = (dir.join("world.ron"), dir.join("robot.ron"));
+    let before: Vec<Vec<u8>> = [&scenario, &world, &robot]
+        .iter()
+        .map(|p| std::fs::read(p).unwrap())
+        .collect();
+    let refused = |args: &[&str], says: &str| {
+        let o = cornerbot(args);
+        assert!(!o.status.success(), "{args:?} was not refused");
+        assert!(stderr(&o).contains(says), "{args:?}: {}", stderr(&o));
+    };
+    let (sc, w, r) = (s(&scenario), s(&world), s(&robot));
+    refused(
+        &["sweep", w, "--runs", "1", "--json", w, "-q"],
+        "that is the world file",
+    );
+    refused(
+        &["sweep", w, "--runs", "1", "--csv", w, "-q"],
+        "that is the world file",
+    );
+    let a = dir.join("a.json");
+    refused(
+        &[
+            "sweep",
+            w,
+            "--runs",
+            "1",
+            "--json",
+            s(&a),
+            "--csv",
+            s(&a),
+            "-q",
+        ],
+        "also the --json file",
+    );
+    refused(
+        &["trace", w, "--json", w, "--out", s(&dir.join("t"))],
+        "that is the world file",
+    );
+    refused(
+        &["sweep", "--physics", sc, "--runs", "1", "--json", sc, "-q"],
+        "that is the scenario file",
+    );
+    refused(
+        &["sweep", "--physics", sc, "--runs", "1", "--svg", r, "-q"],
+        "that is the robot file of scenario safety",
+    );
+    refused(
+        &[
+            "compare", sc, "--noise", "ideal", "--runs", "1", "--json", w, "-q",
+        ],
+        "that is the world file of scenario safety",
+    );
+    let after: Vec<Vec<u8>> = [&scenario, &world, &robot]
+        .iter()
+        .map(|p| std::fs::read(p).unwrap())
+        .collect();
+    assert!(before == after, "an input was changed");
+    assert!(!a.exists());
+}
