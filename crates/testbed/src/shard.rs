@@ -298,15 +298,14 @@ pub enum MergeError {
     },
     /// Parts of different sweeps (seed, runs, worlds, σ%, variants, profiles or parameters
     /// differ).
-    #[error(
-        "{origin}: not the same sweep as {first} (the seed, runs, worlds or scenarios, σ% or noise \
-         profiles, variants or parameters differ)"
-    )]
+    #[error("{origin}: not the same sweep as {first}: {differs}")]
     Header {
         /// The part.
         origin: String,
         /// The first part.
         first: String,
+        /// The first setting that differs, with both values (`header.runs: 4 here, 3 in …`).
+        differs: String,
     },
     /// Parts split the work differently.
     #[error("{origin}: shard {found} does not split the work as {first} (shard {expected}) does")]
@@ -422,8 +421,72 @@ fn physics_jobs(h: &PhysicsSweepHeader) -> u64 {
     (h.scenarios.len() * h.noises.len()) as u64 * u64::from(h.runs)
 }
 
+/// Where two parts' headers differ, for the error: the first differing setting, in
+/// the keys' alphabetical order, as `header.runs: 4 here, 3 in part-0.json`.
+fn header_difference<H: Serialize>(here: &H, there: &H, first: &str) -> String {
+    use serde_json::Value;
+    fn short(v: &Value) -> String {
+        let text = v.to_string();
+        match text.char_indices().nth(60) {
+            Some((cut, _)) => format!("{}…", &text[..cut]),
+            None => text,
+        }
+    }
+    fn walk(a: &Value, b: &Value, path: &mut String) -> Option<(String, String)> {
+        match (a, b) {
+            (Value::Object(x), Value::Object(y)) => {
+                for (key, va) in x {
+                    let at = path.len();
+                    path.push('.');
+                    path.push_str(key);
+                    let found = match y.get(key) {
+                        Some(vb) => walk(va, vb, path),
+                        None => Some((short(va), "absent".into())),
+                    };
+                    if found.is_some() {
+                        return found;
+                    }
+                    path.truncate(at);
+                }
+                let extra = y.iter().find(|(key, _)| !x.contains_key(*key))?;
+                path.push('.');
+                path.push_str(extra.0);
+                Some(("absent".into(), short(extra.1)))
+            }
+            (Value::Array(x), Value::Array(y)) if x.len() == y.len() => {
+                x.iter().zip(y).enumerate().find_map(|(i, (va, vb))| {
+                    let at = path.len();
+                    path.push_str(&format!("[{i}]"));
+                    let found = walk(va, vb, path);
+                    if found.is_none() {
+                        path.truncate(at);
+                    }
+                    found
+                })
+            }
+            // Lists of different lengths (another set of worlds or profiles): say so first.
+            (Value::Array(x), Value::Array(y)) => {
+                let items = |n: usize| format!("{n} item{}", if n == 1 { "" } else { "s" });
+                Some((
+                    format!("{} {}", items(x.len()), short(a)),
+                    format!("{} {}", items(y.len()), short(b)),
+                ))
+            }
+            _ => (a != b).then(|| (short(a), short(b))),
+        }
+    }
+    let (Ok(a), Ok(b)) = (serde_json::to_value(here), serde_json::to_value(there)) else {
+        return "the headers differ".into();
+    };
+    let mut path = "header".to_string();
+    match walk(&a, &b, &mut path) {
+        Some((mine, theirs)) => format!("{path}: {mine} here, {theirs} in {first}"),
+        None => "the headers differ".into(),
+    }
+}
+
 /// Check that parts form one complete sweep; return its header and every run in job order.
-pub fn merge_runs<H: PartialEq, R>(
+pub fn merge_runs<H: PartialEq + Serialize, R>(
     parts: Vec<(String, ShardPart<H, R>)>,
 ) -> Result<(H, Vec<R>), MergeError> {
     let Some((first_origin, first)) = parts.first() else {
@@ -445,6 +508,7 @@ pub fn merge_runs<H: PartialEq, R>(
         if i > 0 && p.header != first.header {
             return Err(MergeError::Header {
                 origin: origin.clone(),
+                differs: header_difference(&p.header, &first.header, &first_origin),
                 first: first_origin,
             });
         }
@@ -623,6 +687,10 @@ mod tests {
         assert!(matches!(err, MergeError::Duplicate { .. }), "{err}");
         let err = merge_runs(vec![part(0, 2, 10, 7), part(1, 2, 10, 8)]).unwrap_err();
         assert!(matches!(err, MergeError::Header { .. }), "{err}");
+        assert!(
+            err.to_string().ends_with("header: 8 here, 7 in part-0"),
+            "{err}"
+        );
         let err = merge_runs(vec![part(0, 2, 10, 7), part(1, 3, 10, 7)]).unwrap_err();
         assert!(matches!(err, MergeError::ShardCount { .. }), "{err}");
         let mut short = part(1, 2, 10, 7);

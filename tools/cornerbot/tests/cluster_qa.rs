@@ -171,3 +171,21 @@ fn a_negative_shard_is_refused_as_a_shard() {
     assert!(!err.contains("-- -1"), "{err}");
     assert!(!part.exists());
 }
+
+#[test]
+fn merge_names_the_setting_that_differs() {
+    let dir = fresh_dir("cluster_qa", "differs");
+    let p0 = shard(&dir, 0, 2);
+    // Shard 1 of the same sweep, but with β changed: a script that lost a flag.
+    let p1 = dir.join("part-1.json");
+    let mut args = SWEEP.to_vec();
+    args.extend(["--beta", "0.9", "--shard", "1/2", "--json", s(&p1), "-q"]);
+    let o = cornerbot_in(&dir, &args);
+    assert!(o.status.success(), "{}", text(&o).1);
+    let err = merge_fails(&dir, &[s(&p0), s(&p1)]);
+    assert!(
+        err.contains("not the same sweep as")
+            && err.contains("header.params.beta: 0.9 here, 0.99 in"),
+        "{err}"
+    );
+}
