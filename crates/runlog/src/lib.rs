@@ -68,7 +68,9 @@ pub use reader::{
 };
 pub use recorder::{ChunkPolicy, RecordError, Recorder, RecorderConfig};
 pub use records::MAX_CHUNK_BYTES;
-pub use recover::{recover, recover_with, RecoverError, RecoverOptions, RecoverReport};
+pub use recover::{
+    create_new_beside, recover, recover_with, RecoverError, RecoverOptions, RecoverReport,
+};
 pub use replay::{CommandDivergence, ReplayError, ReplayRobot};
 pub use schema::JsonSchema;
 pub use stream::{ChunkStream, StreamMessage};

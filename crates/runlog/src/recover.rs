@@ -172,7 +172,7 @@ pub fn recover_with(
         path: output.to_owned(),
         source,
     };
-    let (tmp, file) = create_new_beside(output).map_err(io)?;
+    let (tmp, file) = create_new_beside(output, "recovering").map_err(io)?;
     let written = write_kept(&bytes, &mut plan, BufWriter::with_capacity(1 << 16, file))
         .map_err(in_paths)
         .and_then(|mut w| {
@@ -222,7 +222,7 @@ fn compress_file(
         source,
     };
     let bytes = crate::mapped::load(tmp).map_err(io)?;
-    let (packed, file) = create_new_beside(output).map_err(io)?;
+    let (packed, file) = create_new_beside(output, "recovering").map_err(io)?;
     let done = crate::recompress::compress_chunks(
         &bytes,
         compression,
@@ -257,13 +257,15 @@ fn named(e: RecoverError, input: &Path, output: &Path) -> RecoverError {
     }
 }
 
-/// Create a new file beside `output` and return its path and the file. It is created with
-/// `create_new`, so an existing file there (the input itself, `recover X.recovering -o X`, or
-/// anyone's file) is never written over; the next name is tried instead.
-fn create_new_beside(output: &Path) -> std::io::Result<(PathBuf, std::fs::File)> {
+/// Create a new file beside `path`, named `PATH.TAG-PID-N`, and return its name and the file.
+/// It is created with `create_new`, so an existing file there (the input itself, `recover
+/// X.recovering -o X`, or anyone's file) is never written over; the next name is tried instead.
+/// What a file that is written whole or not at all is first written to (`recover`'s output, the
+/// command line's JSON and pictures), then renamed over `path`.
+pub fn create_new_beside(path: &Path, tag: &str) -> std::io::Result<(PathBuf, std::fs::File)> {
     for n in 0..100 {
-        let mut tmp = output.as_os_str().to_owned();
-        tmp.push(format!(".recovering-{}-{n}", std::process::id()));
+        let mut tmp = path.as_os_str().to_owned();
+        tmp.push(format!(".{tag}-{}-{n}", std::process::id()));
         let tmp = PathBuf::from(tmp);
         match std::fs::OpenOptions::new()
             .write(true)

@@ -135,7 +135,7 @@ pub fn write_whole<T>(path: &Path, fill: impl FnOnce(&mut dyn Write) -> Result<T
         _ => {
             // Through a symlink, the file it points to is replaced, not the link.
             let target = std::fs::canonicalize(path).unwrap_or_else(|_| path.to_owned());
-            match create_new_beside(&target) {
+            match testbed::runlog::create_new_beside(&target, "partial") {
                 Ok((tmp, file)) => Some((target, tmp, file)),
                 // A file we may write in a folder we may not add to: written in place.
                 Err(e) if e.kind() == std::io::ErrorKind::PermissionDenied && target.exists() => {
@@ -170,29 +170,6 @@ pub fn write_whole<T>(path: &Path, fill: impl FnOnce(&mut dyn Write) -> Result<T
         let _ = std::fs::remove_file(&tmp);
     }
     written.map_err(named)
-}
-
-/// A new file beside `path` (`PATH.partial-PID-N`), created with `create_new` so that no
-/// existing file is ever written over, and its name.
-fn create_new_beside(path: &Path) -> std::io::Result<(PathBuf, std::fs::File)> {
-    for n in 0..100 {
-        let mut name = path.as_os_str().to_owned();
-        name.push(format!(".partial-{}-{n}", std::process::id()));
-        let name = PathBuf::from(name);
-        match std::fs::OpenOptions::new()
-            .write(true)
-            .create_new(true)
-            .open(&name)
-        {
-            Ok(f) => return Ok((name, f)),
-            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => continue,
-            Err(e) => return Err(e),
-        }
-    }
-    Err(std::io::Error::new(
-        std::io::ErrorKind::AlreadyExists,
-        "100 temporary files beside it exist already",
-    ))
 }
 
 #[cfg(test)]
