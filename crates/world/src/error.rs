@@ -111,6 +111,12 @@ pub enum Problem {
         /// The coordinate, metres.
         value: f64,
     },
+    /// The world has more walls than [`MAX_WALLS`](crate::MAX_WALLS) (counted up to and
+    /// including the reported polygon).
+    TooManyWalls {
+        /// Walls of the boundary and the islands up to the reported one.
+        count: usize,
+    },
     /// Two consecutive vertices coincide.
     ZeroLengthWall {
         /// First vertex of the wall.
@@ -175,8 +181,14 @@ impl fmt::Display for Problem {
             Problem::NonFinite => f.write_str("coordinate is not a finite number"),
             Problem::TooFar { value } => write!(
                 f,
-                "coordinate {value} is out of range: worlds must lie within ±{} m of the origin",
+                "coordinate {} is out of range: worlds must lie within ±{} m of the origin",
+                hal::source::num(*value),
                 crate::MAX_COORD
+            ),
+            Problem::TooManyWalls { count } => write!(
+                f,
+                "the world has {count} walls up to here, more than the limit of {}",
+                crate::MAX_WALLS
             ),
             Problem::ZeroLengthWall { from, to } => {
                 write!(f, "wall from vertex {from} to vertex {to} has zero length")

@@ -25,7 +25,7 @@
 //! - Every vertex must be a corner: collinear vertices (180°) are rejected, not merged, so that
 //!   vertex indices in the file, in errors and in the ground truth stay the same.
 //! - Polygons must be simple (no two walls cross or touch), islands strictly inside the boundary
-//!   and apart from each other.
+//!   and apart from each other; at most [`MAX_WALLS`] walls in all.
 //! - `start` picks the default circumnavigation: `wall` is `Boundary` or `Island(i)`, `corner` the
 //!   index of the start vertex `v_0` in that polygon, `side` (`Left` / `Right`) the side of the
 //!   robot the followed wall is on. Defaults: `Boundary`, `0`, `Right`.
@@ -48,7 +48,7 @@ use serde::{Deserialize, Serialize};
 
 pub use circuit::{Circuit, TrueCorner};
 pub use error::{Item, Problem, SourcePos, WallRef, WorldError};
-pub use polygon::{segment_distance, Polygon, ANGLE_EPS, LENGTH_EPS, MAX_COORD};
+pub use polygon::{segment_distance, Polygon, ANGLE_EPS, LENGTH_EPS, MAX_COORD, MAX_WALLS};
 pub use start::{Side, StartSpec, WallLoop};
 
 use locate::SourceMap;

@@ -12,6 +12,11 @@ pub const LENGTH_EPS: f64 = 1e-9;
 /// runs; the physics back end keeps sub-millimetre resolution out here too.
 pub const MAX_COORD: f64 = 1e5;
 
+/// The most walls a world may have, boundary and islands together. Validation compares every
+/// pair of walls, so its time grows with the square of their number: 10 000 walls take about a
+/// second, a million would take hours. A building floor has a few hundred.
+pub const MAX_WALLS: usize = 10_000;
+
 /// A vertex whose walls change direction by less than this (radians) is collinear, not a corner;
 /// one whose walls change direction by more than `π − ANGLE_EPS` folds back.
 pub const ANGLE_EPS: f64 = 1e-6;

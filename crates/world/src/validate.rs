@@ -7,7 +7,9 @@ use std::f64::consts::PI;
 
 use crate::error::{Item, Problem, SourcePos, WallRef, WorldError};
 use crate::locate::SourceMap;
-use crate::polygon::{dist, segment_distance, turn, Polygon, ANGLE_EPS, LENGTH_EPS, MAX_COORD};
+use crate::polygon::{
+    dist, segment_distance, turn, Polygon, ANGLE_EPS, LENGTH_EPS, MAX_COORD, MAX_WALLS,
+};
 use crate::start::{StartSpec, WallLoop};
 use crate::World;
 
@@ -48,6 +50,17 @@ impl Reporter<'_> {
 pub(crate) fn world(world: &World, rep: &Reporter<'_>) -> Result<(), WorldError> {
     if world.name.trim().is_empty() {
         return Err(rep.error(Item::Name, Problem::EmptyName));
+    }
+    // Before any pairwise check, whose time grows with the square of the walls.
+    let mut count = world.boundary.len();
+    if count > MAX_WALLS {
+        return Err(rep.error(Item::Boundary, Problem::TooManyWalls { count }));
+    }
+    for (i, island) in world.islands.iter().enumerate() {
+        count += island.len();
+        if count > MAX_WALLS {
+            return Err(rep.error(Item::Island(i), Problem::TooManyWalls { count }));
+        }
     }
     polygon(&world.boundary, None, rep)?;
     for (i, island) in world.islands.iter().enumerate() {
