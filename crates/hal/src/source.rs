@@ -33,6 +33,17 @@ pub fn strip_bom(text: &str) -> &str {
     text.strip_prefix('\u{feff}').unwrap_or(text)
 }
 
+/// A number for an error message: as written for everyday magnitudes, in exponent form
+/// (`1e300`) beyond them, where `{}` would print hundreds of digits.
+pub fn num(v: f64) -> String {
+    let a = v.abs();
+    if a == 0.0 || !a.is_finite() || (1e-4..1e15).contains(&a) {
+        v.to_string()
+    } else {
+        format!("{v:e}")
+    }
+}
+
 /// A line and column in a text file, both 1-based (columns count characters).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
 pub struct Location {
@@ -588,6 +599,15 @@ mod tests {
             "must be > 0",
         );
         assert_eq!(e.to_string(), "r.ron:4:28: chassis.width: must be > 0");
+    }
+
+    #[test]
+    fn numbers_in_messages_stay_short() {
+        assert_eq!(num(45.0), "45");
+        assert_eq!(num(-0.25), "-0.25");
+        assert_eq!(num(1e300), "1e300");
+        assert_eq!(num(-1e-300), "-1e-300");
+        assert_eq!(num(f64::NAN), "NaN");
     }
 
     #[test]

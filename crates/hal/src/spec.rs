@@ -164,9 +164,10 @@ pub struct SensorMount {
     pub x: f64,
     /// Mount position, robot frame, metres.
     pub y: f64,
-    /// Beam direction, degrees counter-clockwise from +x.
+    /// Beam direction, degrees counter-clockwise from +x (within ±[`MAX_HEADING_DEG`]).
     pub heading_deg: f64,
-    /// Distance → voltage calibration of this unit.
+    /// Distance → voltage calibration of this unit. At least two ADC counts must read as a
+    /// distance on 10–80 cm through the description's ADC ([`RobotSpec::validate`]).
     #[serde(default = "default_calibration")]
     pub calibration: Calibration,
 }
@@ -203,6 +204,9 @@ pub struct RobotSpec {
     /// The rangers, in the order of [`SensorFrame::ranges`]. Exactly [`NUM_RANGERS`].
     pub sensors: Vec<SensorMount>,
 }
+
+/// The largest heading of a ranger mount, degrees either way (a turn and more is a slip).
+pub const MAX_HEADING_DEG: f64 = 360.0;
 
 /// The bundled description of the paper's robot (`assets/robots/paper.ron`).
 pub const PAPER_RON: &str = include_str!("../../../assets/robots/paper.ron");
@@ -376,6 +380,18 @@ impl RobotSpec {
                     format!("sensor `{}`: pose must be finite", s.name),
                 ));
             }
+            // Added to the robot's heading in radians: at 1e300° the sum would stay the mount's
+            // heading alone, whatever the robot's.
+            if s.heading_deg.abs() > MAX_HEADING_DEG {
+                return Err((
+                    vec![F("sensors"), I(i), F("heading_deg")],
+                    format!(
+                        "sensor `{}`: heading_deg must be within ±{MAX_HEADING_DEG} degrees, got {}",
+                        s.name,
+                        crate::source::num(s.heading_deg)
+                    ),
+                ));
+            }
             if !self.chassis.contains(s.x, s.y) {
                 return Err((
                     vec![F("sensors"), I(i), F("x")],
@@ -397,6 +413,29 @@ impl RobotSpec {
                     format!(
                         "sensor `{}`: 10 cm voltage {v10} V is not below the ADC reference {} V",
                         s.name, self.adc.reference_voltage
+                    ),
+                ));
+            }
+            // A band narrower than two ADC steps reads every distance alike (an ADC reference
+            // of 1e300 V, a fit of 1e-300 V): the ranger could never tell a wall's distance,
+            // and the robot would turn on the spot, "detecting" corners.
+            let readable = (0..=gp2d12::ADC_MAX)
+                .filter(|&c| {
+                    gp2d12::classify(c, &s.calibration, &self.adc)
+                        .distance()
+                        .is_some()
+                })
+                .count();
+            if readable < 2 {
+                return Err((
+                    vec![F("sensors"), I(i), F("calibration")],
+                    format!(
+                        "sensor `{}`: {readable} of the ADC's 1024 counts read as a distance on \
+                         10–80 cm (V(80 cm) = {:e} V to V(10 cm) = {v10:e} V against the ADC \
+                         reference {:e} V): at least 2 must, or the ranger cannot tell distances apart",
+                        s.name,
+                        s.calibration.voltage_at_max_range(),
+                        self.adc.reference_voltage
                     ),
                 ));
             }
