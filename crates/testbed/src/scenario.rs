@@ -38,7 +38,8 @@
 //!   on that wall), `side` (`Left` or `Right`: which side of the robot the followed wall is on); see
 //!   `crates/world/FORMAT.md`.
 //! - `start:` `Auto(follow_distance: m, setback: m)` (both > 0, defaults 0.20 and 0.25, each may
-//!   be left out) or `Pose(x: m, y: m, heading_deg: degrees counter-clockwise from +x)`.
+//!   be left out) or `Pose(x: m, y: m, heading_deg: degrees counter-clockwise from +x, within
+//!   ±360)`.
 //! - `noise: Custom((…))` ([`sim::physics::NoiseParams`], `crates/sim/src/physics/noise.rs`):
 //!   `wheel_scale_sigma`, `base_scale_sigma`, `slip_sigma`, `distance_sigma_percent`,
 //!   `sensor_voltage_sigma`, `sensor_gain_sigma` (each ≥ 0, default 0) and
@@ -601,7 +602,21 @@ impl Scenario {
                 default_start_pose(&world, &circuit, follow_distance, setback)
                     .map_err(|e| start_error(e.to_string()))?
             }
-            StartPose::Pose { x, y, heading_deg } => Pose2::new(x, y, heading_deg.to_radians()),
+            StartPose::Pose { x, y, heading_deg } => {
+                // At 1e300° the heading in radians swamps every turn added to it, and the robot
+                // "turns" without its heading changing.
+                if heading_deg.abs() > hal::spec::MAX_HEADING_DEG {
+                    return Err(invalid(
+                        &[Seg::Field("start"), Seg::Field("heading_deg")],
+                        format!(
+                            "heading_deg must be within ±{} degrees, got {}",
+                            hal::spec::MAX_HEADING_DEG,
+                            hal::source::num(heading_deg)
+                        ),
+                    ));
+                }
+                Pose2::new(x, y, heading_deg.to_radians())
+            }
         };
         if let Some(why) = start_blocked(&world, &robot.chassis, start) {
             return Err(start_error(why));

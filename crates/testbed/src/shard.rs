@@ -375,27 +375,36 @@ pub fn merge(parts: Vec<(String, Part)>) -> Result<Merged, MergeError> {
         };
     }
     // The header fixes the number of jobs; a part claiming another total is not of this sweep.
-    let sized = |n: usize, expected: u64| {
-        if n as u64 == expected {
-            Ok(())
-        } else {
-            Err(MergeError::Runs {
-                origin: first_origin.clone(),
-                reason: format!(
-                    "the parts hold {n} jobs, but the sweep they describe has {expected}"
-                ),
-            })
-        }
+    // `expected` is `None` when the header's product overflows (a hand-edited header), which no
+    // part can hold either. A header of no jobs is no sweep: `sweep` refuses to run one.
+    let sized = |n: usize, expected: Option<u64>| match expected {
+        Some(0) => Err(MergeError::Runs {
+            origin: first_origin.clone(),
+            reason: "the sweep the parts describe has no runs (no worlds, σ%, variants, \
+                     scenarios, noise profiles or runs per cell)"
+                .into(),
+        }),
+        Some(expected) if n as u64 == expected => Ok(()),
+        expected => Err(MergeError::Runs {
+            origin: first_origin.clone(),
+            reason: format!(
+                "the parts hold {n} jobs, but the sweep they describe has {}",
+                expected.map_or_else(|| "2^64 or more".to_string(), |e| e.to_string())
+            ),
+        }),
     };
     match first {
         Part::Sweep(_) => {
             let parts = collect!(Part::Sweep);
             let (header, runs) = merge_runs(parts)?;
-            sized(
-                runs.len(),
-                (header.variants.len() * header.worlds.len() * header.sigmas.len()) as u64
-                    * u64::from(header.runs),
-            )?;
+            let jobs = [
+                header.variants.len(),
+                header.worlds.len(),
+                header.sigmas.len(),
+            ]
+            .into_iter()
+            .try_fold(u64::from(header.runs), |n, len| n.checked_mul(len as u64));
+            sized(runs.len(), jobs)?;
             Ok(Merged::Sweep(Box::new(assemble(header, &runs))))
         }
         Part::PhysicsSweep(_) => {
@@ -417,8 +426,11 @@ pub fn merge(parts: Vec<(String, Part)>) -> Result<Merged, MergeError> {
     }
 }
 
-fn physics_jobs(h: &PhysicsSweepHeader) -> u64 {
-    (h.scenarios.len() * h.noises.len()) as u64 * u64::from(h.runs)
+/// Jobs of a physics sweep's header; `None` if the count overflows (a hand-edited header).
+fn physics_jobs(h: &PhysicsSweepHeader) -> Option<u64> {
+    u64::from(h.runs)
+        .checked_mul(h.scenarios.len() as u64)?
+        .checked_mul(h.noises.len() as u64)
 }
 
 /// Where two parts' headers differ, for the error: the first differing setting, in
