@@ -262,9 +262,7 @@ fn named(e: RecoverError, input: &Path, output: &Path) -> RecoverError {
 /// anyone's file) is never written over; the next name is tried instead.
 fn create_new_beside(output: &Path) -> std::io::Result<(PathBuf, std::fs::File)> {
     for n in 0..100 {
-        let mut tmp = output.as_os_str().to_owned();
-        tmp.push(format!(".recovering-{}-{n}", std::process::id()));
-        let tmp = PathBuf::from(tmp);
+        let tmp = name_beside(output, &format!(".recovering-{}-{n}", std::process::id()));
         match std::fs::OpenOptions::new()
             .write(true)
             .create_new(true)
@@ -279,6 +277,30 @@ fn create_new_beside(output: &Path) -> std::io::Result<(PathBuf, std::fs::File)>
         std::io::ErrorKind::AlreadyExists,
         "100 temporary files beside it exist already",
     ))
+}
+
+/// `path` with `suffix` added to its file name, the name first cut (by whole characters) so
+/// that the result fits in the 255 bytes a file name may have on the common file systems: a
+/// valid name near that limit must not fail for the sake of its temporary file.
+fn name_beside(path: &Path, suffix: &str) -> PathBuf {
+    const NAME_MAX: usize = 255;
+    match path.file_name() {
+        Some(name) if name.len() + suffix.len() > NAME_MAX => {
+            let mut short = String::new();
+            for c in name.to_string_lossy().chars() {
+                if short.len() + c.len_utf8() + suffix.len() > NAME_MAX {
+                    break;
+                }
+                short.push(c);
+            }
+            path.with_file_name(short + suffix)
+        }
+        _ => {
+            let mut name = path.as_os_str().to_owned();
+            name.push(suffix);
+            PathBuf::from(name)
+        }
+    }
 }
 
 /// What a walk of the input found, and what the output will say about it.

@@ -60,6 +60,16 @@ pub enum RecordSetupError {
         /// The cause.
         source: std::io::Error,
     },
+    /// A file to attach has a name that is not valid UTF-8: an attachment's name is UTF-8 text
+    /// (MCAP), and a name with U+FFFD in place of its bytes would name another file.
+    #[error(
+        "{path:?}: the name is not valid UTF-8, so the log cannot record it (attachment names \
+         are UTF-8 text); rename it, or record no log"
+    )]
+    NotUtf8 {
+        /// The file.
+        path: PathBuf,
+    },
     /// Parameters could not be written as JSON.
     #[error("{what}: {source}")]
     Json {
@@ -105,19 +115,29 @@ fn read_text(path: &Path) -> Result<String, RecordSetupError> {
 
 /// `path` relative to the working directory when it is under it (shorter, and the same on every
 /// machine for a checkout-relative run), else as it is; `.` and `dir/..` taken out either way
-/// (`scenarios/physics/../paper/w1-room.ron` → `scenarios/paper/w1-room.ron`).
-fn display_name(path: &Path) -> String {
-    let path = crate::world_files::lexically_clean(path);
-    std::env::current_dir()
-        .ok()
+/// (`scenarios/physics/../paper/w1-room.ron` → `scenarios/paper/w1-room.ron`), unless that names
+/// another file (`dir` is a symbolic link, so `..` leaves its target): then the file's real path.
+fn display_name(path: &Path) -> Result<String, RecordSetupError> {
+    let mut name = crate::world_files::lexically_clean(path);
+    let mut cwd = std::env::current_dir().ok();
+    if let Ok(real) = std::fs::canonicalize(path) {
+        if std::fs::canonicalize(&name).ok().as_ref() != Some(&real) {
+            name = real;
+            cwd = cwd.and_then(|c| c.canonicalize().ok());
+        }
+    }
+    let name = cwd
         .and_then(|cwd| {
-            path.strip_prefix(crate::world_files::lexically_clean(&cwd))
+            name.strip_prefix(crate::world_files::lexically_clean(&cwd))
                 .ok()
                 .map(Path::to_path_buf)
         })
-        .unwrap_or(path)
-        .display()
-        .to_string()
+        .unwrap_or(name);
+    name.to_str()
+        .map(str::to_owned)
+        .ok_or_else(|| RecordSetupError::NotUtf8 {
+            path: path.to_owned(),
+        })
 }
 
 fn json<T: serde::Serialize>(what: &'static str, v: &T) -> Result<String, RecordSetupError> {
@@ -135,7 +155,7 @@ impl RecordSetup {
     ) -> Result<Self, RecordSetupError> {
         let text = read_text(scenario_file)?;
         Self::for_scenario(
-            &display_name(scenario_file),
+            &display_name(scenario_file)?,
             text,
             scenario,
             params,
@@ -155,10 +175,10 @@ impl RecordSetup {
         let robot_text = read_text(&scenario.robot_path)?;
         let mut attachments = vec![
             FileAttachment::ron(name, scenario_text.clone()),
-            FileAttachment::ron(display_name(&scenario.robot_path), robot_text.clone()),
+            FileAttachment::ron(display_name(&scenario.robot_path)?, robot_text.clone()),
         ];
         if let Some(w) = &scenario.world_path {
-            attachments.push(FileAttachment::ron(display_name(w), read_text(w)?));
+            attachments.push(FileAttachment::ron(display_name(w)?, read_text(w)?));
         }
         let behavior = scenario_behavior(scenario, &params.behavior);
         let metadata = RunMetadata {
@@ -225,7 +245,7 @@ impl RecordSetup {
                 .into(),
                 ..RunMetadata::default()
             },
-            attachments: vec![FileAttachment::ron(display_name(robot_file), robot_text)],
+            attachments: vec![FileAttachment::ron(display_name(robot_file)?, robot_text)],
             robot: robot.clone(),
             walls: Vec::new(),
             chunk_policy: ChunkPolicy::default(),

@@ -121,6 +121,22 @@ pub fn run(args: BoardArgs) -> Result<()> {
         }
         (None, false) => Some(fresh_log_path(&out)),
     };
+    // Before the port is opened: a command line or a file name the log cannot record is
+    // refused, not a panic after connecting.
+    let setup = match &log {
+        Some(_) => {
+            let mut setup = RecordSetup::for_robot(
+                "board",
+                &robot_file,
+                &spec,
+                &params.behavior,
+                crate::observer::command_line()?,
+            )?;
+            setup.compression = args.log_compression.into();
+            Some(setup)
+        }
+        None => None,
+    };
     // The port first: a board that cannot be reached leaves no empty log behind.
     let board = BoardRobot::open_serial(&args.port, args.baud, BoardConfig::default())
         .with_context(|| format!("opening the board on {}", args.port))?;
@@ -131,26 +147,18 @@ pub fn run(args: BoardArgs) -> Result<()> {
         board,
         silent_since: None,
     };
-    let recorder = match &log {
-        Some(path) => {
+    let recorder = match (&log, setup) {
+        (Some(path), Some(setup)) => {
             if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
                 std::fs::create_dir_all(dir)
                     .with_context(|| format!("creating {}", dir.display()))?;
             }
-            let mut setup = RecordSetup::for_robot(
-                "board",
-                &robot_file,
-                &spec,
-                &params.behavior,
-                std::env::args().collect(),
-            )?;
-            setup.compression = args.log_compression.into();
             Some(
                 RunRecorder::create(path, setup)
                     .with_context(|| format!("creating {}", path.display()))?,
             )
         }
-        None => None,
+        _ => None,
     };
     eprintln!(
         "connected to the board on {} ({} baud)",

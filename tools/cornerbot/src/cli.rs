@@ -191,7 +191,8 @@ pub struct InspectArgs {
 pub struct RecoverArgs {
     /// The damaged log.
     pub log: PathBuf,
-    /// Where to write the recovered log. Default: LOG with `.recovered.mcap` in place of `.mcap`.
+    /// Where to write the recovered log. Default: LOG with `.recovered.mcap` in place of `.mcap`
+    /// (`run.1.mcap` → `run.1.recovered.mcap`), or after its name if it does not end in `.mcap`.
     /// It may replace an MCAP file other than LOG, never another file.
     #[arg(long, short)]
     pub output: Option<PathBuf>,

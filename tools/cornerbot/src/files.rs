@@ -172,13 +172,11 @@ pub fn write_whole<T>(path: &Path, fill: impl FnOnce(&mut dyn Write) -> Result<T
     written.map_err(named)
 }
 
-/// A new file beside `path` (`PATH.partial-PID-N`), created with `create_new` so that no
-/// existing file is ever written over, and its name.
+/// A new file beside `path` (`PATH.partial-PID-N`, the name cut to fit: [`name_beside`]),
+/// created with `create_new` so that no existing file is ever written over, and its name.
 fn create_new_beside(path: &Path) -> std::io::Result<(PathBuf, std::fs::File)> {
     for n in 0..100 {
-        let mut name = path.as_os_str().to_owned();
-        name.push(format!(".partial-{}-{n}", std::process::id()));
-        let name = PathBuf::from(name);
+        let name = name_beside(path, &format!(".partial-{}-{n}", std::process::id()));
         match std::fs::OpenOptions::new()
             .write(true)
             .create_new(true)
@@ -193,6 +191,30 @@ fn create_new_beside(path: &Path) -> std::io::Result<(PathBuf, std::fs::File)> {
         std::io::ErrorKind::AlreadyExists,
         "100 temporary files beside it exist already",
     ))
+}
+
+/// `path` with `suffix` added to its file name, the name first cut (by whole characters) so
+/// that the result fits in the 255 bytes a file name may have on the common file systems: a
+/// valid name near that limit must not fail for the sake of its temporary file.
+fn name_beside(path: &Path, suffix: &str) -> PathBuf {
+    const NAME_MAX: usize = 255;
+    match path.file_name() {
+        Some(name) if name.len() + suffix.len() > NAME_MAX => {
+            let mut short = String::new();
+            for c in name.to_string_lossy().chars() {
+                if short.len() + c.len_utf8() + suffix.len() > NAME_MAX {
+                    break;
+                }
+                short.push(c);
+            }
+            path.with_file_name(short + suffix)
+        }
+        _ => {
+            let mut name = path.as_os_str().to_owned();
+            name.push(suffix);
+            PathBuf::from(name)
+        }
+    }
 }
 
 #[cfg(test)]

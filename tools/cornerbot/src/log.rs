@@ -1,11 +1,16 @@
 //! `cornerbot inspect` and `cornerbot recover`: looking at and repairing run logs.
 
+use std::path::{Path, PathBuf};
+
 use anyhow::{bail, Context, Result};
 use testbed::runlog;
 
 use crate::cli::{InspectArgs, RecoverArgs};
 
 pub fn inspect(args: InspectArgs) -> Result<()> {
+    if args.json {
+        crate::output::json_names(&args.log)?;
+    }
     let summary =
         runlog::summarize(&args.log).with_context(|| format!("reading {}", args.log.display()))?;
     if args.json {
@@ -34,10 +39,10 @@ pub fn inspect(args: InspectArgs) -> Result<()> {
 }
 
 pub fn recover(args: RecoverArgs) -> Result<()> {
-    let output = args.output.clone().unwrap_or_else(|| {
-        let stem = args.log.with_extension("");
-        stem.with_extension("recovered.mcap")
-    });
+    let output = args
+        .output
+        .clone()
+        .unwrap_or_else(|| recovered_name(&args.log));
     if crate::files::same_file(&output, &args.log) {
         bail!(
             "-o {}: that is the damaged input {}; refusing to overwrite it",
@@ -95,4 +100,21 @@ pub fn recover(args: RecoverArgs) -> Result<()> {
         crate::output::print(&text)?;
     }
     Ok(())
+}
+
+/// The default output of `recover LOG`: `.recovered.mcap` in place of LOG's `.mcap`, or after
+/// its name if it has none. Only `.mcap` is replaced: `run.1.mcap` and `run.2.mcap` must not
+/// both become `run.recovered.mcap`, each replacing the other's recovery.
+fn recovered_name(log: &Path) -> PathBuf {
+    let base = if log
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("mcap"))
+    {
+        log.with_extension("")
+    } else {
+        log.to_path_buf()
+    };
+    let mut name = base.into_os_string();
+    name.push(".recovered.mcap");
+    PathBuf::from(name)
 }

@@ -124,3 +124,19 @@ impl RunObserver for CliObserver {
         self.stop.load(Ordering::SeqCst) || self.recorder.as_mut().is_some_and(|r| r.should_stop())
     }
 }
+
+/// The command line, as a log records it (UTF-8 text). An argument that is not UTF-8 (a file
+/// name from an old archive) is refused, naming it with its bytes escaped, rather than recorded
+/// with U+FFFD in place of them, which would name another file.
+pub fn command_line() -> Result<Vec<String>> {
+    std::env::args_os()
+        .map(|arg| {
+            arg.into_string().map_err(|arg| {
+                anyhow::anyhow!(
+                    "the argument {arg:?} is not valid UTF-8, and the log records the command \
+                     line as UTF-8 text; rename the file, or record no log (--no-log)"
+                )
+            })
+        })
+        .collect()
+}

@@ -9,6 +9,17 @@ use anyhow::Context as _;
 /// What a failed write to standard output is reported as (the OS error alone names no file).
 pub const STDOUT: &str = "writing to standard output";
 
+/// Refuse, before any work, a file whose path a `--json` report gives but cannot: JSON strings
+/// are UTF-8 text, and a name with U+FFFD in place of its bytes would name another file.
+pub fn json_names(path: &std::path::Path) -> anyhow::Result<()> {
+    anyhow::ensure!(
+        path.to_str().is_some(),
+        "{path:?}: the name is not valid UTF-8, and --json gives it as a JSON string (UTF-8 \
+         text); rename the file, or leave out --json"
+    );
+    Ok(())
+}
+
 /// Write `text` to stdout; a broken pipe is not an error.
 pub fn print(text: &str) -> anyhow::Result<()> {
     let mut out = QuietStdout::new();

@@ -7,6 +7,10 @@ use testbed::replay::{reevaluate, replay_log, ReplayLogError, ReplayOptions};
 use crate::cli::ReplayArgs;
 
 pub fn run(args: ReplayArgs) -> Result<()> {
+    if args.json {
+        // The report names the log.
+        crate::output::json_names(&args.log)?;
+    }
     if !args.mapper.is_empty() {
         let report = reevaluate(&args.log, &args.mapper).map_err(|e| damaged(e, args.json))?;
         if args.json {

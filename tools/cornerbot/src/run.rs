@@ -34,6 +34,11 @@ pub fn run(args: RunArgs) -> Result<()> {
         .unwrap_or_else(|| default_out(&scenario, args.noise.as_deref()));
     let outputs = OUTPUTS.map(|f| out.join(f));
     let log_path = (!args.no_log).then(|| args.log.clone().unwrap_or_else(|| out.join("run.mcap")));
+    // Before anything is made: a command line the log cannot record is refused, not a panic.
+    let command_line = log_path
+        .is_some()
+        .then(crate::observer::command_line)
+        .transpose()?;
     if let Some(log) = &log_path {
         // Checked before anything is written: the log must not replace the run's own inputs or
         // outputs, nor any file that is not an earlier log.
@@ -62,7 +67,7 @@ pub fn run(args: RunArgs) -> Result<()> {
                 &scenario_file,
                 &scenario,
                 &params,
-                std::env::args().collect(),
+                command_line.unwrap_or_default(),
             )?;
             setup.compression = args.log_compression.into();
             Some(
@@ -175,12 +180,18 @@ const OUTPUTS: [&str; 3] = ["map.svg", "belief.svg", "result.json"];
 /// The output folder when `--out` is not given: out/run-SCENARIO-seedN, and the profile's name
 /// when `--noise` is given, so runs under different profiles do not overwrite each other.
 fn default_out(scenario: &Scenario, noise: Option<&str>) -> PathBuf {
-    let mut name = format!("run-{}-seed{}", scenario.name, scenario.seed);
+    let mut name = format!("run-{}-seed{}", folder_part(&scenario.name), scenario.seed);
     if let Some(noise) = noise {
         // `paper:8` → `paper-8`: no `:` in a folder name (it is a separator on some systems).
         name += &format!("-{}", noise.replace([':', '/', '\\'], "-"));
     }
     Path::new("out").join(name)
+}
+
+/// `name` (a scenario's or world's, from its file) as part of one folder name: a `/` or `\`
+/// in it would make folders, and `x/../../..` would put the output outside `out/`.
+pub(crate) fn folder_part(name: &str) -> String {
+    name.replace(['/', '\\'], "-")
 }
 
 fn summary(scenario: &Scenario, r: &PhysicsRunResult, wall_s: f64) -> String {

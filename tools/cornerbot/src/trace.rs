@@ -45,7 +45,9 @@ pub fn run(args: TraceArgs) -> Result<()> {
     let out_dir = args.out.clone().unwrap_or_else(|| {
         PathBuf::from(format!(
             "out/trace-{}-sigma{}-seed{}",
-            world.name, args.sigma, args.seed
+            crate::run::folder_part(&world.name),
+            args.sigma,
+            args.seed
         ))
     });
     let json = args
