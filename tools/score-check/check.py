@@ -116,7 +116,9 @@ def unwrap(angles):
 
 
 class Track:
-    """Poses sampled in time, with their cumulative path length; linear interpolation."""
+    """Poses sampled in time, with their cumulative path length (travel along the heading: each
+    sample step projected on the mean of its two headings, as `Truth::path_length` is defined);
+    linear interpolation."""
 
     def __init__(self, messages):
         self.t = [ns for ns, _ in messages]
@@ -125,8 +127,9 @@ class Track:
         self.theta = unwrap([yaw(m["pose"]["orientation"]) for _, m in messages])
         self.path = [0.0]
         for i in range(1, len(self.t)):
-            self.path.append(self.path[-1] + math.hypot(self.x[i] - self.x[i - 1],
-                                                        self.y[i] - self.y[i - 1]))
+            h = 0.5 * (self.theta[i] + self.theta[i - 1])
+            self.path.append(self.path[-1] + (self.x[i] - self.x[i - 1]) * math.cos(h)
+                             + (self.y[i] - self.y[i - 1]) * math.sin(h))
 
     def index(self, t_ns):
         """Exact sample index at `t_ns`, or None."""

@@ -30,7 +30,9 @@ pub struct Truth {
     pub wheel_rotation: [f64; 2],
     /// Current rim speeds (nominal radius), m/s.
     pub wheel_speed: [f64; 2],
-    /// True path length of the axle midpoint, metres.
+    /// True path length of the axle midpoint, metres: its travel along the heading, a step
+    /// backwards counted negative (as wheel encoders count it), so that a back end's step-to-step
+    /// jitter does not add up to distance.
     pub path_length: f64,
     /// The chassis touches a wall now.
     ///

@@ -144,14 +144,11 @@ fn a_physics_sweeps_rows_are_the_documented_aggregates_of_its_runs() {
     assert!(o.status.success(), "check.py failed:\n{}", all_text(&o));
 }
 
-/// Known defect, reported and not fixed here (fixing it changes seeded results): the physics
-/// back end's true travel (`Truth::path_length`, hence `corners[].true_path`, `distance_m`,
-/// `accepted.distance_m` and the odometry error and bias) sums |Δposition| over every physics
-/// step, so the slip model's step-to-step jitter while the robot turns in place counts as
-/// distance travelled (~3.5 cm per interior corner on carpet, ~0.7 cm on the hard floor, ~25 cm
-/// at 400 Hz physics). Remove the `ignore` when it is fixed.
+/// A run with slip: its true travel agrees with its log. (It did not while the physics back end
+/// summed |Δposition| over every physics step: the slip model's step-to-step jitter while the
+/// robot turns in place counted as distance, ~3.5 cm per interior corner on carpet, ~25 cm at
+/// 400 Hz physics, inflating the true edge lengths and the odometry error.)
 #[test]
-#[ignore = "known defect: slip jitter counted as true travel (see the doc comment)"]
 fn a_carpet_runs_true_travel_agrees_with_its_log() {
     if !require_python(&["mcap"]) {
         return;

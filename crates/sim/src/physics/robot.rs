@@ -393,7 +393,12 @@ impl PhysicsRobot {
             self.solver_step(ground.distance / dt, heading, ground.rotation / dt)?;
             self.free_budget = 0.0;
         }
-        self.path_length += (self.pose.x - before.x).hypot(self.pose.y - before.y);
+        // Travel along the heading, signed as the encoders count it: a step backwards (the slip
+        // model's jitter while the robot turns in place) takes back the step forwards it follows.
+        // Summing |Δ| instead counted that jitter as distance (3.5 cm per interior corner on
+        // carpet at 100 Hz, 25 cm at 400 Hz), inflating true edge lengths and the odometry error.
+        let (dx, dy) = (self.pose.x - before.x, self.pose.y - before.y);
+        self.path_length += dx * heading.cos() + dy * heading.sin();
 
         let t0 = self.time_s();
         self.time_us += self.step_us;
