@@ -9,13 +9,15 @@ use std::io;
 use std::sync::{Arc, Condvar, Mutex};
 use std::time::Duration;
 
+use hal::source::shown;
+
 /// A failure of the byte link itself.
 #[derive(Debug, thiserror::Error)]
 pub enum TransportError {
     /// The port is gone or closed by the other side (unplugged adapter, closed pty, …).
     #[error("{what}: disconnected: {reason}")]
     Disconnected {
-        /// Which port.
+        /// Which port (a path as [`hal::source::shown`] shows it).
         what: String,
         /// What the OS said.
         reason: String,
@@ -23,7 +25,7 @@ pub enum TransportError {
     /// The port could not be opened.
     #[error("{what}: cannot open: {reason}")]
     Open {
-        /// Which port.
+        /// Which port (a path as [`hal::source::shown`] shows it).
         what: String,
         /// What the OS said.
         reason: String,
@@ -45,7 +47,8 @@ pub trait Connector: Send {
     type Transport: Transport;
     /// Open the link. Called once at start and again after every disconnect.
     fn connect(&mut self) -> Result<Self::Transport, TransportError>;
-    /// Human-readable name of the place, for errors (`/dev/ttyUSB0`).
+    /// Human-readable name of the place, for errors (`/dev/ttyUSB0`; a path as
+    /// [`hal::source::shown`] shows it).
     fn describe(&self) -> String;
 }
 
@@ -102,16 +105,16 @@ impl Connector for SerialConnector {
             .timeout(Duration::from_millis(10))
             .open()
             .map_err(|e| TransportError::Open {
-                what: self.path.clone(),
+                what: self.describe(),
                 reason: open_reason(&self.path, &e),
             })?;
         Ok(SerialTransport {
             port,
-            what: self.path.clone(),
+            what: self.describe(),
         })
     }
     fn describe(&self) -> String {
-        self.path.clone()
+        shown(&self.path).to_string()
     }
 }
 
@@ -221,7 +224,7 @@ impl PseudoTerminal {
             if let Ok(meta) = path.symlink_metadata() {
                 if !meta.file_type().is_symlink() {
                     return Err(TransportError::Open {
-                        what: path.display().to_string(),
+                        what: shown(path).to_string(),
                         reason: "exists and is not a symlink; refusing to replace it".into(),
                     });
                 }
@@ -232,18 +235,18 @@ impl PseudoTerminal {
         if let Ok(target) = std::fs::read_link(link) {
             if target.starts_with("/dev/pts") && target.exists() {
                 return Err(TransportError::Open {
-                    what: link.display().to_string(),
+                    what: shown(link).to_string(),
                     reason: format!(
                         "points to {}, which is still open (another virtual board?); stop that \
                          board, or remove the link if the terminal is not a board's",
-                        target.display()
+                        shown(&target)
                     ),
                 });
             }
         }
         let pty = Self::open()?;
         let fail = |e: io::Error| TransportError::Open {
-            what: link.display().to_string(),
+            what: shown(link).to_string(),
             reason: e.to_string(),
         };
         let _ = std::fs::remove_file(&tmp);

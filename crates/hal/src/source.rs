@@ -44,6 +44,78 @@ pub fn num(v: f64) -> String {
     }
 }
 
+/// A path for a message (an error, a `wrote …` line), so that the user can tell it from the words
+/// around it and copy it back into a shell. Never for what goes into output files.
+///
+/// The rule, one for every message: a path is shown **as it is** when it is plain, and otherwise
+/// **quoted and escaped as Rust's `{:?}`** does (`"My Runs/a\nb"`, `"out "`, `"bad\xFFname"`).
+/// A path is plain when it is valid UTF-8, not empty, neither starts nor ends with whitespace,
+/// holds no whitespace but the ordinary space, and no character that `{:?}` escapes (control
+/// characters, and other invisible ones such as U+200B or the bidirectional overrides) other
+/// than `"` and `\`. Spaces inside a path are plain: researchers' folders are named like
+/// `My Runs/2026-12 (carpet)/`, such a name is readable, and every message about it reads as
+/// it did before. In a quoted path every byte that is not UTF-8 is `\xNN`.
+///
+/// `shown(path)` takes anything that is a path (`Path`, `PathBuf`, `str`, `String`, `OsStr`).
+pub fn shown<P: AsRef<Path> + ?Sized>(path: &P) -> Shown<'_> {
+    Shown(path.as_ref())
+}
+
+/// A path as a message shows it: see [`shown`].
+#[derive(Clone, Copy, Debug)]
+pub struct Shown<'a>(&'a Path);
+
+impl fmt::Display for Shown<'_> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self.0.to_str() {
+            Some(s) if is_plain(s) => f.write_str(s),
+            Some(s) => write!(f, "{s:?}"),
+            None => quoted_bytes(self.0, f),
+        }
+    }
+}
+
+/// Whether `s` reads the same shown as it is as quoted: see [`shown`].
+fn is_plain(s: &str) -> bool {
+    let (Some(first), Some(last)) = (s.chars().next(), s.chars().next_back()) else {
+        return false;
+    };
+    if first.is_whitespace() || last.is_whitespace() {
+        return false;
+    }
+    if s.chars().any(|c| c.is_whitespace() && c != ' ') {
+        return false;
+    }
+    // What `{:?}` would escape, asked of the standard library (it knows which characters print),
+    // less the three escapes a plain path may hold. `str::escape_debug`, unlike `{:?}`, keeps a
+    // combining accent after its letter (a decomposed é, as macOS names files). Every escape is
+    // longer than its character, so the lengths tell.
+    s.escape_debug().map(char::len_utf8).sum::<usize>()
+        == s.len() + s.matches(['"', '\\', '\'']).count()
+}
+
+/// A path that is not UTF-8, quoted: its UTF-8 runs escaped as `{:?}` escapes a string, every
+/// other byte as `\xNN` (as `{:?}` of a `Path` does, without its `\'` for a quote).
+#[cfg(unix)]
+fn quoted_bytes(path: &Path, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+    use std::os::unix::ffi::OsStrExt;
+    f.write_str("\"")?;
+    for chunk in path.as_os_str().as_bytes().utf8_chunks() {
+        let valid = format!("{:?}", chunk.valid());
+        f.write_str(&valid[1..valid.len() - 1])?;
+        for b in chunk.invalid() {
+            write!(f, "\\x{b:02X}")?;
+        }
+    }
+    f.write_str("\"")
+}
+
+/// A path that is not Unicode (Windows: unpaired surrogates), quoted as `{:?}` quotes it.
+#[cfg(not(unix))]
+fn quoted_bytes(path: &Path, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+    write!(f, "{path:?}")
+}
+
 /// A line and column in a text file, both 1-based (columns count characters).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
 pub struct Location {
@@ -83,7 +155,8 @@ fn floor_char_boundary(text: &str, mut i: usize) -> usize {
 /// Displays as `file:line:col: reason` (or `file: reason` without a location).
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct SourceError {
-    /// The file as the user named it (or an origin label such as `<inline>`).
+    /// The file as the user named it, as [`shown`] shows it (or an origin label such as
+    /// `<inline>`).
     pub file: String,
     /// Where in the file, when known.
     pub location: Option<Location>,
@@ -141,7 +214,7 @@ impl SourceError {
     /// A file that could not be read.
     pub fn io(path: &Path, err: &std::io::Error) -> Self {
         Self::new(
-            path.display().to_string(),
+            shown(path).to_string(),
             None,
             format!("cannot read file: {err}"),
         )
@@ -524,6 +597,38 @@ fn step(tokens: &[Token], text: &str, at: usize, seg: Seg<'_>) -> Option<(usize,
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn plain_paths_show_as_they_are_others_quoted() {
+        let s = |p: &str| shown(p).to_string();
+        for plain in [
+            "out/run-corridor-seed2005/map.svg",
+            "My Runs/2026-12 (carpet)/données $HOME *'q\"x",
+            "C:\\runs\\a.json",
+            // A combining accent (a decomposed é, as macOS writes names) prints.
+            "cafe\u{301}.ron",
+            "-",
+        ] {
+            assert_eq!(s(plain), plain);
+        }
+        assert_eq!(s("My Runs/a\nb"), r#""My Runs/a\nb""#);
+        assert_eq!(s("out "), r#""out ""#);
+        assert_eq!(s(" out"), r#"" out""#);
+        assert_eq!(s("a\tb"), r#""a\tb""#);
+        assert_eq!(s("a\u{a0}b"), r#""a\u{a0}b""#);
+        assert_eq!(s("a\u{200b}b"), r#""a\u{200b}b""#);
+        assert_eq!(s("a\u{202e}b"), r#""a\u{202e}b""#);
+        assert_eq!(s("x\n\"q\""), r#""x\n\"q\"""#);
+        assert_eq!(s(""), r#""""#);
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn bytes_that_are_not_utf8_show_as_escapes() {
+        use std::os::unix::ffi::OsStrExt;
+        let p = std::ffi::OsStr::from_bytes(b"runs/bad\xffname'\xe9\n");
+        assert_eq!(shown(p).to_string(), r#""runs/bad\xFFname'\xE9\n""#);
+    }
 
     #[test]
     fn non_utf8_text_says_where() {

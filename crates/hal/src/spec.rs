@@ -247,7 +247,7 @@ impl RobotSpec {
     pub fn load(path: impl AsRef<Path>) -> Result<Self, SourceError> {
         let path = path.as_ref();
         let text = crate::source::read_text(path).map_err(|e| SourceError::io(path, &e))?;
-        Self::from_ron_str(&text, &path.display().to_string())
+        Self::from_ron_str(&text, &crate::source::shown(path).to_string())
     }
 
     /// Check every constraint; on failure the path of the offending field and the reason.

@@ -3,7 +3,7 @@
 
 use std::collections::BTreeMap;
 use std::fmt;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use serde::Serialize;
 
@@ -26,8 +26,11 @@ pub struct AttachmentInfo {
 /// Summary of a log, for `cornerbot inspect` (JSON via serde, text via `Display`).
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct LogSummary {
-    /// The file.
+    /// The file, as JSON text (where bytes that are not UTF-8 cannot be given).
     pub path: String,
+    /// The file, as a path: what the text view shows (with [`hal::source::shown`]).
+    #[serde(skip)]
+    pub file: PathBuf,
     /// Its size, bytes.
     pub file_bytes: u64,
     /// MCAP header library (the writer).
@@ -90,6 +93,7 @@ fn summary_of(path: &Path, scan: &Scan) -> LogSummary {
     };
     LogSummary {
         path: path.display().to_string(),
+        file: path.to_owned(),
         file_bytes: scan.len,
         library: scan.header.library.clone(),
         complete: scan.damage.is_none(),
@@ -127,7 +131,9 @@ impl fmt::Display for LogSummary {
         writeln!(
             f,
             "file:      {} ({} bytes, written by {})",
-            self.path, self.file_bytes, self.library
+            hal::source::shown(&self.file),
+            self.file_bytes,
+            self.library
         )?;
         match &self.damage {
             None => writeln!(f, "status:    complete")?,

@@ -25,7 +25,7 @@ use crate::topic;
 #[non_exhaustive]
 pub enum ReadError {
     /// The file could not be read.
-    #[error("{}: {source}", path.display())]
+    #[error("{}: {source}", hal::source::shown(path))]
     Io {
         /// The log file.
         path: PathBuf,
@@ -33,7 +33,7 @@ pub enum ReadError {
         source: std::io::Error,
     },
     /// The file is truncated or corrupt at a byte offset.
-    #[error("{}: {damage}", path.display())]
+    #[error("{}: {damage}", hal::source::shown(path))]
     Damaged {
         /// The log file.
         path: PathBuf,
@@ -41,7 +41,10 @@ pub enum ReadError {
         damage: Damage,
     },
     /// A message does not decode as its channel's type.
-    #[error("{}: byte {offset}: message on {topic}: {reason}", path.display())]
+    #[error(
+        "{}: byte {offset}: message on {topic}: {reason}",
+        hal::source::shown(path)
+    )]
     Decode {
         /// The log file.
         path: PathBuf,
@@ -53,7 +56,7 @@ pub enum ReadError {
         reason: String,
     },
     /// The run's metadata record is missing or bad.
-    #[error("{}: metadata record `{record}`{}: {reason}", path.display(),
+    #[error("{}: metadata record `{record}`{}: {reason}", hal::source::shown(path),
         offset.map(|o| format!(" at byte {o}")).unwrap_or_default())]
     Metadata {
         /// The log file.

@@ -162,7 +162,7 @@ impl RecorderConfig {
 #[non_exhaustive]
 pub enum RecordError {
     /// The log file could not be created or written (or the writer thread not started).
-    #[error("{}: {source}", path.display())]
+    #[error("{}: {source}", hal::source::shown(path))]
     Io {
         /// The log file (empty for in-memory writers).
         path: PathBuf,
@@ -171,14 +171,17 @@ pub enum RecordError {
     },
     /// Another recorder (another run, perhaps another process) is writing this log file now, or
     /// `inspect` or `recover` holds its shared lock while reading it.
-    #[error("{}: another run is writing this log now (or `cornerbot inspect` or `recover` is reading it); give this run another log file", path.display())]
+    #[error("{}: another run is writing this log now (or `cornerbot inspect` or `recover` is reading it); give this run another log file", hal::source::shown(path))]
     Busy {
         /// The log file.
         path: PathBuf,
     },
     /// The writer thread stopped after an error, which an earlier call returned; nothing more
     /// is recorded.
-    #[error("{}: the log writer stopped after an earlier error: {reason}", path.display())]
+    #[error(
+        "{}: the log writer stopped after an earlier error: {reason}",
+        hal::source::shown(path)
+    )]
     WriterFailed {
         /// The log file (empty for in-memory writers).
         path: PathBuf,
@@ -186,7 +189,10 @@ pub enum RecordError {
         reason: String,
     },
     /// The writer thread panicked (a bug); the file is not finished.
-    #[error("{}: the log writer thread panicked: {reason}", path.display())]
+    #[error(
+        "{}: the log writer thread panicked: {reason}",
+        hal::source::shown(path)
+    )]
     WriterPanicked {
         /// The log file (empty for in-memory writers).
         path: PathBuf,

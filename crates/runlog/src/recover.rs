@@ -90,7 +90,7 @@ impl RecoverOptions {
 #[non_exhaustive]
 pub enum RecoverError {
     /// A file could not be read or written.
-    #[error("{}: {source}", path.display())]
+    #[error("{}: {source}", hal::source::shown(path))]
     Io {
         /// The file.
         path: PathBuf,
@@ -98,7 +98,7 @@ pub enum RecoverError {
         source: std::io::Error,
     },
     /// The input is not an MCAP file: nothing to recover.
-    #[error("{}: {damage}", path.display())]
+    #[error("{}: {damage}", hal::source::shown(path))]
     NotMcap {
         /// The input.
         path: PathBuf,
@@ -108,7 +108,7 @@ pub enum RecoverError {
     /// Not one message of the input is readable: the output would hold no run, so none is written.
     #[error(
         "{}: no message could be kept ({}); nothing written",
-        path.display(),
+        hal::source::shown(path),
         damage.as_ref().map_or_else(|| "the log holds none".to_owned(), ToString::to_string)
     )]
     NothingKept {
@@ -118,7 +118,7 @@ pub enum RecoverError {
         damage: Option<Damage>,
     },
     /// Writing the output failed.
-    #[error("{}: writing MCAP: {source}", path.display())]
+    #[error("{}: writing MCAP: {source}", hal::source::shown(path))]
     Write {
         /// The output.
         path: PathBuf,

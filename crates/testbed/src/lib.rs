@@ -79,10 +79,10 @@ pub enum TestbedError {
     #[error("σ% must be a finite number > 0, got {0}")]
     BadSigma(f64),
     /// A folder given as worlds holds no `.ron` file.
-    #[error("{}: no .ron world files in this folder", .0.display())]
+    #[error("{}: no .ron world files in this folder", hal::source::shown(.0))]
     NoWorlds(PathBuf),
     /// Neither a file nor a bundled world (or scenario) name.
-    #[error("{}: no such file, and nothing of that name bundled in {}", .name.display(), .bundled.display())]
+    #[error("{}: no such file, and nothing of that name bundled in {}", hal::source::shown(.name), hal::source::shown(.bundled))]
     WorldNotFound {
         /// What was asked for.
         name: PathBuf,
@@ -90,7 +90,7 @@ pub enum TestbedError {
         bundled: PathBuf,
     },
     /// Reading or writing a file failed.
-    #[error("{}: {source}", .path.display())]
+    #[error("{}: {source}", hal::source::shown(.path))]
     Io {
         /// The file.
         path: PathBuf,

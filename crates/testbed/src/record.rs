@@ -53,7 +53,7 @@ pub mod extra {
 #[non_exhaustive]
 pub enum RecordSetupError {
     /// A file to describe or attach could not be read.
-    #[error("{}: {source}", path.display())]
+    #[error("{}: {source}", hal::source::shown(path))]
     Io {
         /// The file.
         path: PathBuf,
@@ -63,8 +63,9 @@ pub enum RecordSetupError {
     /// A file to attach has a name that is not valid UTF-8: an attachment's name is UTF-8 text
     /// (MCAP), and a name with U+FFFD in place of its bytes would name another file.
     #[error(
-        "{path:?}: the name is not valid UTF-8, so the log cannot record it (attachment names \
-         are UTF-8 text); rename it, or record no log"
+        "{}: the name is not valid UTF-8, so the log cannot record it (attachment names \
+         are UTF-8 text); rename it, or record no log",
+        hal::source::shown(path)
     )]
     NotUtf8 {
         /// The file.

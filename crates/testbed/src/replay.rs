@@ -46,7 +46,7 @@ pub enum ReplayLogError {
     #[error(transparent)]
     Open(ReadError),
     /// The log lacks something a replay needs, or it is malformed.
-    #[error("{}: {}{reason}", path.display(), offset.map(|o| format!("byte {o}: ")).unwrap_or_default())]
+    #[error("{}: {}{reason}", hal::source::shown(path), offset.map(|o| format!("byte {o}: ")).unwrap_or_default())]
     Setup {
         /// The log file.
         path: PathBuf,
@@ -64,7 +64,7 @@ pub enum ReplayLogError {
         reason: String,
     },
     /// The replay itself failed (bad parameters).
-    #[error("{}: replay: {reason}", path.display())]
+    #[error("{}: replay: {reason}", hal::source::shown(path))]
     Run {
         /// The log file.
         path: PathBuf,

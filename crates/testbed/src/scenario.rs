@@ -79,7 +79,7 @@ use std::fmt;
 use std::path::{Path, PathBuf};
 
 use behaviors::BehaviorParams;
-use hal::source::{Location, Seg, SourceError};
+use hal::source::{shown, Location, Seg, SourceError};
 use hal::{Pose2, RobotSpec};
 use mapper::MapperParams;
 use ron::value::RawValue;
@@ -268,7 +268,7 @@ pub struct Scenario {
 /// A file and, when known, a place in it.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct Place {
-    /// The file as named.
+    /// The file as named, as [`shown`] shows it.
     pub file: String,
     /// Line and column.
     pub location: Option<Location>,
@@ -340,26 +340,26 @@ fn not_found(what: &str, path: &Path, tried: &[PathBuf]) -> String {
     if let Some(dir) = tried.iter().find(|p| p.is_dir()) {
         return format!(
             "{what} file `{}`: {} is a directory, not a file",
-            path.display(),
-            dir.display()
+            shown(path),
+            shown(dir)
         );
     }
     let first = tried
         .first()
-        .map(|p| p.display().to_string())
+        .map(|p| shown(p).to_string())
         .unwrap_or_default();
     let last = tried
         .last()
-        .map(|p| p.display().to_string())
+        .map(|p| shown(p).to_string())
         .unwrap_or_default();
     if tried.len() > 1 {
         format!(
             "{what} file `{}` not found (looked in {} places, from {first} up to {last})",
-            path.display(),
+            shown(path),
             tried.len()
         )
     } else {
-        format!("{what} file `{}` not found ({first})", path.display())
+        format!("{what} file `{}` not found ({first})", shown(path))
     }
 }
 
@@ -414,7 +414,7 @@ impl Scenario {
         let text = hal::source::read_text(path)
             .map_err(|e| ScenarioError::Invalid(SourceError::io(path, &e)))?;
         let dir = path.parent().unwrap_or(Path::new(""));
-        Self::from_ron_str(&text, &path.display().to_string(), dir)
+        Self::from_ron_str(&text, &shown(path).to_string(), dir)
     }
 
     /// Parse and validate a scenario from text; `origin` names it in errors, referenced files are

@@ -227,7 +227,7 @@ pub enum WorldError {
     /// The file could not be read.
     #[error("{path}: cannot read world file: {source}")]
     Io {
-        /// The file.
+        /// The file, as [`hal::source::shown`] shows it.
         path: String,
         /// The I/O error.
         #[source]

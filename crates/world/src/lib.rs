@@ -131,9 +131,10 @@ impl World {
         Ok(world)
     }
 
-    /// Read, parse and validate a world file. Errors name the path as given.
+    /// Read, parse and validate a world file. Errors name the path as given, as
+    /// [`hal::source::shown`] shows it.
     pub fn load(path: &Path) -> Result<World, WorldError> {
-        let origin = path.display().to_string();
+        let origin = hal::source::shown(path).to_string();
         let text = hal::source::read_text(path).map_err(|source| WorldError::Io {
             path: origin.clone(),
             source,

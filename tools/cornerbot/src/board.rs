@@ -8,6 +8,7 @@ use std::time::{Duration, Instant};
 use anyhow::{bail, Context, Result};
 use testbed::behaviors::{BehaviorParams, Side};
 use testbed::firmware_bridge::{BoardConfig, BoardRobot, BridgeError, LinkStats};
+use testbed::hal::source::shown;
 use testbed::hal::{ErrorType, MotorCommand, Robot, RobotSpec, SensorFrame};
 use testbed::mapper::OdometryModel;
 use testbed::record::{RecordSetup, RunRecorder};
@@ -82,8 +83,8 @@ pub fn run(args: BoardArgs) -> Result<()> {
     // workspace's `assets/robots/paper.ron`, so `board` works from anywhere inside a checkout).
     let robot_file =
         testbed::scenario::resolve(Path::new(""), &args.robot).unwrap_or(args.robot.clone());
-    let spec = RobotSpec::load(&robot_file)
-        .with_context(|| format!("loading {}", robot_file.display()))?;
+    let spec =
+        RobotSpec::load(&robot_file).with_context(|| format!("loading {}", shown(&robot_file)))?;
     let side = match args.side.as_str() {
         "left" => Side::Left,
         "right" => Side::Right,
@@ -114,7 +115,7 @@ pub fn run(args: BoardArgs) -> Result<()> {
                 bail!(
                     "--log {}: the file exists; refusing to replace it (a board run cannot be \
                      recorded again): choose another --log",
-                    path.display()
+                    shown(&path)
                 );
             }
             Some(path.clone())
@@ -139,10 +140,10 @@ pub fn run(args: BoardArgs) -> Result<()> {
     };
     // The port first: a board that cannot be reached leaves no empty log behind.
     let board = BoardRobot::open_serial(&args.port, args.baud, BoardConfig::default())
-        .with_context(|| format!("opening the board on {}", args.port))?;
+        .with_context(|| format!("opening the board on {}", shown(&args.port)))?;
     board
         .check_spec(&spec)
-        .with_context(|| format!("robot description {}", robot_file.display()))?;
+        .with_context(|| format!("robot description {}", shown(&robot_file)))?;
     let mut robot = Patient {
         board,
         silent_since: None,
@@ -151,18 +152,19 @@ pub fn run(args: BoardArgs) -> Result<()> {
         (Some(path), Some(setup)) => {
             if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
                 std::fs::create_dir_all(dir)
-                    .with_context(|| format!("creating {}", dir.display()))?;
+                    .with_context(|| format!("creating {}", shown(&dir)))?;
             }
             Some(
                 RunRecorder::create(path, setup)
-                    .with_context(|| format!("creating {}", path.display()))?,
+                    .with_context(|| format!("creating {}", shown(&path)))?,
             )
         }
         _ => None,
     };
     eprintln!(
         "connected to the board on {} ({} baud)",
-        args.port, args.baud
+        shown(&args.port),
+        args.baud
     );
     let mut observer = CliObserver::new(recorder, true)?;
     let result = run_robot(&mut robot, &spec, &params, &mut observer);
@@ -177,7 +179,7 @@ pub fn run(args: BoardArgs) -> Result<()> {
                 bail!("{e} ({}); then {f:#}", link_summary(stats));
             }
             if let Some(path) = &log {
-                eprintln!("wrote {} (everything up to the error)", path.display());
+                eprintln!("wrote {} (everything up to the error)", shown(&path));
             }
             bail!("{e} ({})", link_summary(stats));
         }
@@ -192,7 +194,7 @@ pub fn run(args: BoardArgs) -> Result<()> {
         link_summary(stats)
     );
     if let Some(path) = &log {
-        eprintln!("wrote {}", path.display());
+        eprintln!("wrote {}", shown(&path));
     }
     Ok(())
 }
@@ -214,8 +216,8 @@ fn fresh_log_path(out: &Path) -> PathBuf {
     };
     eprintln!(
         "{} exists (an earlier board run); recording to {} instead",
-        first.display(),
-        fresh.display()
+        shown(&first),
+        shown(&fresh)
     );
     fresh
 }

@@ -5,6 +5,7 @@ use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context, Result};
+use testbed::hal::source::shown;
 
 /// The first bytes of every MCAP file.
 const MCAP_MAGIC: &[u8; 8] = b"\x89MCAP0\r\n";
@@ -60,14 +61,14 @@ pub fn check_outputs(outputs: &[(&str, Option<&Path>)], inputs: &[(&Path, String
         if let Some((input, what)) = inputs.iter().find(|(p, _)| same_file(path, p)) {
             bail!(
                 "{flag} {}: that is {what} {}; refusing to overwrite an input",
-                path.display(),
-                input.display()
+                shown(&path),
+                shown(&input)
             );
         }
         if let Some((other, _)) = outputs[..i].iter().find(|(_, p)| same_file(path, p)) {
             bail!(
                 "{flag} {}: also the {other} file; give each output its own file",
-                path.display()
+                shown(&path)
             );
         }
     }
@@ -81,22 +82,22 @@ pub fn check_log_target(path: &Path, flag: &str, others: &[(&Path, &str)]) -> Re
     if let Some((_, what)) = others.iter().find(|(other, _)| same_file(path, other)) {
         bail!(
             "{flag} {}: that is {what}; refusing to overwrite it with the log",
-            path.display()
+            shown(&path)
         );
     }
     let meta = match std::fs::metadata(path) {
         Ok(m) => m,
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(()),
-        Err(e) => return Err(e).with_context(|| format!("{flag} {}", path.display())),
+        Err(e) => return Err(e).with_context(|| format!("{flag} {}", shown(&path))),
     };
     if meta.is_dir() {
-        bail!("{flag} {}: is a directory, not a file", path.display());
+        bail!("{flag} {}: is a directory, not a file", shown(&path));
     }
-    if !starts_with_mcap_magic(path).with_context(|| format!("{flag} {}", path.display()))? {
+    if !starts_with_mcap_magic(path).with_context(|| format!("{flag} {}", shown(&path)))? {
         bail!(
             "{flag} {}: the file exists and is not an MCAP log; refusing to replace it \
              (remove it or choose another path)",
-            path.display()
+            shown(&path)
         );
     }
     Ok(())
@@ -122,13 +123,13 @@ fn starts_with_mcap_magic(path: &Path) -> std::io::Result<bool> {
 pub fn write_whole<T>(path: &Path, fill: impl FnOnce(&mut dyn Write) -> Result<T>) -> Result<T> {
     let named = |e: anyhow::Error| {
         if e.is::<std::io::Error>() {
-            e.context(format!("writing {}", path.display()))
+            e.context(format!("writing {}", shown(&path)))
         } else {
             e
         }
     };
     let beside = match std::fs::metadata(path) {
-        Ok(m) if m.is_dir() => bail!("writing {}: is a directory, not a file", path.display()),
+        Ok(m) if m.is_dir() => bail!("writing {}: is a directory, not a file", shown(&path)),
         Ok(m) if !m.is_file() => None,
         // A symlink to nowhere: written through, to where it points, as `File::create` does.
         Err(_) if std::fs::symlink_metadata(path).is_ok() => None,

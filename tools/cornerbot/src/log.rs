@@ -3,6 +3,7 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context, Result};
+use testbed::hal::source::shown;
 use testbed::runlog;
 
 use crate::cli::{InspectArgs, RecoverArgs};
@@ -12,7 +13,7 @@ pub fn inspect(args: InspectArgs) -> Result<()> {
         crate::output::json_names(&args.log)?;
     }
     let summary =
-        runlog::summarize(&args.log).with_context(|| format!("reading {}", args.log.display()))?;
+        runlog::summarize(&args.log).with_context(|| format!("reading {}", shown(&args.log)))?;
     if args.json {
         crate::output::print(&(serde_json::to_string_pretty(&summary)? + "\n"))?;
     } else {
@@ -23,14 +24,14 @@ pub fn inspect(args: InspectArgs) -> Result<()> {
         if matches!(d.problem, runlog::Problem::Unsupported(_)) {
             bail!(
                 "{}: unreadable from byte offset {}: {}",
-                args.log.display(),
+                shown(&args.log),
                 d.offset,
                 d.problem
             );
         }
         bail!(
             "{}: damaged at byte offset {}: {} (`cornerbot recover` keeps the complete chunks)",
-            args.log.display(),
+            shown(&args.log),
             d.offset,
             d.problem
         );
@@ -46,8 +47,8 @@ pub fn recover(args: RecoverArgs) -> Result<()> {
     if crate::files::same_file(&output, &args.log) {
         bail!(
             "-o {}: that is the damaged input {}; refusing to overwrite it",
-            output.display(),
-            args.log.display()
+            shown(&output),
+            shown(&args.log)
         );
     }
     crate::files::check_log_target(&output, "-o", &[])?;
@@ -62,7 +63,7 @@ pub fn recover(args: RecoverArgs) -> Result<()> {
             "recovered {} messages in {} chunks into {} ({} bytes)\n",
             report.messages_recovered,
             report.chunks_recovered,
-            output.display(),
+            shown(&output),
             report.output_bytes
         );
         match report.last_log_time {

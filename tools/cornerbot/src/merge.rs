@@ -4,6 +4,7 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context, Result};
+use testbed::hal::source::shown;
 use testbed::shard::{merge, Merged, Part};
 use testbed::{compare, grid_svg, physics_sweep, report};
 
@@ -17,23 +18,23 @@ pub fn run(args: MergeArgs) -> Result<()> {
     for (i, path) in args.parts.iter().enumerate() {
         // Named here: the shard check would call the file a duplicate of itself.
         if args.parts[..i].contains(path) {
-            bail!("{}: given twice", path.display());
+            bail!("{}: given twice", shown(&path));
         }
         let text =
-            std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+            std::fs::read_to_string(path).with_context(|| format!("reading {}", shown(&path)))?;
         // A shard creates its part file before its runs and fills it at the end, so a killed
         // shard leaves it empty: collected, to name every such shard at once.
         if text.trim().is_empty() {
-            empty.push(path.display().to_string());
+            empty.push(shown(&path).to_string());
             continue;
         }
         let part = Part::from_json(&text).with_context(|| {
             format!(
                 "{}: not a part file (written by `--shard K/N --json FILE`)",
-                path.display()
+                shown(&path)
             )
         })?;
-        parts.push((path.display().to_string(), part));
+        parts.push((shown(&path).to_string(), part));
     }
     if !empty.is_empty() {
         bail!(
@@ -133,7 +134,7 @@ impl Output {
             .create(true)
             .truncate(false)
             .open(path)
-            .with_context(|| format!("{flag}: opening {} for writing", path.display()))?;
+            .with_context(|| format!("{flag}: opening {} for writing", shown(&path)))?;
         Ok(Self {
             path: path.to_owned(),
             file: Some(file),
@@ -164,11 +165,11 @@ impl Output {
         } else {
             file.write_all(text.as_bytes())
                 .and_then(|()| file.flush())
-                .with_context(|| format!("writing {}", self.path.display()))?;
+                .with_context(|| format!("writing {}", shown(&self.path)))?;
         }
         // Written: nothing for `drop` to remove.
         self.file = None;
-        eprintln!("wrote {}", self.path.display());
+        eprintln!("wrote {}", shown(&self.path));
         Ok(())
     }
 }

@@ -14,8 +14,9 @@ pub const STDOUT: &str = "writing to standard output";
 pub fn json_names(path: &std::path::Path) -> anyhow::Result<()> {
     anyhow::ensure!(
         path.to_str().is_some(),
-        "{path:?}: the name is not valid UTF-8, and --json gives it as a JSON string (UTF-8 \
-         text); rename the file, or leave out --json"
+        "{}: the name is not valid UTF-8, and --json gives it as a JSON string (UTF-8 \
+         text); rename the file, or leave out --json",
+        testbed::hal::source::shown(path)
     );
     Ok(())
 }

@@ -4,6 +4,7 @@
 use std::path::PathBuf;
 
 use anyhow::{bail, Context, Result};
+use testbed::hal::source::shown;
 use testbed::physics_run::PhysicsRunParams;
 use testbed::physics_sweep::{
     markdown, run_physics_sweep, NoiseProfile, NoiseRow, PhysicsSweepConfig, PHYSICS_SCENARIOS,
@@ -145,7 +146,7 @@ pub fn one_scenario(given: &std::path::Path, command: &str) -> Result<PathBuf> {
     let [file]: [PathBuf; 1] = files.try_into().map_err(|_| {
         anyhow::anyhow!(
             "{}: {command} takes one scenario, this names {n}",
-            given.display()
+            shown(&given)
         )
     })?;
     Ok(file)
@@ -177,7 +178,7 @@ pub fn scenario_inputs<'a>(
 pub fn load_scenarios(files: &[PathBuf]) -> Result<Vec<Scenario>> {
     files
         .iter()
-        .map(|f| Scenario::load(f).with_context(|| format!("loading scenario {}", f.display())))
+        .map(|f| Scenario::load(f).with_context(|| format!("loading scenario {}", shown(&f))))
         .collect()
 }
 

@@ -4,6 +4,7 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
+use testbed::hal::source::shown;
 use testbed::map_svg::{MapPicture, MapVertex};
 use testbed::mapper::MapperEvent;
 use testbed::physics_run::{
@@ -20,7 +21,7 @@ use crate::observer::CliObserver;
 pub fn run(args: RunArgs) -> Result<()> {
     let scenario_file = crate::physics_sweep::one_scenario(&args.scenario, "run")?;
     let mut scenario = Scenario::load(&scenario_file)
-        .with_context(|| format!("loading {}", scenario_file.display()))?;
+        .with_context(|| format!("loading {}", shown(&scenario_file)))?;
     if let Some(seed) = args.seed {
         scenario = scenario.with_seed(seed);
     }
@@ -72,7 +73,7 @@ pub fn run(args: RunArgs) -> Result<()> {
             setup.compression = args.log_compression.into();
             Some(
                 RunRecorder::create(path, setup)
-                    .with_context(|| format!("creating {}", path.display()))?,
+                    .with_context(|| format!("creating {}", shown(&path)))?,
             )
         }
         None => None,
@@ -83,7 +84,7 @@ pub fn run(args: RunArgs) -> Result<()> {
     for f in &outputs {
         match std::fs::remove_file(f) {
             Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
-                return Err(e).with_context(|| format!("removing the earlier {}", f.display()));
+                return Err(e).with_context(|| format!("removing the earlier {}", shown(&f)));
             }
             _ => {}
         }
@@ -94,7 +95,7 @@ pub fn run(args: RunArgs) -> Result<()> {
     let wall = started.elapsed().as_secs_f64();
     // Finish the log whatever happened, so nothing recorded is lost.
     let finished = observer.finish();
-    let result = result.with_context(|| format!("running {}", scenario_file.display()));
+    let result = result.with_context(|| format!("running {}", shown(&scenario_file)));
     if let Err(e) = finished {
         let e = e.context(format!(
             "the run's results ({}) were not written",
@@ -134,10 +135,10 @@ pub fn run(args: RunArgs) -> Result<()> {
     }
     eprint!("{}", summary(&scenario, &result, wall));
     for f in &outputs {
-        eprintln!("wrote {}", f.display());
+        eprintln!("wrote {}", shown(&f));
     }
     if let Some(p) = &log_path {
-        eprintln!("wrote {} (cornerbot inspect / replay it)", p.display());
+        eprintln!("wrote {} (cornerbot inspect / replay it)", shown(&p));
     }
     Ok(())
 }
@@ -156,9 +157,9 @@ impl MadeFolders {
             dir = d.parent();
         }
         if out.exists() && !out.is_dir() {
-            anyhow::bail!("--out {}: exists and is not a folder", out.display());
+            anyhow::bail!("--out {}: exists and is not a folder", shown(&out));
         }
-        std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+        std::fs::create_dir_all(out).with_context(|| format!("creating {}", shown(&out)))?;
         Ok(Self(missing))
     }
 }

@@ -3,6 +3,7 @@
 use std::path::PathBuf;
 
 use anyhow::{bail, ensure, Context, Result};
+use testbed::hal::source::shown;
 use testbed::ideal_run::RunLimits;
 use testbed::shard::run_sweep_shard;
 use testbed::sweep::{run_sweep, SweepConfig, MAX_TOTAL_RUNS};
@@ -238,12 +239,12 @@ pub(crate) fn unique_names<'a>(
         if let Some((_, first)) = named[..i].iter().find(|(n, _)| n == name) {
             let same = |p: &PathBuf| std::fs::canonicalize(p).unwrap_or_else(|_| p.clone());
             if same(first) == same(file) {
-                bail!("{}: given twice (the {what} `{name}`)", file.display());
+                bail!("{}: given twice (the {what} `{name}`)", shown(&file));
             }
             bail!(
                 "{} and {} both name the {what} `{name}`; {what} names must differ",
-                first.display(),
-                file.display()
+                shown(&first),
+                shown(&file)
             );
         }
     }

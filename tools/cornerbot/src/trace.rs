@@ -4,6 +4,7 @@ use std::io::Write;
 use std::path::PathBuf;
 
 use anyhow::{Context, Result};
+use testbed::hal::source::shown;
 use testbed::ideal_run::RunLimits;
 use testbed::trace::{trace_ideal_to, TraceError, TraceSpec};
 use testbed::{world_files, Outcome, Variant};
@@ -114,9 +115,9 @@ pub fn run(args: TraceArgs) -> Result<()> {
         }
     )?;
     if json.as_os_str() != "-" {
-        writeln!(err, "wrote {}", json.display())?;
+        writeln!(err, "wrote {}", shown(&json))?;
     }
-    writeln!(err, "wrote {}", svg.display())?;
+    writeln!(err, "wrote {}", shown(&svg))?;
     Ok(())
 }
 
@@ -131,7 +132,7 @@ fn describe(o: Outcome) -> &'static str {
 
 fn create_parent(path: &std::path::Path) -> Result<()> {
     if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", shown(&dir)))?;
     }
     Ok(())
 }

@@ -5,6 +5,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 
 use anyhow::{bail, Context, Result};
+use testbed::hal::source::shown;
 use testbed::scenario::Scenario;
 use testbed::virtual_board::{run_virtual_board, Pacing, VirtualBoardOptions};
 
@@ -14,7 +15,7 @@ pub fn run(args: VirtualBoardArgs) -> Result<()> {
     // A file or a bundled scenario's name, as for `run`.
     let scenario_file = crate::physics_sweep::one_scenario(&args.scenario, "virtual-board")?;
     let mut scenario = Scenario::load(&scenario_file)
-        .with_context(|| format!("loading {}", scenario_file.display()))?;
+        .with_context(|| format!("loading {}", shown(&scenario_file)))?;
     if let Some(seed) = args.seed {
         scenario = scenario.with_seed(seed);
     }
@@ -26,7 +27,7 @@ pub fn run(args: VirtualBoardArgs) -> Result<()> {
         {
             bail!(
                 "--link {}: the file exists and is not a symlink; refusing to replace it",
-                link.display()
+                shown(&link)
             );
         }
     }
