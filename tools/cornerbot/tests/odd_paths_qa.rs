@@ -7,18 +7,8 @@ mod common;
 
 use std::ffi::{OsStr, OsString};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
 
-use common::{fresh_dir, root, text};
-
-/// `cornerbot ARGS` in `dir`, the arguments as OS strings (they may not be UTF-8).
-fn cornerbot_os(dir: &Path, args: &[&OsStr]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_cornerbot"))
-        .args(args)
-        .current_dir(dir)
-        .output()
-        .expect("cornerbot runs")
-}
+use common::{cornerbot_os, fresh_dir, root, text};
 
 fn os(s: &str) -> &OsStr {
     OsStr::new(s)

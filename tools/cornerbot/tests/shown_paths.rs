@@ -8,9 +8,9 @@ mod common;
 
 use std::ffi::{OsStr, OsString};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
 
-use common::{fresh_dir, root};
+use common::{cornerbot_os, fresh_dir, root};
 
 /// An odd folder (relative to the working directory) and how messages must show a file in it.
 struct Case {
@@ -99,15 +99,6 @@ impl Case {
             text
         }
     }
-}
-
-/// `cornerbot ARGS` in `dir`, the arguments as OS strings.
-fn cornerbot_os(dir: &Path, args: &[&OsStr]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_cornerbot"))
-        .args(args)
-        .current_dir(dir)
-        .output()
-        .expect("cornerbot runs")
 }
 
 /// Standard error, which must be UTF-8 text whatever the paths: a byte that is not UTF-8 is

@@ -19,6 +19,15 @@ pub fn cornerbot_in(dir: &Path, args: &[&str]) -> Output {
         .expect("cornerbot runs")
 }
 
+/// `cornerbot ARGS` in `dir`, the arguments as OS strings (they may not be UTF-8).
+pub fn cornerbot_os(dir: &Path, args: &[&std::ffi::OsStr]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_cornerbot"))
+        .args(args)
+        .current_dir(dir)
+        .output()
+        .expect("cornerbot runs")
+}
+
 /// `cornerbot ARGS` in the repository root.
 pub fn cornerbot(args: &[&str]) -> Output {
     cornerbot_in(&root(), args)
