@@ -1,6 +1,5 @@
 //! `cornerbot trace`: one run, every mapper event as JSON lines, and the belief chart.
 
-use std::io::Write;
 use std::path::PathBuf;
 
 use anyhow::{Context, Result};
@@ -91,7 +90,10 @@ pub fn run(args: TraceArgs) -> Result<()> {
     crate::files::write_whole(&svg, |out| Ok(out.write_all(chart.as_bytes())?))?;
 
     let r = &result;
-    let mut err = std::io::stderr().lock();
+    // Said on standard error once the files are written; a full or closed standard error
+    // loses the summary, not the trace (`eprint!` ignores the error).
+    use std::fmt::Write as _;
+    let mut err = String::new();
     writeln!(
         err,
         "world {} ({} corners a lap), σ% {}, seed {}",
@@ -118,6 +120,7 @@ pub fn run(args: TraceArgs) -> Result<()> {
         writeln!(err, "wrote {}", shown(&json))?;
     }
     writeln!(err, "wrote {}", shown(&svg))?;
+    eprint!("{err}");
     Ok(())
 }
 

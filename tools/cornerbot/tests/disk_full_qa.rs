@@ -254,6 +254,17 @@ fn a_full_standard_error_loses_no_result() {
     );
     assert!(o.status.success(), "{:?}", o.status);
     assert_eq!(names(&out), ["belief.svg", "map.svg", "result.json"]);
+
+    // `trace` too: its summary on a full standard error does not fail a trace whose files are
+    // written.
+    let out = dir.join("trace");
+    let o = cornerbot_with(
+        &["trace", "w1", "--out", s(&out)],
+        Stdio::null(),
+        dev_full(),
+    );
+    assert!(o.status.success(), "{:?}", o.status);
+    assert_eq!(names(&out), ["belief.svg", "trace.jsonl"]);
 }
 
 /// A tmpfs of `size` mounted at `dir` until dropped, or why it could not be mounted.
