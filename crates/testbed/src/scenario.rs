@@ -30,10 +30,13 @@
 //! The scenario and every section reject unknown fields, and a field left out of a section keeps
 //! its default. Units: metres, seconds, degrees where the name says `_deg`.
 //! - `limits: (…)`: `max_time_s` (simulated seconds, > 0, default 600) and `max_laps` (> 0,
-//!   default none).
+//!   default none). `max_time_s` must give at least one sensor frame and at most
+//!   [`sim::physics::MAX_FRAMES`] (5·10^7: 10^6 s at 50 Hz, a log of about 39 GB) and
+//!   [`sim::physics::MAX_STEPS`] physics steps (10^9: 10^6 s at 1 kHz), so that a typo cannot
+//!   mean hours of work and a log that fills the disk.
 //! - `physics: (…)`: `physics_hz` (physics steps per second, ≥ 100, dividing 1 000 000 µs,
 //!   default 100) and `frame_period_us` (time between sensor frames, µs, a whole number of physics
-//!   steps, default 20000: 50 Hz frames).
+//!   steps within 1000…255000 (the board's 1–255 ms), default 20000: 50 Hz frames).
 //! - `circuit: (…)`: `wall` (`Boundary`, or `Island(i)`), `corner` (index of the start vertex
 //!   on that wall), `side` (`Left` or `Right`: which side of the robot the followed wall is on); see
 //!   `crates/world/FORMAT.md`.
@@ -542,7 +545,13 @@ impl Scenario {
             ..PhysicsConfig::default()
         };
         if let Err((field, reason)) = scenario_config.validate() {
-            return Err(invalid(&[Seg::Field("physics"), Seg::Field(field)], reason));
+            // `max_time_s` (its bounds in frames and steps) is the `limits` section's.
+            let section = if field == "max_time_s" {
+                "limits"
+            } else {
+                "physics"
+            };
+            return Err(invalid(&[Seg::Field(section), Seg::Field(field)], reason));
         }
 
         // Mapper.

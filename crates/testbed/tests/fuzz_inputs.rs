@@ -1087,8 +1087,11 @@ fn absurd_but_harmless_limits_end_a_short_run_promptly() {
     let r = run_physics(&s, &PhysicsRunParams::default()).unwrap();
     assert_eq!(r.end, EndReason::TimeLimit);
     assert!(r.time_s <= 5.0 + 1e-9, "{}", r.time_s);
-    // A frame period of an hour: one frame, then the time limit.
-    let s = w1_with("frame_period_us: 20000", "frame_period_us: 3600000000").unwrap();
-    let r = run_physics(&s, &PhysicsRunParams::default()).unwrap();
-    assert_eq!((r.end, r.frames), (EndReason::TimeLimit, 1));
+    // A frame period of an hour gave one frame, then the time limit, and said nothing else; it
+    // is refused now, at its place, as the board's protocol cannot carry it (scale QA).
+    let e = w1_with("frame_period_us: 20000", "frame_period_us: 3600000000").unwrap_err();
+    assert!(
+        e.contains("physics.frame_period_us: frame_period_us must be within 1000…255000 µs"),
+        "{e}"
+    );
 }

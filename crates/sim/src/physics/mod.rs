@@ -26,5 +26,8 @@ mod walls;
 pub use hal::{GroundTruth, Truth};
 pub use noise::{NoiseParams, NoiseProfile};
 pub use ranger::{UPDATE_PERIOD_MEAN, UPDATE_PERIOD_SPREAD};
-pub use robot::{BuildError, PhysicsConfig, PhysicsError, PhysicsRobot};
+pub use robot::{
+    BuildError, PhysicsConfig, PhysicsError, PhysicsRobot, MAX_FRAMES, MAX_FRAME_PERIOD_US,
+    MAX_STEPS, MIN_FRAME_PERIOD_US,
+};
 pub use walls::{default_start_pose, start_blocked, START_CLEARANCE};

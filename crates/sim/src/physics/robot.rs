@@ -110,6 +110,16 @@ impl PhysicsConfig {
                 ),
             ));
         }
+        if !(MIN_FRAME_PERIOD_US..=MAX_FRAME_PERIOD_US).contains(&self.frame_period_us) {
+            return Err((
+                "frame_period_us",
+                format!(
+                    "frame_period_us must be within {MIN_FRAME_PERIOD_US}…{MAX_FRAME_PERIOD_US} µs \
+                     (the board's protocol carries the frame period as 1–255 ms), got {}",
+                    self.frame_period_us
+                ),
+            ));
+        }
         if !(self.max_time_s.is_finite() && self.max_time_s > 0.0) {
             return Err((
                 "max_time_s",
@@ -119,9 +129,65 @@ impl PhysicsConfig {
                 ),
             ));
         }
+        // The run's whole work and output follow from these two counts; a typo (6400000 for
+        // 6400) must not mean hours of work and a log that fills the disk. Frames are counted
+        // as the run makes them: one every period up to the limit (and one at time 0).
+        let max_time_us = (self.max_time_s * 1e6).round();
+        let frame_s = f64::from(self.frame_period_us) * 1e-6;
+        let frames = (max_time_us / f64::from(self.frame_period_us)).floor();
+        if frames < 1.0 {
+            return Err((
+                "max_time_s",
+                format!(
+                    "max_time_s {} s is shorter than one sensor frame period ({frame_s} s): the \
+                     run would end at its first frame, at time 0",
+                    self.max_time_s
+                ),
+            ));
+        }
+        if frames > MAX_FRAMES as f64 {
+            return Err((
+                "max_time_s",
+                format!(
+                    "max_time_s {} s with a frame every {frame_s} s is {frames:.0} sensor frames \
+                     (a log of about {:.0} GB); a run has at most {MAX_FRAMES} \
+                     (10^6 s at the default 50 frames a second): lower max_time_s, or end the \
+                     run by max_laps",
+                    self.max_time_s,
+                    frames * LOG_BYTES_PER_FRAME / 1e9
+                ),
+            ));
+        }
+        let steps = (max_time_us / f64::from(1_000_000 / self.physics_hz)).floor();
+        if steps > MAX_STEPS as f64 {
+            return Err((
+                "max_time_s",
+                format!(
+                    "max_time_s {} s at {} Hz is {steps:.0} physics steps; a run has at most \
+                     {MAX_STEPS} (10^6 s at 1 kHz): lower max_time_s or physics_hz",
+                    self.max_time_s, self.physics_hz
+                ),
+            ));
+        }
         self.noise.validate()
     }
 }
+
+/// Shortest frame period, µs: the board's protocol gives it in whole ms (a `u8`, 1–255;
+/// `crates/firmware-bridge/PROTOCOL.md`, Hello), and the GP2D12s update only every ~38 ms.
+pub const MIN_FRAME_PERIOD_US: u32 = 1_000;
+/// Longest frame period, µs (255 ms, as [`MIN_FRAME_PERIOD_US`]).
+pub const MAX_FRAME_PERIOD_US: u32 = 255_000;
+/// Most sensor frames in one run (after the one at time 0): 10^6 simulated seconds at the
+/// default 50 Hz. A frame costs about 780 bytes of log, so this is a log of about 39 GB.
+pub const MAX_FRAMES: u64 = 50_000_000;
+/// Most physics steps in one run: 10^6 simulated seconds at 1 kHz, or 1000 s at the finest
+/// 1 MHz (minutes of work: measured ~0.75 µs a step at 100 Hz, ~0.05 µs at 1 MHz). It bites only
+/// above 100 Hz: [`MAX_FRAMES`] already holds a 100 Hz run to 10^8 steps.
+pub const MAX_STEPS: u64 = 1_000_000_000;
+/// Bytes of an uncompressed MCAP log per sensor frame, measured (39 KB per simulated second at
+/// 50 Hz, README "Log size"); for the estimate in the error only.
+const LOG_BYTES_PER_FRAME: f64 = 780.0;
 
 /// Why a [`PhysicsRobot`] could not be built.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
