@@ -15,9 +15,11 @@
 //!   ([`apply_overrides`], `key=value`), without re-running the behaviours; the new loop-closing
 //!   outcome is reported beside the recorded one.
 //!
-//! Both read only the project channels (`/cornerbot/*`, a fifth of a simulated run's file),
+//! Both read only the project channels (`/cornerbot/*`, a fifth of a simulated run's file;
+//! [`reevaluate`] only the chunks holding corner or mapper messages, a few per cent of those),
 //! through the summary's chunk index ([`runlog::LogReader::open_channels`]): damage in the
-//! Foxglove views, which a replay does not read, is not seen (`cornerbot inspect` reads and checks
+//! chunks a replay does not read (the Foxglove views; for [`reevaluate`], the frames between
+//! corners) is not seen (`cornerbot inspect` reads and checks
 //! everything). A damaged (truncated, corrupt) log is read as far as it is whole
 //! ([`runlog::LogReader::open_partial`]); the readable part is replayed and the result comes back
 //! inside [`ReplayLogError::Damaged`], which names the byte offset of the damage.
@@ -1064,7 +1066,19 @@ impl fmt::Display for ReevaluationReport {
 /// parameters changed by `overrides` ([`apply_overrides`]) and report its outcome beside the
 /// recorded one. The behaviours are not run again; v_0 is started as recorded.
 pub fn reevaluate(path: &Path, overrides: &[String]) -> Result<ReevaluationReport, ReplayLogError> {
-    let (log, damage) = open(path)?;
+    // Only the chunks that hold corner or mapper messages: reading every project chunk held
+    // the frames and commands of the whole run in memory (875 MB for a 1.9 GB log, against
+    // 46 MB now). A damaged file is still read whole, as `open` reads it.
+    let partial = LogReader::open_channels(path, |topic| {
+        [
+            runlog::topic::CORNERS,
+            runlog::topic::MAPPER,
+            MAPPER_START_TOPIC,
+        ]
+        .contains(&topic)
+    })
+    .map_err(ReplayLogError::Open)?;
+    let (log, damage) = (partial.log, partial.error);
     let (setup, damage) = setup_of(&log, damage)?;
     let corners = collect(log.corners())?;
     let recorded_events = collect(log.mapper_events())?;

@@ -1,6 +1,7 @@
 //! Scale QA: a scenario whose limits would mean hours of work, a log of terabytes, or no work
 //! at all (a run that ends at its first frame) is refused at its place in the file, and
-//! every bundled scenario stays within the bounds.
+//! every bundled scenario stays within the bounds; `replay --mapper` (`reevaluate`) reads only
+//! the chunks that hold corner and mapper messages, not every frame of a multi-GB log.
 
 use std::path::{Path, PathBuf};
 
@@ -144,4 +145,58 @@ fn every_bundled_scenario_is_within_the_bounds() {
         }
     }
     assert!(n >= 8, "only {n} scenarios found");
+}
+
+#[test]
+fn reevaluation_reads_only_the_chunks_with_corner_and_mapper_messages() {
+    use testbed::physics_run::{run_physics_observed, PhysicsRunParams};
+    use testbed::record::{RecordSetup, RunRecorder};
+    use testbed::replay::reevaluate;
+    use testbed::runlog::LogReader;
+
+    // The L-room to closure, recorded.
+    let path = root().join("scenarios/physics/w2-l-room.ron");
+    let s = Scenario::load(&path).unwrap();
+    let p = PhysicsRunParams {
+        max_laps: Some(5),
+        ..PhysicsRunParams::default()
+    };
+    let setup = RecordSetup::for_scenario_file(&path, &s, &p, vec!["cornerbot".into()]).unwrap();
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR"));
+    let log = dir.join("scale_qa-l-room.mcap");
+    let mut rec = RunRecorder::create(&log, setup).unwrap();
+    run_physics_observed(&s, &p, &mut rec).unwrap();
+    rec.finish().unwrap();
+    let whole = reevaluate(&log, &["beta=0.999".into()]).unwrap();
+
+    // A frame at least 3 s (three flush periods, so three chunks) from every corner and mapper
+    // message: its chunk holds neither. Before, the reevaluation read every project chunk —
+    // the frames and commands of the whole run, 875 MB of memory for a 1.9 GB log — and so
+    // failed on damage there, in messages it never uses.
+    let reader = LogReader::open(&log).unwrap();
+    let busy: Vec<u64> = reader
+        .messages_on(testbed::runlog::topic::CORNERS)
+        .chain(reader.messages_on(testbed::runlog::topic::MAPPER))
+        .map(|m| m.log_time_ns)
+        .collect();
+    let far = reader
+        .frames()
+        .map(Result::unwrap)
+        .find(|f| {
+            busy.iter()
+                .all(|&t| t.abs_diff(f.log_time_ns) > 3_000_000_000)
+        })
+        .expect("a frame far from every corner");
+    let mut bytes = std::fs::read(&log).unwrap();
+    bytes[far.offset as usize + 40] ^= 0x5a;
+    let damaged = dir.join("scale_qa-l-room-frame-damaged.mcap");
+    std::fs::write(&damaged, &bytes).unwrap();
+    assert!(LogReader::open(&damaged).is_err(), "the damage is real");
+
+    let got = reevaluate(&damaged, &["beta=0.999".into()])
+        .unwrap_or_else(|e| panic!("reevaluation read a frames-only chunk: {e}"));
+    assert_eq!(got.corners, whole.corners);
+    assert_eq!(got.recorded, whole.recorded);
+    assert_eq!(got.reevaluated, whole.reevaluated);
+    assert!(got.corners > 5, "{got}");
 }
