@@ -12,9 +12,11 @@ pub const LENGTH_EPS: f64 = 1e-9;
 /// runs; the physics back end keeps sub-millimetre resolution out here too.
 pub const MAX_COORD: f64 = 1e5;
 
-/// The most walls a world may have, boundary and islands together. Validation compares every
-/// pair of walls, so its time grows with the square of their number: 10 000 walls take about a
-/// second, a million would take hours. A building floor has a few hundred.
+/// The most walls a world may have, boundary and islands together. Validation measures the
+/// distance between walls whose bounding boxes overlap (a sweep along x, `validate`): a fine
+/// 10 000-wall circle takes milliseconds, but walls that all span the same stretch of x (a
+/// zig-zag across the room) are compared pair by pair, so the time can still grow with the
+/// square of their number. A building floor has a few hundred.
 pub const MAX_WALLS: usize = 10_000;
 
 /// A vertex whose walls change direction by less than this (radians) is collinear, not a corner;

@@ -51,7 +51,7 @@ pub(crate) fn world(world: &World, rep: &Reporter<'_>) -> Result<(), WorldError>
     if world.name.trim().is_empty() {
         return Err(rep.error(Item::Name, Problem::EmptyName));
     }
-    // Before any pairwise check, whose time grows with the square of the walls.
+    // Before any pairwise check, whose time can grow with the square of the walls.
     let mut count = world.boundary.len();
     if count > MAX_WALLS {
         return Err(rep.error(Item::Boundary, Problem::TooManyWalls { count }));
@@ -174,23 +174,16 @@ pub(crate) fn polygon(
             return Err(rep.error(vertex_item(i), Problem::FoldsBack));
         }
     }
-    for i in 0..n {
-        // Walls i and j are neighbours when they share a vertex.
-        for j in (i + 2)..n {
-            if i == 0 && j == n - 1 {
-                continue;
-            }
-            let d = segment_distance(v[i], v[(i + 1) % n], v[j], v[(j + 1) % n]);
-            if d < LENGTH_EPS {
-                return Err(rep.error(
-                    vertex_item(i),
-                    Problem::SelfIntersecting {
-                        wall: wall_ref(island, i, n),
-                        other: wall_ref(island, j, n),
-                    },
-                ));
-            }
-        }
+    // Walls i and j are neighbours when they share a vertex.
+    let neighbours = |i: usize, j: usize| j == i + 1 || (i == 0 && j == n - 1);
+    if let Some((i, j)) = first_close_pair(poly, None, |i, j| !neighbours(i, j)) {
+        return Err(rep.error(
+            vertex_item(i),
+            Problem::SelfIntersecting {
+                wall: wall_ref(island, i, n),
+                other: wall_ref(island, j, n),
+            },
+        ));
     }
     Ok(())
 }
@@ -210,12 +203,148 @@ fn first_meeting(
     b: &Polygon,
     b_id: Option<usize>,
 ) -> Option<(WallRef, WallRef)> {
-    for (i, (p, q)) in a.walls().enumerate() {
-        for (j, (r, s)) in b.walls().enumerate() {
+    first_close_pair(a, Some(b), |_, _| true)
+        .map(|(i, j)| (wall_ref(a_id, i, a.len()), wall_ref(b_id, j, b.len())))
+}
+
+/// The first pair of walls closer than [`LENGTH_EPS`] that `keep` accepts, in the order a scan of
+/// every wall `i` of `a`, then every wall `j` (of `b`, or with `b = None` every later wall
+/// `j > i` of `a`) would meet them: the smallest `(i, j)`. So the error names the same pair
+/// whatever the search order.
+///
+/// Only walls whose bounding boxes, widened by [`LENGTH_EPS`], overlap can be that close, so a
+/// sweep along x (boxes in order of their left edge, each compared with the boxes still open)
+/// measures only those: a world of thousands of walls is checked in well under a second, where
+/// comparing every pair took seconds at [`MAX_WALLS`].
+fn first_close_pair(
+    a: &Polygon,
+    b: Option<&Polygon>,
+    keep: impl Fn(usize, usize) -> bool,
+) -> Option<(usize, usize)> {
+    // Walls of `a` are 0..na, those of `b` na.. (when given).
+    let na = a.len();
+    let walls: Vec<_> = a
+        .walls()
+        .chain(b.into_iter().flat_map(Polygon::walls))
+        .collect();
+    let bounds = |k: usize| {
+        let (p, q) = walls[k];
+        [
+            p[0].min(q[0]),
+            p[0].max(q[0]),
+            p[1].min(q[1]),
+            p[1].max(q[1]),
+        ]
+    };
+    let boxes: Vec<[f64; 4]> = (0..walls.len()).map(bounds).collect();
+    let mut order: Vec<usize> = (0..walls.len()).collect();
+    order.sort_by(|&k, &l| boxes[k][0].total_cmp(&boxes[l][0]).then(k.cmp(&l)));
+
+    let mut best: Option<(usize, usize)> = None;
+    let mut open: Vec<usize> = Vec::new();
+    for &k in &order {
+        let bk = boxes[k];
+        open.retain(|&l| boxes[l][1] >= bk[0] - LENGTH_EPS);
+        for &l in &open {
+            let bl = boxes[l];
+            if bl[2] > bk[3] + LENGTH_EPS || bk[2] > bl[3] + LENGTH_EPS {
+                continue;
+            }
+            let pair = match b {
+                None => (k.min(l), k.max(l)),
+                // Pairs within one polygon are not asked for.
+                Some(_) if (k < na) == (l < na) => continue,
+                Some(_) => (k.min(l), k.max(l) - na),
+            };
+            if best.is_some_and(|found| found <= pair) || !keep(pair.0, pair.1) {
+                continue;
+            }
+            let (p, q) = walls[k];
+            let (r, s) = walls[l];
             if segment_distance(p, q, r, s) < LENGTH_EPS {
-                return Some((wall_ref(a_id, i, a.len()), wall_ref(b_id, j, b.len())));
+                best = Some(pair);
             }
         }
+        open.push(k);
     }
-    None
+    best
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    /// What [`first_close_pair`] replaces: every pair, in order.
+    fn scan_every_pair(
+        a: &Polygon,
+        b: Option<&Polygon>,
+        keep: impl Fn(usize, usize) -> bool,
+    ) -> Option<(usize, usize)> {
+        let other = b.unwrap_or(a);
+        for (i, (p, q)) in a.walls().enumerate() {
+            for (j, (r, s)) in other.walls().enumerate() {
+                if (b.is_none() && j <= i) || !keep(i, j) {
+                    continue;
+                }
+                if segment_distance(p, q, r, s) < LENGTH_EPS {
+                    return Some((i, j));
+                }
+            }
+        }
+        None
+    }
+
+    fn polygon(points: &[(i8, i8)]) -> Polygon {
+        Polygon {
+            vertices: points
+                .iter()
+                .map(|&(x, y)| [f64::from(x) * 0.5, f64::from(y) * 0.5])
+                .collect(),
+        }
+    }
+
+    proptest! {
+        // Invariant: the sweep finds exactly the pair the scan of every pair finds, on small
+        // integer grids where walls often cross, touch, overlap and share vertices.
+        #[test]
+        fn sweep_finds_the_first_pair_the_full_scan_finds(
+            a in prop::collection::vec((-4i8..4, -4i8..4), 3..12),
+            b in prop::collection::vec((-4i8..4, -4i8..4), 3..12),
+        ) {
+            let (a, b) = (polygon(&a), polygon(&b));
+            let n = a.len();
+            let not_neighbours = |i: usize, j: usize| !(j == i + 1 || (i == 0 && j == n - 1));
+            prop_assert_eq!(
+                first_close_pair(&a, None, not_neighbours),
+                scan_every_pair(&a, None, not_neighbours)
+            );
+            prop_assert_eq!(
+                first_close_pair(&a, Some(&b), |_, _| true),
+                scan_every_pair(&a, Some(&b), |_, _| true)
+            );
+        }
+    }
+
+    #[test]
+    fn a_fine_circle_of_max_walls_is_simple() {
+        let n = MAX_WALLS;
+        let circle = Polygon {
+            vertices: (0..n)
+                .map(|k| {
+                    let a = std::f64::consts::TAU * k as f64 / n as f64;
+                    [10.0 * a.cos(), 10.0 * a.sin()]
+                })
+                .collect(),
+        };
+        let neighbours = |i: usize, j: usize| j == i + 1 || (i == 0 && j == n - 1);
+        assert_eq!(
+            first_close_pair(&circle, None, |i, j| !neighbours(i, j)),
+            None
+        );
+        // A pin through the middle touches the circle at both ends.
+        let pin = polygon(&[(-20, 0), (20, 0), (20, 1)]);
+        let hit = first_close_pair(&circle, Some(&pin), |_, _| true).unwrap();
+        assert_eq!(hit.1, 0);
+    }
 }
