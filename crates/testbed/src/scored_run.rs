@@ -79,9 +79,18 @@ pub struct ScoredRunParams {
     /// Largest distance from the robot's true pose at detection to the matched true corner,
     /// metres. Default 0.45 (an interior corner is detected ~0.3 m from its vertex).
     pub match_tolerance: f64,
-    /// Trajectory sampling rate, Hz (0: no trajectory). Default 10.
+    /// Trajectory sampling rate, Hz (0: no trajectory). Default 10. A run longer than
+    /// [`MAX_TRAJECTORY_SAMPLES`] samples is thinned (see there).
     pub trajectory_hz: f64,
 }
+
+/// The most trajectory samples a result holds (10⁴ s of simulated time at 10 Hz; ~22 MB of
+/// result.json). When a run reaches it, every other sample is dropped and sampling goes on at
+/// half the rate, as often as needed: a long run keeps its whole trajectory at an even, coarser
+/// spacing (each sample has its time), and its memory and result.json stop growing with its
+/// length. The log keeps the full rate (`/ground_truth`, `/odom`). Without the cap a
+/// 2·10⁵ s run wrote a 640 MB result.json.
+pub const MAX_TRAJECTORY_SAMPLES: usize = 100_000;
 
 impl Default for ScoredRunParams {
     fn default() -> Self {
@@ -297,6 +306,15 @@ impl Matcher<'_> {
     }
 }
 
+/// Keep samples 0, 2, 4, … ([`MAX_TRAJECTORY_SAMPLES`]).
+fn thin(trajectory: &mut Vec<TrajectoryPoint>) {
+    let mut k = 0;
+    trajectory.retain(|_| {
+        k += 1;
+        k % 2 == 1
+    });
+}
+
 /// The scoring, hooked into the shared loop ([`crate::robot_run`]).
 struct Scorer<'a> {
     matcher: Matcher<'a>,
@@ -313,6 +331,8 @@ struct Scorer<'a> {
     accepted_at: Option<(f64, f64)>,
     trajectory: Vec<TrajectoryPoint>,
     next_sample: f64,
+    /// Time between trajectory samples, seconds (doubled at each thinning).
+    sample_period: f64,
 }
 
 impl<R: GroundTruth + ?Sized> Referee<R> for Scorer<'_> {
@@ -383,7 +403,11 @@ impl<R: GroundTruth + ?Sized> Referee<R> for Scorer<'_> {
                 odometry: self.start.compose(odometry),
                 phase: step.phase,
             });
-            self.next_sample += 1.0 / self.trajectory_hz;
+            self.next_sample += self.sample_period;
+            if self.trajectory.len() >= MAX_TRAJECTORY_SAMPLES {
+                thin(&mut self.trajectory);
+                self.sample_period *= 2.0;
+            }
         }
         if step.detected.is_some() {
             self.detection = Some((truth.time_s, truth.pose));
@@ -460,6 +484,7 @@ pub fn run_scored<R: Robot + GroundTruth + ?Sized>(
         accepted_at: None,
         trajectory: Vec::new(),
         next_sample: 0.0,
+        sample_period: 1.0 / params.trajectory_hz,
     };
     let limits = Limits {
         max_time_ns,

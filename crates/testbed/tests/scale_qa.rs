@@ -200,3 +200,40 @@ fn reevaluation_reads_only_the_chunks_with_corner_and_mapper_messages() {
     assert_eq!(got.reevaluated, whole.reevaluated);
     assert!(got.corners > 5, "{got}");
 }
+
+#[test]
+fn a_long_run_keeps_its_whole_trajectory_thinned_to_the_cap() {
+    use testbed::physics_run::{run_physics, PhysicsRunParams};
+    use testbed::scored_run::MAX_TRAJECTORY_SAMPLES;
+    // 10 050 s that never close (no hypothesis is ever made at α = 1e-7): 100 500 samples at
+    // 10 Hz, past the cap. Before the cap the trajectory grew by 10 samples every simulated
+    // second (640 MB of result.json for 2·10^5 s).
+    let text = std::fs::read_to_string(root().join(ORIGIN)).unwrap();
+    let text = text.replacen(
+        "limits: (max_time_s: 1000.0, max_laps: 10),",
+        "limits: (max_time_s: 10050.0),\n    mapper: (alpha: 0.0000001),",
+        1,
+    );
+    let s = Scenario::from_ron_str(&text, ORIGIN, &root().join("scenarios/physics")).unwrap();
+    let r = run_physics(&s, &PhysicsRunParams::default()).unwrap();
+    let t: Vec<f64> = r.trajectory.iter().map(|p| p.t).collect();
+    assert!(r.time_s > 10_049.0, "ended at {} s, {:?}", r.time_s, r.end);
+    assert!(t.len() <= MAX_TRAJECTORY_SAMPLES, "{} samples", t.len());
+    // Thinned once: every 0.2 s from the start to the end, none missing (a sample is the first
+    // frame at or after its time, and frames come every 0.02 s).
+    assert_eq!(t[0], 0.0);
+    assert!(
+        r.time_s - t[t.len() - 1] < 0.2 + 1e-6,
+        "last at {}",
+        t[t.len() - 1]
+    );
+    for w in t.windows(2) {
+        assert!(
+            (w[1] - w[0] - 0.2).abs() < 0.021,
+            "gap {} .. {}",
+            w[0],
+            w[1]
+        );
+    }
+    assert!(t.len() > 50_000, "{} samples", t.len());
+}
