@@ -82,12 +82,15 @@ pub enum TestbedError {
     #[error("{}: no .ron world files in this folder", hal::source::shown(.0))]
     NoWorlds(PathBuf),
     /// Neither a file nor a bundled world (or scenario) name.
-    #[error("{}: no such file, and nothing of that name bundled in {}", hal::source::shown(.name), hal::source::shown(.bundled))]
+    #[error("{}: no such file, and nothing of that name bundled in {}{hint}", hal::source::shown(.name), hal::source::shown(.bundled))]
     WorldNotFound {
         /// What was asked for.
         name: PathBuf,
         /// Where bundled worlds were looked for.
         bundled: PathBuf,
+        /// The way out, starting with its separator, or empty: the file the name probably
+        /// meant, and the bundled names there are.
+        hint: String,
     },
     /// Reading or writing a file failed.
     #[error("{}: {source}", hal::source::shown(.path))]

@@ -94,14 +94,15 @@ fn ron_files(dir: &Path) -> Result<Vec<PathBuf>, TestbedError> {
 }
 
 fn find_bundled(name: &Path, bundled: &Path) -> Result<PathBuf, TestbedError> {
+    let candidates = ron_files(bundled).unwrap_or_default();
     let not_found = || TestbedError::WorldNotFound {
         name: name.to_path_buf(),
         bundled: bundled.to_path_buf(),
+        hint: not_found_hint(name, bundled, &candidates),
     };
     let Some(stem) = name.to_str().filter(|s| !s.contains(['/', '\\'])) else {
         return Err(not_found());
     };
-    let candidates = ron_files(bundled).map_err(|_| not_found())?;
     // Exact file stem first, then a `wN-` prefix match (w7 -> w7-comb.ron).
     let by_stem = |p: &&PathBuf| p.file_stem().is_some_and(|s| s == stem);
     let by_prefix = |p: &&PathBuf| {
@@ -115,6 +116,46 @@ fn find_bundled(name: &Path, bundled: &Path) -> Result<PathBuf, TestbedError> {
         .or_else(|| candidates.iter().find(by_prefix))
         .cloned()
         .ok_or_else(not_found)
+}
+
+/// What a name that is neither a file nor a bundled name probably meant: a relative path typed
+/// in another working directory (`scenarios/physics/corridor.ron` outside the checkout), a
+/// bundled file's name with its extension (`w1-room.ron`), else a misspelling; and the bundled
+/// names, so the message shows the way out.
+fn not_found_hint(name: &Path, bundled: &Path, candidates: &[PathBuf]) -> String {
+    let mut hint = String::new();
+    // A relative path that exists from a folder above the bundled one: the checkout's root.
+    let from_checkout = (bundled.is_absolute() && name.is_relative())
+        .then(|| {
+            bundled
+                .ancestors()
+                .skip(1)
+                .map(|dir| dir.join(name))
+                .find(|p| p.exists())
+        })
+        .flatten();
+    // The name's file stem is a bundled file's (`w1-room.ron`, `elsewhere/w1-room.ron`).
+    let by_stem = || {
+        let stem = name.file_stem()?;
+        candidates
+            .iter()
+            .find(|p| p.file_stem() == Some(stem))
+            .cloned()
+    };
+    if let Some(meant) = from_checkout.or_else(by_stem) {
+        hint.push_str(&format!(
+            "; did you mean {} (a relative path is taken from the working directory)?",
+            hal::source::shown(&meant)
+        ));
+    }
+    let names: Vec<&str> = candidates
+        .iter()
+        .filter_map(|p| p.file_stem()?.to_str())
+        .collect();
+    if !names.is_empty() {
+        hint.push_str(&format!("; bundled names: {}", names.join(", ")));
+    }
+    hint
 }
 
 /// Load world files and their default circumnavigations.

@@ -75,14 +75,46 @@ fn link_summary(stats: &LinkStats) -> String {
     )
 }
 
+/// The robot description `--robot` names, found as a scenario's `robot` is: here, or in a
+/// folder above (so `board` works from anywhere inside a checkout). The default, not found that
+/// way (a folder outside the checkout), is the checkout's own, as a bundled scenario name is
+/// found from any folder; any other path found nowhere is an error that lists where it looked.
+fn find_robot(given: &Path) -> Result<PathBuf> {
+    let tried = match testbed::scenario::resolve(Path::new(""), given) {
+        Ok(found) => return Ok(found),
+        Err(tried) => tried,
+    };
+    let default = Path::new(testbed::scenario::DEFAULT_ROBOT);
+    let bundled = default
+        .parent()
+        .and_then(|dir| dir.to_str())
+        .zip(default.file_name())
+        .map(|(dir, file)| testbed::world_files::bundled(dir).join(file));
+    if given == default {
+        if let Some(bundled) = bundled.as_ref().filter(|p| p.is_file()) {
+            return Ok(bundled.clone());
+        }
+    }
+    let shown_all = |p: Option<&PathBuf>| p.map(|p| shown(p).to_string()).unwrap_or_default();
+    let example = bundled
+        .filter(|p| p.is_file())
+        .map(|p| format!(", e.g. --robot {}", shown(&p)))
+        .unwrap_or_default();
+    bail!(
+        "--robot {}: no such file (looked in {} place(s), from {} up to {}); give the robot \
+         description's path{example}",
+        shown(&given),
+        tried.len(),
+        shown_all(tried.first()),
+        shown_all(tried.last()),
+    )
+}
+
 pub fn run(args: BoardArgs) -> Result<()> {
     if args.port.trim().is_empty() {
         bail!("--port: empty; give the board's serial port, e.g. /dev/ttyUSB0");
     }
-    // Found as a scenario's `robot` is: here, or in a folder above (the default names the
-    // workspace's `assets/robots/paper.ron`, so `board` works from anywhere inside a checkout).
-    let robot_file =
-        testbed::scenario::resolve(Path::new(""), &args.robot).unwrap_or(args.robot.clone());
+    let robot_file = find_robot(&args.robot)?;
     let spec =
         RobotSpec::load(&robot_file).with_context(|| format!("loading {}", shown(&robot_file)))?;
     let side = match args.side.as_str() {

@@ -10,6 +10,21 @@ use testbed::hal::source::shown;
 /// The first bytes of every MCAP file.
 const MCAP_MAGIC: &[u8; 8] = b"\x89MCAP0\r\n";
 
+/// When opening `path` for writing failed with `err` because its folder does not exist (the
+/// usual cause of "No such file or directory" there), the message that says so and how to fix
+/// it, for the flag `flag` that named the file.
+pub fn missing_folder(flag: &str, path: &Path, err: &std::io::Error) -> Option<String> {
+    let folder = path.parent().filter(|p| !p.as_os_str().is_empty())?;
+    (err.kind() == std::io::ErrorKind::NotFound && folder.symlink_metadata().is_err()).then(|| {
+        format!(
+            "{flag}: cannot create {}: the folder {} does not exist (create it first: mkdir -p {})",
+            shown(&path),
+            shown(&folder),
+            shown(&folder)
+        )
+    })
+}
+
 /// `path` made absolute and free of `.`, `..` and symlinks as far as it exists, so two spellings
 /// of one file compare equal even before the file is created.
 fn identity(path: &Path) -> PathBuf {

@@ -134,7 +134,11 @@ impl Output {
             .create(true)
             .truncate(false)
             .open(path)
-            .with_context(|| format!("{flag}: opening {} for writing", shown(&path)))?;
+            .map_err(|e| {
+                let what = crate::files::missing_folder(flag, path, &e)
+                    .unwrap_or_else(|| format!("{flag}: opening {} for writing", shown(&path)));
+                anyhow::Error::new(e).context(what)
+            })?;
         Ok(Self {
             path: path.to_owned(),
             file: Some(file),

@@ -135,6 +135,27 @@ fn default_scenarios() -> Result<Vec<PathBuf>> {
     Ok(paper)
 }
 
+/// Load the scenario file `file`; `doing` starts the error's first line (`loading scenario`). A
+/// world file in a scenario's place (a first-day mistake: the two look alike) says so and names
+/// the commands that take each, instead of only the parser's "expected `Scenario`, found `World`".
+pub fn load_scenario(file: &std::path::Path, doing: &str) -> Result<Scenario> {
+    Scenario::load(file).map_err(|e| {
+        let e = anyhow::Error::new(e);
+        // Only on the error path: parsing the file again as a world costs nothing that matters.
+        if testbed::world::World::load(file).is_ok() {
+            e.context(format!(
+                "{doing} {}: this is a world file, not a scenario; `run`, `compare`, \
+                 `sweep --physics` and `virtual-board` take a scenario file (scenarios/physics/, \
+                 or a bundled name such as w1-room), which names its world, robot and noise; \
+                 world files are for the idealised `sweep` and `trace`",
+                shown(&file)
+            ))
+        } else {
+            e.context(format!("{doing} {}", shown(&file)))
+        }
+    })
+}
+
 /// The one scenario file `given` names for `command`: a file, or a bundled scenario's name
 /// (`corridor`, `w1-room`, …).
 pub fn one_scenario(given: &std::path::Path, command: &str) -> Result<PathBuf> {
@@ -178,7 +199,7 @@ pub fn scenario_inputs<'a>(
 pub fn load_scenarios(files: &[PathBuf]) -> Result<Vec<Scenario>> {
     files
         .iter()
-        .map(|f| Scenario::load(f).with_context(|| format!("loading scenario {}", shown(&f))))
+        .map(|f| load_scenario(f, "loading scenario"))
         .collect()
 }
 

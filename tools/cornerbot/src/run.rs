@@ -20,8 +20,7 @@ use crate::observer::CliObserver;
 
 pub fn run(args: RunArgs) -> Result<()> {
     let scenario_file = crate::physics_sweep::one_scenario(&args.scenario, "run")?;
-    let mut scenario = Scenario::load(&scenario_file)
-        .with_context(|| format!("loading {}", shown(&scenario_file)))?;
+    let mut scenario = crate::physics_sweep::load_scenario(&scenario_file, "loading")?;
     if let Some(seed) = args.seed {
         scenario = scenario.with_seed(seed);
     }
@@ -71,10 +70,16 @@ pub fn run(args: RunArgs) -> Result<()> {
                 command_line.unwrap_or_default(),
             )?;
             setup.compression = args.log_compression.into();
-            Some(
-                RunRecorder::create(path, setup)
-                    .with_context(|| format!("creating {}", shown(&path)))?,
-            )
+            Some(RunRecorder::create(path, setup).map_err(|e| {
+                let missing = match &e {
+                    testbed::runlog::RecordError::Io { source, .. } => {
+                        crate::files::missing_folder("--log", path, source)
+                    }
+                    _ => None,
+                };
+                let what = missing.unwrap_or_else(|| format!("creating {}", shown(&path)));
+                anyhow::Error::new(e).context(what)
+            })?)
         }
         None => None,
     };

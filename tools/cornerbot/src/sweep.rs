@@ -23,7 +23,7 @@ pub fn run(args: SweepArgs) -> Result<()> {
         args.worlds.clone()
     };
     let files = world_files::expand(&paths, &bundled)?;
-    let worlds = world_files::load(&files)?;
+    let worlds = load_worlds(&files)?;
     let inputs: Vec<_> = files
         .iter()
         .map(|f| (f.as_path(), "the world file".to_string()))
@@ -249,4 +249,26 @@ pub(crate) fn unique_names<'a>(
         }
     }
     Ok(())
+}
+
+/// [`world_files::load`]; a scenario file given as a world (a first-day mistake: the two look
+/// alike) says so and names the commands that take each, instead of only the parser's
+/// "expected `World`, found `Scenario`".
+pub fn load_worlds(files: &[PathBuf]) -> Result<Vec<testbed::sweep::SweepWorld>> {
+    world_files::load(files).map_err(|e| {
+        let e = anyhow::Error::new(e);
+        // Only on the error path: which file failed, and is it a scenario?
+        let scenario = files.iter().find(|f| {
+            testbed::world::World::load(f).is_err() && testbed::scenario::Scenario::load(f).is_ok()
+        });
+        match scenario {
+            Some(f) => e.context(format!(
+                "{}: this is a scenario file, not a world; the idealised `sweep` and `trace` take \
+                 world files (scenarios/paper/, or a bundled name such as w1); for scenarios use \
+                 `sweep --physics`, `compare` or `run`",
+                shown(f)
+            )),
+            None => e,
+        }
+    })
 }

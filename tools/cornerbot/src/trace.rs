@@ -15,7 +15,7 @@ pub fn run(args: TraceArgs) -> Result<()> {
         std::slice::from_ref(&args.world),
         &world_files::bundled(world_files::PAPER_WORLDS),
     )?;
-    let world = world_files::load(&files)?
+    let world = crate::sweep::load_worlds(&files)?
         .pop()
         .context("no world loaded")?;
     let variant = Variant::parse(&args.variant).map_err(anyhow::Error::msg)?;

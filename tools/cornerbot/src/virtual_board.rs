@@ -6,7 +6,6 @@ use std::sync::Arc;
 
 use anyhow::{bail, Context, Result};
 use testbed::hal::source::shown;
-use testbed::scenario::Scenario;
 use testbed::virtual_board::{run_virtual_board, Pacing, VirtualBoardOptions};
 
 use crate::cli::VirtualBoardArgs;
@@ -14,8 +13,7 @@ use crate::cli::VirtualBoardArgs;
 pub fn run(args: VirtualBoardArgs) -> Result<()> {
     // A file or a bundled scenario's name, as for `run`.
     let scenario_file = crate::physics_sweep::one_scenario(&args.scenario, "virtual-board")?;
-    let mut scenario = Scenario::load(&scenario_file)
-        .with_context(|| format!("loading {}", shown(&scenario_file)))?;
+    let mut scenario = crate::physics_sweep::load_scenario(&scenario_file, "loading")?;
     if let Some(seed) = args.seed {
         scenario = scenario.with_seed(seed);
     }
