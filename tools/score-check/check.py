@@ -46,8 +46,9 @@ TOL = {
     # A pose interpolated between 10 Hz truth samples: the robot moves ≤ 3 cm in 0.1 s, on a
     # line or a 0.2 m arc, so linear interpolation is off by well under a millimetre.
     "pose_m": 2e-3,
-    # True travel: the back end sums its motion at every 100 Hz physics step, we sum 10 Hz
-    # chords and interpolate at the ends; the difference is a few millimetres per edge.
+    # True travel: the back end sums its travel along the heading at every 100 Hz physics step,
+    # we sum the 10 Hz steps projected on their mean heading and interpolate at the ends; the
+    # difference is a few millimetres per edge.
     "path_m": 0.01,
     # Relative edge errors built on those travels (edges of 1 m and more: 0.01 m is 1 %, but
     # the errors of the travel sums mostly cancel between the ends of an edge).

@@ -23,7 +23,9 @@
 //!                                             //   circuit's, whatever is written here)
 //! )
 //! ```
-//! Optional values need no `Some(…)` (RON's `implicit_some` is on; `Some(…)` is accepted too).
+//! Fields that may be left unset (`name`, `robot`, `circuit`, `mapper`, `behavior`,
+//! `limits.max_laps`) need no `Some(…)` (RON's `implicit_some` is on; `Some(…)` is accepted
+//! too); the others with a default (`seed`, `limits`, `physics`, `start`) take the plain value.
 //! Windows line endings and a leading UTF-8 byte order mark are accepted.
 //!
 //! # Fields of the sections

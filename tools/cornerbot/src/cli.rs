@@ -8,7 +8,9 @@ use clap::{Args, Parser, Subcommand, ValueEnum};
 /// cornerbot: a testbed for sensing-limited mobile robots — wall following, corner maps and
 /// evidential (Dempster-Shafer) loop closing after Beevers & Huang, ICRA 2005.
 #[derive(Debug, Parser)]
-#[command(name = "cornerbot", version, about, long_about = None)]
+// No bare `about`: it would print the package description ("a thin layer over the testbed
+// crate") instead of this doc comment, which says what the program is for.
+#[command(name = "cornerbot", version, long_about = None)]
 pub struct Cli {
     #[command(subcommand)]
     pub command: Command,
@@ -65,8 +67,9 @@ pub struct RunArgs {
     #[arg(long)]
     pub no_log: bool,
     /// Compress the log's chunks: none, lz4 (~3.5× smaller, a little more work for the writer
-    /// thread) or zstd (about as small, ~10× lz4's work). Foxglove and the `mcap` tools read
-    /// all three.
+    /// thread) or zstd (about as small, but its encoder is slow: a simulated run waits for it,
+    /// several times longer; the board's real time keeps up). Foxglove and the `mcap` tools
+    /// read all three.
     #[arg(long, value_enum, default_value_t = LogCompression::None, conflicts_with = "no_log")]
     pub log_compression: LogCompression,
     /// Print the full result as JSON on standard output.
@@ -123,8 +126,9 @@ pub struct BoardArgs {
     #[arg(long)]
     pub no_log: bool,
     /// Compress the log's chunks: none, lz4 (~3.5× smaller, a little more work for the writer
-    /// thread) or zstd (about as small, ~10× lz4's work). Foxglove and the `mcap` tools read
-    /// all three.
+    /// thread) or zstd (about as small, but its encoder is slow: a simulated run waits for it,
+    /// several times longer; the board's real time keeps up). Foxglove and the `mcap` tools
+    /// read all three.
     #[arg(long, value_enum, default_value_t = LogCompression::None, conflicts_with = "no_log")]
     pub log_compression: LogCompression,
 }

@@ -245,3 +245,24 @@ fn board_finds_its_default_robot_from_outside_the_checkout() {
     assert!(err.contains("e.g. --robot /"), "{err}");
     assert!(Path::new(&elsewhere.0).read_dir().unwrap().count() == 0);
 }
+
+/// `--help` agrees with the docs: the program says what it is for (not the package's "thin
+/// layer" description), and `--log-compression zstd` is not sold as "~10× lz4's work" — the
+/// measured cost is +540 … +780 % of a simulated run against lz4's +5 … +17 % (README,
+/// docs/logging-performance.md).
+#[test]
+fn help_texts_say_what_the_docs_say() {
+    let o = cornerbot(&["--help"]);
+    let (out, _) = text(&o);
+    assert!(o.status.success());
+    assert!(out.contains("Dempster-Shafer"), "{out}");
+    assert!(!out.contains("thin layer"), "{out}");
+    for command in ["run", "board"] {
+        let o = cornerbot(&[command, "--help"]);
+        let (out, _) = text(&o);
+        assert!(o.status.success());
+        let zstd = &out[out.find("zstd (").expect("the zstd choice is described")..];
+        assert!(!zstd.contains("10×"), "{command}: {out}");
+        assert!(zstd.contains("slow"), "{command}: {out}");
+    }
+}
