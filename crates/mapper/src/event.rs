@@ -15,7 +15,7 @@ use crate::map::VertexId;
 /// One focal element of a b.p.a.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SetMass {
-    /// Members by name: "N" for "none of the current hypotheses", "H<k>" for H_k.
+    /// Members by name: "N" for "none of the current hypotheses", `"H<k>"` for H_k.
     pub set: Vec<String>,
     /// The same set as a bitmask of the event's frame (bit 0 = N).
     pub mask: u32,

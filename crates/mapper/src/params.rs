@@ -103,7 +103,7 @@ pub struct MapperParams {
     pub beta: f64,
     /// Radius r* of the ball B^{r*}_{v0} of eq. 6, metres: no other vertex of the start vertex's
     /// kind lies this close to v_0. Default 0.5 m (2.5 robot lengths). The paper takes it from its
-    /// mapping strategy ([5]); a testbed that knows the world should set it from the world.
+    /// mapping strategy (reference \[5\]); a testbed that knows the world should set it from the world.
     pub r_star: f64,
     /// The robot's *known* error model used by the mapper. Default σ% = 10.
     pub odometry: OdometryModel,

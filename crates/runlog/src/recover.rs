@@ -257,7 +257,7 @@ fn named(e: RecoverError, input: &Path, output: &Path) -> RecoverError {
     }
 }
 
-/// Create a new file beside `path`, named `PATH.TAG-PID-N` (cut to fit: [`name_beside`]), and
+/// Create a new file beside `path`, named `PATH.TAG-PID-N` (cut to fit: `name_beside`), and
 /// return its name and the file.
 /// It is created with `create_new`, so an existing file there (the input itself, `recover
 /// X.recovering -o X`, or anyone's file) is never written over; the next name is tried instead.

@@ -41,7 +41,7 @@ pub fn print_json(value: &testbed::physics_run::PhysicsRunResult) -> anyhow::Res
 }
 
 /// Standard output as a writer that takes everything once the pipe is closed (`… | head`), so a
-/// command streaming to it runs to its end and exits 0, as [`print`] does.
+/// command streaming to it runs to its end and exits 0, as [`print()`] does.
 pub struct QuietStdout {
     out: std::io::BufWriter<std::io::StdoutLock<'static>>,
     closed: bool,

@@ -236,7 +236,7 @@ impl hal::Error for PhysicsError {
     }
 }
 
-/// The rapier2d simulation of the paper's robot in a world. See the [module docs](self).
+/// The rapier2d simulation of the paper's robot in a world. See the [module docs](crate::physics).
 pub struct PhysicsRobot {
     physics: PhysicsWorld,
     body: RigidBodyHandle,
