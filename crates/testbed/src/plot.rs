@@ -5,7 +5,7 @@
 use std::fmt::Write as _;
 
 /// One named curve.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct Series {
     /// Legend label.
     pub name: String,

@@ -39,6 +39,7 @@ use crate::record::{extra, MAPPER_START_SCHEMA, MAPPER_START_TOPIC};
 use crate::robot_run::{
     run_robot, MapperStart, ObserverError, RobotRunParams, RunError, RunObserver, StartVertex,
 };
+use crate::trace::BeliefCurves;
 
 /// Why a log could not be replayed (completely).
 #[derive(Debug, thiserror::Error)]
@@ -1043,6 +1044,10 @@ pub struct ReevaluationReport {
     pub recorded: ClosingOutcome,
     /// The outcome with `params`.
     pub reevaluated: ClosingOutcome,
+    /// Bel({H}) of each hypothesis of the re-evaluation against the measurement (vertex)
+    /// number, for its belief chart (`cornerbot replay --svg`); not in the JSON report.
+    #[serde(skip)]
+    pub belief: BeliefCurves,
 }
 
 impl fmt::Display for ReevaluationReport {
@@ -1123,12 +1128,16 @@ pub fn reevaluate(path: &Path, overrides: &[String]) -> Result<ReevaluationRepor
     // Under FirstCorner the first corner event is v_0 itself (robot_run module docs).
     let skip = usize::from(start.value.start == StartVertex::FirstCorner);
     let mut reevaluated = ClosingOutcome::default();
+    let mut belief = BeliefCurves::default();
     let mut events = Vec::new();
-    for c in corners.iter().skip(skip) {
+    // The measurement number of corner k is k, v_0 being corner 0 (as `cornerbot run` numbers
+    // its belief chart).
+    for (k, c) in corners.iter().enumerate().skip(skip) {
         events.clear();
         mapper.observe(&c.value, &mut events);
         for e in &events {
             reevaluated.add(c.log_time_ns, e);
+            belief.add(u32::try_from(k).unwrap_or(u32::MAX), e);
         }
     }
     let report = ReevaluationReport {
@@ -1139,6 +1148,7 @@ pub fn reevaluate(path: &Path, overrides: &[String]) -> Result<ReevaluationRepor
         params,
         recorded,
         reevaluated,
+        belief,
     };
     match damage {
         None => Ok(report),

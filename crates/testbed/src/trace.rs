@@ -238,7 +238,7 @@ pub fn belief_chart<'a>(
 }
 
 /// The curves of [`belief_chart`], built one mapper event at a time.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct BeliefCurves {
     /// Hypothesis id -> its curve; BTreeMap keeps the legend order deterministic.
     series: BTreeMap<HypothesisId, Series>,

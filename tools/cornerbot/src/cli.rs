@@ -92,6 +92,11 @@ pub struct ReplayArgs {
     /// Print the report as JSON.
     #[arg(long)]
     pub json: bool,
+    /// Also draw the belief in each hypothesis against the measurement number (as `run`'s
+    /// belief.svg) into this SVG file: of the re-evaluation with --mapper, else of the
+    /// recorded corner events with the recorded parameters.
+    #[arg(long, value_name = "SVG")]
+    pub svg: Option<PathBuf>,
 }
 
 #[derive(Debug, Args)]
