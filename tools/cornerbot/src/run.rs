@@ -55,6 +55,7 @@ pub fn run(args: RunArgs) -> Result<()> {
                 .map(|p| (p.as_path(), "one of the run's outputs")),
         );
         crate::files::check_log_target(log, "--log", &others)?;
+        warn_of_a_big_log(&scenario);
     }
     // A run refused or failed before it wrote anything (another run holds the log, a robot file
     // that cannot be read) leaves no empty folders behind.
@@ -342,4 +343,28 @@ fn write_json(path: &Path, value: &PhysicsRunResult) -> Result<()> {
 
 fn write(path: &Path, text: &str) -> Result<()> {
     crate::files::write_whole(path, |out| Ok(out.write_all(text.as_bytes())?))
+}
+
+/// A log above this many bytes is announced before the run starts.
+const BIG_LOG_BYTES: f64 = 1e9;
+
+/// Say before the run when its time limit allows a log of more than [`BIG_LOG_BYTES`] (the
+/// bundled scenarios stay far below: the corridor's 6400 s at most ~250 MB), so that a long run
+/// does not fill a disk unannounced; the run itself goes ahead.
+fn warn_of_a_big_log(scenario: &Scenario) {
+    let config = scenario.physics_config();
+    let frames = config.max_time_s * 1e6 / f64::from(config.frame_period_us);
+    let bytes = frames * testbed::sim::physics::LOG_BYTES_PER_FRAME;
+    if bytes > BIG_LOG_BYTES {
+        eprintln!(
+            "note: max_time_s {} s allows a log of up to about {:.1} GB (~{:.0} kB per simulated \
+             second) if the run goes on to its limit; --no-log records none, \
+             --log-compression lz4 a quarter of it",
+            config.max_time_s,
+            bytes / 1e9,
+            testbed::sim::physics::LOG_BYTES_PER_FRAME * 1e6
+                / f64::from(config.frame_period_us)
+                / 1e3
+        );
+    }
 }

@@ -186,8 +186,8 @@ pub const MAX_FRAMES: u64 = 50_000_000;
 /// above 100 Hz: [`MAX_FRAMES`] already holds a 100 Hz run to 10^8 steps.
 pub const MAX_STEPS: u64 = 1_000_000_000;
 /// Bytes of an uncompressed MCAP log per sensor frame, measured (39 KB per simulated second at
-/// 50 Hz, README "Log size"); for the estimate in the error only.
-const LOG_BYTES_PER_FRAME: f64 = 780.0;
+/// 50 Hz, README "Log size"); for estimates of a log's size only.
+pub const LOG_BYTES_PER_FRAME: f64 = 780.0;
 
 /// Why a [`PhysicsRobot`] could not be built.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
