@@ -22,12 +22,14 @@ use serde::{Deserialize, Serialize};
 pub use sim::physics::{NoiseParams, NoiseProfile};
 
 use crate::physics_run::{
-    run_physics, DetectionScore, EdgeErrors, EndReason, PhysicsRunError, PhysicsRunParams,
-    PhysicsRunResult,
+    run_physics, scenario_behavior, DetectionScore, EdgeErrors, EndReason, PhysicsRunError,
+    PhysicsRunParams, PhysicsRunResult,
 };
 use crate::scenario::{Limits, PhysicsTiming, Scenario};
 use crate::seed::{name_hash, run_seed};
 use crate::{Outcome, OutcomeCounts};
+use behaviors::BehaviorParams;
+use mapper::MapperParams;
 
 /// Where the bundled physics scenarios live, relative to the repository root.
 pub const PHYSICS_SCENARIOS: &str = "scenarios/physics";
@@ -146,6 +148,21 @@ pub struct ScenarioInfo {
     pub physics: PhysicsTiming,
     /// The noise its file gives (what the `own` row runs it under).
     pub noise: NoiseProfile,
+    /// The behaviour settings its runs use in place of [`PhysicsRunParams::behavior`]: the
+    /// file's `behavior: (…)` section, fields it leaves out at their defaults, `side` the
+    /// circuit's. Left out when the file has no such section. Without it a study that varies a
+    /// behaviour setting per scenario could not be traced from its JSON to its settings.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub behavior: Option<BehaviorParams>,
+    /// The file's `mapper: (…)` section, fields it leaves out at their library defaults (unless
+    /// [`PhysicsRunParams::mapper`] is set, its runs use it over the error model and r* they
+    /// derive, see [`ScenarioInfo::mapper_fields`]). Left out when the file has none.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mapper: Option<MapperParams>,
+    /// The top-level fields that section gives, sorted: the error model and r* stay derived
+    /// unless `odometry` or `r_star` is among them. Left out when empty.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub mapper_fields: Vec<String>,
 }
 
 /// A physics sweep's description: what every shard must agree on.
@@ -507,6 +524,12 @@ impl PhysicsSweepConfig {
                     limits: s.limits,
                     physics: s.physics,
                     noise: s.noise,
+                    behavior: s
+                        .behavior
+                        .as_ref()
+                        .map(|_| scenario_behavior(s, &self.params.behavior)),
+                    mapper: s.mapper.clone(),
+                    mapper_fields: s.mapper_fields.clone(),
                 })
                 .collect(),
             noises: self.noises.iter().map(NoiseRow::name).collect(),

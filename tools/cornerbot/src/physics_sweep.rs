@@ -17,21 +17,31 @@ use crate::cli::SweepArgs;
 use crate::merge::{part_output, present, write_json, Output};
 
 pub fn run(args: SweepArgs) -> Result<()> {
-    // Options of the idealised sweep only: refuse rather than ignore them.
+    // Options of the idealised sweep only: refuse rather than ignore them, and say what to do
+    // instead (each for its own reason).
+    const MAPPER: &str = "with --physics, mapper settings come from each scenario file's \
+                          `mapper: (…)` section (e.g. `mapper: (beta: 0.999)`), over the error \
+                          model and r* each run derives";
     let idealised_only = [
-        ("--variant", args.variant != ["paper"]),
-        ("--beta", args.model.beta.is_some()),
-        ("--alpha", args.alpha.is_some()),
-        ("--r-star", args.model.r_star != "auto"),
-        ("--turn-scale", args.model.turn_scale != 1.0),
-        ("--mapper", !args.model.mapper.is_empty()),
-        ("--csv", args.csv.is_some()),
+        ("--variant", args.variant != ["paper"], MAPPER),
+        ("--beta", args.model.beta.is_some(), MAPPER),
+        ("--alpha", args.alpha.is_some(), MAPPER),
+        ("--r-star", args.model.r_star != "auto", MAPPER),
+        ("--mapper", !args.model.mapper.is_empty(), MAPPER),
+        (
+            "--turn-scale",
+            args.model.turn_scale != 1.0,
+            "with --physics the mapper's error model follows each noise profile",
+        ),
+        (
+            "--csv",
+            args.csv.is_some(),
+            "with --physics use --json: its `cells[].stats` hold each cell's outcomes, \
+             precision, recall and odometry error (docs/sharding.md)",
+        ),
     ];
-    if let Some((flag, _)) = idealised_only.iter().find(|(_, given)| *given) {
-        bail!(
-            "{flag} applies to the idealised sweep only; with --physics the mapper's error model \
-             follows each noise profile"
-        );
+    if let Some((flag, _, why)) = idealised_only.iter().find(|(_, given, _)| *given) {
+        bail!("{flag} applies to the idealised sweep only; {why}");
     }
     let files = if args.worlds.is_empty() {
         default_scenarios()?

@@ -251,3 +251,134 @@ fn run_takes_q_like_the_table_commands() {
     ok(&["run", s(&file), "--out", s(&out), "--no-log", "-q"]);
     assert!(out.join("result.json").exists());
 }
+
+// Second study pass: a follow-distance study and a β study from the first idea to the tables.
+
+/// A physics sweep or comparison of scenarios that set their own behaviour or mapper sections
+/// records those sections in its header. Before, the header held only each scenario's name,
+/// limits, timing and noise, and `params.behavior` said follow_distance 0.2 for runs that used
+/// 0.15: the JSON of a follow-distance study could not be traced back to its settings.
+#[test]
+fn physics_sweep_header_records_each_scenarios_behavior_and_mapper_sections() {
+    let dir = "sections";
+    // `noise` is the last field the helper writes, so the sections can follow it.
+    let own = scenario(
+        dir,
+        "fd015",
+        "Ideal,\n    behavior: (follow_distance: 0.15),\n    mapper: (beta: 0.999)",
+    );
+    scenario(dir, "plain", "Ideal");
+    let (sw, c) = (tmp("sections-sweep.json"), tmp("sections-compare.json"));
+    let folder = own.parent().unwrap();
+    ok(&[
+        "sweep",
+        "--physics",
+        s(folder),
+        "--noise",
+        "ideal",
+        "--runs",
+        "1",
+        "-q",
+        "--json",
+        s(&sw),
+    ]);
+    ok(&[
+        "compare",
+        s(&own),
+        "--noise",
+        "ideal",
+        "--runs",
+        "1",
+        "-q",
+        "--json",
+        s(&c),
+    ]);
+    let (sw, c) = (json(&sw), json(&c));
+    let scenarios = sw["header"]["scenarios"].as_array().unwrap();
+    let by_name = |n: &str| {
+        scenarios
+            .iter()
+            .find(|x| x["name"] == n)
+            .unwrap_or_else(|| panic!("no scenario {n} in {scenarios:?}"))
+    };
+    let fd = by_name("fd015");
+    assert_eq!(fd["behavior"]["follow_distance"], 0.15);
+    // Fields the section leaves out are at their defaults, the side is the circuit's.
+    assert_eq!(fd["behavior"]["speed"], 0.18);
+    assert_eq!(fd["behavior"]["side"], "Right");
+    assert_eq!(fd["mapper"]["beta"], 0.999);
+    assert_eq!(fd["mapper_fields"], serde_json::json!(["beta"]));
+    // A scenario without sections keeps the header it had (no new keys).
+    let plain = by_name("plain").as_object().unwrap();
+    let keys: Vec<&str> = plain.keys().map(String::as_str).collect();
+    assert_eq!(keys, ["limits", "name", "noise", "physics"], "{plain:?}");
+    // A comparison's header says the same.
+    assert_eq!(c["header"]["scenarios"][0], *fd);
+}
+
+/// The idealised-only flags of `sweep` are refused with `--physics` for their own reason, and
+/// say what to do instead. Before, every one (even `--csv`) was refused because "the mapper's
+/// error model follows each noise profile", which says nothing about a CSV or about β.
+#[test]
+fn idealised_only_flags_with_physics_say_what_to_use_instead() {
+    let csv = tmp("refused.csv");
+    let _ = std::fs::remove_file(&csv);
+    let err = fails(&[
+        "sweep",
+        "--physics",
+        "w1",
+        "--noise",
+        "ideal",
+        "--runs",
+        "1",
+        "--csv",
+        s(&csv),
+    ]);
+    assert!(
+        err.contains("--csv applies to the idealised sweep only"),
+        "{err}"
+    );
+    assert!(
+        err.contains("use --json") && err.contains("cells[].stats"),
+        "{err}"
+    );
+    assert!(!err.contains("error model"), "{err}");
+    assert!(!csv.exists());
+    for flag in [
+        ["--beta", "0.999"],
+        ["--alpha", "0.95"],
+        ["--mapper", "max_frame=4"],
+    ] {
+        let err = fails(&[
+            "sweep",
+            "--physics",
+            "w1",
+            "--noise",
+            "ideal",
+            "--runs",
+            "1",
+            flag[0],
+            flag[1],
+        ]);
+        assert!(
+            err.contains(&format!("{} applies to the idealised sweep only", flag[0]))
+                && err.contains("`mapper: (…)` section"),
+            "{err}"
+        );
+    }
+    let err = fails(&[
+        "sweep",
+        "--physics",
+        "w1",
+        "--noise",
+        "ideal",
+        "--runs",
+        "1",
+        "--turn-scale",
+        "0",
+    ]);
+    assert!(
+        err.contains("error model follows each noise profile"),
+        "{err}"
+    );
+}
