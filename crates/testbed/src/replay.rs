@@ -1044,6 +1044,12 @@ pub struct ReevaluationReport {
     pub recorded: ClosingOutcome,
     /// The outcome with `params`.
     pub reevaluated: ClosingOutcome,
+    /// Set when the re-evaluation took no decision on a recording that accepted: how many
+    /// corners the recording goes on after its own acceptance (a run stops a few corners after
+    /// it closes its loop, `extra_corners`). "Not accepted" then means "not within this log": a
+    /// later decision cannot be seen, and stricter settings (a higher β) are judged only on a
+    /// recording that went on, e.g. one made with `mapper: (beta: 0.9999999)` in its scenario.
+    pub recording_ends_after_acceptance: Option<usize>,
     /// Bel({H}) of each hypothesis of the re-evaluation against the measurement (vertex)
     /// number, for its belief chart (`cornerbot replay --svg`); not in the JSON report.
     #[serde(skip)]
@@ -1063,7 +1069,18 @@ impl fmt::Display for ReevaluationReport {
                 self.overrides.join(" ")
             },
             self.reevaluated
-        )
+        )?;
+        if let Some(n) = self.recording_ends_after_acceptance {
+            write!(
+                f,
+                "\nnote: the recording ends {n} corner{} after its own acceptance, so a decision \
+                 later than that cannot be seen in this log; to judge stricter settings, \
+                 re-evaluate a recording that went on (one made with `mapper: (beta: 0.9999999)` \
+                 in its scenario)",
+                if n == 1 { "" } else { "s" }
+            )?;
+        }
+        Ok(())
     }
 }
 
@@ -1146,6 +1163,10 @@ pub fn reevaluate(path: &Path, overrides: &[String]) -> Result<ReevaluationRepor
         corners: corners.len(),
         recorded_params: start.value.params,
         params,
+        recording_ends_after_acceptance: match (recorded.at_vertex, reevaluated.accepted_vertex) {
+            (Some(at), None) => Some(reevaluated.corners_observed.saturating_sub(at as usize)),
+            _ => None,
+        },
         recorded,
         reevaluated,
         belief,
