@@ -91,6 +91,22 @@ impl CompareResult {
     }
 }
 
+/// One CSV row per profile, with every statistic of its runs (the columns of
+/// [`crate::physics_sweep::CSV_HEADER`]).
+#[must_use]
+pub fn csv(result: &CompareResult) -> String {
+    let mut out = format!("{}\n", crate::physics_sweep::CSV_HEADER);
+    for r in &result.rows {
+        out.push_str(&crate::physics_sweep::csv_row(
+            &result.scenario,
+            &r.noise,
+            &r.stats,
+        ));
+        out.push('\n');
+    }
+    out
+}
+
 /// Run a comparison. `progress` is called once per finished run, from worker threads.
 pub fn run_compare(
     config: &CompareConfig,

@@ -584,6 +584,66 @@ pub fn run_physics_sweep(
     Ok(PhysicsSweepResult::assemble(config.header(), &runs))
 }
 
+/// The header of [`csv`] and `compare::csv`: the scenario, the noise profile, then every
+/// [`PhysicsStats`] field (ratios as the JSON has them: m per m, not %).
+pub const CSV_HEADER: &str = "scenario,noise,runs,correct,incorrect,not_made,undecided,\
+percent_correct,percent_correct_ci95_low,percent_correct_ci95_high,percent_false_alarm,\
+detected,correct_detections,spurious,missed,precision,recall,odometry_error_per_m,\
+odometry_bias_per_m,turn_error_rms_deg,drift_per_m,accepted,mean_time_to_close_s,\
+mean_distance_to_close_m,wall_contacts_per_run,contact_time_per_run_s,mean_time_s,\
+mean_distance_m";
+
+/// One CSV row of `stats` (fields of [`CSV_HEADER`]; a statistic without a value is empty).
+/// Numbers are written in full (Rust's shortest exact form), so the CSV holds what the JSON does.
+#[must_use]
+pub fn csv_row(scenario: &str, noise: &str, stats: &PhysicsStats) -> String {
+    let opt = |v: Option<f64>| v.map_or(String::new(), |v| v.to_string());
+    let c = &stats.counts;
+    [
+        crate::report::csv_field(scenario),
+        crate::report::csv_field(noise),
+        stats.runs.to_string(),
+        c.correct.to_string(),
+        c.incorrect.to_string(),
+        c.not_made.to_string(),
+        c.undecided.to_string(),
+        stats.percent_correct.to_string(),
+        stats.percent_correct_ci95.0.to_string(),
+        stats.percent_correct_ci95.1.to_string(),
+        stats.percent_false_alarm.to_string(),
+        stats.detected.to_string(),
+        stats.correct_detections.to_string(),
+        stats.spurious.to_string(),
+        stats.missed.to_string(),
+        stats.precision.to_string(),
+        stats.recall.to_string(),
+        stats.odometry_error_per_m.to_string(),
+        stats.odometry_bias_per_m.to_string(),
+        stats.turn_error_rms_deg.to_string(),
+        opt(stats.drift_per_m),
+        stats.accepted.to_string(),
+        opt(stats.mean_time_to_close_s),
+        opt(stats.mean_distance_to_close_m),
+        stats.wall_contacts_per_run.to_string(),
+        stats.contact_time_per_run_s.to_string(),
+        stats.mean_time_s.to_string(),
+        stats.mean_distance_m.to_string(),
+    ]
+    .join(",")
+}
+
+/// One CSV row per cell (scenario × noise profile), in the JSON's order, with every statistic
+/// of the cell ([`CSV_HEADER`]): the per-setting table a study plots from.
+#[must_use]
+pub fn csv(result: &PhysicsSweepResult) -> String {
+    let mut out = format!("{CSV_HEADER}\n");
+    for c in &result.cells {
+        out.push_str(&csv_row(&c.scenario, &c.noise, &c.stats));
+        out.push('\n');
+    }
+    out
+}
+
 /// The markdown report: the Fig. 3 table (rows noise profiles, columns scenarios, cells
 /// `correct/incorrect/not made[/undecided]`), then one line of physical scores per profile.
 #[must_use]

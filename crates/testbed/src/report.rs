@@ -143,7 +143,8 @@ fn fmt_sigma(s: f64) -> String {
     }
 }
 
-fn csv_field(s: &str) -> String {
+/// `s` as one CSV field: quoted when it holds a comma, a quote or a line break.
+pub(crate) fn csv_field(s: &str) -> String {
     if s.contains([',', '"', '\n']) {
         format!("\"{}\"", s.replace('"', "\"\""))
     } else {

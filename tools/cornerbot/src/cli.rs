@@ -259,7 +259,8 @@ pub struct SweepArgs {
     /// [default: paper:σ for each --sigma].
     #[arg(long, value_delimiter = ',', requires = "physics")]
     pub noise: Option<Vec<String>>,
-    /// Write one CSV row per cell to this file.
+    /// Write one CSV row per cell to this file (with --physics: every statistic of the cell;
+    /// columns in the README's "File formats"). Not with --shard.
     #[arg(long)]
     pub csv: Option<PathBuf>,
     /// Output, sharding, threads and progress.
@@ -314,6 +315,10 @@ pub struct CompareArgs {
     /// Laps after which a run with nothing accepted ends, 1 to 1000 [default: the scenario's].
     #[arg(long)]
     pub max_laps: Option<u32>,
+    /// Write one CSV row per profile to this file: every statistic of its runs (columns in the
+    /// README's "File formats"). Not with --shard.
+    #[arg(long)]
+    pub csv: Option<PathBuf>,
     /// Output, sharding, threads and progress.
     #[command(flatten)]
     pub batch: BatchArgs,
@@ -328,7 +333,7 @@ pub struct MergeArgs {
     /// table). It equals the JSON of the unsharded run.
     #[arg(long)]
     pub json: Option<PathBuf>,
-    /// For an idealised sweep: write one CSV row per cell to this file.
+    /// Write one CSV row per cell (for a comparison: per profile) to this file, as the unsharded command does.
     #[arg(long)]
     pub csv: Option<PathBuf>,
     /// Also draw the merged table as a picture in this SVG file (as `sweep --svg`).

@@ -17,6 +17,7 @@ pub fn run(args: CompareArgs) -> Result<()> {
     crate::files::check_outputs(
         &[
             ("--json", args.batch.json.as_deref()),
+            ("--csv", args.csv.as_deref()),
             ("--svg", args.batch.svg.as_deref()),
         ],
         &crate::physics_sweep::scenario_inputs(
@@ -42,6 +43,7 @@ pub fn run(args: CompareArgs) -> Result<()> {
     let started = std::time::Instant::now();
     // Created before the runs, so that a bad path fails at once.
     let svg = crate::merge::svg_output(args.batch.svg.as_deref(), args.batch.shard.is_some())?;
+    let csv = crate::merge::csv_output(args.csv.as_deref(), args.batch.shard.is_some())?;
     if let Some(shard) = args.batch.shard {
         let out = part_output(args.batch.json.as_ref())?;
         let bar = crate::progress::bar(shard.len(total), "compare shard", args.batch.quiet);
@@ -70,6 +72,9 @@ pub fn run(args: CompareArgs) -> Result<()> {
         &serde_json::to_string_pretty(&result)?,
         json,
     )?;
+    if let Some(out) = csv {
+        out.write(&testbed::compare::csv(&result))?;
+    }
     if let Some(out) = svg {
         out.write(&testbed::grid_svg::compare_grid(&result).to_svg())?;
     }

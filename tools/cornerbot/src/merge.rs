@@ -49,15 +49,19 @@ pub fn run(args: MergeArgs) -> Result<()> {
     let (table, csv, grids) = match &merged {
         Merged::Sweep(r) => (
             report::markdown(r),
-            Some(report::csv(r)),
+            report::csv(r),
             grid_svg::sweep_grids(r),
         ),
         Merged::PhysicsSweep(r) => (
             physics_sweep::markdown(r),
-            None,
+            physics_sweep::csv(r),
             vec![grid_svg::physics_grid(r)],
         ),
-        Merged::Compare(r) => (compare::markdown(r), None, vec![grid_svg::compare_grid(r)]),
+        Merged::Compare(r) => (
+            compare::markdown(r),
+            compare::csv(r),
+            vec![grid_svg::compare_grid(r)],
+        ),
     };
     // The JSON is the inner result, exactly what the unsharded command writes.
     let json_text = match &merged {
@@ -67,13 +71,9 @@ pub fn run(args: MergeArgs) -> Result<()> {
     };
     // Every output checked and opened before any is written: a refused --csv must not leave
     // the table and the JSON written behind it.
-    let csv = match (&args.csv, csv) {
-        (None, _) => None,
-        (Some(_), None) => bail!(
-            "--csv: only an idealised sweep has a CSV form; these parts are a `{}`",
-            merged.kind()
-        ),
-        (Some(path), Some(csv)) => Some((Output::create("--csv", path)?, csv)),
+    let csv = match &args.csv {
+        None => None,
+        Some(path) => Some((Output::create("--csv", path)?, csv)),
     };
     present(
         &table,
@@ -217,6 +217,17 @@ pub fn svg_output(path: Option<&Path>, sharded: bool) -> Result<Option<Output>> 
         bail!("--svg: give a file name; a picture is not printed on standard output");
     }
     Output::create("--svg", path).map(Some)
+}
+
+/// The `--csv` file of a batch command, created before the runs; a shard has none.
+pub fn csv_output(path: Option<&Path>, sharded: bool) -> Result<Option<Output>> {
+    let Some(path) = path else {
+        return Ok(None);
+    };
+    if sharded {
+        bail!("--csv: a shard has no table; `cornerbot merge --csv FILE` writes the merged one");
+    }
+    Output::create("--csv", path).map(Some)
 }
 
 /// The part file of a sharded run: `--shard` needs `--json`. Created before any work.

@@ -33,12 +33,6 @@ pub fn run(args: SweepArgs) -> Result<()> {
             args.model.turn_scale != 1.0,
             "with --physics the mapper's error model follows each noise profile",
         ),
-        (
-            "--csv",
-            args.csv.is_some(),
-            "with --physics use --json: its `cells[].stats` hold each cell's outcomes, \
-             precision, recall and odometry error (docs/sharding.md)",
-        ),
     ];
     if let Some((flag, _, why)) = idealised_only.iter().find(|(_, given, _)| *given) {
         bail!("{flag} applies to the idealised sweep only; {why}");
@@ -52,6 +46,7 @@ pub fn run(args: SweepArgs) -> Result<()> {
     crate::files::check_outputs(
         &[
             ("--json", args.batch.json.as_deref()),
+            ("--csv", args.csv.as_deref()),
             ("--svg", args.batch.svg.as_deref()),
         ],
         &scenario_inputs(&files, &scenarios),
@@ -87,6 +82,7 @@ pub fn run(args: SweepArgs) -> Result<()> {
     let started = std::time::Instant::now();
     // Created before the runs, so that a bad path fails at once.
     let svg = crate::merge::svg_output(args.batch.svg.as_deref(), args.batch.shard.is_some())?;
+    let csv = crate::merge::csv_output(args.csv.as_deref(), args.batch.shard.is_some())?;
     if let Some(shard) = args.batch.shard {
         let out = part_output(args.batch.json.as_ref())?;
         let bar = crate::progress::bar(
@@ -113,6 +109,9 @@ pub fn run(args: SweepArgs) -> Result<()> {
         &serde_json::to_string_pretty(&result)?,
         json,
     )?;
+    if let Some(out) = csv {
+        out.write(&testbed::physics_sweep::csv(&result))?;
+    }
     if let Some(out) = svg {
         out.write(&testbed::grid_svg::physics_grid(&result).to_svg())?;
     }

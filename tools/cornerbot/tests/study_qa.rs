@@ -215,14 +215,16 @@ fn merge_refuses_a_hand_edited_shard_count_without_aborting() {
 }
 
 #[test]
-fn merge_names_a_file_given_twice_and_refuses_csv_before_writing() {
+fn merge_names_a_file_given_twice_and_refuses_a_bad_csv_before_writing() {
     let [p0, p1] = parts("twice");
     let err = fails(&["merge", s(&p0), s(&p1), s(&p0)]);
     assert!(
         err.contains(&format!("{}: given twice", p0.display())),
         "{err}"
     );
-    let (out_json, out_csv) = (tmp("twice-merged.json"), tmp("twice-merged.csv"));
+    // An output that cannot be made (a CSV in a missing folder) is refused before any other
+    // is written. (A physics merge once refused --csv itself; it now writes the physics CSV.)
+    let (out_json, out_csv) = (tmp("twice-merged.json"), tmp("no-such-folder/merged.csv"));
     let _ = std::fs::remove_file(&out_json);
     let err = fails(&[
         "merge",
@@ -233,7 +235,7 @@ fn merge_names_a_file_given_twice_and_refuses_csv_before_writing() {
         "--csv",
         s(&out_csv),
     ]);
-    assert!(err.contains("--csv: only an idealised sweep"), "{err}");
+    assert!(err.contains("--csv"), "{err}");
     assert!(
         !out_json.exists(),
         "the JSON was written before --csv was refused"
@@ -317,33 +319,11 @@ fn physics_sweep_header_records_each_scenarios_behavior_and_mapper_sections() {
 }
 
 /// The idealised-only flags of `sweep` are refused with `--physics` for their own reason, and
-/// say what to do instead. Before, every one (even `--csv`) was refused because "the mapper's
-/// error model follows each noise profile", which says nothing about a CSV or about β.
+/// say what to do instead. Before, every one was refused because "the mapper's error model
+/// follows each noise profile", which says nothing about β. (`--csv` was refused the same way;
+/// it now writes the physics CSV, tests/physics_csv.rs.)
 #[test]
 fn idealised_only_flags_with_physics_say_what_to_use_instead() {
-    let csv = tmp("refused.csv");
-    let _ = std::fs::remove_file(&csv);
-    let err = fails(&[
-        "sweep",
-        "--physics",
-        "w1",
-        "--noise",
-        "ideal",
-        "--runs",
-        "1",
-        "--csv",
-        s(&csv),
-    ]);
-    assert!(
-        err.contains("--csv applies to the idealised sweep only"),
-        "{err}"
-    );
-    assert!(
-        err.contains("use --json") && err.contains("cells[].stats"),
-        "{err}"
-    );
-    assert!(!err.contains("error model"), "{err}");
-    assert!(!csv.exists());
     for flag in [
         ["--beta", "0.999"],
         ["--alpha", "0.95"],
