@@ -182,6 +182,19 @@ pub struct PhysicsRunResult {
     pub mapper_model: OdometryModel,
     /// r* used, metres (`None` if no corner was reached, so no mapper was made).
     pub r_star: Option<f64>,
+    /// Every mapper parameter the run used (α, β, the variant's readings, the frame limit …;
+    /// `mapper_model` and `r_star` among them), as in a scenario's `mapper:` section; `None` if
+    /// no corner was reached. With `behavior` and `software_version`, a result can be traced to
+    /// its settings without its log.
+    #[serde(default)]
+    pub mapper: Option<MapperParams>,
+    /// The behaviour parameters the run used (the scenario's `behavior:` section over the
+    /// defaults, `side` the circuit's).
+    #[serde(default)]
+    pub behavior: BehaviorParams,
+    /// The cornerbot version that made the result.
+    #[serde(default)]
+    pub software_version: String,
     /// Trajectory samples.
     pub trajectory: Vec<TrajectoryPoint>,
 }
@@ -429,6 +442,9 @@ pub fn run_physics_observed(
         frames: scored.frames,
         mapper_model: mapper_params_used.map_or(model, |p| p.odometry),
         r_star: mapper_params_used.map(|p| p.r_star),
+        mapper: mapper_params_used.cloned(),
+        behavior,
+        software_version: env!("CARGO_PKG_VERSION").into(),
         trajectory: scored.trajectory,
     })
 }
