@@ -353,8 +353,7 @@ const BIG_LOG_BYTES: f64 = 1e9;
 /// does not fill a disk unannounced; the run itself goes ahead.
 fn warn_of_a_big_log(scenario: &Scenario) {
     let config = scenario.physics_config();
-    let frames = config.max_time_s * 1e6 / f64::from(config.frame_period_us);
-    let bytes = frames * testbed::sim::physics::LOG_BYTES_PER_FRAME;
+    let bytes = config.max_log_bytes();
     if bytes > BIG_LOG_BYTES {
         eprintln!(
             "note: max_time_s {} s allows a log of up to about {:.1} GB (~{:.0} kB per simulated \
@@ -362,9 +361,7 @@ fn warn_of_a_big_log(scenario: &Scenario) {
              --log-compression lz4 a quarter of it",
             config.max_time_s,
             bytes / 1e9,
-            testbed::sim::physics::LOG_BYTES_PER_FRAME * 1e6
-                / f64::from(config.frame_period_us)
-                / 1e3
+            bytes / config.max_time_s / 1e3
         );
     }
 }

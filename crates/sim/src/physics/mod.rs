@@ -27,7 +27,7 @@ pub use hal::{GroundTruth, Truth};
 pub use noise::{NoiseParams, NoiseProfile};
 pub use ranger::{UPDATE_PERIOD_MEAN, UPDATE_PERIOD_SPREAD};
 pub use robot::{
-    BuildError, PhysicsConfig, PhysicsError, PhysicsRobot, LOG_BYTES_PER_FRAME, MAX_FRAMES,
-    MAX_FRAME_PERIOD_US, MAX_STEPS, MIN_FRAME_PERIOD_US,
+    BuildError, PhysicsConfig, PhysicsError, PhysicsRobot, MAX_FRAMES, MAX_FRAME_PERIOD_US,
+    MAX_STEPS, MIN_FRAME_PERIOD_US,
 };
 pub use walls::{default_start_pose, start_blocked, START_CLEARANCE};

@@ -134,7 +134,7 @@ impl PhysicsConfig {
         // as the run makes them: one every period up to the limit (and one at time 0).
         let max_time_us = (self.max_time_s * 1e6).round();
         let frame_s = f64::from(self.frame_period_us) * 1e-6;
-        let frames = (max_time_us / f64::from(self.frame_period_us)).floor();
+        let frames = self.max_frames();
         if frames < 1.0 {
             return Err((
                 "max_time_s",
@@ -154,7 +154,7 @@ impl PhysicsConfig {
                      (10^6 s at the default 50 frames a second): lower max_time_s, or end the \
                      run by max_laps",
                     self.max_time_s,
-                    frames * LOG_BYTES_PER_FRAME / 1e9
+                    self.max_log_bytes() / 1e9
                 ),
             ));
         }
@@ -170,6 +170,19 @@ impl PhysicsConfig {
             ));
         }
         self.noise.validate()
+    }
+
+    /// Sensor frames a run makes if it goes on to `max_time_s` (after the one at time 0).
+    #[must_use]
+    pub fn max_frames(&self) -> f64 {
+        ((self.max_time_s * 1e6).round() / f64::from(self.frame_period_us)).floor()
+    }
+
+    /// About how many bytes of uncompressed log such a run writes
+    /// ([`LOG_BYTES_PER_FRAME`] per frame).
+    #[must_use]
+    pub fn max_log_bytes(&self) -> f64 {
+        self.max_frames() * LOG_BYTES_PER_FRAME
     }
 }
 
@@ -187,7 +200,7 @@ pub const MAX_FRAMES: u64 = 50_000_000;
 pub const MAX_STEPS: u64 = 1_000_000_000;
 /// Bytes of an uncompressed MCAP log per sensor frame, measured (39 KB per simulated second at
 /// 50 Hz, README "Log size"); for estimates of a log's size only.
-pub const LOG_BYTES_PER_FRAME: f64 = 780.0;
+const LOG_BYTES_PER_FRAME: f64 = 780.0;
 
 /// Why a [`PhysicsRobot`] could not be built.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
