@@ -262,6 +262,8 @@ def load_inputs(metadata, attachments, log_path):
     except (KeyError, ron.RonError) as e:
         raise InputError(f"{log_path}: metadata cornerbot.run: scenario or robot: {e}") from e
     params = json.loads(extra.get("physics_run_params", "{}"))
+    # The behaviour the run used (side resolved): its detection reach widens the match tolerance.
+    params["_behavior"] = json.loads(extra.get("behavior", "{}"))
     source = field(scenario, "world")
     if source is None:
         raise InputError(f"{log_path}: the scenario names no world")
@@ -308,7 +310,12 @@ def recompute(topics, metadata, attachments, log_path):
     spec = field(scenario, "circuit") or field(world, "start") or ron.Node(None)
     corners_true, _ = circuit(world, spec)
     n = len(corners_true)
-    tolerance = float(params.get("match_tolerance", 0.45))
+    # testbed::scored_run::match_tolerance: the given tolerance, or the behaviour's detection
+    # reach (axle to vertex when an interior corner is detected) plus 0.15 m if that is farther.
+    behavior = params["_behavior"]
+    reach = math.hypot(float(behavior.get("follow_distance", 0.20)),
+                       float(behavior.get("interior_distance", 0.22)))
+    tolerance = max(float(params.get("match_tolerance", 0.45)), reach + 0.15)
     start_rule = field(scenario, "start")
     # Automatic start: the robot starts on the wall leaving corner 0, so misses count from it.
     leaves_corner_0 = start_rule is None or start_rule.name == "Auto"

@@ -51,7 +51,11 @@ pub struct BehaviorParams {
     /// Forward speed on the arc round an exterior corner, m/s. Default 0.10.
     pub arc_speed: f64,
     /// Axle-to-wall-ahead distance at which the interior turn starts, metres. Default 0.22: after
-    /// a 90° turn the robot is then about `follow_distance` from the new wall.
+    /// a 90° turn the robot is then about `follow_distance` from the new wall. It must exceed
+    /// `follow_distance` (so raise it with `follow_distance`; `follow_distance + 0.02` works):
+    /// a robot that must come closer to the wall ahead than to the wall it follows turns away
+    /// from the wall ahead (its diagonal ranger sees it) and rounds the corner without ever
+    /// detecting it.
     pub interior_distance: f64,
     /// A side or diagonal reading farther than this counts as "wall lost", metres (as well as
     /// out of range). Default 0.45: recesses and far walls seen past an exterior corner are
@@ -154,6 +158,16 @@ pub enum ParamError {
         /// What it should be.
         expected: &'static str,
     },
+    /// `field` has `value`, which does not work with another setting or with the robot.
+    #[error("behaviour parameter `{field}` = {value} is invalid: {reason}")]
+    Inconsistent {
+        /// The field.
+        field: &'static str,
+        /// Its value.
+        value: f64,
+        /// Why, naming the other setting or the robot's geometry.
+        reason: String,
+    },
 }
 
 impl BehaviorParams {
@@ -187,6 +201,16 @@ impl BehaviorParams {
             }
         };
         self.drift_correction.then_some(span)
+    }
+
+    /// Distance from the axle midpoint to an interior corner's vertex when the corner is
+    /// detected, metres: the robot is `follow_distance` from the followed wall and
+    /// `interior_distance` from the wall ahead (0.30 m by default). An exterior corner is
+    /// detected nearer its vertex (just past it, `follow_distance` out). Scoring matches a
+    /// detection to a true corner within this reach plus a margin.
+    #[must_use]
+    pub fn detection_reach(&self) -> f64 {
+        self.follow_distance.hypot(self.interior_distance)
     }
 
     /// Check every field; the first invalid one is reported.
@@ -244,6 +268,58 @@ impl BehaviorParams {
                 value: self.max_approach_deg,
                 expected: "less than 90 degrees",
             });
+        }
+        Ok(())
+    }
+
+    /// Check that the settings can work together on the robot `spec`, beyond each field's own
+    /// range ([`validate`](Self::validate)): settings that pass this may still be poorly tuned
+    /// (the defaults are tuned at `follow_distance` 0.20 m), but settings that fail it cannot
+    /// follow a wall and detect its corners at all. Scenario files are checked with it when
+    /// they load; a [`WallFollower`](crate::WallFollower) is not, so a log recorded with such
+    /// settings still replays.
+    /// - `interior_distance` must exceed `follow_distance`, else the robot steers away from the
+    ///   wall ahead before it is near enough to count as a corner.
+    /// - The diagonal ranger's reading of the followed wall, with the robot parallel to it at
+    ///   `follow_distance`, must be shorter than `lost_reading`, else the wall is "lost" all the
+    ///   time and every stretch of wall reads as an exterior corner.
+    pub fn check_for_robot(&self, spec: &hal::RobotSpec) -> Result<(), ParamError> {
+        self.validate()?;
+        if self.interior_distance <= self.follow_distance {
+            return Err(ParamError::Inconsistent {
+                field: "interior_distance",
+                value: self.interior_distance,
+                reason: format!(
+                    "it must be larger than follow_distance ({} m): the interior turn starts when \
+                     the wall ahead is interior_distance from the axle, and a robot that must come \
+                     closer to it than to the followed wall steers away from it and never detects \
+                     the corner (with follow_distance {} m, try interior_distance {:.2} m)",
+                    hal::source::num(self.follow_distance),
+                    hal::source::num(self.follow_distance),
+                    self.follow_distance + 0.02,
+                ),
+            });
+        }
+        let g = crate::wall::Geometry::new(spec, self.side);
+        // Canonical frame: the wall on the right, the line y = -follow_distance.
+        let toward_wall = -g.diag.heading.sin();
+        if toward_wall > 0.0 {
+            let reading = (self.follow_distance + g.diag.y) / toward_wall;
+            if reading >= self.lost_reading {
+                return Err(ParamError::Inconsistent {
+                    field: "follow_distance",
+                    value: self.follow_distance,
+                    reason: format!(
+                        "at this distance the diagonal ranger reads {:.3} m of the followed wall, \
+                         not less than lost_reading ({} m), so the wall would always count as lost \
+                         (an exterior corner); keep follow_distance below {:.3} m or raise \
+                         lost_reading",
+                        reading,
+                        hal::source::num(self.lost_reading),
+                        self.lost_reading * toward_wall - g.diag.y,
+                    ),
+                });
+            }
         }
         Ok(())
     }

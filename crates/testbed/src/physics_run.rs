@@ -72,7 +72,9 @@ pub struct PhysicsRunParams {
     /// Lap limit; `None`: the scenario's `limits.max_laps` (the time limit always applies).
     pub max_laps: Option<u32>,
     /// Largest distance from the robot's true pose at detection to the matched true corner,
-    /// metres. Default 0.45 (an interior corner is detected ~0.3 m from its vertex).
+    /// metres, at least: a behaviour that detects corners farther out widens it
+    /// ([`crate::scored_run::match_tolerance`]). Default 0.45 (an interior corner is detected
+    /// ~0.3 m from its vertex).
     pub match_tolerance: f64,
     /// Trajectory sampling rate, Hz (0: no trajectory). Default 10.
     pub trajectory_hz: f64,

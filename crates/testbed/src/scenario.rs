@@ -58,7 +58,11 @@
 //!   traces, sweeps) spell these two `n-minus-one` and `mass-conserving`; both spellings are read.
 //! - `behavior: (…)` ([`BehaviorParams`], `crates/behaviors/src/params.rs`, each field with its
 //!   default and meaning): `follow_distance`, `speed`, `approach_speed`, … `drift_correction`,
-//!   `arc_split`.
+//!   `arc_split`. Besides each field's range, settings that cannot work on the scenario's robot
+//!   are refused ([`BehaviorParams::check_for_robot`]): `interior_distance` must exceed
+//!   `follow_distance` (raise the two together), and the diagonal ranger must see the followed
+//!   wall nearer than `lost_reading` (with the paper robot, `follow_distance` below 0.368 m). The
+//!   defaults are tuned at 0.20 m; at 0.30 m and beyond some worlds detect spurious corners.
 //!
 //! # Mapper settings
 //! `mapper: (…)` changes only the fields it gives; the rest keep their library defaults. A
@@ -631,6 +635,29 @@ impl Scenario {
         };
         if let Some(why) = start_blocked(&world, &robot.chassis, start) {
             return Err(start_error(why));
+        }
+
+        // Behaviour settings that cannot work on this robot (on the circuit's side), refused
+        // here rather than found as a run that never detects a corner.
+        {
+            let side = match circuit.side {
+                world::Side::Left => behaviors::Side::Left,
+                world::Side::Right => behaviors::Side::Right,
+            };
+            let behavior = BehaviorParams {
+                side,
+                ..file.behavior.unwrap_or_default()
+            };
+            if let Err(e) = behavior.check_for_robot(&robot) {
+                return Err(if file.behavior.is_some() {
+                    invalid(&[Seg::Field("behavior")], e.to_string())
+                } else {
+                    invalid(
+                        &[Seg::Field("robot")],
+                        format!("the default behaviour settings do not suit this robot: {e}"),
+                    )
+                });
+            }
         }
 
         // The mapper's error model is derived from the noise (`physics_run::error_model`);

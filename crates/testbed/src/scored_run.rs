@@ -77,11 +77,27 @@ pub struct ScoredRunParams {
     /// Stop after this many frames; `None`: no limit.
     pub max_frames: Option<u64>,
     /// Largest distance from the robot's true pose at detection to the matched true corner,
-    /// metres. Default 0.45 (an interior corner is detected ~0.3 m from its vertex).
+    /// metres, at least: see [`match_tolerance`]. Default 0.45 (an interior corner is detected
+    /// ~0.3 m from its vertex).
     pub match_tolerance: f64,
     /// Trajectory sampling rate, Hz (0: no trajectory). Default 10. A run longer than
     /// [`MAX_TRAJECTORY_SAMPLES`] samples is thinned (see there).
     pub trajectory_hz: f64,
+}
+
+/// Margin over the behaviour's [`BehaviorParams::detection_reach`] within which a detection
+/// still matches a true corner, metres: the reach is where the robot should be, and noise,
+/// the confirmation frames and the slow approach move it by centimetres.
+pub const MATCH_MARGIN: f64 = 0.15;
+
+/// The match tolerance a run scores with: `given` (the run's `match_tolerance`), widened to the
+/// behaviour's detection reach plus [`MATCH_MARGIN`] when that is farther. With the default
+/// behaviour the reach is 0.30 m and the default 0.45 m stands; a larger `follow_distance` or
+/// `interior_distance` detects corners farther from their vertex, and a fixed 0.45 m would call
+/// every interior corner spurious from `follow_distance` 0.31 m on.
+#[must_use]
+pub fn match_tolerance(given: f64, behavior: &BehaviorParams) -> f64 {
+    given.max(behavior.detection_reach() + MATCH_MARGIN)
 }
 
 /// The most trajectory samples a result holds (10⁴ s of simulated time at 10 Hz; ~22 MB of
@@ -467,7 +483,7 @@ pub fn run_scored<R: Robot + GroundTruth + ?Sized>(
     let mut scorer = Scorer {
         matcher: Matcher {
             circuit,
-            tolerance: params.match_tolerance,
+            tolerance: match_tolerance(params.match_tolerance, &params.behavior),
             last: world.leaves_corner_0.then_some(0),
             score: DetectionScore::default(),
         },

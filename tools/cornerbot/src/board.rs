@@ -126,6 +126,12 @@ pub fn run(args: BoardArgs) -> Result<()> {
         side,
         ..BehaviorParams::default()
     };
+    behavior.check_for_robot(&spec).with_context(|| {
+        format!(
+            "--robot {}: the default behaviour settings do not suit this robot",
+            shown(&robot_file)
+        )
+    })?;
     let params = RobotRunParams {
         behavior,
         mapper: MapperParams {
