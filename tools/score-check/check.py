@@ -527,6 +527,7 @@ def recompute(topics, metadata, attachments, log_path):
         "noise": metadata.get("cornerbot.extra", {}).get("noise"),
         "seed": int(metadata["cornerbot.run"].get("seed", "0")),
         "scenario_name": metadata["cornerbot.run"].get("scenario_name"),
+        "corner_truth": metadata.get("cornerbot.corner_truth"),
     }
 
 
@@ -592,6 +593,18 @@ def compare(mine, res, rep):
     rep.check("distance_m", mine["distance_m"], res["distance_m"],
               TOL["distance_abs"], TOL["distance_rel"])
     rep.check("corners (count)", len(mine["corners"]), len(res["corners"]))
+    # The corner matching the log keeps for re-evaluations (metadata cornerbot.corner_truth),
+    # against the one recomputed here.
+    record = mine["corner_truth"]
+    if record is not None:
+        try:
+            kept = json.loads(record["true_corners"])
+            per_lap = int(record["corners_per_lap"])
+        except (KeyError, ValueError) as e:
+            raise InputError(f"metadata cornerbot.corner_truth: unreadable: {e}") from e
+        rep.check("cornerbot.corner_truth.true_corners", [c["true_corner"] for c in mine["corners"]],
+                  kept)
+        rep.check("cornerbot.corner_truth.corners_per_lap", mine["corners_per_lap"], per_lap)
     for i, (m, r) in enumerate(zip(mine["corners"], res["corners"])):
         p = f"corners[{i}]"
         rep.check(f"{p}.event", m["event"], r["event"])

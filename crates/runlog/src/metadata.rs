@@ -2,7 +2,8 @@
 //! MCAP metadata records, and the files it carries as MCAP attachments.
 //!
 //! Record `cornerbot.run` holds the keys of [`RunMetadata`] (see [`keys`]); record
-//! `cornerbot.extra` holds [`RunMetadata::extra`]. Both are always written, once, at creation.
+//! `cornerbot.extra` holds [`RunMetadata::extra`]. Both are always written, once, at creation. A
+//! scored simulated run adds [`CORNER_TRUTH_RECORD`] at its end.
 
 use std::collections::BTreeMap;
 
@@ -14,6 +15,10 @@ pub const RUN_RECORD: &str = "cornerbot.run";
 pub const EXTRA_RECORD: &str = "cornerbot.extra";
 /// Version of this log layout (`format_version` key); bumped when a channel changes meaning.
 pub const FORMAT_VERSION: &str = "1";
+/// Name of the metadata record that a scored simulated run writes at its end, after its
+/// messages: which true corner each corner event is (FORMAT.md). With it a re-evaluation
+/// (`cornerbot replay LOG --mapper …`) scores its own decision as correct or a false alarm.
+pub const CORNER_TRUTH_RECORD: &str = "cornerbot.corner_truth";
 
 /// Keys of the `cornerbot.run` metadata record.
 pub mod keys {

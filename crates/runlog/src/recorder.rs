@@ -639,6 +639,22 @@ impl<W: Write + Send + 'static> Recorder<W> {
         )
     }
 
+    /// Write a metadata record `name` after the messages recorded so far: for what is known only
+    /// once the run is over (e.g. [`crate::metadata::CORNER_TRUTH_RECORD`]). The records given
+    /// at creation ([`RecorderConfig::metadata`]) come before every message; readers take
+    /// metadata records wherever they are. A name used twice gives two records.
+    pub fn record_metadata(
+        &mut self,
+        name: &str,
+        map: BTreeMap<String, String>,
+    ) -> Result<(), RecordError> {
+        if name.is_empty() {
+            return Err(RecordError::Config("a metadata record needs a name".into()));
+        }
+        // Log time 0: a metadata record has no time, and must not schedule a flush.
+        self.push(0, Message::Metadata(Box::new((name.to_owned(), map))))
+    }
+
     /// Record `value` on the channel `channel_name`, registering it (with `schema_name` and the
     /// JSON Schema text `schema_json`) on first use. Calling again with the same topic and a
     /// different schema is an error. `value` must serialise to a JSON object. Topics under

@@ -74,6 +74,8 @@ pub(crate) enum Message {
     Define(Box<Definition>),
     /// Finish the open chunks and flush the file; then, with `ack`, say so on the ack channel.
     Flush { ack: bool },
+    /// A metadata record (name, map), after the open chunks.
+    Metadata(Box<(String, BTreeMap<String, String>)>),
 }
 
 // A message is copied once per `record_*` call, from the recording thread's cache to the writer
@@ -321,6 +323,7 @@ impl<W: Write> Worker<W> {
                     crate::schema::MESSAGE_ENCODING,
                 )
                 .map(drop),
+            Message::Metadata(record) => self.file.metadata(&record.0, &record.1),
             Message::Flush { ack: tell } => {
                 let r = self.file.flush();
                 if tell && r.is_ok() {

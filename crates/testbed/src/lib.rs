@@ -14,7 +14,9 @@
 //! - [`robot_run`]: the run loop over any `hal::Robot` (frames → behaviours → mapper), with an
 //!   observer hook; [`scored_run`] adds ground-truth scoring for any back end that knows its
 //!   truth (`hal::GroundTruth`); [`physics_run`] is that with the rapier2d back end.
-//! - [`record`] / [`replay`]: runs recorded to MCAP, replayed and re-evaluated.
+//! - [`record`] / [`replay`]: runs recorded to MCAP, replayed and re-evaluated;
+//!   [`corner_truth`]: the matching of a simulated run's corners to true corners that its log
+//!   keeps, so that a re-evaluation scores its own decision.
 //! - [`virtual_board`]: the physics simulation behind the board protocol on a pseudo-terminal.
 //! - [`map_svg`] / [`plot`]: pictures of runs (map.svg, belief.svg).
 //!
@@ -27,6 +29,7 @@
 #![warn(missing_docs)]
 
 pub mod compare;
+pub mod corner_truth;
 pub mod grid_svg;
 pub mod ideal_run;
 pub mod map_svg;

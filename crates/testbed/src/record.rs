@@ -308,6 +308,16 @@ impl RunRecorder {
         })
     }
 
+    /// Write which true corner each corner event is ([`crate::corner_truth`]), once the run is
+    /// scored; call it before [`finish`](Self::finish).
+    pub fn record_corner_truth(
+        &mut self,
+        truth: &crate::corner_truth::CornerTruth,
+    ) -> Result<(), RecordError> {
+        self.rec
+            .record_metadata(runlog::metadata::CORNER_TRUTH_RECORD, truth.to_record())
+    }
+
     /// Write the summary and index; the log is complete.
     pub fn finish(self) -> Result<(), RecordError> {
         self.rec.finish().map(drop)

@@ -35,6 +35,8 @@ use runlog::{LogReader, ReadError, ReplayError, ReplayRobot, RunMetadata, Stampe
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
 
+use crate::corner_truth::CornerTruth;
+use crate::outcome::Outcome;
 use crate::record::{extra, MAPPER_START_SCHEMA, MAPPER_START_TOPIC};
 use crate::robot_run::{
     run_robot, MapperStart, ObserverError, RobotRunParams, RunError, RunObserver, StartVertex,
@@ -1050,6 +1052,15 @@ pub struct ReevaluationReport {
     /// later decision cannot be seen, and stricter settings (a higher β) are judged only on a
     /// recording that went on, e.g. one made with `mapper: (beta: 0.9999999)` in its scenario.
     pub recording_ends_after_acceptance: Option<usize>,
+    /// The recorded decision scored against the world's true corners (correct, false alarm,
+    /// correct never made, undecided), as the run scored it; `None` when the log does not hold
+    /// the run's corner matching (metadata record `cornerbot.corner_truth`, written at the end of
+    /// a simulated `cornerbot run`; not on a board, nor in a log cut short or older than the
+    /// record). See [`crate::corner_truth`].
+    pub recorded_outcome: Option<Outcome>,
+    /// The re-evaluation's decision scored the same way: whether the settings tried close the
+    /// loop correctly or accept a false alarm.
+    pub reevaluated_outcome: Option<Outcome>,
     /// Bel({H}) of each hypothesis of the re-evaluation against the measurement (vertex)
     /// number, for its belief chart (`cornerbot replay --svg`); not in the JSON report.
     #[serde(skip)]
@@ -1070,6 +1081,14 @@ impl fmt::Display for ReevaluationReport {
             },
             self.reevaluated
         )?;
+        if let (Some(recorded), Some(new)) = (self.recorded_outcome, self.reevaluated_outcome) {
+            write!(
+                f,
+                "\nscored against the true corners: recorded {}, re-evaluated {}",
+                outcome_words(recorded),
+                outcome_words(new)
+            )?;
+        }
         if let Some(n) = self.recording_ends_after_acceptance {
             write!(
                 f,
@@ -1081,6 +1100,16 @@ impl fmt::Display for ReevaluationReport {
             )?;
         }
         Ok(())
+    }
+}
+
+/// An outcome as the report says it.
+fn outcome_words(o: Outcome) -> &'static str {
+    match o {
+        Outcome::Correct => "correct",
+        Outcome::IncorrectAccepted => "INCORRECT (false alarm)",
+        Outcome::CorrectNeverMade => "correct hypothesis never made",
+        Outcome::Undecided => "undecided",
     }
 }
 
@@ -1120,6 +1149,7 @@ pub fn reevaluate(path: &Path, overrides: &[String]) -> Result<ReevaluationRepor
         });
     };
     let params = apply_overrides(&start.value.params, overrides)?;
+    let truth = corner_truth_of(path, &log)?;
 
     let mut recorded = ClosingOutcome::default();
     for m in &recorded_events {
@@ -1167,6 +1197,8 @@ pub fn reevaluate(path: &Path, overrides: &[String]) -> Result<ReevaluationRepor
             (Some(at), None) => Some(reevaluated.corners_observed.saturating_sub(at as usize)),
             _ => None,
         },
+        recorded_outcome: truth.as_ref().map(|t| t.outcome_of(&recorded)),
+        reevaluated_outcome: truth.as_ref().map(|t| t.outcome_of(&reevaluated)),
         recorded,
         reevaluated,
         belief,
@@ -1177,6 +1209,38 @@ pub fn reevaluate(path: &Path, overrides: &[String]) -> Result<ReevaluationRepor
             error,
             partial: Partial::Reevaluation(Box::new(report)),
         }),
+    }
+}
+
+/// The log's corner matching ([`crate::corner_truth`]), if it has one; a record that does not
+/// read is an error at its offset.
+fn corner_truth_of(path: &Path, log: &LogReader) -> Result<Option<CornerTruth>, ReplayLogError> {
+    let Some(record) = log
+        .metadata()
+        .iter()
+        .find(|r| r.name == runlog::metadata::CORNER_TRUTH_RECORD)
+    else {
+        return Ok(None);
+    };
+    CornerTruth::from_record(&record.entries)
+        .map(Some)
+        .map_err(|why| ReplayLogError::Setup {
+            path: path.to_owned(),
+            offset: Some(record.offset),
+            reason: format!(
+                "metadata record {}: {why}",
+                runlog::metadata::CORNER_TRUTH_RECORD
+            ),
+        })
+}
+
+impl CornerTruth {
+    /// The outcome of a decision read from mapper events.
+    fn outcome_of(&self, closing: &ClosingOutcome) -> Outcome {
+        self.outcome(
+            closing.accepted_vertex,
+            closing.hypotheses.iter().map(|h| h.hypothesis),
+        )
     }
 }
 

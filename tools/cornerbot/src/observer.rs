@@ -8,6 +8,7 @@ use std::sync::Arc;
 
 use anyhow::{Context, Result};
 use testbed::behaviors::Step;
+use testbed::corner_truth::CornerTruth;
 use testbed::hal::Truth;
 use testbed::hal::{CornerEvent, Pose2, SensorFrame};
 use testbed::mapper::{Mapper, MapperEvent};
@@ -42,6 +43,15 @@ impl CliObserver {
             corners: 0,
             stop,
         })
+    }
+
+    /// Write the corner matching into the log, if one is being written.
+    pub fn record_corner_truth(&mut self, truth: &CornerTruth) -> Result<()> {
+        if let Some(rec) = self.recorder.as_mut() {
+            rec.record_corner_truth(truth)
+                .context("writing the corner matching to the log")?;
+        }
+        Ok(())
     }
 
     /// Finish the log, if one is being written.

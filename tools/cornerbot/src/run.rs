@@ -4,6 +4,7 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
+use testbed::corner_truth::CornerTruth;
 use testbed::hal::source::shown;
 use testbed::map_svg::{MapPicture, MapVertex};
 use testbed::mapper::MapperEvent;
@@ -99,8 +100,17 @@ pub fn run(args: RunArgs) -> Result<()> {
     let started = std::time::Instant::now();
     let result = run_physics_observed(&scenario, &params, &mut observer);
     let wall = started.elapsed().as_secs_f64();
-    // Finish the log whatever happened, so nothing recorded is lost.
+    // Which true corner each corner is goes into the log too, so that a re-evaluation of it
+    // scores its own decision; then finish the log whatever happened, so nothing recorded is
+    // lost.
+    let truth = match &result {
+        Ok(r) => {
+            observer.record_corner_truth(&CornerTruth::of(&r.corners, r.corners_per_lap as usize))
+        }
+        Err(_) => Ok(()),
+    };
     let finished = observer.finish();
+    let finished = truth.and(finished);
     let result = result.with_context(|| format!("running {}", shown(&scenario_file)));
     if let Err(e) = finished {
         let e = e.context(format!(
