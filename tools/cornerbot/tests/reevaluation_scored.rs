@@ -87,3 +87,48 @@ fn a_reevaluation_scores_its_decision_as_a_run_at_that_beta_would() {
         "{out}"
     );
 }
+
+/// `tools/trace-stats/beta_from_logs.py`: the β table of a set of logs, each decision scored.
+#[test]
+fn the_beta_table_from_logs_counts_what_each_reevaluation_scores() {
+    let dir = fresh_dir("reevaluation-scored", "table");
+    let long = comb(&dir, "long", "beta: 0.9999999");
+    run(&long, &dir.join("long"));
+    let short = comb(&dir, "short", "beta: 0.99");
+    run(&short, &dir.join("short"));
+    let logs = [dir.join("long/run.mcap"), dir.join("short/run.mcap")];
+    let json = dir.join("table.json");
+    let o = match std::process::Command::new("python3")
+        .arg(root().join("tools/trace-stats/beta_from_logs.py"))
+        .args(["--binary", env!("CARGO_BIN_EXE_cornerbot")])
+        .args(&logs)
+        .args(["--betas", "0.99,0.9999", "--json", json.to_str().unwrap()])
+        .current_dir(root())
+        .output()
+    {
+        Ok(o) => o,
+        Err(e) => {
+            eprintln!("SKIPPED beta_from_logs.py: no python3 ({e})");
+            return;
+        }
+    };
+    let (out, err) = text(&o);
+    assert!(o.status.success(), "{out}\n{err}");
+    // β 0.99: both logs accept the same false alarm. β 0.9999: the long log closes correctly;
+    // the short one ends 2 corners after its own (false) acceptance, too soon to tell.
+    assert!(
+        out.contains("| 0.99 | 2 | 0 | 2 | 0 | 0 | 0 | 0 | 0.0 |"),
+        "{out}"
+    );
+    assert!(
+        out.contains("| 0.9999 | 2 | 1 | 0 | 0 | 0 | 1 | 0 | 100.0 |"),
+        "{out}"
+    );
+    assert!(
+        out.contains("cut short: the log ends before that β decided"),
+        "{out}"
+    );
+    let table: Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert_eq!(table["rows"][1]["per_log"][0]["category"], "correct");
+    assert_eq!(table["rows"][1]["per_log"][1]["category"], "cut_short");
+}
