@@ -179,7 +179,7 @@ impl PhysicsConfig {
     }
 
     /// About how many bytes of uncompressed log such a run writes
-    /// ([`LOG_BYTES_PER_FRAME`] per frame).
+    /// (about 780 bytes a frame, measured: README "Log size").
     #[must_use]
     pub fn max_log_bytes(&self) -> f64 {
         self.max_frames() * LOG_BYTES_PER_FRAME
