@@ -1,6 +1,9 @@
 //! Corner events: what wall following reports to the mapper, and what the idealised traversal
 //! simulator emits directly. One event per corner reached.
 
+use std::fmt;
+use std::str::FromStr;
+
 use serde::{Deserialize, Serialize};
 
 /// The single "feature" of a vertex in the paper's topological map (Sec. I): which side of the
@@ -12,6 +15,48 @@ pub enum CornerKind {
     Interior,
     /// A convex corner: the followed wall ends and turns away from the robot.
     Exterior,
+}
+
+impl CornerKind {
+    /// The kind's name as serde, the JSON outputs and [`FromStr`] spell it: `interior`,
+    /// `exterior`.
+    #[must_use]
+    pub const fn name(self) -> &'static str {
+        match self {
+            CornerKind::Interior => "interior",
+            CornerKind::Exterior => "exterior",
+        }
+    }
+}
+
+impl fmt::Display for CornerKind {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// A text that names no [`CornerKind`] (from [`CornerKind::from_str`]).
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("`{given}` is not a corner kind: expected `interior` or `exterior`")]
+pub struct ParseCornerKindError {
+    /// The text as given.
+    pub given: String,
+}
+
+/// Reads `interior` or `exterior` (any ASCII case, surrounding whitespace ignored), e.g. a
+/// column of a corner-event CSV: `"Interior".parse::<CornerKind>()`.
+impl FromStr for CornerKind {
+    type Err = ParseCornerKindError;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        let t = s.trim();
+        [CornerKind::Interior, CornerKind::Exterior]
+            .into_iter()
+            .find(|k| t.eq_ignore_ascii_case(k.name()))
+            .ok_or_else(|| ParseCornerKindError {
+                given: s.to_owned(),
+            })
+    }
 }
 
 /// The robot reached a corner.

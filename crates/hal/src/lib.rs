@@ -28,6 +28,89 @@
 //! heading in degrees. `crates/testbed/examples/scripted_robot.rs` is a complete kinematic back
 //! end in a rectangular room.
 //!
+//! A minimal back end: a robot on rails driving at the motors' set-point towards a wall 1 m
+//! ahead, its frames computed by the `hal` models, driven by a loop of one's own until the front
+//! ranger reads less than 30 cm (`run_robot` drives the behaviours and the mapper instead).
+//!
+//! ```
+//! use cornerbot_hal::{
+//!     Error, ErrorKind, ErrorType, MotorCommand, Odometry, Pose2, Robot, RobotSpec,
+//!     SensorFrame, FRAME_PERIOD_US,
+//! };
+//!
+//! #[derive(Debug)]
+//! struct Done; // the only error: the script is over
+//! impl std::fmt::Display for Done {
+//!     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+//!         f.write_str("end of the script")
+//!     }
+//! }
+//! impl Error for Done {
+//!     fn kind(&self) -> ErrorKind {
+//!         ErrorKind::EndOfStream
+//!     }
+//! }
+//!
+//! struct Rails { spec: RobotSpec, x: f64, setpoint: f64, time_us: u64, seq: u32 }
+//! impl ErrorType for Rails {
+//!     type Error = Done;
+//! }
+//! impl Robot for Rails {
+//!     fn next_frame(&mut self) -> Result<SensorFrame, Done> {
+//!         if self.time_us >= 10_000_000 {
+//!             return Err(Done); // 10 s of board time
+//!         }
+//!         self.time_us += FRAME_PERIOD_US;
+//!         self.seq += 1;
+//!         self.x += self.setpoint * self.spec.motors.max_wheel_speed * 0.02;
+//!         let pose = Pose2::new(self.x, 0.0, 0.0);
+//!         // The world: one wall across x = 1 m; `cast` returns the distance along a ray.
+//!         let cast = |o: [f64; 2], d: [f64; 2]| (d[0] > 1e-9).then(|| (1.0 - o[0]) / d[0]);
+//!         let wheels = self.spec.wheels;
+//!         Ok(SensorFrame {
+//!             seq: self.seq,
+//!             board_time_us: self.time_us,
+//!             ranges: self.spec.ranger_counts(&pose, cast),
+//!             encoders: [wheels.encoder_count(self.x); 2], // no slip, no turn
+//!         })
+//!     }
+//!     fn apply(&mut self, command: &MotorCommand) -> Result<(), Done> {
+//!         // Saturate; NaN stops the wheel (the frame contract).
+//!         let w = command.wheels[0];
+//!         self.setpoint = if w.is_nan() { 0.0 } else { f64::from(w.clamp(-1.0, 1.0)) };
+//!         Ok(())
+//!     }
+//! }
+//!
+//! let spec = RobotSpec::paper();
+//! let mut robot = Rails { spec: spec.clone(), x: 0.0, setpoint: 0.0, time_us: 0, seq: 0 };
+//! let mut odometry = Odometry::new(spec.wheels);
+//! let front = spec.sensors.iter().position(|s| s.name == "front").unwrap();
+//! let mut seq = 0;
+//! let stopped_at = loop {
+//!     let frame = match robot.next_frame() {
+//!         Ok(frame) => frame,
+//!         Err(e) if e.kind() == ErrorKind::EndOfStream => panic!("never came near the wall"),
+//!         Err(e) => panic!("{e}"),
+//!     };
+//!     odometry.update(frame.encoders);
+//!     let reading = spec.reading(front, frame.ranges[front]);
+//!     let near = reading.distance().is_some_and(|d| d < 0.30);
+//!     seq += 1;
+//!     let command = if near {
+//!         MotorCommand::stop(seq)
+//!     } else {
+//!         MotorCommand { seq, wheels: [0.5; 2] }
+//!     };
+//!     robot.apply(&command).unwrap();
+//!     if near {
+//!         break odometry.pose().x;
+//!     }
+//! };
+//! // The front ranger sits 9 cm ahead of the axle: it reads < 30 cm once the axle is past ~0.61 m.
+//! assert!((0.55..0.70).contains(&stopped_at), "{stopped_at}");
+//! ```
+//!
 //! A back end that also knows where the robot truly is implements [`GroundTruth`] ([`truth`]):
 //! `cornerbot_testbed::scored_run::run_scored` then scores its run against the world (corner
 //! precision and recall, odometry error per edge, the loop outcome), as the physics runs are.
@@ -43,7 +126,7 @@ pub mod source;
 pub mod spec;
 pub mod truth;
 
-pub use corner::{CornerEvent, CornerKind};
+pub use corner::{CornerEvent, CornerKind, ParseCornerKindError};
 pub use frame::{MotorCommand, SensorFrame, FRAME_PERIOD_US, NUM_RANGERS};
 pub use gp2d12::Reading;
 pub use odometry::Odometry;

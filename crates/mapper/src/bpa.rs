@@ -69,6 +69,10 @@ pub fn eta(phi: &[f64], weighting: EtaWeighting) -> f64 {
 /// speed: per level the terms Φ_i log Φ_i are computed once, so that for every set
 /// Σ_{i∈A} Φ_i log(Φ_i/p_A) = Σ_{i∈A} Φ_i log Φ_i − p_A log p_A needs one logarithm; the sets of a
 /// level are enumerated in increasing order by Gosper's hack, without a table.
+///
+/// # Panics
+/// If `phi.len()` > 20 ([`MAX_FRAME`](crate::MAX_FRAME)): the dense result would have 2^|Θ|
+/// entries (the mapper never asks for more than its `max_frame`).
 pub fn compute_bpa(phi: &[f64], weighting: EtaWeighting) -> Vec<f64> {
     compute_bpa_as(phi, weighting, BpaReading::MassConserving)
 }
@@ -76,10 +80,14 @@ pub fn compute_bpa(phi: &[f64], weighting: EtaWeighting) -> Vec<f64> {
 /// Algorithm 1 in the given reading ([`BpaReading`]): [`compute_bpa`] for the mass-conserving one;
 /// for the printed one the literal steps of the module header, divided by their sum. Same input
 /// conditions and output as [`compute_bpa`]; every mass >= 0, summing to one.
+///
+/// # Panics
+/// As [`compute_bpa`]: if `phi.len()` > 20.
 pub fn compute_bpa_as(phi: &[f64], weighting: EtaWeighting, reading: BpaReading) -> Vec<f64> {
     let printed = reading == BpaReading::Printed;
     let n = phi.len();
-    debug_assert!((1..=20).contains(&n), "frame size {n}");
+    // An explicit panic, not a 2^n allocation that aborts the process (or a shift overflow).
+    assert!(n <= crate::MAX_FRAME, "frame size {n} > MAX_FRAME");
     let full = 1usize << n;
     let mut m = vec![0.0; full];
     let mut phi: Vec<f64> = phi

@@ -3,15 +3,21 @@
 //! section numbers in comments refer to `loop-closing-in-topological-maps.md`, the readings of
 //! ambiguous details to `algorithm-notes.md`).
 //!
-//! A [`Mapper`] is fed one [`hal::CornerEvent`] per corner. It keeps the topological map (corners
+//! A [`Mapper`] is fed one [`CornerEvent`] per corner. It keeps the topological map (corners
 //! and the measured paths between them) with a first-order pose estimate of every vertex relative
 //! to the start vertex v_0, makes a loop-closing hypothesis H_k ≡ "v_k = v_0" when v_0 falls in the
 //! α-confidence region of v_k, weighs every later path-length measurement as Dempster-Shafer
 //! evidence for and against the hypotheses, and accepts one when its belief exceeds β.
 //!
+//! Outside this workspace the crate is `cornerbot_mapper`; its input types ([`CornerEvent`],
+//! [`CornerKind`], from `hal`) are re-exported here, so it is the only dependency a program that
+//! feeds corners of its own needs (`crates/mapper/examples/corners_from_csv.rs` reads them from
+//! a CSV file).
+//!
 //! ```
-//! use cornerbot_mapper::{Mapper, MapperEvent, MapperParams, OdometryModel, VertexId};
-//! use hal::{CornerEvent, CornerKind};
+//! use cornerbot_mapper::{
+//!     CornerEvent, CornerKind, Mapper, MapperEvent, MapperParams, OdometryModel, VertexId,
+//! };
 //!
 //! let params = MapperParams { odometry: OdometryModel::paper(10.0), ..MapperParams::default() };
 //! let mut mapper = Mapper::with_start_kind(params, CornerKind::Interior).unwrap();
@@ -62,6 +68,8 @@ pub mod similarity;
 
 pub use dempster::{DsError, Mass, Set, MAX_FRAME};
 pub use event::{BeliefCause, EvidenceTest, HypothesisBelief, MapperEvent, RejectReason, SetMass};
+/// The mapper's input, re-exported from `hal` (`cornerbot_hal`).
+pub use hal::{CornerEvent, CornerKind, ParseCornerKindError};
 pub use hypothesis::{Fate, HypothesisId, HypothesisRecord, HypothesisState};
 pub use map::{Edge, LoopClosure, LoopEdge, MapError, TopoMap, Vertex, VertexId};
 pub use mapper::{Acceptance, Mapper, ObserveError, MAX_HEADING_CHANGE, MAX_PATH_LENGTH};
