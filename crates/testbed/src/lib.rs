@@ -23,7 +23,37 @@
 //! and the mapper from a robot of one's own, implement `hal::Robot` and call
 //! [`robot_run::run_robot`] (its module docs); if it knows where it truly is, implement
 //! `hal::GroundTruth` too and call [`scored_run::run_scored`] to have the run scored against its
-//! world (example: `cargo run --release -p cornerbot-testbed --example scripted_robot`).
+//! world (example: `cargo run --release -p cornerbot-testbed --example scripted_robot`); to record
+//! it, pass a [`record::RunRecorder`] made with [`record::RecordSetup::for_robot_spec`] as the
+//! observer, and [`replay::replay_log`] replays the log.
+//!
+//! Every entry point returns a typed result (`Serialize`; all but the replay reports also
+//! `Deserialize`) and a typed error. One physics run of a scenario given in code (a file holds the same RON; the default
+//! robot, `assets/robots/paper.ron`, is looked for from `base_dir` up, so name the file with
+//! `robot: "…"` outside the checkout):
+//!
+//! ```
+//! use cornerbot_testbed::physics_run::{run_physics, PhysicsRunParams};
+//! use cornerbot_testbed::scenario::Scenario;
+//! use cornerbot_testbed::Outcome;
+//!
+//! let text = r#"Scenario(
+//!     world: Inline(World(
+//!         name: "room",
+//!         boundary: [(0.0, 0.0), (4.0, 0.0), (4.0, 3.0), (0.0, 3.0)],
+//!     )),
+//!     noise: HardFloor,
+//!     seed: 1,
+//!     limits: (max_time_s: 400.0, max_laps: 4),
+//! )"#;
+//! let scenario = Scenario::from_ron_str(text, "room.ron", std::path::Path::new(".")).unwrap();
+//! let run = run_physics(&scenario, &PhysicsRunParams::default()).unwrap();
+//! assert_eq!(run.outcome, Outcome::Correct); // the accepted vertex is v_0's corner
+//! assert_eq!(run.accepted.map(|a| a.vertex), Some(4)); // v_4 = v_0: one lap of four corners
+//! assert_eq!(run.detection.missed, 0);
+//! ```
+//!
+//! A Fig. 3 sweep from code: [`sweep::SweepConfig::fig3`].
 #![warn(missing_docs)]
 
 pub mod compare;
@@ -75,6 +105,13 @@ pub enum TestbedError {
     /// A sweep was asked to do nothing.
     #[error("nothing to sweep: {0}")]
     EmptySweep(&'static str),
+    /// More runs in all than [`sweep::MAX_TOTAL_RUNS`].
+    #[error("{0} runs in all, more than the limit of {limit} runs a sweep", limit = sweep::MAX_TOTAL_RUNS)]
+    TooManyRuns(u64),
+    /// Two worlds of a sweep share a name (names are part of every run seed and label the
+    /// columns, so the two would be indistinguishable).
+    #[error("two worlds are named `{0}`; world names must differ")]
+    DuplicateWorld(String),
     /// A σ% that is not a finite number > 0.
     #[error("σ% must be a finite number > 0, got {0}")]
     BadSigma(f64),

@@ -71,6 +71,15 @@ pub enum RecordSetupError {
         /// The file.
         path: PathBuf,
     },
+    /// A robot description given in code ([`RecordSetup::for_robot_spec`]) is invalid, so a
+    /// replay could not read it back from the log.
+    #[error("robot description `{name}`: {reason}")]
+    Robot {
+        /// The description's name.
+        name: String,
+        /// What is wrong.
+        reason: String,
+    },
     /// Parameters could not be written as JSON.
     #[error("{what}: {source}")]
     Json {
@@ -232,11 +241,62 @@ impl RecordSetup {
         command_line: Vec<String>,
     ) -> Result<Self, RecordSetupError> {
         let robot_text = read_text(robot_file)?;
+        let attachment = FileAttachment::ron(display_name(robot_file)?, robot_text.clone());
+        Self::robot_setup(
+            backend,
+            robot,
+            robot_text,
+            vec![attachment],
+            behavior,
+            command_line,
+        )
+    }
+
+    /// As [`Self::for_robot`], for a robot description made in code (`RobotSpec::paper()`, a
+    /// modified copy) rather than read from a file: the log records it as RON text, which is
+    /// what [`crate::replay`] reads back, and attaches no file. Refused if `robot` does not
+    /// validate (a replay could not load it).
+    pub fn for_robot_spec(
+        backend: &str,
+        robot: &RobotSpec,
+        behavior: &BehaviorParams,
+        command_line: Vec<String>,
+    ) -> Result<Self, RecordSetupError> {
+        let refused = |reason: String| RecordSetupError::Robot {
+            name: robot.name.clone(),
+            reason,
+        };
+        let robot_text = ron::ser::to_string_pretty(robot, ron::ser::PrettyConfig::default())
+            .map_err(|e| refused(e.to_string()))?;
+        // Checked as a replay will read it.
+        match RobotSpec::from_ron_str(&robot_text, "the robot description") {
+            Ok(back) if back == *robot => {}
+            Ok(_) => return Err(refused("it does not read back as written".into())),
+            Err(e) => return Err(refused(e.to_string())),
+        }
+        Self::robot_setup(
+            backend,
+            robot,
+            robot_text,
+            Vec::new(),
+            behavior,
+            command_line,
+        )
+    }
+
+    fn robot_setup(
+        backend: &str,
+        robot: &RobotSpec,
+        robot_text: String,
+        attachments: Vec<FileAttachment>,
+        behavior: &BehaviorParams,
+        command_line: Vec<String>,
+    ) -> Result<Self, RecordSetupError> {
         Ok(Self {
             metadata: RunMetadata {
                 backend: backend.into(),
                 robot_name: robot.name.clone(),
-                robot: robot_text.clone(),
+                robot: robot_text,
                 software_version: env!("CARGO_PKG_VERSION").into(),
                 command_line,
                 extra: [(
@@ -246,7 +306,7 @@ impl RecordSetup {
                 .into(),
                 ..RunMetadata::default()
             },
-            attachments: vec![FileAttachment::ron(display_name(robot_file)?, robot_text)],
+            attachments,
             robot: robot.clone(),
             walls: Vec::new(),
             chunk_policy: ChunkPolicy::default(),

@@ -155,6 +155,16 @@ impl ReplaySetup {
             .map(|m| m.offset);
         // A `ReadError` names the file and the offset itself.
         let metadata = metadata.map_err(ReplayLogError::Open)?;
+        if metadata.robot.trim().is_empty() {
+            return Err(ReplayLogError::Setup {
+                path,
+                offset: run_offset,
+                reason: "the log records no robot description (its metadata `robot` is empty); \
+                         a recording made with `record::RecordSetup` (`for_robot_spec` for a \
+                         description made in code) has it"
+                    .into(),
+            });
+        }
         let robot = RobotSpec::from_ron_str(&metadata.robot, "metadata `robot`").map_err(|e| {
             ReplayLogError::Setup {
                 path: path.clone(),

@@ -38,7 +38,10 @@
 //! observer every frame and the run scored against its world (corner precision and recall,
 //! odometry error per edge, loop outcome), as the physics runs are. Outside this workspace the
 //! crate is `cornerbot_testbed`; `crates/testbed/examples/scripted_robot.rs` is a complete
-//! example of both.
+//! example of both. To record the run, pass a [`crate::record::RunRecorder`] as the observer,
+//! made from [`crate::record::RecordSetup::for_robot_spec`] (or `for_robot` with a robot file),
+//! and call its `finish` afterwards; [`crate::replay::replay_log`] replays the log
+//! (`crates/testbed/tests/library_use.rs`).
 
 use behaviors::{BehaviorParams, Step, WallFollower};
 use hal::{

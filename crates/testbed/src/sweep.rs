@@ -16,8 +16,9 @@ use crate::seed::run_seed;
 use crate::{Outcome, OutcomeCounts, TestbedError, Variant};
 
 /// The most runs one sweep or comparison may have (all cells together; a shard counts the whole
-/// sweep). `cornerbot` refuses more before any work, as does a physics sweep's validation: the
-/// job list alone would take gigabytes, and the runs days.
+/// sweep). `cornerbot` refuses more before any work, and so do [`run_sweep`]
+/// ([`crate::TestbedError::TooManyRuns`]) and a physics sweep: the job list alone would take
+/// gigabytes, and the runs days.
 pub const MAX_TOTAL_RUNS: u64 = 10_000_000;
 
 /// A world taking part in a sweep.
@@ -103,13 +104,56 @@ pub struct SweepConfig {
 }
 
 impl SweepConfig {
+    /// The paper's Fig. 3 protocol on `worlds`, with `cornerbot sweep`'s defaults: σ% 4, 6, …,
+    /// 16, 10 runs a cell, seed 1, the `paper` variant, default mapper parameters, r* from each
+    /// world ([`RStar::default`]), turn errors as large as length errors (turn_scale 1), 10 laps.
+    /// On the bundled paper worlds this is the README's table. Change any field before
+    /// [`run_sweep`]; it is checked there.
+    ///
+    /// ```
+    /// use cornerbot_testbed::sweep::{run_sweep, SweepConfig, SweepWorld};
+    /// use cornerbot_testbed::world::World;
+    ///
+    /// // A 4 m × 3 m room, given inline (a world file holds the same RON).
+    /// let room = World::from_ron_str(
+    ///     "World(name: \"room\", boundary: [(0.0, 0.0), (4.0, 0.0), (4.0, 3.0), (0.0, 3.0)])",
+    ///     "room.ron",
+    /// )
+    /// .unwrap();
+    /// let world = SweepWorld {
+    ///     name: room.name.clone(),
+    ///     source: None,
+    ///     circuit: room.default_circuit().unwrap(),
+    /// };
+    /// let config = SweepConfig { sigmas: vec![4.0], runs: 5, ..SweepConfig::fig3(vec![world]) };
+    /// let result = run_sweep(&config, &|| {}).unwrap();
+    /// let cell = &result.cells[0];
+    /// assert_eq!((cell.world.as_str(), cell.sigma_percent), ("room", 4.0));
+    /// assert_eq!(cell.counts.total(), 5);
+    /// assert_eq!(result.variant_totals[0].counts, cell.counts); // one cell: the total
+    /// ```
+    #[must_use]
+    pub fn fig3(worlds: Vec<SweepWorld>) -> Self {
+        Self {
+            worlds,
+            sigmas: vec![4.0, 6.0, 8.0, 10.0, 12.0, 14.0, 16.0],
+            runs: 10,
+            seed: 1,
+            variants: vec![Variant::Paper],
+            base_params: MapperParams::default(),
+            r_star: RStar::default(),
+            turn_scale: 1.0,
+            limits: RunLimits::default(),
+        }
+    }
+
     /// Total number of runs.
     #[must_use]
     pub fn total_runs(&self) -> u64 {
-        self.worlds.len() as u64
-            * self.sigmas.len() as u64
-            * u64::from(self.runs)
-            * self.variants.len() as u64
+        (self.worlds.len() as u64)
+            .saturating_mul(self.sigmas.len() as u64)
+            .saturating_mul(u64::from(self.runs))
+            .saturating_mul(self.variants.len() as u64)
     }
 
     /// The mapper parameters of one cell: the mapper knows the robot's error model (the paper's
@@ -288,6 +332,20 @@ impl SweepConfig {
         }
         if self.runs == 0 {
             return Err(TestbedError::EmptySweep("no runs per cell"));
+        }
+        if self.limits.max_laps == 0 {
+            // Every run would end before its first corner, scored as never made.
+            return Err(TestbedError::EmptySweep("a lap limit of 0 laps"));
+        }
+        for (i, w) in self.worlds.iter().enumerate() {
+            // Names label the columns and are part of every run seed.
+            if self.worlds[..i].iter().any(|o| o.name == w.name) {
+                return Err(TestbedError::DuplicateWorld(w.name.clone()));
+            }
+        }
+        // The job list is allocated whole: a total past the cap would abort the process.
+        if self.total_runs() > MAX_TOTAL_RUNS {
+            return Err(TestbedError::TooManyRuns(self.total_runs()));
         }
         if let Some(s) = self.sigmas.iter().find(|s| !(s.is_finite() && **s > 0.0)) {
             // σ% = 0 would give the mapper's error model σ̂ = 0 (eq. 7 divides by it).
