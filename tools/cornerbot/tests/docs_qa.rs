@@ -280,6 +280,7 @@ fn log_channels_metadata_and_schemas_are_those_of_format_md() {
     let meta = section(&format, "## Metadata records");
     let mut run_keys = BTreeSet::new();
     let mut extra_row = String::new();
+    let mut truth_row = String::new();
     let mut record = String::new();
     for r in rows(meta) {
         if let Some(name) = code(&r[0]) {
@@ -290,6 +291,7 @@ fn log_channels_metadata_and_schemas_are_those_of_format_md() {
                 run_keys.insert(code(&r[1]).unwrap().to_owned());
             }
             "cornerbot.extra" => extra_row = r.join(" | "),
+            "cornerbot.corner_truth" => truth_row = r.join(" | "),
             _ => {}
         }
     }
@@ -302,6 +304,14 @@ fn log_channels_metadata_and_schemas_are_those_of_format_md() {
                     assert!(
                         extra_row.contains(&format!("`{k}`")),
                         "cornerbot.extra key {k} not documented"
+                    );
+                }
+            }
+            "cornerbot.corner_truth" => {
+                for k in keys {
+                    assert!(
+                        truth_row.contains(&format!("`{k}`")),
+                        "cornerbot.corner_truth key {k} not documented"
                     );
                 }
             }
