@@ -185,8 +185,8 @@ impl LogReader {
     /// [`Self::chunk_count`] cover those chunks.
     ///
     /// A file without a usable summary (unfinished, damaged there, or anything unexpected on
-    /// the way) is read whole, exactly as by [`Self::open_partial`]: the result then says where
-    /// the damage is.
+    /// the way) is walked whole, as by [`Self::open_partial`], keeping only the wanted channels'
+    /// messages ([`Self::open_partial_channels`]): the result then says where the damage is.
     ///
     /// Recorder logs keep the `/cornerbot/*` channels in chunks of their own (`FORMAT.md`), so
     /// `open_channels(path, |t| t.starts_with("/cornerbot/"))` reads about a fifth of a
@@ -208,7 +208,71 @@ impl LogReader {
                 error: None,
             });
         }
-        Self::open_partial(path)
+        drop(file);
+        Self::open_partial_channels(path, wanted)
+    }
+
+    /// Walk and check the log at `path` as [`Self::open_partial`] does — every record, the same
+    /// damage at the same offset, the same channels, counts, metadata and attachments — but keep
+    /// the messages of the channels whose topic `wanted` accepts only, their payloads copied out
+    /// of the file, which is mapped rather than read (as by `summarize` and `recover`): memory
+    /// grows with the wanted messages, not with the file. The map (and its shared lock) is gone
+    /// when this returns.
+    pub fn open_partial_channels(
+        path: impl AsRef<Path>,
+        wanted: impl Fn(&str) -> bool,
+    ) -> Result<PartialLog, ReadError> {
+        let path = path.as_ref();
+        let bytes = crate::mapped::load(path).map_err(|source| ReadError::Io {
+            path: path.to_owned(),
+            source,
+        })?;
+        let mut scan = records::count(&bytes);
+        let error = not_mcap(path, &scan)?;
+        let ids: Vec<u16> = scan
+            .channels
+            .iter()
+            .filter(|(_, c)| wanted(&c.topic))
+            .map(|(&id, _)| id)
+            .collect();
+        let mut kept = Vec::new();
+        let mut messages = Vec::new();
+        // (`MessageRef::chunk` is then the rewalk's numbering, which only `recover` uses.)
+        records::kept_messages(&bytes, &mut scan, |m, data| {
+            if ids.contains(&m.channel_id) {
+                let at = kept.len();
+                kept.extend_from_slice(data);
+                messages.push(MessageRef {
+                    data: at..kept.len(),
+                    inflated: None,
+                    ..m.clone()
+                });
+            }
+            Ok::<(), std::convert::Infallible>(())
+        })
+        .map_err(|e| match e {
+            records::Rewalk::Changed(offset) => ReadError::Io {
+                path: path.to_owned(),
+                source: std::io::Error::new(
+                    std::io::ErrorKind::InvalidData,
+                    format!("byte {offset}: the file changed while it was being read"),
+                ),
+            },
+            records::Rewalk::Stopped(never) => match never {},
+        })?;
+        for a in &mut scan.attachments {
+            let at = kept.len();
+            kept.extend_from_slice(&bytes[a.data.clone()]);
+            a.data = at..kept.len();
+        }
+        drop(bytes);
+        scan.messages = messages;
+        scan.count_only = false;
+        scan.sources = Vec::new();
+        Ok(PartialLog {
+            log: Self::from_scan(path.to_owned(), kept, scan),
+            error,
+        })
     }
 
     fn from_scan(path: PathBuf, bytes: Vec<u8>, scan: Scan) -> Self {

@@ -1090,7 +1090,8 @@ impl fmt::Display for ReevaluationReport {
 pub fn reevaluate(path: &Path, overrides: &[String]) -> Result<ReevaluationReport, ReplayLogError> {
     // Only the chunks that hold corner or mapper messages: reading every project chunk held
     // the frames and commands of the whole run in memory (875 MB for a 1.9 GB log, against
-    // 46 MB now). A damaged file is still read whole, as `open` reads it.
+    // 46 MB now). A damaged file is walked whole, as `open` walks it, keeping only these
+    // channels' messages (728 MB → 2 MB for a 550 MB truncated log).
     let partial = LogReader::open_channels(path, |topic| {
         [
             runlog::topic::CORNERS,
