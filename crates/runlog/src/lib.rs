@@ -64,7 +64,8 @@ pub use hal::Pose2;
 pub use inspect::{summarize, LogSummary};
 pub use metadata::{FileAttachment, MetadataRecord, RunMetadata};
 pub use reader::{
-    ChannelInfo, Damage, LogReader, PartialLog, Problem, RawMessage, ReadError, Stamped,
+    ChannelInfo, Damage, LogReader, PartialLog, PartialWalk, Problem, RawMessage, ReadError,
+    Stamped,
 };
 pub use recorder::{ChunkPolicy, RecordError, Recorder, RecorderConfig};
 pub use records::MAX_CHUNK_BYTES;

@@ -222,57 +222,21 @@ impl LogReader {
         path: impl AsRef<Path>,
         wanted: impl Fn(&str) -> bool,
     ) -> Result<PartialLog, ReadError> {
-        let path = path.as_ref();
-        let bytes = crate::mapped::load(path).map_err(|source| ReadError::Io {
-            path: path.to_owned(),
-            source,
-        })?;
-        let mut scan = records::count(&bytes);
-        let error = not_mcap(path, &scan)?;
-        let ids: Vec<u16> = scan
-            .channels
-            .iter()
-            .filter(|(_, c)| wanted(&c.topic))
-            .map(|(&id, _)| id)
-            .collect();
-        let mut kept = Vec::new();
-        let mut messages = Vec::new();
-        // (`MessageRef::chunk` is then the rewalk's numbering, which only `recover` uses.)
-        records::kept_messages(&bytes, &mut scan, |m, data| {
-            if ids.contains(&m.channel_id) {
-                let at = kept.len();
-                kept.extend_from_slice(data);
-                messages.push(MessageRef {
-                    data: at..kept.len(),
-                    inflated: None,
-                    ..m.clone()
-                });
-            }
-            Ok::<(), std::convert::Infallible>(())
-        })
-        .map_err(|e| match e {
-            records::Rewalk::Changed(offset) => ReadError::Io {
-                path: path.to_owned(),
-                source: std::io::Error::new(
-                    std::io::ErrorKind::InvalidData,
-                    format!("byte {offset}: the file changed while it was being read"),
-                ),
-            },
-            records::Rewalk::Stopped(never) => match never {},
-        })?;
-        for a in &mut scan.attachments {
-            let at = kept.len();
-            kept.extend_from_slice(&bytes[a.data.clone()]);
-            a.data = at..kept.len();
-        }
-        drop(bytes);
-        scan.messages = messages;
-        scan.count_only = false;
-        scan.sources = Vec::new();
-        Ok(PartialLog {
-            log: Self::from_scan(path.to_owned(), kept, scan),
-            error,
-        })
+        PartialWalk::open(path)?.reader(wanted)
+    }
+
+    /// Whether [`Self::open_channels`] may read the log at `path` through its summary: its
+    /// footer and summary read and check (nothing else is read). `false`: it would walk the file
+    /// whole ([`Self::open_partial_channels`]). An error reading the file counts as `true` (the
+    /// read then says what it is).
+    pub fn summary_usable(path: impl AsRef<Path>) -> bool {
+        let Ok(mut file) = std::fs::File::open(path.as_ref()) else {
+            return true;
+        };
+        let Ok(len) = file.metadata().map(|m| m.len()) else {
+            return true;
+        };
+        summary_index(&mut file, len).unwrap_or(Some(())).is_some()
     }
 
     fn from_scan(path: PathBuf, bytes: Vec<u8>, scan: Scan) -> Self {
@@ -501,42 +465,13 @@ impl LogReader {
         topic: &str,
         schema_name: Option<&str>,
     ) -> Result<Vec<u16>, ReadError> {
-        let ids = self.channel_ids(topic);
-        for id in &ids {
-            let c = &self.scan.channels[id];
-            let schema = self.scan.schemas.get(&c.schema_id).map(|s| s.name.as_str());
-            let reason = if c.message_encoding != MESSAGE_ENCODING {
-                Some(format!(
-                    "channel {id} has message encoding `{}`, expected `{MESSAGE_ENCODING}`",
-                    c.message_encoding
-                ))
-            } else if schema_name.is_some_and(|want| schema != Some(want)) {
-                Some(format!(
-                    "channel {id} has schema `{}`, expected `{}`",
-                    schema.unwrap_or(""),
-                    schema_name.unwrap_or("")
-                ))
-            } else {
-                None
-            };
-            if let Some(reason) = reason {
-                // Point at the channel's first message (the channel record itself has no
-                // offset kept); 0 if it has none.
-                let offset = self
-                    .scan
-                    .messages
-                    .iter()
-                    .find(|m| m.channel_id == *id)
-                    .map_or(0, |m| m.offset);
-                return Err(ReadError::Decode {
-                    path: self.path.clone(),
-                    offset,
-                    topic: topic.to_owned(),
-                    reason,
-                });
-            }
-        }
-        Ok(ids)
+        checked_channels(&self.path, &self.scan, topic, schema_name, |id| {
+            self.scan
+                .messages
+                .iter()
+                .find(|m| m.channel_id == id)
+                .map_or(0, |m| m.offset)
+        })
     }
 
     /// The JSON text of the messages on `topic`, undecoded, in log-time order; the channel is
@@ -620,6 +555,288 @@ pub(crate) fn not_mcap(path: &Path, scan: &Scan) -> Result<Option<ReadError>, Re
     Ok(error)
 }
 
+/// The ids of the channels of `scan` on `topic`, each checked to carry JSON (with schema
+/// `schema_name`, if given). An error points at the channel's first message in file order,
+/// `first_offset(id)` (the channel record itself has no offset kept; 0 if it has none).
+fn checked_channels(
+    path: &Path,
+    scan: &Scan,
+    topic: &str,
+    schema_name: Option<&str>,
+    first_offset: impl Fn(u16) -> u64,
+) -> Result<Vec<u16>, ReadError> {
+    let ids: Vec<u16> = channel_ids(scan, topic);
+    for id in &ids {
+        let c = &scan.channels[id];
+        let schema = scan.schemas.get(&c.schema_id).map(|s| s.name.as_str());
+        let reason = if c.message_encoding != MESSAGE_ENCODING {
+            Some(format!(
+                "channel {id} has message encoding `{}`, expected `{MESSAGE_ENCODING}`",
+                c.message_encoding
+            ))
+        } else if schema_name.is_some_and(|want| schema != Some(want)) {
+            Some(format!(
+                "channel {id} has schema `{}`, expected `{}`",
+                schema.unwrap_or(""),
+                schema_name.unwrap_or("")
+            ))
+        } else {
+            None
+        };
+        if let Some(reason) = reason {
+            return Err(ReadError::Decode {
+                path: path.to_owned(),
+                offset: first_offset(*id),
+                topic: topic.to_owned(),
+                reason,
+            });
+        }
+    }
+    Ok(ids)
+}
+
+/// The ids of the channels of `scan` on `topic`.
+fn channel_ids(scan: &Scan, topic: &str) -> Vec<u16> {
+    scan.channels
+        .iter()
+        .filter(|(_, c)| c.topic == topic)
+        .map(|(&id, _)| id)
+        .collect()
+}
+
+/// A message's payload `data` decoded as `T`: by `fast` first, else by serde_json (an error
+/// names the message).
+fn decode_as<T: DeserializeOwned>(
+    path: &Path,
+    topic: &str,
+    fast: fn(&[u8]) -> Option<T>,
+    (log_time_ns, offset, data): (u64, u64, &[u8]),
+) -> Result<Stamped<T>, ReadError> {
+    if let Some(value) = fast(data) {
+        return Ok(Stamped {
+            log_time_ns,
+            offset,
+            value,
+        });
+    }
+    match serde_json::from_slice(data) {
+        Ok(value) => Ok(Stamped {
+            log_time_ns,
+            offset,
+            value,
+        }),
+        Err(e) => Err(ReadError::Decode {
+            path: path.to_owned(),
+            offset,
+            topic: topic.to_owned(),
+            reason: format!("not a {}: {e}", std::any::type_name::<T>()),
+        }),
+    }
+}
+
+/// A log walked and checked as [`LogReader::open_partial`] walks it — the same damage at the same
+/// offset, the same definitions, counts and metadata — with the file mapped and the messages only
+/// counted; its accepted messages can then be read again one chunk (or lone message record) at
+/// a time, in file order ([`Self::source`]). For a reader whose memory must not grow with the
+/// file (`replay` of a damaged log). While it lives, the map's shared lock keeps a recorder
+/// from replacing the file.
+#[derive(Debug)]
+pub struct PartialWalk {
+    path: PathBuf,
+    bytes: crate::mapped::LogBytes,
+    scan: Scan,
+    /// Channel topics by id (a copy: the rewalk borrows the scan).
+    topics: std::collections::BTreeMap<u16, String>,
+}
+
+impl PartialWalk {
+    /// Map and walk the log at `path`. `Err` only when the file cannot be read or is not MCAP
+    /// at all (as [`LogReader::open_partial`]).
+    pub fn open(path: impl AsRef<Path>) -> Result<Self, ReadError> {
+        let path = path.as_ref();
+        let bytes = crate::mapped::load(path).map_err(|source| ReadError::Io {
+            path: path.to_owned(),
+            source,
+        })?;
+        let scan = records::count(&bytes);
+        not_mcap(path, &scan)?;
+        let topics = scan
+            .channels
+            .iter()
+            .map(|(&id, c)| (id, c.topic.clone()))
+            .collect();
+        Ok(Self {
+            path: path.to_owned(),
+            bytes,
+            scan,
+            topics,
+        })
+    }
+
+    /// The file.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// Where reading stopped, as [`PartialLog::error`] says it; `None` if the file is good.
+    pub fn error(&self) -> Option<ReadError> {
+        self.scan.damage.clone().map(|damage| ReadError::Damaged {
+            path: self.path.clone(),
+            damage,
+        })
+    }
+
+    /// Whether every message the writer wrote was read.
+    pub fn is_data_complete(&self) -> bool {
+        self.scan.data_complete
+    }
+
+    /// Every metadata record, in file order.
+    pub fn metadata(&self) -> &[MetadataRecord] {
+        &self.scan.metadata
+    }
+
+    /// The ids of the channels on `topic` (checked or not).
+    pub fn channel_ids(&self, topic: &str) -> Vec<u16> {
+        channel_ids(&self.scan, topic)
+    }
+
+    /// The ids of the channels on `topic`, checked as [`LogReader::json`] checks them (the
+    /// same error).
+    pub fn checked_channels(
+        &mut self,
+        topic: &str,
+        schema_name: Option<&str>,
+    ) -> Result<Vec<u16>, ReadError> {
+        // Only an error needs the channel's first message: found by reading on.
+        let first = std::cell::RefCell::new(std::collections::BTreeMap::new());
+        let checked = checked_channels(&self.path, &self.scan, topic, schema_name, |id| {
+            *first.borrow_mut().entry(id).or_insert(u64::MAX)
+        });
+        let Err(ReadError::Decode { reason, .. }) = checked else {
+            return checked;
+        };
+        let id = *first.borrow().keys().next().unwrap_or(&0);
+        let mut offset = None;
+        for i in 0..self.source_count() {
+            self.source(i, |m| {
+                if m.channel_id == id && offset.is_none() {
+                    offset = Some(m.offset);
+                }
+            })?;
+            if offset.is_some() {
+                break;
+            }
+        }
+        Err(ReadError::Decode {
+            path: self.path.clone(),
+            offset: offset.unwrap_or(0),
+            topic: topic.to_owned(),
+            reason,
+        })
+    }
+
+    /// Chunks (and lone message records) holding accepted messages.
+    pub fn source_count(&self) -> usize {
+        self.scan.sources.len()
+    }
+
+    /// Give the messages of source `i` (see [`Self::source_count`]), in file order, to `each`.
+    /// `Err` only if the file changed since it was walked.
+    pub fn source(
+        &mut self,
+        i: usize,
+        mut each: impl FnMut(RawMessage<'_>),
+    ) -> Result<(), ReadError> {
+        let Self {
+            path,
+            bytes,
+            scan,
+            topics,
+        } = self;
+        records::kept_source(bytes, scan, i, |m, data| {
+            each(RawMessage {
+                channel_id: m.channel_id,
+                topic: topics.get(&m.channel_id).map_or("", String::as_str),
+                sequence: m.sequence,
+                log_time_ns: m.log_time,
+                publish_time_ns: m.publish_time,
+                offset: m.offset,
+                data,
+            });
+            Ok::<(), std::convert::Infallible>(())
+        })
+        .map_err(|e| changed(path, e))
+    }
+
+    /// A sensor frame decoded from `m`, a message of the log at `path`, as
+    /// [`LogReader::frames`] decodes it (the same error).
+    pub fn frame(path: &Path, m: &RawMessage<'_>) -> Result<Stamped<SensorFrame>, ReadError> {
+        decode_as(
+            path,
+            topic::FRAMES,
+            decode::sensor_frame,
+            (m.log_time_ns, m.offset, m.data),
+        )
+    }
+
+    /// A [`LogReader`] of the walk holding the messages of the channels whose topic `wanted`
+    /// accepts (payloads copied), and the damage (see [`LogReader::open_partial_channels`]).
+    pub fn reader(&mut self, wanted: impl Fn(&str) -> bool) -> Result<PartialLog, ReadError> {
+        let ids: Vec<u16> = self
+            .scan
+            .channels
+            .iter()
+            .filter(|(_, c)| wanted(&c.topic))
+            .map(|(&id, _)| id)
+            .collect();
+        let mut kept = Vec::new();
+        let mut messages = Vec::new();
+        // (`MessageRef::chunk` is then the rewalk's numbering, which only `recover` uses.)
+        records::kept_messages(&self.bytes, &mut self.scan, |m, data| {
+            if ids.contains(&m.channel_id) {
+                let at = kept.len();
+                kept.extend_from_slice(data);
+                messages.push(MessageRef {
+                    data: at..kept.len(),
+                    inflated: None,
+                    ..m.clone()
+                });
+            }
+            Ok::<(), std::convert::Infallible>(())
+        })
+        .map_err(|e| changed(&self.path, e))?;
+        let sources = std::mem::take(&mut self.scan.sources);
+        let mut scan = self.scan.clone();
+        self.scan.sources = sources;
+        for a in &mut scan.attachments {
+            let at = kept.len();
+            kept.extend_from_slice(&self.bytes[a.data.clone()]);
+            a.data = at..kept.len();
+        }
+        scan.messages = messages;
+        scan.count_only = false;
+        Ok(PartialLog {
+            log: LogReader::from_scan(self.path.clone(), kept, scan),
+            error: self.error(),
+        })
+    }
+}
+
+/// The error of a rewalk that found the file changed.
+fn changed(path: &Path, e: records::Rewalk<std::convert::Infallible>) -> ReadError {
+    match e {
+        records::Rewalk::Changed(offset) => ReadError::Io {
+            path: path.to_owned(),
+            source: std::io::Error::new(
+                std::io::ErrorKind::InvalidData,
+                format!("byte {offset}: the file changed while it was being read"),
+            ),
+        },
+        records::Rewalk::Stopped(never) => match never {},
+    }
+}
+
 /// Every channel of `scan`, by id, with counts and rates of the messages read (from the walk's
 /// tallies, so the same whether it kept the messages or counted them).
 pub(crate) fn channel_infos(scan: &Scan) -> Vec<ChannelInfo> {
@@ -659,6 +876,26 @@ pub(crate) fn start_time_ns(scan: &Scan) -> Option<u64> {
 /// Log time of the last message `scan` read, nanoseconds.
 pub(crate) fn end_time_ns(scan: &Scan) -> Option<u64> {
     scan.tally.values().map(|t| t.last).max()
+}
+
+/// The first steps of [`read_indexed`]: `Ok(None)` where it gives up before reading any chunk.
+fn summary_index<R: Read + Seek>(file: &mut R, len: u64) -> std::io::Result<Option<()>> {
+    let Ok(len) = usize::try_from(len) else {
+        return Ok(None);
+    };
+    if len < records::MAGIC.len() + records::FOOTER_LEN {
+        return Ok(None);
+    }
+    let mut tail = vec![0; records::FOOTER_LEN];
+    file.seek(SeekFrom::Start((len - records::FOOTER_LEN) as u64))?;
+    file.read_exact(&mut tail)?;
+    let Some(start) = records::summary_start(&tail, len) else {
+        return Ok(None);
+    };
+    tail.resize(len - (start - 13), 0);
+    file.seek(SeekFrom::Start((start - 13) as u64))?;
+    file.read_exact(&mut tail)?;
+    Ok(records::index(&tail, start, len).map(|_| ()))
 }
 
 /// The indexed read of [`LogReader::open_channels`]: the parts of the file read, one after the
@@ -776,26 +1013,12 @@ impl<T: DeserializeOwned> Iterator for Decoded<'_, T> {
                 continue;
             }
             let data = self.log.scan.payload(&self.log.bytes, m);
-            if let Some(value) = (self.fast)(data) {
-                return Some(Ok(Stamped {
-                    log_time_ns: m.log_time,
-                    offset: m.offset,
-                    value,
-                }));
-            }
-            return Some(match serde_json::from_slice(data) {
-                Ok(value) => Ok(Stamped {
-                    log_time_ns: m.log_time,
-                    offset: m.offset,
-                    value,
-                }),
-                Err(e) => Err(ReadError::Decode {
-                    path: self.log.path.clone(),
-                    offset: m.offset,
-                    topic: self.topic.clone(),
-                    reason: format!("not a {}: {e}", std::any::type_name::<T>()),
-                }),
-            });
+            return Some(decode_as(
+                &self.log.path,
+                &self.topic,
+                self.fast,
+                (m.log_time, m.offset, data),
+            ));
         }
         None
     }

@@ -1241,52 +1241,66 @@ pub(crate) fn kept_messages<E>(
     scan: &mut Scan,
     mut each: impl FnMut(&MessageRef, &[u8]) -> Result<(), E>,
 ) -> Result<(), Rewalk<E>> {
-    let sources = std::mem::take(&mut scan.sources);
+    for i in 0..scan.sources.len() {
+        kept_source(bytes, scan, i, &mut each)?;
+    }
+    Ok(())
+}
+
+/// The messages of source `i` (of [`Scan::sources`]) of a counting walk of `bytes`, as
+/// [`kept_messages`] gives them: one chunk (or lone message) at a time, for a reader that
+/// pulls.
+pub(crate) fn kept_source<E>(
+    bytes: &[u8],
+    scan: &mut Scan,
+    i: usize,
+    mut each: impl FnMut(&MessageRef, &[u8]) -> Result<(), E>,
+) -> Result<(), Rewalk<E>> {
+    let Some(&pos) = scan.sources.get(i) else {
+        return Ok(());
+    };
     let w = Walker {
         bytes,
         out: std::mem::take(scan),
     };
     let result = (|| {
-        for (i, &pos) in sources.iter().enumerate() {
-            let changed = Err(Rewalk::Changed(pos));
-            let Ok(p) = usize::try_from(pos) else {
-                return changed;
-            };
-            let Ok(fr) = frame(bytes, p, bytes.len()) else {
-                return changed;
-            };
-            let (staged, chunk) = match fr.opcode {
-                op::CHUNK => match w.chunk(p, fr.body) {
-                    Ok(staged) => (staged, u32::try_from(i).ok()),
-                    Err(_) => return changed,
-                },
-                op::MESSAGE => {
-                    let mut staged = Staged::default();
-                    if w.message(&mut staged, bytes, fr.body, pos, None, false)
-                        .is_err()
-                    {
-                        return changed;
-                    }
-                    (staged, None)
-                }
-                _ => return changed,
-            };
-            for m in &staged.messages {
-                let data = match &staged.inflated {
-                    None => bytes.get(m.data.clone()),
-                    Some(buf) => buf.get(m.data.clone()),
-                };
-                let Some(data) = data else {
+        let changed = Err(Rewalk::Changed(pos));
+        let Ok(p) = usize::try_from(pos) else {
+            return changed;
+        };
+        let Ok(fr) = frame(bytes, p, bytes.len()) else {
+            return changed;
+        };
+        let (staged, chunk) = match fr.opcode {
+            op::CHUNK => match w.chunk(p, fr.body) {
+                Ok(staged) => (staged, u32::try_from(i).ok()),
+                Err(_) => return changed,
+            },
+            op::MESSAGE => {
+                let mut staged = Staged::default();
+                if w.message(&mut staged, bytes, fr.body, pos, None, false)
+                    .is_err()
+                {
                     return changed;
-                };
-                let m = MessageRef { chunk, ..m.clone() };
-                each(&m, data).map_err(Rewalk::Stopped)?;
+                }
+                (staged, None)
             }
+            _ => return changed,
+        };
+        for m in &staged.messages {
+            let data = match &staged.inflated {
+                None => bytes.get(m.data.clone()),
+                Some(buf) => buf.get(m.data.clone()),
+            };
+            let Some(data) = data else {
+                return changed;
+            };
+            let m = MessageRef { chunk, ..m.clone() };
+            each(&m, data).map_err(Rewalk::Stopped)?;
         }
         Ok(())
     })();
     *scan = w.out;
-    scan.sources = sources;
     result
 }
 

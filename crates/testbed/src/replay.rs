@@ -353,19 +353,40 @@ impl fmt::Display for ReplayReport {
     }
 }
 
-/// One channel's recorded messages and the replay's progress through them.
-struct Expect<T> {
-    channel: &'static str,
-    recorded: Vec<Stamped<T>>,
-    next: usize,
+/// A channel's recorded messages, by index in log-time order: all in memory, or read as the
+/// replay asks for them (module `streamed`).
+trait Recorded<T> {
+    /// Message `i` (a copy), if there is one.
+    fn at(&mut self, i: usize) -> Option<Stamped<T>>;
+    /// How many there are.
+    fn total(&mut self) -> usize;
 }
 
-impl<T> Expect<T> {
-    fn new(channel: &'static str, recorded: Vec<Stamped<T>>) -> Self {
+impl<T: Clone> Recorded<T> for Vec<Stamped<T>> {
+    fn at(&mut self, i: usize) -> Option<Stamped<T>> {
+        self.get(i).cloned()
+    }
+
+    fn total(&mut self) -> usize {
+        self.len()
+    }
+}
+
+/// One channel's recorded messages and the replay's progress through them.
+struct Expect<T, R = Vec<Stamped<T>>> {
+    channel: &'static str,
+    recorded: R,
+    next: usize,
+    _of: std::marker::PhantomData<T>,
+}
+
+impl<T, R: Recorded<T>> Expect<T, R> {
+    fn new(channel: &'static str, recorded: R) -> Self {
         Self {
             channel,
             recorded,
             next: 0,
+            _of: std::marker::PhantomData,
         }
     }
 
@@ -379,7 +400,7 @@ impl<T> Expect<T> {
     ) -> Option<Divergence> {
         let same = self
             .recorded
-            .get(self.next)
+            .at(self.next)
             .is_some_and(|r| same(&r.value, got));
         self.judged(t_ns, got, same, &json, &json)
     }
@@ -396,12 +417,12 @@ impl<T> Expect<T> {
     ) -> Option<Divergence> {
         let index = self.next;
         self.next += 1;
-        match self.recorded.get(index) {
+        match self.recorded.at(index) {
             Some(_) if same => None,
             r => Some(Divergence {
                 channel: self.channel.to_owned(),
                 index,
-                log_time_ns: r.map_or(t_ns, |r| r.log_time_ns),
+                log_time_ns: r.as_ref().map_or(t_ns, |r| r.log_time_ns),
                 expected: r.map(|r| expected_json(&r.value)),
                 got: Some(got_json(got)),
             }),
@@ -409,8 +430,8 @@ impl<T> Expect<T> {
     }
 
     /// After the replay: a recorded message the replay did not produce.
-    fn missing(&self, json: impl Fn(&T) -> Value) -> Option<Divergence> {
-        self.recorded.get(self.next).map(|r| Divergence {
+    fn missing(&mut self, json: impl Fn(&T) -> Value) -> Option<Divergence> {
+        self.recorded.at(self.next).map(|r| Divergence {
             channel: self.channel.to_owned(),
             index: self.next,
             log_time_ns: r.log_time_ns,
@@ -419,9 +440,9 @@ impl<T> Expect<T> {
         })
     }
 
-    fn count(&self) -> ChannelCount {
+    fn count(&mut self) -> ChannelCount {
         ChannelCount {
-            recorded: self.recorded.len(),
+            recorded: self.recorded.total(),
             replayed: self.next,
         }
     }
@@ -459,16 +480,17 @@ fn same_corner(a: &CornerEvent, b: &CornerEvent) -> bool {
 }
 
 /// A recorded command's JSON text as a value, for a report (its text if it is not JSON).
-fn command_text_json(text: &&[u8]) -> Value {
+fn command_text_json<C: AsRef<[u8]>>(text: &C) -> Value {
+    let text = text.as_ref();
     serde_json::from_slice(text)
         .unwrap_or_else(|_| Value::String(String::from_utf8_lossy(text).into_owned()))
 }
 
 /// Compares the replay with the recording as it goes; stops the run at the first difference.
-struct Comparer<'a> {
+struct Comparer<C, R> {
     /// The recorded commands as stored: compared as text with the replayed ones (the text is
     /// exact, so equal text is the same command), decoded only when the texts differ.
-    commands: Expect<&'a [u8]>,
+    commands: Expect<C, R>,
     corners: Expect<CornerEvent>,
     mapper: Expect<Value>,
     divergence: Option<Divergence>,
@@ -477,7 +499,7 @@ struct Comparer<'a> {
     text: Vec<u8>,
 }
 
-impl Comparer<'_> {
+impl<C, R> Comparer<C, R> {
     /// Whether `recorded` (JSON text) is `got`, bit for bit.
     fn same_command(&mut self, recorded: &[u8], offset: u64, got: &MotorCommand) -> bool {
         self.text.clear();
@@ -497,7 +519,7 @@ impl Comparer<'_> {
     }
 }
 
-impl RunObserver for Comparer<'_> {
+impl<C: AsRef<[u8]>, R: Recorded<C>> RunObserver for Comparer<C, R> {
     fn frame(
         &mut self,
         t_ns: u64,
@@ -510,10 +532,11 @@ impl RunObserver for Comparer<'_> {
             let recorded = self
                 .commands
                 .recorded
-                .get(self.commands.next)
+                .at(self.commands.next)
                 .map(|r| (r.value, r.offset));
-            let same = recorded
-                .is_some_and(|(text, offset)| self.same_command(text, offset, &step.command));
+            let same = recorded.is_some_and(|(text, offset)| {
+                self.same_command(text.as_ref(), offset, &step.command)
+            });
             self.divergence =
                 self.commands
                     .judged(t_ns, &step.command, same, command_text_json, command_json);
@@ -599,12 +622,25 @@ pub fn replay_log(path: &Path, options: &ReplayOptions) -> Result<ReplayReport, 
     }
 }
 
-/// [`replay_log`] reading the whole log first with [`LogReader`]: any log, any outcome.
+/// [`replay_log`] reading the whole log first with [`LogReader`]: any log, any outcome. A log
+/// whose summary cannot be used (cut short, damaged at its end) is read as it is replayed
+/// instead (module `streamed`), with the same outcome.
 fn thorough(path: &Path, options: &ReplayOptions) -> Result<ReplayReport, ReplayLogError> {
+    if !LogReader::summary_usable(path) {
+        if let Some(result) = streamed::thorough(path, options) {
+            return result;
+        }
+    }
+    in_memory(path, options)
+}
+
+/// [`thorough`] with the project channels held in memory ([`LogReader::open_channels`]).
+fn in_memory(path: &Path, options: &ReplayOptions) -> Result<ReplayReport, ReplayLogError> {
     let (log, damage) = open(path)?;
     let (setup, damage) = setup_of(&log, damage)?;
     let params = run_params(&setup, options);
-    let recorded = |end: Option<u64>| -> Result<Comparer<'_>, ReplayLogError> {
+    type Texts<'a> = Vec<Stamped<&'a [u8]>>;
+    let recorded = |end: Option<u64>| -> Result<Comparer<&[u8], Texts<'_>>, ReplayLogError> {
         let mut commands = log.command_payloads().map_err(ReplayLogError::Open)?;
         let mut corners = collect(log.corners())?;
         let mut mapper_events = collect(log.mapper_events())?;
@@ -625,7 +661,7 @@ fn thorough(path: &Path, options: &ReplayOptions) -> Result<ReplayReport, Replay
         reason: e.to_string(),
     };
 
-    let (frames_recorded, run, mut comparer) = if damage.is_some() {
+    let (frames_recorded, run, comparer) = if damage.is_some() {
         // Of a damaged log, the messages of the last frame (and of whatever followed it) may be
         // cut: replay up to it, unless every message the writer wrote was read (the damage is
         // in the summary or the end magic).
@@ -664,6 +700,26 @@ fn thorough(path: &Path, options: &ReplayOptions) -> Result<ReplayReport, Replay
             Ok::<_, ReplayLogError>((frames_recorded, run.map_err(run_error)?, comparer))
         })?
     };
+    report_of(
+        path,
+        frames_recorded,
+        &run,
+        comparer,
+        log.metadata(),
+        damage,
+    )
+}
+
+/// The report of a replay of `path` that `comparer` followed, `damage` being where reading
+/// stopped, if it did.
+fn report_of<C: AsRef<[u8]>, R: Recorded<C>>(
+    path: &Path,
+    frames_recorded: usize,
+    run: &crate::robot_run::RobotRunResult,
+    mut comparer: Comparer<C, R>,
+    records: &[runlog::MetadataRecord],
+    damage: Option<ReadError>,
+) -> Result<ReplayReport, ReplayLogError> {
     if let Some((offset, reason)) = comparer.bad_command.take() {
         return Err(ReplayLogError::Setup {
             path: path.to_owned(),
@@ -690,7 +746,7 @@ fn thorough(path: &Path, options: &ReplayOptions) -> Result<ReplayReport, Replay
         corners: comparer.corners.count(),
         mapper_events: comparer.mapper.count(),
         divergence,
-        recovered: Recovered::from_records(log.metadata()),
+        recovered: Recovered::from_records(records),
     };
     match damage {
         None => Ok(report),
@@ -1645,6 +1701,313 @@ mod fast {
                 recovered: super::Recovered::from_records(&records),
             })
         })
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// The thorough path of a log without a usable summary, read as it is replayed.
+
+/// [`thorough`] of a log whose summary cannot be used — cut short (a killed run), damaged at its
+/// end, garbage after it — without holding its frames and commands: the file is mapped and
+/// walked once as [`LogReader::open_partial`] walks it ([`runlog::PartialWalk`]), the few corner,
+/// mapper and mapper start messages are kept as [`in_memory`] keeps them, the frames are checked
+/// and decoded once to find what [`in_memory`] would report before replaying (a bad frame, where
+/// the readable part ends), and then the frames and commands are read again one chunk at a time
+/// as the replay asks for them. Memory: about a chunk, plus the replay's own state.
+///
+/// The streamed order is file order, which is log-time order (what [`in_memory`] replays) when
+/// each of the two topics has one channel and its log times never decrease; otherwise `None`,
+/// and the log is read into memory after all. The outcome is [`in_memory`]'s: the same checks,
+/// in the same order, on the same messages.
+mod streamed {
+    use std::cell::RefCell;
+    use std::collections::VecDeque;
+    use std::path::Path;
+
+    use hal::{MotorCommand, SensorFrame};
+    use runlog::{PartialWalk, RawMessage, ReadError, ReplayError, Stamped};
+
+    use super::{
+        collect, cut, report_of, run_params, run_robot, setup_of, Comparer, Expect, Recorded,
+        ReplayLogError, ReplayOptions, ReplayReport, MAPPER_START_TOPIC,
+    };
+
+    /// The frames and commands of the walk, read a chunk at a time as they are asked for.
+    struct Feed<'w> {
+        walk: &'w mut PartialWalk,
+        /// The next source (chunk) of the walk to read.
+        next: usize,
+        frame_id: Option<u16>,
+        command_id: Option<u16>,
+        /// Messages from this log time on are left out (the cut of a damaged log).
+        end: Option<u64>,
+        frames: VecDeque<SensorFrame>,
+        /// Recorded commands from index `base` on (those before were compared).
+        commands: VecDeque<Stamped<Vec<u8>>>,
+        base: usize,
+        /// Commands read so far.
+        read: usize,
+        /// Off: only count what is read (the replay is over).
+        keep: bool,
+        /// The file changed since it was walked.
+        error: Option<ReadError>,
+    }
+
+    impl Feed<'_> {
+        /// Read the next chunk; `false` when there is none.
+        fn pull(&mut self) -> bool {
+            if self.error.is_some() || self.next >= self.walk.source_count() {
+                return false;
+            }
+            let i = self.next;
+            self.next += 1;
+            let path = self.walk.path().to_owned();
+            let (frame_id, command_id, end, keep) =
+                (self.frame_id, self.command_id, self.end, self.keep);
+            let (frames, commands, read) = (&mut self.frames, &mut self.commands, &mut self.read);
+            let mut bad = None;
+            let walked = self.walk.source(i, |m: RawMessage<'_>| {
+                if end.is_some_and(|e| m.log_time_ns >= e) {
+                    return;
+                }
+                if Some(m.channel_id) == frame_id {
+                    if keep {
+                        // Decoded once before (`thorough`): it decodes again.
+                        match PartialWalk::frame(&path, &m) {
+                            Ok(f) => frames.push_back(f.value),
+                            Err(e) => {
+                                bad.get_or_insert(e);
+                            }
+                        }
+                    }
+                } else if Some(m.channel_id) == command_id {
+                    *read += 1;
+                    if keep {
+                        commands.push_back(Stamped {
+                            log_time_ns: m.log_time_ns,
+                            offset: m.offset,
+                            value: m.data.to_vec(),
+                        });
+                    }
+                }
+            });
+            match walked.err().or(bad) {
+                None => true,
+                Some(e) => {
+                    self.error = Some(e);
+                    false
+                }
+            }
+        }
+    }
+
+    /// The feed's frames, as a `hal::Robot` (commands given to it change nothing).
+    struct Frames<'f, 'w>(&'f RefCell<Feed<'w>>);
+
+    impl hal::ErrorType for Frames<'_, '_> {
+        type Error = ReplayError;
+    }
+
+    impl hal::Robot for Frames<'_, '_> {
+        fn next_frame(&mut self) -> Result<SensorFrame, ReplayError> {
+            let mut feed = self.0.borrow_mut();
+            loop {
+                if let Some(f) = feed.frames.pop_front() {
+                    return Ok(f);
+                }
+                if !feed.pull() {
+                    return Err(ReplayError::EndOfStream);
+                }
+            }
+        }
+
+        fn apply(&mut self, _command: &MotorCommand) -> Result<(), ReplayError> {
+            Ok(())
+        }
+    }
+
+    /// The feed's recorded commands. They are asked for in order (each index at least the one
+    /// before), so those before the one asked for are dropped.
+    struct Commands<'f, 'w>(&'f RefCell<Feed<'w>>);
+
+    impl Recorded<Vec<u8>> for Commands<'_, '_> {
+        fn at(&mut self, i: usize) -> Option<Stamped<Vec<u8>>> {
+            let mut feed = self.0.borrow_mut();
+            while feed.base < i && feed.commands.pop_front().is_some() {
+                feed.base += 1;
+            }
+            loop {
+                if let Some(c) = i.checked_sub(feed.base).and_then(|k| feed.commands.get(k)) {
+                    return Some(c.clone());
+                }
+                if !feed.pull() {
+                    return None;
+                }
+                while feed.base < i && feed.commands.pop_front().is_some() {
+                    feed.base += 1;
+                }
+            }
+        }
+
+        fn total(&mut self) -> usize {
+            let mut feed = self.0.borrow_mut();
+            feed.keep = false;
+            while feed.pull() {}
+            feed.read
+        }
+    }
+
+    /// See the [module docs](self). `None`: the log must be read into memory instead.
+    pub(super) fn thorough(
+        path: &Path,
+        options: &ReplayOptions,
+    ) -> Option<Result<ReplayReport, ReplayLogError>> {
+        let mut walk = match PartialWalk::open(path) {
+            Ok(walk) => walk,
+            Err(e) => return Some(Err(ReplayLogError::Open(e))),
+        };
+        let frame_ids = walk.channel_ids(runlog::topic::FRAMES);
+        let command_ids = walk.channel_ids(runlog::topic::COMMANDS);
+        if frame_ids.len() > 1 || command_ids.len() > 1 {
+            return None;
+        }
+        let (frame_id, command_id) = (frame_ids.first().copied(), command_ids.first().copied());
+        let frames_checked = walk.checked_channels(
+            runlog::topic::FRAMES,
+            Some(&runlog::schema::SENSOR_FRAME.name),
+        );
+        let commands_checked = walk.checked_channels(
+            runlog::topic::COMMANDS,
+            Some(&runlog::schema::MOTOR_COMMAND.name),
+        );
+
+        // The frames: the first that does not decode, how many, and how many at the last log
+        // time (a damaged log's cut); both topics in order.
+        let mut last = [0u64; 2];
+        let mut ordered = true;
+        let (mut frames, mut at_last, mut last_frame) = (0usize, 0usize, None);
+        let mut bad_frame = None;
+        let decode = frames_checked.is_ok();
+        for i in 0..walk.source_count() {
+            let path = walk.path().to_owned();
+            let walked = walk.source(i, |m| {
+                let k = if Some(m.channel_id) == frame_id {
+                    0
+                } else if Some(m.channel_id) == command_id {
+                    1
+                } else {
+                    return;
+                };
+                ordered &= m.log_time_ns >= last[k];
+                last[k] = m.log_time_ns;
+                if k == 1 {
+                    return;
+                }
+                frames += 1;
+                if last_frame == Some(m.log_time_ns) {
+                    at_last += 1;
+                } else {
+                    (last_frame, at_last) = (Some(m.log_time_ns), 1);
+                }
+                if decode && bad_frame.is_none() {
+                    bad_frame = PartialWalk::frame(&path, &m).err();
+                }
+            });
+            if let Err(e) = walked {
+                return Some(Err(ReplayLogError::Open(e)));
+            }
+        }
+        if !ordered {
+            return None;
+        }
+        let frames_error = frames_checked.err().or(bad_frame);
+
+        // The setup, the corner and mapper events: as `in_memory` reads them.
+        let partial = walk.reader(|topic| {
+            [
+                runlog::topic::CORNERS,
+                runlog::topic::MAPPER,
+                MAPPER_START_TOPIC,
+            ]
+            .contains(&topic)
+        });
+        let partial = match partial {
+            Ok(p) => p,
+            Err(e) => return Some(Err(ReplayLogError::Open(e))),
+        };
+        let log = partial.log;
+        Some((|| {
+            let (setup, damage) = setup_of(&log, partial.error)?;
+            let params = run_params(&setup, options);
+            // `in_memory`'s order of checks: of a damaged log the frames first, of a whole one
+            // after the recorded messages.
+            let damaged = damage.is_some();
+            let mut frames_error = frames_error.map(ReplayLogError::Open);
+            if damaged {
+                if let Some(e) = frames_error.take() {
+                    return Err(e);
+                }
+            }
+            let end = (damaged && !walk.is_data_complete())
+                .then_some(last_frame)
+                .flatten();
+            commands_checked.map_err(ReplayLogError::Open)?;
+            let mut corners = collect(log.corners())?;
+            let mut mapper_events = collect(log.mapper_events())?;
+            if let Some(e) = frames_error {
+                return Err(e);
+            }
+            cut(&mut corners, end);
+            cut(&mut mapper_events, end);
+            let frames_recorded = if end.is_some() {
+                frames - at_last
+            } else {
+                frames
+            };
+
+            let feed = RefCell::new(Feed {
+                walk: &mut walk,
+                next: 0,
+                frame_id,
+                command_id,
+                end,
+                frames: VecDeque::new(),
+                commands: VecDeque::new(),
+                base: 0,
+                read: 0,
+                keep: true,
+                error: None,
+            });
+            let mut comparer = Comparer {
+                commands: Expect::new(runlog::topic::COMMANDS, Commands(&feed)),
+                corners: Expect::new(runlog::topic::CORNERS, corners),
+                mapper: Expect::new(runlog::topic::MAPPER, mapper_events),
+                divergence: None,
+                bad_command: None,
+                text: Vec::new(),
+            };
+            let run =
+                run_robot(&mut Frames(&feed), &setup.robot, &params, &mut comparer).map_err(|e| {
+                    ReplayLogError::Run {
+                        path: path.to_owned(),
+                        reason: e.to_string(),
+                    }
+                });
+            let report = run.and_then(|run| {
+                report_of(
+                    path,
+                    frames_recorded,
+                    &run,
+                    comparer,
+                    log.metadata(),
+                    damage,
+                )
+            });
+            match feed.into_inner().error {
+                Some(changed) => Err(ReplayLogError::Open(changed)),
+                None => report,
+            }
+        })())
     }
 }
 
