@@ -225,20 +225,6 @@ impl LogReader {
         PartialWalk::open(path)?.reader(wanted)
     }
 
-    /// Whether [`Self::open_channels`] may read the log at `path` through its summary: its
-    /// footer and summary read and check (nothing else is read). `false`: it would walk the file
-    /// whole ([`Self::open_partial_channels`]). An error reading the file counts as `true` (the
-    /// read then says what it is).
-    pub fn summary_usable(path: impl AsRef<Path>) -> bool {
-        let Ok(mut file) = std::fs::File::open(path.as_ref()) else {
-            return true;
-        };
-        let Ok(len) = file.metadata().map(|m| m.len()) else {
-            return true;
-        };
-        summary_index(&mut file, len).unwrap_or(Some(())).is_some()
-    }
-
     fn from_scan(path: PathBuf, bytes: Vec<u8>, scan: Scan) -> Self {
         let mut order: Vec<usize> = (0..scan.messages.len()).collect();
         order.sort_by_key(|&i| scan.messages[i].log_time);
@@ -876,26 +862,6 @@ pub(crate) fn start_time_ns(scan: &Scan) -> Option<u64> {
 /// Log time of the last message `scan` read, nanoseconds.
 pub(crate) fn end_time_ns(scan: &Scan) -> Option<u64> {
     scan.tally.values().map(|t| t.last).max()
-}
-
-/// The first steps of [`read_indexed`]: `Ok(None)` where it gives up before reading any chunk.
-fn summary_index<R: Read + Seek>(file: &mut R, len: u64) -> std::io::Result<Option<()>> {
-    let Ok(len) = usize::try_from(len) else {
-        return Ok(None);
-    };
-    if len < records::MAGIC.len() + records::FOOTER_LEN {
-        return Ok(None);
-    }
-    let mut tail = vec![0; records::FOOTER_LEN];
-    file.seek(SeekFrom::Start((len - records::FOOTER_LEN) as u64))?;
-    file.read_exact(&mut tail)?;
-    let Some(start) = records::summary_start(&tail, len) else {
-        return Ok(None);
-    };
-    tail.resize(len - (start - 13), 0);
-    file.seek(SeekFrom::Start((start - 13) as u64))?;
-    file.read_exact(&mut tail)?;
-    Ok(records::index(&tail, start, len).map(|_| ()))
 }
 
 /// The indexed read of [`LogReader::open_channels`]: the parts of the file read, one after the

@@ -59,6 +59,8 @@ pub struct ChunkStream {
     messages: Vec<ChunkMessage>,
     /// The decompressed records of the chunk last read, if it was compressed.
     inflated: Vec<u8>,
+    /// Whether the pass requires log times in order (module docs); off for [`Self::readable`].
+    ordered: bool,
 }
 
 impl std::fmt::Debug for Index {
@@ -200,7 +202,20 @@ impl ChunkStream {
             buf,
             messages: Vec::new(),
             inflated: Vec::new(),
+            ordered: true,
         })
+    }
+
+    /// Whether [`LogReader::open_channels`](crate::LogReader::open_channels) reads the log at
+    /// `path` through its summary (the same `wanted`), without holding what it reads: every
+    /// part it would read is read and checked as it checks it, one at a time, in any log-time
+    /// order. `false` also when the file cannot be read.
+    pub fn readable(path: impl AsRef<Path>, wanted: impl Fn(&str) -> bool) -> bool {
+        let Some(mut stream) = Self::open(path, wanted) else {
+            return false;
+        };
+        stream.ordered = false;
+        (0..stream.chunk_count()).all(|i| stream.chunk(i, |_| {}).is_some()) && stream.finish()
     }
 
     /// The file.
@@ -297,7 +312,7 @@ impl ChunkStream {
                 continue;
             }
             if sequential {
-                if m.log_time < self.last_time[id] {
+                if self.ordered && m.log_time < self.last_time[id] {
                     return None;
                 }
                 self.last_time[id] = m.log_time;

@@ -623,14 +623,24 @@ pub fn replay_log(path: &Path, options: &ReplayOptions) -> Result<ReplayReport, 
 }
 
 /// [`replay_log`] reading the whole log first with [`LogReader`]: any log, any outcome. A log
-/// whose summary cannot be used (cut short, damaged at its end) is read as it is replayed
-/// instead (module `streamed`), with the same outcome.
+/// that cannot be read through its summary (cut short, damaged at its end or in a project
+/// chunk) is read as it is replayed instead (module `streamed`), with the same outcome.
 fn thorough(path: &Path, options: &ReplayOptions) -> Result<ReplayReport, ReplayLogError> {
-    if !LogReader::summary_usable(path) {
+    if !runlog::ChunkStream::readable(path, |topic| topic.starts_with("/cornerbot/")) {
         if let Some(result) = streamed::thorough(path, options) {
             return result;
         }
     }
+    in_memory(path, options)
+}
+
+/// [`replay_log`] without its fast path, and with the project channels held in memory
+/// ([`LogReader::open_channels`]) whatever the log: what it did before damaged logs were
+/// streamed, kept as the reference the streamed path must equal (tests compare them).
+pub fn replay_log_in_memory(
+    path: &Path,
+    options: &ReplayOptions,
+) -> Result<ReplayReport, ReplayLogError> {
     in_memory(path, options)
 }
 
@@ -1707,8 +1717,9 @@ mod fast {
 // ---------------------------------------------------------------------------------------------
 // The thorough path of a log without a usable summary, read as it is replayed.
 
-/// [`thorough`] of a log whose summary cannot be used — cut short (a killed run), damaged at its
-/// end, garbage after it — without holding its frames and commands: the file is mapped and
+/// [`thorough`] of a log that cannot be read through its summary — cut short (a killed run),
+/// damaged at its end or in a project chunk, garbage after it — without holding its frames and
+/// commands (`open_channels` would walk it whole): the file is mapped and
 /// walked once as [`LogReader::open_partial`] walks it ([`runlog::PartialWalk`]), the few corner,
 /// mapper and mapper start messages are kept as [`in_memory`] keeps them, the frames are checked
 /// and decoded once to find what [`in_memory`] would report before replaying (a bad frame, where
