@@ -20,9 +20,12 @@
 //! through the summary's chunk index ([`runlog::LogReader::open_channels`]): damage in the
 //! chunks a replay does not read (the Foxglove views; for [`reevaluate`], the frames between
 //! corners) is not seen (`cornerbot inspect` reads and checks
-//! everything). A damaged (truncated, corrupt) log is read as far as it is whole
-//! ([`runlog::LogReader::open_partial`]); the readable part is replayed and the result comes back
-//! inside [`ReplayLogError::Damaged`], which names the byte offset of the damage.
+//! everything). A damaged (truncated, corrupt) log is read as far as it is whole, as
+//! [`runlog::LogReader::open_partial`] reads it, but without holding the file: [`reevaluate`]
+//! keeps only its corner and mapper messages, [`replay_log`] reads its frames and commands again
+//! a chunk at a time as the replay goes (module `streamed`). The readable part is replayed and
+//! the result comes back inside [`ReplayLogError::Damaged`], which names the byte offset of the
+//! damage.
 
 use std::fmt;
 use std::path::{Path, PathBuf};
