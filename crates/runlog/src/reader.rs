@@ -695,14 +695,15 @@ impl PartialWalk {
         schema_name: Option<&str>,
     ) -> Result<Vec<u16>, ReadError> {
         // Only an error needs the channel's first message: found by reading on.
-        let first = std::cell::RefCell::new(std::collections::BTreeMap::new());
+        let failed = std::cell::Cell::new(None);
         let checked = checked_channels(&self.path, &self.scan, topic, schema_name, |id| {
-            *first.borrow_mut().entry(id).or_insert(u64::MAX)
+            failed.set(Some(id));
+            0
         });
-        let Err(ReadError::Decode { reason, .. }) = checked else {
+        let (Err(ReadError::Decode { reason, .. }), Some(id)) = (&checked, failed.get()) else {
             return checked;
         };
-        let id = *first.borrow().keys().next().unwrap_or(&0);
+        let reason = reason.clone();
         let mut offset = None;
         for i in 0..self.source_count() {
             self.source(i, |m| {

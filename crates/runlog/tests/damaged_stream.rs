@@ -155,6 +155,64 @@ fn a_damaged_log_read_for_some_channels_is_what_the_whole_read_gives_on_them() {
             }
         }
     }
+    // The walk read again chunk by chunk: the same messages in file order, the same channel
+    // checks (an error names the channel's first message).
+    let mut schema_errors = 0;
+    for (name, bytes) in damaged(3) {
+        let path = write(&mut files, &format!("walk-{name}"), &bytes);
+        let whole = LogReader::open_partial(&path).unwrap();
+        let mut walk = cornerbot_runlog::PartialWalk::open(&path).unwrap();
+        let mut got = Vec::new();
+        for i in 0..walk.source_count() {
+            walk.source(i, |m| {
+                got.push((
+                    m.topic.to_owned(),
+                    m.sequence,
+                    m.log_time_ns,
+                    m.offset,
+                    m.data.to_vec(),
+                ))
+            })
+            .unwrap();
+        }
+        let mut want: Vec<_> = whole
+            .log
+            .messages()
+            .map(|m| {
+                (
+                    m.topic.to_owned(),
+                    m.sequence,
+                    m.log_time_ns,
+                    m.offset,
+                    m.data.to_vec(),
+                )
+            })
+            .collect();
+        want.sort_by_key(|m| m.3);
+        got.sort_by_key(|m| m.3);
+        assert_eq!(got, want, "{name}");
+        assert_eq!(
+            walk.error().map(|e| e.to_string()),
+            whole.error.as_ref().map(ToString::to_string)
+        );
+        for schema in [None, Some("cornerbot.SensorFrame"), Some("other.Schema")] {
+            let a = walk
+                .checked_channels("/cornerbot/frames", schema)
+                .map_err(|e| e.to_string());
+            let b = whole
+                .log
+                .json::<serde_json::Value>("/cornerbot/frames", schema)
+                .next()
+                .map(|r| r.map(|_| ()).map_err(|e| e.to_string()));
+            assert_eq!(
+                a.clone().map(|_| ()).err(),
+                b.and_then(Result::err),
+                "{name}"
+            );
+            schema_errors += usize::from(a.is_err());
+        }
+    }
+    assert!(schema_errors > 5, "{schema_errors} schema errors seen");
     // Not MCAP at all: the same error.
     let path = write(&mut files, "not-mcap", b"not an mcap file at all");
     let a = LogReader::open_partial(&path).unwrap_err().to_string();
