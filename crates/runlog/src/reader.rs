@@ -185,8 +185,8 @@ impl LogReader {
     /// [`Self::chunk_count`] cover those chunks.
     ///
     /// A file without a usable summary (unfinished, damaged there, or anything unexpected on
-    /// the way) is read whole, exactly as by [`Self::open_partial`]: the result then says where
-    /// the damage is.
+    /// the way) is walked whole, as by [`Self::open_partial`], keeping only the wanted channels'
+    /// messages ([`Self::open_partial_channels`]): the result then says where the damage is.
     ///
     /// Recorder logs keep the `/cornerbot/*` channels in chunks of their own (`FORMAT.md`), so
     /// `open_channels(path, |t| t.starts_with("/cornerbot/"))` reads about a fifth of a
@@ -208,7 +208,21 @@ impl LogReader {
                 error: None,
             });
         }
-        Self::open_partial(path)
+        drop(file);
+        Self::open_partial_channels(path, wanted)
+    }
+
+    /// Walk and check the log at `path` as [`Self::open_partial`] does — every record, the same
+    /// damage at the same offset, the same channels, counts, metadata and attachments — but keep
+    /// the messages of the channels whose topic `wanted` accepts only, their payloads copied out
+    /// of the file, which is mapped rather than read (as by `summarize` and `recover`): memory
+    /// grows with the wanted messages, not with the file. The map (and its shared lock) is gone
+    /// when this returns.
+    pub fn open_partial_channels(
+        path: impl AsRef<Path>,
+        wanted: impl Fn(&str) -> bool,
+    ) -> Result<PartialLog, ReadError> {
+        PartialWalk::open(path)?.reader(wanted)
     }
 
     fn from_scan(path: PathBuf, bytes: Vec<u8>, scan: Scan) -> Self {
@@ -437,42 +451,13 @@ impl LogReader {
         topic: &str,
         schema_name: Option<&str>,
     ) -> Result<Vec<u16>, ReadError> {
-        let ids = self.channel_ids(topic);
-        for id in &ids {
-            let c = &self.scan.channels[id];
-            let schema = self.scan.schemas.get(&c.schema_id).map(|s| s.name.as_str());
-            let reason = if c.message_encoding != MESSAGE_ENCODING {
-                Some(format!(
-                    "channel {id} has message encoding `{}`, expected `{MESSAGE_ENCODING}`",
-                    c.message_encoding
-                ))
-            } else if schema_name.is_some_and(|want| schema != Some(want)) {
-                Some(format!(
-                    "channel {id} has schema `{}`, expected `{}`",
-                    schema.unwrap_or(""),
-                    schema_name.unwrap_or("")
-                ))
-            } else {
-                None
-            };
-            if let Some(reason) = reason {
-                // Point at the channel's first message (the channel record itself has no
-                // offset kept); 0 if it has none.
-                let offset = self
-                    .scan
-                    .messages
-                    .iter()
-                    .find(|m| m.channel_id == *id)
-                    .map_or(0, |m| m.offset);
-                return Err(ReadError::Decode {
-                    path: self.path.clone(),
-                    offset,
-                    topic: topic.to_owned(),
-                    reason,
-                });
-            }
-        }
-        Ok(ids)
+        checked_channels(&self.path, &self.scan, topic, schema_name, |id| {
+            self.scan
+                .messages
+                .iter()
+                .find(|m| m.channel_id == id)
+                .map_or(0, |m| m.offset)
+        })
     }
 
     /// The JSON text of the messages on `topic`, undecoded, in log-time order; the channel is
@@ -554,6 +539,289 @@ pub(crate) fn not_mcap(path: &Path, scan: &Scan) -> Result<Option<ReadError>, Re
         }
     }
     Ok(error)
+}
+
+/// The ids of the channels of `scan` on `topic`, each checked to carry JSON (with schema
+/// `schema_name`, if given). An error points at the channel's first message in file order,
+/// `first_offset(id)` (the channel record itself has no offset kept; 0 if it has none).
+fn checked_channels(
+    path: &Path,
+    scan: &Scan,
+    topic: &str,
+    schema_name: Option<&str>,
+    first_offset: impl Fn(u16) -> u64,
+) -> Result<Vec<u16>, ReadError> {
+    let ids: Vec<u16> = channel_ids(scan, topic);
+    for id in &ids {
+        let c = &scan.channels[id];
+        let schema = scan.schemas.get(&c.schema_id).map(|s| s.name.as_str());
+        let reason = if c.message_encoding != MESSAGE_ENCODING {
+            Some(format!(
+                "channel {id} has message encoding `{}`, expected `{MESSAGE_ENCODING}`",
+                c.message_encoding
+            ))
+        } else if schema_name.is_some_and(|want| schema != Some(want)) {
+            Some(format!(
+                "channel {id} has schema `{}`, expected `{}`",
+                schema.unwrap_or(""),
+                schema_name.unwrap_or("")
+            ))
+        } else {
+            None
+        };
+        if let Some(reason) = reason {
+            return Err(ReadError::Decode {
+                path: path.to_owned(),
+                offset: first_offset(*id),
+                topic: topic.to_owned(),
+                reason,
+            });
+        }
+    }
+    Ok(ids)
+}
+
+/// The ids of the channels of `scan` on `topic`.
+fn channel_ids(scan: &Scan, topic: &str) -> Vec<u16> {
+    scan.channels
+        .iter()
+        .filter(|(_, c)| c.topic == topic)
+        .map(|(&id, _)| id)
+        .collect()
+}
+
+/// A message's payload `data` decoded as `T`: by `fast` first, else by serde_json (an error
+/// names the message).
+fn decode_as<T: DeserializeOwned>(
+    path: &Path,
+    topic: &str,
+    fast: fn(&[u8]) -> Option<T>,
+    (log_time_ns, offset, data): (u64, u64, &[u8]),
+) -> Result<Stamped<T>, ReadError> {
+    if let Some(value) = fast(data) {
+        return Ok(Stamped {
+            log_time_ns,
+            offset,
+            value,
+        });
+    }
+    match serde_json::from_slice(data) {
+        Ok(value) => Ok(Stamped {
+            log_time_ns,
+            offset,
+            value,
+        }),
+        Err(e) => Err(ReadError::Decode {
+            path: path.to_owned(),
+            offset,
+            topic: topic.to_owned(),
+            reason: format!("not a {}: {e}", std::any::type_name::<T>()),
+        }),
+    }
+}
+
+/// A log walked and checked as [`LogReader::open_partial`] walks it — the same damage at the same
+/// offset, the same definitions, counts and metadata — with the file mapped and the messages only
+/// counted; its accepted messages can then be read again one chunk (or lone message record) at
+/// a time, in file order ([`Self::source`]). For a reader whose memory must not grow with the
+/// file (`replay` of a damaged log). While it lives, the map's shared lock keeps a recorder
+/// from replacing the file.
+#[derive(Debug)]
+pub struct PartialWalk {
+    path: PathBuf,
+    bytes: crate::mapped::LogBytes,
+    scan: Scan,
+    /// Channel topics by id (a copy: the rewalk borrows the scan).
+    topics: std::collections::BTreeMap<u16, String>,
+}
+
+impl PartialWalk {
+    /// Map and walk the log at `path`. `Err` only when the file cannot be read or is not MCAP
+    /// at all (as [`LogReader::open_partial`]).
+    pub fn open(path: impl AsRef<Path>) -> Result<Self, ReadError> {
+        let path = path.as_ref();
+        let bytes = crate::mapped::load(path).map_err(|source| ReadError::Io {
+            path: path.to_owned(),
+            source,
+        })?;
+        let scan = records::count(&bytes);
+        not_mcap(path, &scan)?;
+        let topics = scan
+            .channels
+            .iter()
+            .map(|(&id, c)| (id, c.topic.clone()))
+            .collect();
+        Ok(Self {
+            path: path.to_owned(),
+            bytes,
+            scan,
+            topics,
+        })
+    }
+
+    /// The file.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// Where reading stopped, as [`PartialLog::error`] says it; `None` if the file is good.
+    pub fn error(&self) -> Option<ReadError> {
+        self.scan.damage.clone().map(|damage| ReadError::Damaged {
+            path: self.path.clone(),
+            damage,
+        })
+    }
+
+    /// Whether every message the writer wrote was read.
+    pub fn is_data_complete(&self) -> bool {
+        self.scan.data_complete
+    }
+
+    /// Every metadata record, in file order.
+    pub fn metadata(&self) -> &[MetadataRecord] {
+        &self.scan.metadata
+    }
+
+    /// The ids of the channels on `topic` (checked or not).
+    pub fn channel_ids(&self, topic: &str) -> Vec<u16> {
+        channel_ids(&self.scan, topic)
+    }
+
+    /// The ids of the channels on `topic`, checked as [`LogReader::json`] checks them (the
+    /// same error).
+    pub fn checked_channels(
+        &mut self,
+        topic: &str,
+        schema_name: Option<&str>,
+    ) -> Result<Vec<u16>, ReadError> {
+        // Only an error needs the channel's first message: found by reading on.
+        let failed = std::cell::Cell::new(None);
+        let checked = checked_channels(&self.path, &self.scan, topic, schema_name, |id| {
+            failed.set(Some(id));
+            0
+        });
+        let (Err(ReadError::Decode { reason, .. }), Some(id)) = (&checked, failed.get()) else {
+            return checked;
+        };
+        let reason = reason.clone();
+        let mut offset = None;
+        for i in 0..self.source_count() {
+            self.source(i, |m| {
+                if m.channel_id == id && offset.is_none() {
+                    offset = Some(m.offset);
+                }
+            })?;
+            if offset.is_some() {
+                break;
+            }
+        }
+        Err(ReadError::Decode {
+            path: self.path.clone(),
+            offset: offset.unwrap_or(0),
+            topic: topic.to_owned(),
+            reason,
+        })
+    }
+
+    /// Chunks (and lone message records) holding accepted messages.
+    pub fn source_count(&self) -> usize {
+        self.scan.sources.len()
+    }
+
+    /// Give the messages of source `i` (see [`Self::source_count`]), in file order, to `each`.
+    /// `Err` only if the file changed since it was walked.
+    pub fn source(
+        &mut self,
+        i: usize,
+        mut each: impl FnMut(RawMessage<'_>),
+    ) -> Result<(), ReadError> {
+        let Self {
+            path,
+            bytes,
+            scan,
+            topics,
+        } = self;
+        records::kept_source(bytes, scan, i, |m, data| {
+            each(RawMessage {
+                channel_id: m.channel_id,
+                topic: topics.get(&m.channel_id).map_or("", String::as_str),
+                sequence: m.sequence,
+                log_time_ns: m.log_time,
+                publish_time_ns: m.publish_time,
+                offset: m.offset,
+                data,
+            });
+            Ok::<(), std::convert::Infallible>(())
+        })
+        .map_err(|e| changed(path, e))
+    }
+
+    /// A sensor frame decoded from `m`, a message of the log at `path`, as
+    /// [`LogReader::frames`] decodes it (the same error).
+    pub fn frame(path: &Path, m: &RawMessage<'_>) -> Result<Stamped<SensorFrame>, ReadError> {
+        decode_as(
+            path,
+            topic::FRAMES,
+            decode::sensor_frame,
+            (m.log_time_ns, m.offset, m.data),
+        )
+    }
+
+    /// A [`LogReader`] of the walk holding the messages of the channels whose topic `wanted`
+    /// accepts (payloads copied), and the damage (see [`LogReader::open_partial_channels`]).
+    pub fn reader(&mut self, wanted: impl Fn(&str) -> bool) -> Result<PartialLog, ReadError> {
+        let ids: Vec<u16> = self
+            .scan
+            .channels
+            .iter()
+            .filter(|(_, c)| wanted(&c.topic))
+            .map(|(&id, _)| id)
+            .collect();
+        let mut kept = Vec::new();
+        let mut messages = Vec::new();
+        // (`MessageRef::chunk` is then the rewalk's numbering, which only `recover` uses.)
+        records::kept_messages(&self.bytes, &mut self.scan, |m, data| {
+            if ids.contains(&m.channel_id) {
+                let at = kept.len();
+                kept.extend_from_slice(data);
+                messages.push(MessageRef {
+                    data: at..kept.len(),
+                    inflated: None,
+                    ..m.clone()
+                });
+            }
+            Ok::<(), std::convert::Infallible>(())
+        })
+        .map_err(|e| changed(&self.path, e))?;
+        let sources = std::mem::take(&mut self.scan.sources);
+        let mut scan = self.scan.clone();
+        self.scan.sources = sources;
+        for a in &mut scan.attachments {
+            let at = kept.len();
+            kept.extend_from_slice(&self.bytes[a.data.clone()]);
+            a.data = at..kept.len();
+        }
+        scan.messages = messages;
+        scan.count_only = false;
+        Ok(PartialLog {
+            log: LogReader::from_scan(self.path.clone(), kept, scan),
+            error: self.error(),
+        })
+    }
+}
+
+/// The error of a rewalk that found the file changed.
+fn changed(path: &Path, e: records::Rewalk<std::convert::Infallible>) -> ReadError {
+    match e {
+        records::Rewalk::Changed(offset) => ReadError::Io {
+            path: path.to_owned(),
+            source: std::io::Error::new(
+                std::io::ErrorKind::InvalidData,
+                format!("byte {offset}: the file changed while it was being read"),
+            ),
+        },
+        records::Rewalk::Stopped(never) => match never {},
+    }
 }
 
 /// Every channel of `scan`, by id, with counts and rates of the messages read (from the walk's
@@ -712,26 +980,12 @@ impl<T: DeserializeOwned> Iterator for Decoded<'_, T> {
                 continue;
             }
             let data = self.log.scan.payload(&self.log.bytes, m);
-            if let Some(value) = (self.fast)(data) {
-                return Some(Ok(Stamped {
-                    log_time_ns: m.log_time,
-                    offset: m.offset,
-                    value,
-                }));
-            }
-            return Some(match serde_json::from_slice(data) {
-                Ok(value) => Ok(Stamped {
-                    log_time_ns: m.log_time,
-                    offset: m.offset,
-                    value,
-                }),
-                Err(e) => Err(ReadError::Decode {
-                    path: self.log.path.clone(),
-                    offset: m.offset,
-                    topic: self.topic.clone(),
-                    reason: format!("not a {}: {e}", std::any::type_name::<T>()),
-                }),
-            });
+            return Some(decode_as(
+                &self.log.path,
+                &self.topic,
+                self.fast,
+                (m.log_time, m.offset, data),
+            ));
         }
         None
     }
