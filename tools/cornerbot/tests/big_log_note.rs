@@ -20,6 +20,16 @@ fn a_time_limit_that_allows_a_gigabyte_log_is_announced() {
             .replace(
                 "File(\"../paper/",
                 &format!("File(\"{}/scenarios/paper/", root().display()),
+            )
+            // The robot by its path: the scratch folder may lie outside the checkout (a
+            // CARGO_TARGET_DIR elsewhere), where the default robot file is not found.
+            .replacen(
+                "Scenario(",
+                &format!(
+                    "Scenario(\n    robot: {:?},",
+                    root().join("assets/robots/paper.ron").to_str().unwrap()
+                ),
+                1,
             ),
     )
     .unwrap();
