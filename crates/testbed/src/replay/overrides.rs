@@ -1,0 +1,147 @@
+//! Mapper overrides (`--mapper key=value`): [`apply_overrides`] sets fields of `MapperParams`
+//! by their dotted paths, with aliases ([`resolve_key`]) and other spellings of enum values, or
+//! a named variant, and validates the result.
+
+use mapper::MapperParams;
+use serde_json::Value;
+
+use super::{to_json, ReplayLogError};
+
+/// Optional mapper parameters (`group.field`): unset, they are left out of the JSON, which is
+/// why [`with_optional`] lists them, so that they can still be set.
+const OPTIONAL: [(&str, &str); 1] = [("odometry", "sigma_turn_floor_exterior")];
+
+/// `v` with every unset [`OPTIONAL`] parameter present as `null`.
+fn with_optional(mut v: Value) -> Value {
+    for (group, field) in OPTIONAL {
+        if let Some(Value::Object(g)) = v.get_mut(group) {
+            g.entry(field).or_insert(Value::Null);
+        }
+    }
+    v
+}
+
+/// Keys [`apply_overrides`] accepts besides dotted field paths of `MapperParams`, with the field
+/// they set.
+const ALIASES: [(&str, &str); 8] = [
+    ("r*", "r_star"),
+    ("rstar", "r_star"),
+    ("sigma_length", "odometry.sigma_length"),
+    ("sigma_turn", "odometry.sigma_turn"),
+    ("sigma_length_floor", "odometry.sigma_length_floor"),
+    ("sigma_turn_floor", "odometry.sigma_turn_floor"),
+    (
+        "sigma_turn_floor_exterior",
+        "odometry.sigma_turn_floor_exterior",
+    ),
+    ("nth_lap", "nth_lap.enabled"),
+];
+
+/// The mapper parameter an [`apply_overrides`] key names: its dotted field path, with aliases
+/// (`r*`, `sigma_length`, …) resolved and surrounding blanks removed. `variant` stays `variant`.
+#[must_use]
+pub fn resolve_key(key: &str) -> &str {
+    let key = key.trim();
+    ALIASES
+        .iter()
+        .find(|(a, _)| *a == key)
+        .map_or(key, |(_, k)| k)
+}
+
+/// Spellings of enum values accepted besides their serde names.
+const VALUE_ALIASES: [(&str, &str); 4] = [
+    ("n-minus-1", "n-minus-one"),
+    ("n_minus_1", "n-minus-one"),
+    ("n_minus_one", "n-minus-one"),
+    ("renormalized", "renormalised"),
+];
+
+/// Dotted paths of every leaf of a JSON object, for error messages.
+fn leaves(v: &Value, prefix: &str, out: &mut Vec<String>) {
+    if let Value::Object(m) = v {
+        for (k, v) in m {
+            let p = if prefix.is_empty() {
+                k.clone()
+            } else {
+                format!("{prefix}.{k}")
+            };
+            if v.is_object() {
+                leaves(v, &p, out);
+            } else {
+                out.push(p);
+            }
+        }
+    }
+}
+
+/// `base` with `overrides` applied, each `key=value`: `key` a field of `MapperParams` (dotted for
+/// nested ones: `odometry.sigma_length`, `nth_lap.enabled`; aliases `r*`, `sigma_length`, …),
+/// `value` a number, `true`/`false`, or an enum name (`eta=paper|renormalised`,
+/// `dof=n|n-minus-1`, `bpa=mass-conserving|printed`), or `variant=NAME` for a named
+/// [`Variant`](crate::variant::Variant) (η, dof and b.p.a. reading at once). The result is validated.
+pub fn apply_overrides(
+    base: &MapperParams,
+    overrides: &[String],
+) -> Result<MapperParams, ReplayLogError> {
+    let mut v = with_optional(to_json(base));
+    let mut seen: Vec<(&str, &str)> = Vec::new();
+    for given in overrides {
+        let bad = |reason: String| ReplayLogError::Override {
+            given: given.clone(),
+            reason,
+        };
+        let Some((key, value)) = given.split_once('=') else {
+            return Err(bad("expected key=value, e.g. beta=0.999".into()));
+        };
+        let key = resolve_key(key);
+        // A key given twice is a slip (only the last would count): say so rather than guess.
+        if let Some((_, first)) = seen.iter().find(|(k, _)| *k == key) {
+            return Err(bad(format!(
+                "`{key}` is already given (`{first}`); give each parameter once"
+            )));
+        }
+        seen.push((key, given));
+        let value = value.trim();
+        let value = VALUE_ALIASES
+            .iter()
+            .find(|(a, _)| *a == value)
+            .map_or(value, |(_, k)| k);
+        if key == "variant" {
+            // A named variant sets η, dof and the b.p.a. reading together.
+            let variant = crate::variant::Variant::parse(value).map_err(bad)?;
+            let current: MapperParams =
+                serde_json::from_value(v.clone()).map_err(|e| bad(e.to_string()))?;
+            v = to_json(&variant.apply(current));
+            continue;
+        }
+        let mut slot = &mut v;
+        for part in key.split('.') {
+            match slot.get_mut(part) {
+                Some(s) if !part.is_empty() => slot = s,
+                _ => {
+                    let mut keys = Vec::new();
+                    leaves(&with_optional(to_json(base)), "", &mut keys);
+                    return Err(bad(format!(
+                        "no mapper parameter `{key}`; known: {}",
+                        keys.join(", ")
+                    )));
+                }
+            }
+        }
+        if slot.is_object() {
+            return Err(bad(format!(
+                "`{key}` is a group of parameters; set one of its fields (`{key}.…`)"
+            )));
+        }
+        *slot = serde_json::from_str(value).unwrap_or_else(|_| Value::String(value.to_owned()));
+    }
+    let params: MapperParams = serde_json::from_value(v).map_err(|e| ReplayLogError::Override {
+        given: overrides.join(" "),
+        reason: e.to_string(),
+    })?;
+    params.validate().map_err(|e| ReplayLogError::Override {
+        given: overrides.join(" "),
+        reason: e.to_string(),
+    })?;
+    Ok(params)
+}
