@@ -278,28 +278,16 @@ impl BehaviorParams {
     /// follow a wall and detect its corners at all. Scenario files are checked with it when
     /// they load; a [`WallFollower`](crate::WallFollower) is not, so a log recorded with such
     /// settings still replays.
-    /// - `interior_distance` must exceed `follow_distance`, else the robot steers away from the
-    ///   wall ahead before it is near enough to count as a corner.
     /// - The diagonal ranger's reading of the followed wall, with the robot parallel to it at
     ///   `follow_distance`, must be shorter than `lost_reading`, else the wall is "lost" all the
     ///   time and every stretch of wall reads as an exterior corner.
+    /// - `interior_distance` must exceed `follow_distance`, else the robot steers away from the
+    ///   wall ahead before it is near enough to count as a corner (checked second: no
+    ///   interior_distance helps a follow distance refused above).
     pub fn check_for_robot(&self, spec: &hal::RobotSpec) -> Result<(), ParamError> {
         self.validate()?;
-        if self.interior_distance <= self.follow_distance {
-            return Err(ParamError::Inconsistent {
-                field: "interior_distance",
-                value: self.interior_distance,
-                reason: format!(
-                    "it must be larger than follow_distance ({} m): the interior turn starts when \
-                     the wall ahead is interior_distance from the axle, and a robot that must come \
-                     closer to it than to the followed wall steers away from it and never detects \
-                     the corner (with follow_distance {} m, try interior_distance {:.2} m)",
-                    hal::source::num(self.follow_distance),
-                    hal::source::num(self.follow_distance),
-                    self.follow_distance + 0.02,
-                ),
-            });
-        }
+        // The follow distance's own limit first: when it is past it, no interior_distance
+        // helps, so suggesting one would only lead to this second refusal.
         let g = crate::wall::Geometry::new(spec, self.side);
         // Canonical frame: the wall on the right, the line y = -follow_distance.
         let toward_wall = -g.diag.heading.sin();
@@ -320,6 +308,32 @@ impl BehaviorParams {
                     ),
                 });
             }
+        }
+        if self.interior_distance <= self.follow_distance {
+            // A default the file never wrote is easy to miss in the message.
+            let default = Self::default().interior_distance;
+            let note = if self.interior_distance == default {
+                format!(
+                    "; {} m is interior_distance's default: set it with follow_distance",
+                    hal::source::num(default)
+                )
+            } else {
+                String::new()
+            };
+            return Err(ParamError::Inconsistent {
+                field: "interior_distance",
+                value: self.interior_distance,
+                reason: format!(
+                    "it must be larger than follow_distance ({} m): the interior turn starts when \
+                     the wall ahead is interior_distance from the axle, and a robot that must come \
+                     closer to it than to the followed wall steers away from it and never detects \
+                     the corner (with follow_distance {} m, try interior_distance {:.2} m){}",
+                    hal::source::num(self.follow_distance),
+                    hal::source::num(self.follow_distance),
+                    self.follow_distance + 0.02,
+                    note,
+                ),
+            });
         }
         Ok(())
     }
