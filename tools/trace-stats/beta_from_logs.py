@@ -14,7 +14,8 @@ A run stops a few corners after it closes its loop, so a β stricter than the on
 with often decides nothing within its log: such a run is counted as `cut short`, not as undecided.
 To judge stricter βs, record with `mapper: (beta: 0.9999999)` in the scenario, so that every run
 goes on to its lap limit. Logs without the corner matching (a board run, a log cut short by a
-kill, a log older than the record) are counted as `unscored`.
+kill, a log older than the record) are counted as `unscored`; a damaged one (a run killed
+mid-write) is read in part, as `cornerbot replay` reads it, and named under the table.
 
 Arguments after `--` are more mapper settings for every re-evaluation (`eta=renormalised`,
 `variant=printed-bpa`, …; each becomes a `--mapper`). Only the Python standard library is needed.
@@ -31,7 +32,7 @@ import os
 import subprocess
 import sys
 
-from study_args import REPO, default_binary, numbers
+from study_args import default_binary, numbers
 from study_args import die as _die
 
 OUTCOMES = ["correct", "incorrect_accepted", "correct_never_made", "undecided"]
@@ -48,18 +49,25 @@ def betas(text):
 
 
 def reevaluate(binary, log, beta, extra):
-    """`cornerbot replay LOG --mapper beta=B … --json`: the report."""
+    """`cornerbot replay LOG --mapper beta=B … --json`: the report, and the damage (None, or
+    replay's message) of a log that replay could read only in part (a run killed mid-write)."""
     cmd = [binary, "replay", log, "--mapper", f"beta={beta:g}"]
     for setting in extra:
         cmd += ["--mapper", setting]
     cmd.append("--json")
     try:
-        done = subprocess.run(cmd, capture_output=True, text=True, cwd=REPO)
+        # From the caller's folder, as LOG and --binary were given (not the repository's).
+        done = subprocess.run(cmd, capture_output=True, text=True)
     except OSError as e:
         die(f"{binary}: cannot run: {e.strerror} (build it: cargo build --release -p cornerbot)")
     if done.returncode != 0:
-        die(f"`{' '.join(cmd)}` failed:\n{done.stderr.strip()}")
-    return json.loads(done.stdout)
+        # A damaged log's readable part is still reported (docs/json-outputs.md): count it.
+        try:
+            report = json.loads(done.stdout)
+            return report["partial"]["reevaluation"], report["damage"]["error"]
+        except (ValueError, KeyError, TypeError):
+            die(f"`{' '.join(cmd)}` failed:\n{done.stderr.strip()}")
+    return json.loads(done.stdout), None
 
 
 def category(report):
@@ -72,7 +80,10 @@ def category(report):
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap = argparse.ArgumentParser(
+        description=__doc__.split("\n\n")[0],
+        epilog="Arguments after -- are more mapper settings for every re-evaluation "
+               "(KEY=VALUE, as for `cornerbot replay --mapper`).")
     ap.add_argument("logs", nargs="+", help="MCAP logs of `cornerbot run`")
     ap.add_argument("--betas", type=betas, default=betas("0.9,0.99,0.999,0.9999"),
                     help="β values to try (default 0.9,0.99,0.999,0.9999)")
@@ -96,14 +107,17 @@ def main(argv=None):
             die(f"{log}: no such file")
 
     rows = []
+    damaged = {}
     for beta in args.betas:
         counts = dict.fromkeys(COLUMNS, 0)
         runs = []
         for log in args.logs:
-            report = reevaluate(args.binary, log, beta, extra)
+            report, damage = reevaluate(args.binary, log, beta, extra)
+            if damage is not None:
+                damaged.setdefault(log, damage)
             c = category(report)
             counts[c] += 1
-            runs.append({"log": log, "category": c,
+            runs.append({"log": log, "category": c, "damage": damage,
                          "accepted_vertex": report["reevaluated"]["accepted_vertex"]})
         judged = sum(counts[o] for o in OUTCOMES)
         rows.append({
@@ -131,6 +145,11 @@ def main(argv=None):
     if any(r["counts"]["unscored"] for r in rows):
         print("\nunscored: the log holds no corner matching (not a simulated `cornerbot run`, "
               "or cut short by a kill)")
+    if damaged:
+        print(f"\ndamaged: {len(damaged)} log(s) read in part, as `cornerbot replay` reads them "
+              "(`cornerbot recover` keeps their whole chunks):")
+        for log, damage in damaged.items():
+            print(f"- {damage}")
     if args.json:
         try:
             with open(args.json, "w", encoding="utf-8") as f:
