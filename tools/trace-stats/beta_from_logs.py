@@ -90,7 +90,6 @@ def main(argv=None):
     ap.add_argument("--binary", default=default_binary(),
                     help="the cornerbot program (default: the release build)")
     ap.add_argument("--json", help="write every figure to this file")
-    ap.add_argument("extra", nargs="*", help=argparse.SUPPRESS)
     if argv is None:
         argv = sys.argv[1:]
     extra = []
@@ -103,8 +102,13 @@ def main(argv=None):
             die(f"after --: {setting!r}: want mapper settings KEY=VALUE other than beta "
                 "(β is the grid: --betas)")
     for log in args.logs:
+        if os.path.isdir(log):
+            die(f"{log}: a folder; give the log in it (e.g. {os.path.join(log, 'run.mcap')})")
         if not os.path.isfile(log):
             die(f"{log}: no such file")
+    # Before the re-evaluations, not after them.
+    if args.json and not os.path.isdir(os.path.dirname(args.json) or "."):
+        die(f"{args.json}: cannot write: its folder does not exist")
 
     rows = []
     damaged = {}

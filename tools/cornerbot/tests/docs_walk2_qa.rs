@@ -81,6 +81,15 @@ fn beta_from_logs_takes_relative_paths_and_counts_a_cut_log_as_unscored() {
     assert!(out.contains("damaged: 1 log(s) read in part"), "{out}");
     assert!(out.contains("- cut.mcap: byte "), "{out}");
 
+    // A run's folder given for its log: said so, and where the log is (was "no such file").
+    let o = beta_from_logs(dir, &["room"]).unwrap();
+    let (_, err) = text(&o);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("room: a folder; give the log in it (e.g. room/run.mcap)"),
+        "{err}"
+    );
+
     // A file that is no log at all still stops it, naming the file.
     std::fs::write(dir.join("notes.mcap"), "not a log").unwrap();
     let o = beta_from_logs(dir, &["notes.mcap"]).unwrap();
