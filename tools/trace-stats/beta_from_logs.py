@@ -10,6 +10,8 @@ would score itself. This is how β is tuned on logs (issue 5), with the false al
     done
     python3 tools/trace-stats/beta_from_logs.py out/comb-*/run.mcap --betas 0.9,0.99,0.999,0.9999
 
+or record a whole sweep's runs at once (`sweep --physics … --log-dir logs`) and pass `logs/*.mcap`.
+
 A run stops a few corners after it closes its loop, so a β stricter than the one it was recorded
 with often decides nothing within its log: such a run is counted as `cut short`, not as undecided.
 To judge stricter βs, record with `mapper: (beta: 0.9999999)` in the scenario, so that every run

@@ -16,6 +16,7 @@ use crate::physics_sweep::{
     PhysicsSweepHeader, PhysicsSweepResult, STATS_COLUMNS,
 };
 use crate::scenario::Scenario;
+use crate::sweep_log::SweepLogs;
 
 /// What to compare.
 #[derive(Clone, Debug)]
@@ -31,6 +32,8 @@ pub struct CompareConfig {
     pub seed: u64,
     /// Settings of every run.
     pub params: PhysicsRunParams,
+    /// Record every run to its own MCAP log ([`crate::sweep_log`]; one scenario file).
+    pub logs: Option<SweepLogs>,
 }
 
 impl CompareConfig {
@@ -43,6 +46,7 @@ impl CompareConfig {
             runs: self.runs,
             seed: self.seed,
             params: self.params.clone(),
+            logs: self.logs.clone(),
         }
     }
 }

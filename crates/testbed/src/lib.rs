@@ -6,6 +6,7 @@
 //! - [`sweep`]: the Fig. 3 experiment — worlds × σ% × runs × variants, in parallel, deterministic.
 //! - [`physics_sweep`]: the Fig. 3 table through the physics pipeline (noise profiles × scenarios).
 //! - [`compare`]: one scenario under several noise profiles, side by side.
+//! - [`sweep_log`]: every run of a physics sweep or comparison recorded to its own log.
 //! - [`shard`]: sweeps split for a batch scheduler (`--shard K/N`) and merged back.
 //! - [`parallel`]: the parallel map they run on, its results and its first error in job order.
 //! - [`report`]: the Fig. 3 table (markdown) and CSV; [`grid_svg`]: the same table as a picture.
@@ -77,6 +78,7 @@ pub mod scored_run;
 pub mod seed;
 pub mod shard;
 pub mod sweep;
+pub mod sweep_log;
 pub mod trace;
 pub mod variant;
 pub mod virtual_board;

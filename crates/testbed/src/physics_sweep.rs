@@ -15,6 +15,7 @@
 //! gives (e.g. a `Custom(…)` profile).
 
 use std::fmt::Write as _;
+use std::path::PathBuf;
 
 use crate::parallel::map_in_order;
 use serde::{Deserialize, Serialize};
@@ -27,6 +28,7 @@ use crate::physics_run::{
 };
 use crate::scenario::{Limits, PhysicsTiming, Scenario};
 use crate::seed::{name_hash, run_seed};
+use crate::sweep_log::{SweepLogError, SweepLogs};
 use crate::{Outcome, OutcomeCounts};
 use behaviors::BehaviorParams;
 use mapper::MapperParams;
@@ -92,6 +94,9 @@ pub struct PhysicsSweepConfig {
     pub seed: u64,
     /// Settings of every run (lap limit, behaviours, mapper, matching).
     pub params: PhysicsRunParams,
+    /// Record every run to its own MCAP log ([`crate::sweep_log`]); `None`: no logs. The
+    /// results are the same either way.
+    pub logs: Option<SweepLogs>,
 }
 
 /// Why a physics sweep could not be done.
@@ -133,6 +138,26 @@ pub enum PhysicsSweepError {
         seed: u64,
         /// The cause.
         source: Box<PhysicsRunError>,
+    },
+    /// [`SweepLogs::scenario_files`] does not name one file per scenario.
+    #[error("the sweep's logs name {files} scenario files for {scenarios} scenarios")]
+    LogFiles {
+        /// Files named.
+        files: usize,
+        /// Scenarios swept.
+        scenarios: usize,
+    },
+    /// Two runs would write the same log file (two scenario or profile names that differ only
+    /// in characters a file name replaces).
+    #[error("{}: two runs would write this log (scenario or profile names that differ only in characters replaced in file names); rename one", hal::source::shown(.0))]
+    LogClash(PathBuf),
+    /// A run's log could not be written.
+    #[error("{}: {source}", hal::source::shown(path))]
+    Log {
+        /// The log.
+        path: PathBuf,
+        /// The cause.
+        source: Box<SweepLogError>,
     },
 }
 
@@ -473,7 +498,7 @@ impl PhysicsSweepConfig {
     }
 
     /// Check the sweep before any work.
-    pub(crate) fn validate(&self) -> Result<(), PhysicsSweepError> {
+    pub fn validate(&self) -> Result<(), PhysicsSweepError> {
         if self.scenarios.is_empty() {
             return Err(PhysicsSweepError::Empty("no scenarios"));
         }
@@ -491,10 +516,37 @@ impl PhysicsSweepConfig {
                 return Err(PhysicsSweepError::DuplicateScenario(s.name.clone()));
             }
         }
+        if let Some(logs) = &self.logs {
+            if logs.scenario_files.len() != self.scenarios.len() {
+                return Err(PhysicsSweepError::LogFiles {
+                    files: logs.scenario_files.len(),
+                    scenarios: self.scenarios.len(),
+                });
+            }
+            let noise = self.noises[0].name();
+            for (i, s) in self.scenarios.iter().enumerate() {
+                let path = logs.path(&s.name, &noise, 0, self.runs);
+                if self.scenarios[..i]
+                    .iter()
+                    .any(|o| logs.path(&o.name, &noise, 0, self.runs) == path)
+                {
+                    return Err(PhysicsSweepError::LogClash(path));
+                }
+            }
+        }
         for (i, row) in self.noises.iter().enumerate() {
             let name = row.name();
             if self.noises[..i].iter().any(|o| o.name() == name) {
                 return Err(PhysicsSweepError::DuplicateNoise(name));
+            }
+            if let Some(logs) = &self.logs {
+                let path = logs.path(&self.scenarios[0].name, &name, 0, self.runs);
+                if self.noises[..i]
+                    .iter()
+                    .any(|o| logs.path(&self.scenarios[0].name, &o.name(), 0, self.runs) == path)
+                {
+                    return Err(PhysicsSweepError::LogClash(path));
+                }
             }
             // The `own` row runs each scenario's profile, checked when its file was loaded.
             if let NoiseRow::Profile(p) = row {
@@ -545,19 +597,44 @@ impl PhysicsSweepConfig {
         }
     }
 
-    /// Do job `job` (scenario → profile → run order).
-    pub(crate) fn run_job(&self, job: u64) -> Result<PhysicsRunSummary, PhysicsSweepError> {
+    /// Job `job`'s scenario (its index), profile and run number (scenario → profile → run
+    /// order).
+    fn job(&self, job: u64) -> (usize, NoiseRow, u32) {
         let runs = u64::from(self.runs);
         let m = self.noises.len() as u64;
         let run = (job % runs) as u32;
         let row = self.noises[((job / runs) % m) as usize];
-        let base = &self.scenarios[(job / runs / m) as usize];
+        ((job / runs / m) as usize, row, run)
+    }
+
+    /// The log job `job` writes ([`crate::sweep_log`]), if the sweep records logs. `job` must
+    /// be below [`Self::total_runs`].
+    #[must_use]
+    pub fn log_path(&self, job: u64) -> Option<PathBuf> {
+        let logs = self.logs.as_ref()?;
+        let (column, row, run) = self.job(job);
+        Some(logs.path(&self.scenarios[column].name, &row.name(), run, self.runs))
+    }
+
+    /// Do job `job` (scenario → profile → run order).
+    pub(crate) fn run_job(&self, job: u64) -> Result<PhysicsRunSummary, PhysicsSweepError> {
+        let (column, row, run) = self.job(job);
+        let base = &self.scenarios[column];
         let seed = physics_run_seed(self.seed, &base.name, &row.name(), u64::from(run));
         let scenario = base
             .clone()
             .with_seed(seed)
             .with_noise(row.for_scenario(base));
-        run_physics(&scenario, &self.params)
+        let result = match (&self.logs, self.log_path(job)) {
+            (Some(logs), Some(path)) => logs
+                .record_run(&path, &logs.scenario_files[column], &scenario, &self.params)
+                .map_err(|e| PhysicsSweepError::Log {
+                    path,
+                    source: Box::new(e),
+                })?,
+            _ => run_physics(&scenario, &self.params),
+        };
+        result
             .map(|r| PhysicsRunSummary::from(&r))
             .map_err(|source| PhysicsSweepError::Run {
                 scenario: base.name.clone(),

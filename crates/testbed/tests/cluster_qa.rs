@@ -52,6 +52,7 @@ fn physics_parts() -> [String; 2] {
             trajectory_hz: 1.0,
             ..PhysicsRunParams::default()
         },
+        logs: None,
     };
     let part = run_physics_sweep_shard(&cfg, Shard::new(0, 2).unwrap(), &|| {}).unwrap();
     [

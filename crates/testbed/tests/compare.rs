@@ -24,6 +24,7 @@ fn two_profiles_side_by_side() {
             max_laps: Some(3),
             ..PhysicsRunParams::default()
         },
+        logs: None,
     };
     let r = run_compare(&cfg, &|| {}).unwrap();
     assert_eq!(r.scenario, "w2-l-room");
@@ -112,6 +113,7 @@ fn the_own_row_keeps_each_scenario_files_noise() {
             max_laps: Some(1),
             ..PhysicsRunParams::default()
         },
+        logs: None,
     };
     let r = run_physics_sweep(&cfg, &|| {}).unwrap();
     assert_eq!(r.header.noises, ["own", "ideal"]);

@@ -682,6 +682,7 @@ fn part_files() -> &'static [(String, String, String)] {
                 trajectory_hz: 0.0,
                 ..PhysicsRunParams::default()
             },
+            logs: None,
         };
         let json = |p: &Part| serde_json::to_string_pretty(p).unwrap();
         let mut out = Vec::new();

@@ -107,6 +107,7 @@ fn physics_config() -> PhysicsSweepConfig {
             trajectory_hz: 1.0,
             ..PhysicsRunParams::default()
         },
+        logs: None,
     }
 }
 

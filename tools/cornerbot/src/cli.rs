@@ -266,6 +266,24 @@ pub struct SweepArgs {
     /// Output, sharding, threads and progress.
     #[command(flatten)]
     pub batch: BatchArgs,
+    /// With --physics: a log of every run.
+    #[command(flatten)]
+    pub logs: LogDirArgs,
+}
+
+/// Recording every run of a physics sweep or comparison.
+#[derive(Debug, Args)]
+pub struct LogDirArgs {
+    /// Record every run to its own MCAP log in this folder (made if missing), as `run` records
+    /// one: DIR/SCENARIO_NOISE_runNN.mcap (`:` and other characters a file name should not hold
+    /// become `-`). Each replays, and `replay LOG --mapper …` scores its re-evaluation, so a β
+    /// study can use every run of the sweep. About 40 kB per simulated second each (a quarter
+    /// with --log-compression lz4). With --shard, the shard's runs
+    #[arg(long, value_name = "DIR")]
+    pub log_dir: Option<PathBuf>,
+    /// Compress those logs' chunks: none, lz4 or zstd (as for `run`)
+    #[arg(long, value_enum, default_value_t = LogCompression::None, requires = "log_dir")]
+    pub log_compression: LogCompression,
 }
 
 /// Flags every batch command (sweeps, comparisons) shares.
@@ -322,6 +340,9 @@ pub struct CompareArgs {
     /// Output, sharding, threads and progress.
     #[command(flatten)]
     pub batch: BatchArgs,
+    /// A log of every run.
+    #[command(flatten)]
+    pub logs: LogDirArgs,
 }
 
 #[derive(Debug, Args)]

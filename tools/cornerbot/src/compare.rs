@@ -36,9 +36,24 @@ pub fn run(args: CompareArgs) -> Result<()> {
             max_laps: args.max_laps,
             ..PhysicsRunParams::default()
         },
+        logs: None,
     };
     let total = config.as_sweep().total_runs();
     check_runs(args.runs, total)?;
+    let config = CompareConfig {
+        logs: crate::physics_sweep::sweep_logs(
+            &args.logs,
+            &config.as_sweep(),
+            std::slice::from_ref(&file),
+            args.batch.shard,
+            &[
+                ("--json", args.batch.json.as_deref()),
+                ("--csv", args.csv.as_deref()),
+                ("--svg", args.batch.svg.as_deref()),
+            ],
+        )?,
+        ..config
+    };
     let pool = crate::sweep::rayon_pool(args.batch.threads)?;
     let started = std::time::Instant::now();
     // Created before the runs, so that a bad path fails at once.

@@ -1,7 +1,7 @@
 //! `cornerbot sweep --physics`: the Fig. 3 table through the physics pipeline, rows noise
 //! profiles, columns physics scenarios.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context, Result};
 use testbed::hal::source::shown;
@@ -10,10 +10,11 @@ use testbed::physics_sweep::{
     markdown, run_physics_sweep, NoiseProfile, NoiseRow, PhysicsSweepConfig, PHYSICS_SCENARIOS,
 };
 use testbed::scenario::Scenario;
-use testbed::shard::{run_physics_sweep_shard, Part};
+use testbed::shard::{run_physics_sweep_shard, Part, Shard};
+use testbed::sweep_log::SweepLogs;
 use testbed::world_files;
 
-use crate::cli::SweepArgs;
+use crate::cli::{LogCompression, LogDirArgs, SweepArgs};
 use crate::merge::{part_output, present, write_json, Output};
 
 pub fn run(args: SweepArgs) -> Result<()> {
@@ -76,8 +77,23 @@ pub fn run(args: SweepArgs) -> Result<()> {
             max_laps: args.max_laps,
             ..PhysicsRunParams::default()
         },
+        logs: None,
     };
     crate::sweep::check_runs(args.runs, config.total_runs())?;
+    let config = PhysicsSweepConfig {
+        logs: sweep_logs(
+            &args.logs,
+            &config,
+            &files,
+            args.batch.shard,
+            &[
+                ("--json", args.batch.json.as_deref()),
+                ("--csv", args.csv.as_deref()),
+                ("--svg", args.batch.svg.as_deref()),
+            ],
+        )?,
+        ..config
+    };
     let pool = crate::sweep::rayon_pool(args.batch.threads)?;
     let started = std::time::Instant::now();
     // Created before the runs, so that a bad path fails at once.
@@ -259,4 +275,63 @@ pub fn parse_rows(names: &[String]) -> Result<Vec<NoiseRow>> {
             Ok(NoiseRow::Profile(profile))
         })
         .collect()
+}
+
+/// `--log-dir`: the sweep's logs ([`testbed::sweep_log`]), checked before any run — no log may
+/// replace an input, an output or a file that is not an earlier log — and the folder made. Says
+/// first when the logs may be large. `None` without `--log-dir`.
+pub fn sweep_logs(
+    args: &LogDirArgs,
+    config: &PhysicsSweepConfig,
+    files: &[PathBuf],
+    shard: Option<Shard>,
+    outputs: &[(&str, Option<&Path>)],
+) -> Result<Option<SweepLogs>> {
+    let Some(dir) = &args.log_dir else {
+        return Ok(None);
+    };
+    if dir.exists() && !dir.is_dir() {
+        bail!("--log-dir {}: exists and is not a folder", shown(dir));
+    }
+    let logs = SweepLogs {
+        dir: dir.clone(),
+        scenario_files: files.to_vec(),
+        compression: args.log_compression.into(),
+        command_line: crate::observer::command_line()?,
+    };
+    let config = PhysicsSweepConfig {
+        logs: Some(logs),
+        ..config.clone()
+    };
+    // A clash of two file names is the sweep's own error, said before anything is checked.
+    config.validate()?;
+    let inputs = scenario_inputs(files, &config.scenarios);
+    let mut others: Vec<(&Path, &str)> = inputs.iter().map(|(p, w)| (*p, w.as_str())).collect();
+    others.extend(outputs.iter().filter_map(|(flag, p)| p.map(|p| (p, *flag))));
+    let shard = shard.unwrap_or(Shard::WHOLE);
+    let total = config.total_runs();
+    for job in shard.jobs(total) {
+        let path = config.log_path(job).expect("the config records logs");
+        crate::files::check_log_target(&path, "--log-dir", &others)?;
+    }
+    let bytes: f64 = config
+        .scenarios
+        .iter()
+        .map(|s| s.physics_config().max_log_bytes())
+        .sum::<f64>()
+        * f64::from(config.runs)
+        * config.noises.len() as f64
+        * shard.len(total) as f64
+        / total as f64;
+    if bytes > crate::run::BIG_LOG_BYTES && args.log_compression == LogCompression::None {
+        eprintln!(
+            "note: --log-dir: {} logs of up to about {:.1} GB in all if every run goes on to \
+             its limit (a run usually stops soon after it closes its loop: the bundled L-room's \
+             log is 18 MB); --log-compression lz4 records about a quarter of that",
+            shard.len(total),
+            bytes / 1e9
+        );
+    }
+    std::fs::create_dir_all(dir).with_context(|| format!("--log-dir {}", shown(dir)))?;
+    Ok(config.logs)
 }

@@ -356,7 +356,7 @@ fn write(path: &Path, text: &str) -> Result<()> {
 }
 
 /// A log above this many bytes is announced before the run starts.
-const BIG_LOG_BYTES: f64 = 1e9;
+pub(crate) const BIG_LOG_BYTES: f64 = 1e9;
 
 /// Say before the run when its time limit allows a log of more than [`BIG_LOG_BYTES`] (the
 /// bundled scenarios stay far below: the corridor's 6400 s at most ~250 MB), so that a long run

@@ -16,6 +16,12 @@ pub fn run(args: SweepArgs) -> Result<()> {
     if args.physics {
         return crate::physics_sweep::run(args);
     }
+    if args.logs.log_dir.is_some() {
+        bail!(
+            "--log-dir records physics runs (add --physics); the idealised sweep's runs have no \
+             frames to log (`cornerbot trace` writes one run's mapper events)"
+        );
+    }
     let bundled = world_files::bundled(world_files::PAPER_WORLDS);
     let paths = if args.worlds.is_empty() {
         vec![bundled.clone()]
