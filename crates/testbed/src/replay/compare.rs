@@ -8,7 +8,7 @@ use std::path::Path;
 use behaviors::Step;
 use hal::{CornerEvent, MotorCommand, Pose2, SensorFrame, Truth};
 use mapper::{Mapper, MapperEvent};
-use runlog::{ReadError, Stamped};
+use runlog::{LogReader, ReadError, Stamped};
 use serde_json::Value;
 
 use super::report::{ChannelCount, Divergence, Recovered, ReplayReport};
@@ -31,6 +31,56 @@ impl<T: Clone> Recorded<T> for Vec<Stamped<T>> {
 
     fn total(&mut self) -> usize {
         self.len()
+    }
+}
+
+/// A channel's recorded JSON messages as their texts, each decoded when it is compared: held
+/// decoded, a long run's mapper events took about 12 times their size in the log (0.7 GB for
+/// 4 h of a room that never closed its loop).
+pub(super) struct JsonTexts(Vec<Stamped<Box<[u8]>>>);
+
+impl JsonTexts {
+    /// The mapper events of `log`, each checked to be JSON first (the error of a message that
+    /// is not, at its offset, as `LogReader::mapper_events` gives it), so that decoding one
+    /// again to compare it cannot fail.
+    pub(super) fn mapper_events(log: &LogReader) -> Result<Self, ReplayLogError> {
+        for m in log.mapper_events() {
+            m.map_err(ReplayLogError::Open)?;
+        }
+        let texts = log
+            .payloads(runlog::topic::MAPPER, None)
+            .map_err(ReplayLogError::Open)?;
+        Ok(Self(
+            texts
+                .into_iter()
+                .map(|m| Stamped {
+                    log_time_ns: m.log_time_ns,
+                    offset: m.offset,
+                    value: m.value.into(),
+                })
+                .collect(),
+        ))
+    }
+
+    /// Leave out the messages from log time `end_ns` on (`super::cut`).
+    pub(super) fn cut(&mut self, end_ns: Option<u64>) {
+        super::cut(&mut self.0, end_ns);
+    }
+}
+
+impl Recorded<Value> for JsonTexts {
+    fn at(&mut self, i: usize) -> Option<Stamped<Value>> {
+        let m = self.0.get(i)?;
+        Some(Stamped {
+            log_time_ns: m.log_time_ns,
+            offset: m.offset,
+            // Checked when read (`mapper_events`).
+            value: serde_json::from_slice(&m.value).ok()?,
+        })
+    }
+
+    fn total(&mut self) -> usize {
+        self.0.len()
     }
 }
 
@@ -149,7 +199,7 @@ pub(super) struct Comparer<C, R> {
     /// exact, so equal text is the same command), decoded only when the texts differ.
     pub(super) commands: Expect<C, R>,
     pub(super) corners: Expect<CornerEvent>,
-    pub(super) mapper: Expect<Value>,
+    pub(super) mapper: Expect<Value, JsonTexts>,
     pub(super) divergence: Option<Divergence>,
     /// A recorded command that is not a command: (byte offset, reason).
     pub(super) bad_command: Option<(u64, String)>,

@@ -40,7 +40,9 @@ struct Batch {
     command_text: Vec<u8>,
     command_ends: Vec<usize>,
     corners: Vec<CornerEvent>,
-    mapper: Vec<Value>,
+    /// The mapper events' JSON texts, decoded only to be compared (held decoded, a long run's
+    /// events took about 12 times their size).
+    mapper: Vec<Box<[u8]>>,
 }
 
 impl Batch {
@@ -169,10 +171,9 @@ fn read(
                     Ok(c) => batch.corners.push(c),
                     Err(_) => ok = false,
                 },
-                Kind::Mapper => match serde_json::from_slice(data) {
-                    Ok(v) => batch.mapper.push(v),
-                    Err(_) => ok = false,
-                },
+                // Checked when compared: a message that is not JSON differs, and one never
+                // compared leaves the counts apart; either way the thorough path says so.
+                Kind::Mapper => batch.mapper.push(data.into()),
                 Kind::Start => {
                     seen_start.get_or_insert(m.offset);
                 }
@@ -213,7 +214,7 @@ struct Feed {
     /// Decodes them (most repeat the last one's wheels, which it then does not parse).
     commands: runlog::MotorCommandReader,
     corners: Vec<CornerEvent>,
-    mapper: Vec<Value>,
+    mapper: Vec<Box<[u8]>>,
     /// Messages of each kind compared so far.
     compared: [usize; 3],
     /// The replay differs from the recording.
@@ -358,7 +359,9 @@ impl RunObserver for Compare<'_> {
     ) -> Result<(), ObserverError> {
         for e in events {
             let got = to_json(e);
-            self.next(2, |f, i| f.mapper[i] == got);
+            self.next(2, |f, i| {
+                serde_json::from_slice::<Value>(&f.mapper[i]).is_ok_and(|v| v == got)
+            });
         }
         Ok(())
     }

@@ -8,7 +8,7 @@ use std::sync::mpsc;
 use hal::{MotorCommand, SensorFrame};
 use runlog::{LogReader, ReadError, ReplayError, ReplayRobot, Stamped};
 
-use super::compare::{report_of, Comparer, Expect};
+use super::compare::{report_of, Comparer, Expect, JsonTexts};
 use super::setup::run_params;
 use super::{collect, cut, open, setup_of, ReplayLogError, ReplayOptions, ReplayReport};
 use crate::robot_run::{run_robot, RunError};
@@ -27,10 +27,10 @@ pub(super) fn in_memory(
     let recorded = |end: Option<u64>| -> Result<Comparer<&[u8], Texts<'_>>, ReplayLogError> {
         let mut commands = log.command_payloads().map_err(ReplayLogError::Open)?;
         let mut corners = collect(log.corners())?;
-        let mut mapper_events = collect(log.mapper_events())?;
+        let mut mapper_events = JsonTexts::mapper_events(&log)?;
         cut(&mut commands, end);
         cut(&mut corners, end);
-        cut(&mut mapper_events, end);
+        mapper_events.cut(end);
         Ok(Comparer {
             commands: Expect::new(runlog::topic::COMMANDS, commands),
             corners: Expect::new(runlog::topic::CORNERS, corners),

@@ -213,7 +213,12 @@ pub fn reevaluate(path: &Path, overrides: &[String]) -> Result<ReevaluationRepor
     let (log, damage) = (partial.log, partial.error);
     let (setup, damage) = setup_of(&log, damage)?;
     let corners = collect(log.corners())?;
-    let recorded_events = collect(log.mapper_events())?;
+    // The recorded mapper events are read twice, each time one at a time (held decoded, a long
+    // run's events took about 12 times their size in the log: 0.7 GB for 4 h of a room that
+    // never closed); this first pass finds a message that is not JSON, as before.
+    for m in log.mapper_events() {
+        m.map_err(ReplayLogError::Open)?;
+    }
     let Some(start) = setup.mapper else {
         // As in `setup_of`: of a damaged log, the mapper start may lie beyond the damage, and
         // "the run reached no corner" would mislead.
@@ -233,9 +238,10 @@ pub fn reevaluate(path: &Path, overrides: &[String]) -> Result<ReevaluationRepor
     let truth = corner_truth_of(path, &log)?;
 
     let mut recorded = ClosingOutcome::default();
-    for m in &recorded_events {
+    for m in log.mapper_events() {
+        let m = m.map_err(ReplayLogError::Open)?;
         let e: MapperEvent =
-            serde_json::from_value(m.value.clone()).map_err(|e| ReplayLogError::Setup {
+            serde_json::from_value(m.value).map_err(|e| ReplayLogError::Setup {
                 path: path.to_owned(),
                 offset: Some(m.offset),
                 reason: format!(

@@ -23,7 +23,7 @@ use std::path::Path;
 use hal::{MotorCommand, SensorFrame};
 use runlog::{PartialWalk, RawMessage, ReadError, ReplayError, Stamped};
 
-use super::compare::{report_of, Comparer, Expect, Recorded};
+use super::compare::{report_of, Comparer, Expect, JsonTexts, Recorded};
 use super::setup::run_params;
 use super::{collect, cut, setup_of, ReplayLogError, ReplayOptions, ReplayReport};
 use crate::record::MAPPER_START_TOPIC;
@@ -250,12 +250,12 @@ pub(super) fn thorough(
             .flatten();
         commands_checked.map_err(ReplayLogError::Open)?;
         let mut corners = collect(log.corners())?;
-        let mut mapper_events = collect(log.mapper_events())?;
+        let mut mapper_events = JsonTexts::mapper_events(&log)?;
         if let Some(e) = frames_error {
             return Err(e);
         }
         cut(&mut corners, end);
-        cut(&mut mapper_events, end);
+        mapper_events.cut(end);
         let frames_recorded = if end.is_some() {
             frames - at_last
         } else {
