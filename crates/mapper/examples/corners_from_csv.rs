@@ -91,6 +91,20 @@ pub fn parse(path: &Path, text: &str) -> Result<Vec<(usize, CornerEvent)>, CsvEr
             heading_change: number("heading_change_deg", turn)?.to_radians(),
             time: number("time_s", time)?,
         };
+        // The corners come in the order they were reached.
+        if let Some((_, last)) = events.last() {
+            let last: &CornerEvent = last;
+            if event.time < last.time {
+                return Err(error(
+                    line,
+                    format!(
+                        "time_s {} is before the previous corner's {}: corners are listed in \
+                         the order they were reached",
+                        event.time, last.time
+                    ),
+                ));
+            }
+        }
         events.push((line, event));
     }
     Ok(events)
@@ -140,13 +154,19 @@ fn main() {
             std::process::exit(2);
         }
     };
-    let sigma = match args.next().map(|s| s.to_string_lossy().parse::<f64>()) {
+    let sigma = match args.next().map(|s| s.to_string_lossy().into_owned()) {
         None => 6.0,
-        Some(Ok(s)) => s,
-        Some(Err(e)) => {
-            eprintln!("corners_from_csv: SIGMA%: {e}");
-            std::process::exit(2);
-        }
+        Some(text) => match text.parse::<f64>() {
+            Ok(s) if s.is_finite() && s > 0.0 => s,
+            Ok(_) => {
+                eprintln!("corners_from_csv: SIGMA% `{text}`: must be a percentage above 0");
+                std::process::exit(2);
+            }
+            Err(e) => {
+                eprintln!("corners_from_csv: SIGMA% `{text}`: {e}");
+                std::process::exit(2);
+            }
+        },
     };
     let run = || -> Result<(), Box<dyn std::error::Error>> {
         let text = std::fs::read_to_string(&path).map_err(|source| CsvError::Io {
@@ -172,7 +192,11 @@ fn main() {
                 a.at_vertex.0,
                 events.len()
             ),
-            None => println!("no loop closed in {} corners", events.len()),
+            None => println!(
+                "no loop closed in {} corner{}",
+                events.len(),
+                if events.len() == 1 { "" } else { "s" }
+            ),
         }
         Ok(())
     };

@@ -263,6 +263,15 @@ fn loops() -> usize {
     env_number("LOOPS", 200, 1)
 }
 
+/// Removes the measured log when `main` returns.
+struct RemoveOnDrop(PathBuf);
+
+impl Drop for RemoveOnDrop {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_file(&self.0);
+    }
+}
+
 fn median(v: &mut [f64]) -> f64 {
     v.sort_by(f64::total_cmp);
     v[v.len() / 2]
@@ -294,7 +303,12 @@ fn main() {
             ));
         }
     }
-    let out = std::env::temp_dir().join("cornerbot-record-replay-speed.mcap");
+    // Per process (two measurements at once would share one file), and removed at the end.
+    let out = std::env::temp_dir().join(format!(
+        "cornerbot-record-replay-speed-{}.mcap",
+        std::process::id()
+    ));
+    let _remove = RemoveOnDrop(out.clone());
     println!("| scenario | frames | sim s | run ms | recorded run ms | overhead % | log MB | replay ms | replay speed-up | reevaluate ms | floor ms | floor speed-up |");
     println!("|---|---|---|---|---|---|---|---|---|---|---|---|");
     for name in names {

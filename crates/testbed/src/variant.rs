@@ -6,6 +6,17 @@
 use mapper::{BpaReading, ChiSquareDof, EtaWeighting, MapperParams};
 use serde::{Deserialize, Serialize};
 
+/// A name that is no [`Variant`]'s.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error(
+    "unknown variant {given:?}; expected one of {}",
+    Variant::ALL.map(Variant::name).join(", ")
+)]
+pub struct UnknownVariant {
+    /// The name given.
+    pub given: String,
+}
+
 /// A named combination of the mapper's algorithmic variants.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
@@ -23,6 +34,14 @@ pub enum Variant {
     PrintedBpa,
     /// Algorithm 1 as printed (as `PrintedBpa`) with n − 1 degrees of freedom.
     PrintedBpaNMinusOne,
+}
+
+impl std::str::FromStr for Variant {
+    type Err = UnknownVariant;
+
+    fn from_str(name: &str) -> Result<Self, UnknownVariant> {
+        Variant::parse(name)
+    }
 }
 
 impl Variant {
@@ -50,18 +69,14 @@ impl Variant {
     }
 
     /// Parse a variant name: as above, or as JSON outputs spell it (`n-minus-one` for
-    /// `n-minus-1`), so a name copied from a result file works.
-    pub fn parse(name: &str) -> Result<Variant, String> {
+    /// `n-minus-1`), so a name copied from a result file works. Also `str::parse`.
+    pub fn parse(name: &str) -> Result<Variant, UnknownVariant> {
         let spelled = name.replace("n-minus-one", "n-minus-1");
         Variant::ALL
             .into_iter()
             .find(|v| v.name() == spelled)
-            .ok_or_else(|| {
-                let names: Vec<_> = Variant::ALL.iter().map(|v| v.name()).collect();
-                format!(
-                    "unknown variant {name:?}; expected one of {}",
-                    names.join(", ")
-                )
+            .ok_or_else(|| UnknownVariant {
+                given: name.to_owned(),
             })
     }
 
@@ -106,7 +121,7 @@ mod tests {
             let json = serde_json::to_string(&v).unwrap();
             assert_eq!(Variant::parse(json.trim_matches('"')), Ok(v));
         }
-        assert!(Variant::parse("bogus").unwrap_err().contains("paper"));
+        assert!(Variant::parse("bogus").unwrap_err().to_string().contains("paper"));
     }
 
     #[test]

@@ -54,8 +54,7 @@ pub fn run(args: SweepArgs) -> Result<()> {
         .variant
         .iter()
         .map(|v| Variant::parse(v))
-        .collect::<Result<Vec<_>, _>>()
-        .map_err(anyhow::Error::msg)?;
+        .collect::<Result<Vec<_>, _>>()?;
     let mut base_params = mapper_overrides(
         &args.model.mapper,
         &[

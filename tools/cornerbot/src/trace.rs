@@ -18,7 +18,7 @@ pub fn run(args: TraceArgs) -> Result<()> {
     let world = crate::sweep::load_worlds(&files)?
         .pop()
         .context("no world loaded")?;
-    let variant = Variant::parse(&args.variant).map_err(anyhow::Error::msg)?;
+    let variant = Variant::parse(&args.variant)?;
     crate::sweep::check_sigma(args.sigma)?;
     crate::sweep::check_max_laps(Some(args.max_laps))?;
     let mut params = crate::sweep::mapper_overrides(

@@ -108,7 +108,7 @@ pub fn apply_overrides(
             .map_or(value, |(_, k)| k);
         if key == "variant" {
             // A named variant sets η, dof and the b.p.a. reading together.
-            let variant = crate::variant::Variant::parse(value).map_err(bad)?;
+            let variant = crate::variant::Variant::parse(value).map_err(|e| bad(e.to_string()))?;
             let current: MapperParams =
                 serde_json::from_value(v.clone()).map_err(|e| bad(e.to_string()))?;
             v = to_json(&variant.apply(current));
@@ -121,6 +121,8 @@ pub fn apply_overrides(
                 _ => {
                     let mut keys = Vec::new();
                     leaves(&with_optional(to_json(base)), "", &mut keys);
+                    keys.push("variant".into());
+                    keys.sort();
                     return Err(bad(format!(
                         "no mapper parameter `{key}`; known: {}",
                         keys.join(", ")

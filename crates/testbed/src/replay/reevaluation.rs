@@ -168,6 +168,14 @@ impl fmt::Display for ReevaluationReport {
                 outcome_words(recorded),
                 outcome_words(new)
             )?;
+        } else {
+            write!(
+                f,
+                "\nnot scored: the log holds no true corners (metadata record {}, written when a \
+                 simulated run ends; a board run, a run killed outright and a log older than the \
+                 record have none)",
+                runlog::metadata::CORNER_TRUTH_RECORD
+            )?;
         }
         if let Some(n) = self.recording_ends_after_acceptance {
             write!(
