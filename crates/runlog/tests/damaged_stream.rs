@@ -8,39 +8,18 @@
 mod common;
 #[path = "common/compress.rs"]
 mod compress;
+#[path = "common/counting_alloc.rs"]
+mod counting_alloc;
 
-use std::alloc::{GlobalAlloc, Layout, System};
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::atomic::Ordering;
 
 use common::read_back::{messages, project};
 use common::{synthetic, temp_path};
 use cornerbot_runlog::{LogReader, PartialLog};
 
-/// Counts the bytes allocated and keeps their peak (for the memory test).
-struct Counting;
-
-static NOW: AtomicUsize = AtomicUsize::new(0);
-static PEAK: AtomicUsize = AtomicUsize::new(0);
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        let p = unsafe { System.alloc(layout) };
-        if !p.is_null() {
-            let now = NOW.fetch_add(layout.size(), Ordering::Relaxed) + layout.size();
-            PEAK.fetch_max(now, Ordering::Relaxed);
-        }
-        p
-    }
-
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) };
-        NOW.fetch_sub(layout.size(), Ordering::Relaxed);
-    }
-}
-
 #[global_allocator]
-static ALLOC: Counting = Counting;
+static ALLOC: counting_alloc::Counting = counting_alloc::Counting;
 
 /// The tests run one at a time: the memory test counts every thread's allocations.
 static ONE_AT_A_TIME: std::sync::Mutex<()> = std::sync::Mutex::new(());
@@ -237,10 +216,10 @@ fn a_damaged_log_read_for_a_few_channels_never_holds_the_file() {
         let path: &Path = &write(&mut files, name, &bytes);
         drop(bytes);
         let wanted = |t: &str| t == "/cornerbot/corners";
-        let before = NOW.load(Ordering::Relaxed);
-        PEAK.store(before, Ordering::Relaxed);
+        let before = counting_alloc::NOW.load(Ordering::Relaxed);
+        counting_alloc::PEAK.store(before, Ordering::Relaxed);
         let got = LogReader::open_channels(path, wanted).unwrap();
-        let peak = PEAK.load(Ordering::Relaxed) - before;
+        let peak = counting_alloc::PEAK.load(Ordering::Relaxed) - before;
         assert!(got.error.is_some(), "{name}");
         assert!(len > 4_000_000, "{name}: {len} bytes");
         // Before: the whole file (and more) was held at once.

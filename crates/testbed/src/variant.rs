@@ -121,7 +121,10 @@ mod tests {
             let json = serde_json::to_string(&v).unwrap();
             assert_eq!(Variant::parse(json.trim_matches('"')), Ok(v));
         }
-        assert!(Variant::parse("bogus").unwrap_err().to_string().contains("paper"));
+        assert!(Variant::parse("bogus")
+            .unwrap_err()
+            .to_string()
+            .contains("paper"));
     }
 
     #[test]

@@ -5,9 +5,11 @@
 //! differs; and it must never hold the log in memory (before, a 550 MB truncated log took
 //! 791 MB).
 
-use std::alloc::{GlobalAlloc, Layout, System};
+#[path = "../../runlog/tests/common/counting_alloc.rs"]
+mod counting_alloc;
+
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::atomic::Ordering;
 
 use cornerbot_testbed as testbed;
 
@@ -17,30 +19,8 @@ use testbed::replay::{replay_log, replay_log_in_memory, ReplayLogError, ReplayOp
 use testbed::runlog::LogReader;
 use testbed::scenario::Scenario;
 
-/// Counts the bytes allocated and keeps their peak (for the memory test).
-struct Counting;
-
-static NOW: AtomicUsize = AtomicUsize::new(0);
-static PEAK: AtomicUsize = AtomicUsize::new(0);
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        let p = unsafe { System.alloc(layout) };
-        if !p.is_null() {
-            let now = NOW.fetch_add(layout.size(), Ordering::Relaxed) + layout.size();
-            PEAK.fetch_max(now, Ordering::Relaxed);
-        }
-        p
-    }
-
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) };
-        NOW.fetch_sub(layout.size(), Ordering::Relaxed);
-    }
-}
-
 #[global_allocator]
-static ALLOC: Counting = Counting;
+static ALLOC: counting_alloc::Counting = counting_alloc::Counting;
 
 /// The tests run one at a time: the memory test counts every thread's allocations.
 static ONE_AT_A_TIME: std::sync::Mutex<()> = std::sync::Mutex::new(());
@@ -175,10 +155,10 @@ fn a_truncated_log_is_replayed_without_holding_it() {
     let log = path(&mut files, "cut");
     std::fs::write(&log, &good[..n - n / 50]).unwrap();
     drop(good);
-    let before = NOW.load(Ordering::Relaxed);
-    PEAK.store(before, Ordering::Relaxed);
+    let before = counting_alloc::NOW.load(Ordering::Relaxed);
+    counting_alloc::PEAK.store(before, Ordering::Relaxed);
     let got = replay_log(&log, &ReplayOptions::default());
-    let peak = PEAK.load(Ordering::Relaxed) - before;
+    let peak = counting_alloc::PEAK.load(Ordering::Relaxed) - before;
     let Err(ReplayLogError::Damaged { partial, .. }) = &got else {
         panic!("{}", outcome(got));
     };

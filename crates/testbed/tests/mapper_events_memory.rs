@@ -3,9 +3,10 @@
 //! about at their size in the log, whole or cut. Held decoded as `serde_json::Value`s they took
 //! about 12 times that: 0.7 GB for a 4 h, 611 MB log of the room recorded with β = 0.9999999.
 
-use std::alloc::{GlobalAlloc, Layout, System};
+#[path = "../../runlog/tests/common/counting_alloc.rs"]
+mod counting_alloc;
+
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicUsize, Ordering};
 
 use cornerbot_testbed as testbed;
 
@@ -15,38 +16,8 @@ use testbed::replay::{reevaluate, replay_log, ReplayLogError, ReplayOptions};
 use testbed::runlog::LogReader;
 use testbed::scenario::Scenario;
 
-/// Counts the bytes allocated and keeps their peak.
-struct Counting;
-
-static NOW: AtomicUsize = AtomicUsize::new(0);
-static PEAK: AtomicUsize = AtomicUsize::new(0);
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        let p = unsafe { System.alloc(layout) };
-        if !p.is_null() {
-            let now = NOW.fetch_add(layout.size(), Ordering::Relaxed) + layout.size();
-            PEAK.fetch_max(now, Ordering::Relaxed);
-        }
-        p
-    }
-
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) };
-        NOW.fetch_sub(layout.size(), Ordering::Relaxed);
-    }
-}
-
 #[global_allocator]
-static ALLOC: Counting = Counting;
-
-/// Bytes allocated at most, above what was allocated before, while `f` runs.
-fn peak_of<T>(f: impl FnOnce() -> T) -> (T, usize) {
-    let base = NOW.load(Ordering::SeqCst);
-    PEAK.store(base, Ordering::SeqCst);
-    let out = f();
-    (out, PEAK.load(Ordering::SeqCst).saturating_sub(base))
-}
+static ALLOC: counting_alloc::Counting = counting_alloc::Counting;
 
 /// Removes the test's files, whatever happens.
 struct Files(Vec<PathBuf>);
@@ -104,13 +75,13 @@ fn the_mapper_events_of_a_long_log_are_held_at_about_their_size() {
     std::fs::write(&cut, &bytes[..bytes.len() * 9 / 10]).unwrap();
     drop(bytes);
 
-    let (r, replay) = peak_of(|| replay_log(&log, &ReplayOptions::default()));
+    let (r, replay) = counting_alloc::peak_of(|| replay_log(&log, &ReplayOptions::default()));
     assert!(r.unwrap().matches());
-    let (r, reevaluation) = peak_of(|| reevaluate(&log, &["beta=0.99".into()]));
+    let (r, reevaluation) = counting_alloc::peak_of(|| reevaluate(&log, &["beta=0.99".into()]));
     r.unwrap();
-    let (r, cut_replay) = peak_of(|| replay_log(&cut, &ReplayOptions::default()));
+    let (r, cut_replay) = counting_alloc::peak_of(|| replay_log(&cut, &ReplayOptions::default()));
     assert!(matches!(r, Err(ReplayLogError::Damaged { .. })));
-    let (r, cut_reevaluation) = peak_of(|| reevaluate(&cut, &["beta=0.99".into()]));
+    let (r, cut_reevaluation) = counting_alloc::peak_of(|| reevaluate(&cut, &["beta=0.99".into()]));
     assert!(matches!(r, Err(ReplayLogError::Damaged { .. })));
 
     let mb = |b: usize| b as f64 / 1e6;

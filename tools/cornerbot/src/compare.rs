@@ -14,12 +14,13 @@ pub fn run(args: CompareArgs) -> Result<()> {
     let file = one_scenario(&args.scenario, "compare")?;
     check_max_laps(args.max_laps)?;
     let scenario = load_scenarios(std::slice::from_ref(&file))?.remove(0);
+    let outputs = [
+        ("--json", args.batch.json.as_deref()),
+        ("--csv", args.csv.as_deref()),
+        ("--svg", args.batch.svg.as_deref()),
+    ];
     crate::files::check_outputs(
-        &[
-            ("--json", args.batch.json.as_deref()),
-            ("--csv", args.csv.as_deref()),
-            ("--svg", args.batch.svg.as_deref()),
-        ],
+        &outputs,
         &crate::physics_sweep::scenario_inputs(
             std::slice::from_ref(&file),
             std::slice::from_ref(&scenario),
@@ -46,11 +47,7 @@ pub fn run(args: CompareArgs) -> Result<()> {
             &config.as_sweep(),
             std::slice::from_ref(&file),
             args.batch.shard,
-            &[
-                ("--json", args.batch.json.as_deref()),
-                ("--csv", args.csv.as_deref()),
-                ("--svg", args.batch.svg.as_deref()),
-            ],
+            &outputs,
         )?,
         ..config
     };

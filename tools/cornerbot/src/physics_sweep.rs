@@ -44,14 +44,12 @@ pub fn run(args: SweepArgs) -> Result<()> {
         world_files::expand(&args.worlds, &world_files::bundled(PHYSICS_SCENARIOS))?
     };
     let scenarios = load_scenarios(&files)?;
-    crate::files::check_outputs(
-        &[
-            ("--json", args.batch.json.as_deref()),
-            ("--csv", args.csv.as_deref()),
-            ("--svg", args.batch.svg.as_deref()),
-        ],
-        &scenario_inputs(&files, &scenarios),
-    )?;
+    let outputs = [
+        ("--json", args.batch.json.as_deref()),
+        ("--csv", args.csv.as_deref()),
+        ("--svg", args.batch.svg.as_deref()),
+    ];
+    crate::files::check_outputs(&outputs, &scenario_inputs(&files, &scenarios))?;
     crate::sweep::unique_names(
         "scenario",
         scenarios.iter().map(|s| s.name.as_str()).zip(files.iter()),
@@ -81,17 +79,7 @@ pub fn run(args: SweepArgs) -> Result<()> {
     };
     crate::sweep::check_runs(args.runs, config.total_runs())?;
     let config = PhysicsSweepConfig {
-        logs: sweep_logs(
-            &args.logs,
-            &config,
-            &files,
-            args.batch.shard,
-            &[
-                ("--json", args.batch.json.as_deref()),
-                ("--csv", args.csv.as_deref()),
-                ("--svg", args.batch.svg.as_deref()),
-            ],
-        )?,
+        logs: sweep_logs(&args.logs, &config, &files, args.batch.shard, &outputs)?,
         ..config
     };
     let pool = crate::sweep::rayon_pool(args.batch.threads)?;
