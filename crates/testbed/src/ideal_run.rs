@@ -80,6 +80,9 @@ pub fn run_ideal(
     limits: RunLimits,
     mut observe: Option<&mut dyn FnMut(&StepView<'_>)>,
 ) -> Result<IdealRun, TestbedError> {
+    if limits.max_laps == 0 {
+        return Err(TestbedError::NoLaps);
+    }
     let n = circuit.corners.len();
     // The robot starts at a corner and knows its kind (v_0 is never reported by an event).
     let start_kind = circuit

@@ -110,6 +110,10 @@ pub enum TestbedError {
     /// A sweep was asked to do nothing.
     #[error("nothing to sweep: {0}")]
     EmptySweep(&'static str),
+    /// A run given a lap limit of 0 laps, which would end before its first corner (and score
+    /// "correct never made" for it).
+    #[error("a lap limit of 0 laps: the run would end before its first corner")]
+    NoLaps,
     /// More runs in all than [`sweep::MAX_TOTAL_RUNS`].
     #[error("{0} runs in all, more than the limit of {limit} runs a sweep", limit = sweep::MAX_TOTAL_RUNS)]
     TooManyRuns(u64),
