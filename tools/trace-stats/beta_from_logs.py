@@ -15,7 +15,8 @@ or record a whole sweep's runs at once (`sweep --physics … --log-dir logs`) an
 A run stops a few corners after it closes its loop, so a β stricter than the one it was recorded
 with often decides nothing within its log: such a run is counted as `cut short`, not as undecided.
 To judge stricter βs, record with `mapper: (beta: 0.9999999)` in the scenario, so that every run
-goes on to its lap limit. Logs without the corner matching (a board run, a log cut short by a
+goes on to its lap limit. A run stopped by Ctrl-C before its limits that decides nothing within
+its log counts as `cut short` too. Logs without the corner matching (a board run, a log cut short by a
 kill, a log older than the record) are counted as `unscored`; a damaged one (a run killed
 mid-write) is read in part, as `cornerbot replay` reads it, and named under the table.
 
@@ -76,7 +77,10 @@ def category(report):
     """What one re-evaluation counts as (one of COLUMNS)."""
     if report.get("reevaluated_outcome") is None:
         return "unscored"
-    if report.get("recording_ends_after_acceptance") is not None:
+    # Ends after its own acceptance, or was stopped (Ctrl-C) before a limit: either way a later
+    # decision cannot be seen in the log.
+    if (report.get("recording_ends_after_acceptance") is not None
+            or report.get("recording_stopped")):
         return "cut_short"
     return report["reevaluated_outcome"]
 
@@ -146,7 +150,8 @@ def main(argv=None):
               f"{c['correct_never_made']} | {c['undecided']} | {c['cut_short']} | "
               f"{c['unscored']} | {pct} |")
     if any(r["counts"]["cut_short"] for r in rows):
-        print("\ncut short: the log ends before that β decided; record with "
+        print("\ncut short: the log ends before that β decided (a run stops a few corners after "
+              "its own acceptance, or was stopped by Ctrl-C); record with "
               "`mapper: (beta: 0.9999999)` to judge it")
     if any(r["counts"]["unscored"] for r in rows):
         print("\nunscored: the log holds no corner matching (not a simulated `cornerbot run`, "

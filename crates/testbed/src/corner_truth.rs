@@ -14,7 +14,10 @@
 //! - `true_corners`: a JSON array with one entry per corner event in order, v_0's first (entry
 //!   k is mapper vertex v_k): the index of the true corner in the run's circuit, or `null` for a
 //!   spurious detection;
-//! - `corners_per_lap`: the number of true corners of the circuit.
+//! - `corners_per_lap`: the number of true corners of the circuit;
+//! - `stopped`: `true` when the run was stopped (Ctrl-C, SIGTERM) before any of its limits, so
+//!   that a decision it did not reach cannot be judged from its log; absent otherwise (and in
+//!   logs older than the entry).
 
 use std::collections::BTreeMap;
 
@@ -28,6 +31,8 @@ pub struct CornerTruth {
     pub true_corners: Vec<Option<usize>>,
     /// True corners of the circuit.
     pub corners_per_lap: usize,
+    /// The run was stopped before any of its limits (module docs).
+    pub stopped: bool,
 }
 
 impl CornerTruth {
@@ -37,6 +42,7 @@ impl CornerTruth {
         Self {
             true_corners: corners.iter().map(|c| c.true_corner).collect(),
             corners_per_lap,
+            stopped: false,
         }
     }
 
@@ -44,13 +50,18 @@ impl CornerTruth {
     #[must_use]
     pub fn to_record(&self) -> BTreeMap<String, String> {
         let list = serde_json::to_string(&self.true_corners).unwrap_or_else(|_| "[]".into());
-        BTreeMap::from([
+        let mut entries = BTreeMap::from([
             ("true_corners".to_owned(), list),
             (
                 "corners_per_lap".to_owned(),
                 self.corners_per_lap.to_string(),
             ),
-        ])
+        ]);
+        // Only when stopped: the logs of runs that end by their rules stay as they were.
+        if self.stopped {
+            entries.insert("stopped".to_owned(), "true".to_owned());
+        }
+        entries
     }
 
     /// Read the record's entries back; the error says which entry is wrong and why.
@@ -72,9 +83,15 @@ impl CornerTruth {
                 "`true_corners`: corner {bad} is not one of the circuit's {corners_per_lap}"
             ));
         }
+        let stopped = match entries.get("stopped").map(String::as_str) {
+            None | Some("false") => false,
+            Some("true") => true,
+            Some(other) => return Err(format!("`stopped`: `{other}` is not true or false")),
+        };
         Ok(Self {
             true_corners,
             corners_per_lap,
+            stopped,
         })
     }
 
@@ -110,6 +127,7 @@ mod tests {
         let t = CornerTruth {
             true_corners: vec![Some(0), Some(1), None, Some(2), Some(0)],
             corners_per_lap: 3,
+            stopped: false,
         };
         let r = t.to_record();
         assert_eq!(r["true_corners"], "[0,1,null,2,0]");
@@ -130,6 +148,7 @@ mod tests {
         let t = CornerTruth {
             true_corners: vec![Some(0), Some(1), None, Some(2), Some(0), Some(1)],
             corners_per_lap: 3,
+            stopped: false,
         };
         assert_eq!(t.outcome(Some(4), [4]), Outcome::Correct);
         assert_eq!(t.outcome(Some(5), [4, 5]), Outcome::IncorrectAccepted);

@@ -94,6 +94,7 @@ impl SweepLogs {
         let mut recorder = RunRecorder::create(path, setup)?;
         let result = run_physics_observed(scenario, params, &mut recorder);
         let truth = match &result {
+            // A sweep's run ends by its rules (a killed sweep writes no record).
             Ok(r) => recorder
                 .record_corner_truth(&CornerTruth::of(&r.corners, r.corners_per_lap as usize)),
             Err(_) => Ok(()),

@@ -104,9 +104,10 @@ pub fn run(args: RunArgs) -> Result<()> {
     // scores its own decision; then finish the log whatever happened, so nothing recorded is
     // lost.
     let truth = match &result {
-        Ok(r) => {
-            observer.record_corner_truth(&CornerTruth::of(&r.corners, r.corners_per_lap as usize))
-        }
+        Ok(r) => observer.record_corner_truth(&CornerTruth {
+            stopped: r.end == testbed::physics_run::EndReason::Stopped,
+            ..CornerTruth::of(&r.corners, r.corners_per_lap as usize)
+        }),
         Err(_) => Ok(()),
     };
     let finished = observer.finish();

@@ -132,6 +132,11 @@ pub struct ReevaluationReport {
     /// later decision cannot be seen, and stricter settings (a higher β) are judged only on a
     /// recording that went on, e.g. one made with `mapper: (beta: 0.9999999)` in its scenario.
     pub recording_ends_after_acceptance: Option<usize>,
+    /// Set when the re-evaluation took no decision on a recording of a run that was stopped
+    /// (Ctrl-C, SIGTERM) before any of its limits, as its corner matching says
+    /// ([`CornerTruth::stopped`]): "not accepted" then means "not before the run was stopped",
+    /// not undecided at a limit.
+    pub recording_stopped: bool,
     /// The recorded decision scored against the world's true corners (correct, false alarm,
     /// correct never made, undecided), as the run scored it; `None` when the log does not hold
     /// the run's corner matching (metadata record `cornerbot.corner_truth`, written at the end of
@@ -185,6 +190,13 @@ impl fmt::Display for ReevaluationReport {
                  re-evaluate a recording that went on (one made with `mapper: (beta: 0.9999999)` \
                  in its scenario)",
                 if n == 1 { "" } else { "s" }
+            )?;
+        }
+        if self.recording_stopped {
+            write!(
+                f,
+                "\nnote: the run was stopped (Ctrl-C, SIGTERM) before any of its limits, so a \
+                 decision later than its end cannot be seen in this log"
             )?;
         }
         Ok(())
@@ -292,6 +304,8 @@ pub fn reevaluate(path: &Path, overrides: &[String]) -> Result<ReevaluationRepor
             (Some(at), None) => Some(reevaluated.corners_observed.saturating_sub(at as usize)),
             _ => None,
         },
+        recording_stopped: truth.as_ref().is_some_and(|t| t.stopped)
+            && reevaluated.accepted_vertex.is_none(),
         recorded_outcome: truth.as_ref().map(|t| t.outcome_of(&recorded)),
         reevaluated_outcome: truth.as_ref().map(|t| t.outcome_of(&reevaluated)),
         recorded,
