@@ -605,6 +605,9 @@ def compare(mine, res, rep):
         rep.check("cornerbot.corner_truth.true_corners", [c["true_corner"] for c in mine["corners"]],
                   kept)
         rep.check("cornerbot.corner_truth.corners_per_lap", mine["corners_per_lap"], per_lap)
+        # Written only for a run stopped before its limits.
+        rep.check("cornerbot.corner_truth.stopped", mine["end"] == "stopped",
+                  record.get("stopped") == "true")
     for i, (m, r) in enumerate(zip(mine["corners"], res["corners"])):
         p = f"corners[{i}]"
         rep.check(f"{p}.event", m["event"], r["event"])
