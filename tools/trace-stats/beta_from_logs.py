@@ -14,8 +14,9 @@ or record a whole sweep's runs at once (`sweep --physics … --log-dir logs`) an
 
 A run stops a few corners after it closes its loop, so a β stricter than the one it was recorded
 with often decides nothing within its log: such a run is counted as `cut short`, not as undecided.
-To judge stricter βs, record with `mapper: (beta: 0.9999999)` in the scenario, so that every run
-goes on to its lap limit. A run stopped by Ctrl-C before its limits that decides nothing within
+To judge stricter βs, record with `--mapper beta=0.9999999` (`run`, `compare`; `--beta 0.9999999`
+on `sweep --physics`) or `mapper: (beta: 0.9999999)` in the scenario, so that every run goes on to
+its lap limit. A run stopped by Ctrl-C before its limits that decides nothing within
 its log counts as `cut short` too. Logs without the corner matching (a board run, a log cut short by a
 kill, a log older than the record) are counted as `unscored`; a damaged one (a run killed
 mid-write) is read in part, as `cornerbot replay` reads it, and named under the table.
@@ -152,7 +153,7 @@ def main(argv=None):
     if any(r["counts"]["cut_short"] for r in rows):
         print("\ncut short: the log ends before that β decided (a run stops a few corners after "
               "its own acceptance, or was stopped by Ctrl-C); record with "
-              "`mapper: (beta: 0.9999999)` to judge it")
+              "`--mapper beta=0.9999999` (`--beta` on `sweep --physics`) to judge it")
     if any(r["counts"]["unscored"] for r in rows):
         print("\nunscored: the log holds no corner matching (not a simulated `cornerbot run`, "
               "or cut short by a kill)")

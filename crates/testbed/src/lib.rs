@@ -64,6 +64,7 @@ pub mod corner_truth;
 pub mod grid_svg;
 pub mod ideal_run;
 pub mod map_svg;
+pub mod mapper_overrides;
 pub mod outcome;
 pub mod parallel;
 pub mod physics_run;

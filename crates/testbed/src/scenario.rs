@@ -70,6 +70,11 @@
 //! the world; those stay derived unless the section gives `odometry` (then taken whole, every
 //! field not given at its default) or `r_star`.
 //!
+//! [`Scenario::with_mapper_overrides`] (the `--mapper KEY=VALUE`, `--beta`, … options of `run`,
+//! `compare` and `sweep --physics`) changes fields over that section as if the file gave them,
+//! so a study of β needs no copies of the scenario files. `odometry.*` can be changed this way
+//! only where the file gives `odometry`: elsewhere the error model is derived per run.
+//!
 //! # Where referenced files are looked for
 //! A relative `world: File(…)` or `robot:` path is tried relative to the scenario file's
 //! directory first, then relative to each of that directory's parents in turn, nearest first
@@ -97,6 +102,8 @@ use sim::physics::{
     default_start_pose, start_blocked, BuildError, NoiseProfile, PhysicsConfig, PhysicsRobot,
 };
 use world::{StartSpec, World, WorldError};
+
+use crate::mapper_overrides::OverrideError;
 
 /// The robot description used when a scenario names none.
 pub const DEFAULT_ROBOT: &str = "assets/robots/paper.ron";
@@ -714,6 +721,47 @@ impl Scenario {
     /// Whether the file's `mapper` section gives the field `name` (top level).
     pub fn mapper_sets(&self, name: &str) -> bool {
         self.mapper_fields.iter().any(|f| f == name)
+    }
+
+    /// The same scenario with mapper parameters changed by `overrides` (`key=value`, as
+    /// [`apply_overrides`](crate::mapper_overrides::apply_overrides)) over its `mapper`
+    /// section, or over the defaults if it has none, as if the file gave those fields (module
+    /// docs, "Mapper settings"): `r_star=M` fixes r* instead of deriving it from the world. An
+    /// `odometry.*` key is refused unless the file gives `odometry`, since otherwise each run
+    /// derives the error model from its noise profile. No overrides: the scenario unchanged.
+    pub fn with_mapper_overrides(mut self, overrides: &[String]) -> Result<Self, OverrideError> {
+        if overrides.is_empty() {
+            return Ok(self);
+        }
+        let mut fields = self.mapper_fields.clone();
+        for given in overrides {
+            // A malformed one (no `=`) is left to apply_overrides, which says what is wrong.
+            let Some((key, _)) = given.split_once('=') else {
+                continue;
+            };
+            let key = crate::mapper_overrides::resolve_key(key);
+            let top = key.split('.').next().unwrap_or(key);
+            if top == "odometry" && !self.mapper_sets("odometry") {
+                return Err(OverrideError {
+                    given: given.clone(),
+                    reason: "the mapper's error model is derived from each run's noise \
+                             profile; to fix it, give `mapper: (odometry: (…))` in the scenario \
+                             file (then --mapper can change its fields)"
+                        .into(),
+                });
+            }
+            match top {
+                // A named variant sets these three (crate::variant::Variant::apply).
+                "variant" => fields.extend(["eta", "dof", "bpa"].map(String::from)),
+                _ => fields.push(top.to_owned()),
+            }
+        }
+        let base = self.mapper.clone().unwrap_or_default();
+        self.mapper = Some(crate::mapper_overrides::apply_overrides(&base, overrides)?);
+        fields.sort();
+        fields.dedup();
+        self.mapper_fields = fields;
+        Ok(self)
     }
 
     /// The same scenario with another seed (for repeated runs and sweeps).

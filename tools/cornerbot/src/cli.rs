@@ -56,7 +56,14 @@ pub struct RunArgs {
     /// Override the scenario's noise profile: ideal, paper[:SIGMA%], hard-floor, carpet.
     #[arg(long)]
     pub noise: Option<String>,
-    /// Output folder. Default: out/run-SCENARIO-seedN (out/run-SCENARIO-seedN-NOISE with --noise).
+    /// Change mapper settings over the scenario's `mapper: (…)` section, KEY=VALUE
+    /// (repeatable), as for `replay --mapper`: beta=0.999, alpha, r_star (fixes r*), variant=NAME,
+    /// max_frame, nth_lap.window, … The error model (odometry.*) stays derived from the noise
+    /// unless the scenario file gives `odometry`.
+    #[arg(long = "mapper", value_name = "KEY=VALUE")]
+    pub mapper: Vec<String>,
+    /// Output folder. Default: out/run-SCENARIO-seedN (with -NOISE after it with --noise, and
+    /// -KEY=VALUE for each --mapper).
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// Write the MCAP log here instead of OUT/run.mcap. It may replace an earlier MCAP log, never
@@ -237,8 +244,9 @@ pub struct SweepArgs {
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
     /// Mapper variants to run side by side: paper, renormalised, n-minus-1,
-    /// renormalised-n-minus-1, printed-bpa, printed-bpa-n-minus-1 (comma separated).
-    #[arg(long, value_delimiter = ',', default_value = "paper")]
+    /// renormalised-n-minus-1, printed-bpa, printed-bpa-n-minus-1 (comma separated) [default:
+    /// paper]. With --physics, one variant, over each scenario's `mapper` section.
+    #[arg(long, value_delimiter = ',')]
     pub variant: Vec<String>,
     /// Laps after which a run with nothing accepted ends (undecided or correct never made), 1 to
     /// 1000 [default: 10; with --physics: each scenario's own limit].
@@ -247,7 +255,8 @@ pub struct SweepArgs {
     /// The mapper and error-model settings of idealised runs.
     #[command(flatten)]
     pub model: IdealModelArgs,
-    /// Confidence level α of the hypothesis regions.
+    /// Confidence level α of the hypothesis regions [default: 0.99; with --physics: each
+    /// scenario's].
     #[arg(long)]
     pub alpha: Option<f64>,
     /// Run the table through the physics pipeline (rapier2d robot → behaviours → mapper): rows
@@ -333,6 +342,10 @@ pub struct CompareArgs {
     /// Laps after which a run with nothing accepted ends, 1 to 1000 [default: the scenario's].
     #[arg(long)]
     pub max_laps: Option<u32>,
+    /// Change mapper settings over the scenario's `mapper: (…)` section, KEY=VALUE
+    /// (repeatable), as for `run --mapper`.
+    #[arg(long = "mapper", value_name = "KEY=VALUE")]
+    pub mapper: Vec<String>,
     /// Write one CSV row per profile to this file: every statistic of its runs (columns in the
     /// README's "File formats"). Not with --shard.
     #[arg(long)]
@@ -369,7 +382,8 @@ pub struct MergeArgs {
 /// Settings shared by the idealised `sweep` and `trace`.
 #[derive(Debug, Args)]
 pub struct IdealModelArgs {
-    /// Acceptance threshold β on Bel({H}).
+    /// Acceptance threshold β on Bel({H}) [default: 0.99; with `sweep --physics`: each
+    /// scenario's].
     #[arg(long)]
     pub beta: Option<f64>,
     /// Radius r* of eq. 6 in metres, or "auto": half the distance from the start corner to the
@@ -381,10 +395,12 @@ pub struct IdealModelArgs {
     #[arg(long, default_value_t = 1.0)]
     pub turn_scale: f64,
     /// Other mapper settings, KEY=VALUE (repeatable), as for `replay --mapper`: e.g.
-    /// max_frame=4, nth_lap.window=2 with nth_lap.min_count=2, alpha=0.95; applied together. The error model, r* and the
-    /// variant's η, dof and b.p.a. reading come from --sigma, --turn-scale, --r-star and
-    /// --variant, so those keys are refused, as is a key also given by its own flag (--beta;
-    /// on `sweep` also --alpha).
+    /// max_frame=4, nth_lap.window=2 with nth_lap.min_count=2, alpha=0.95; applied together. The
+    /// error model, r* and the variant's η, dof and b.p.a. reading come from --sigma,
+    /// --turn-scale, --r-star and --variant, so those keys are refused, as is a key also given by
+    /// its own flag (--beta; on `sweep` also --alpha). With `sweep --physics` they apply over each
+    /// scenario's `mapper` section as for `run --mapper` (r_star fixes r*; odometry.* only where
+    /// the file gives `odometry`).
     #[arg(long = "mapper", value_name = "KEY=VALUE")]
     pub mapper: Vec<String>,
 }

@@ -13,7 +13,12 @@ use crate::sweep::{check_max_laps, check_runs};
 pub fn run(args: CompareArgs) -> Result<()> {
     let file = one_scenario(&args.scenario, "compare")?;
     check_max_laps(args.max_laps)?;
-    let scenario = load_scenarios(std::slice::from_ref(&file))?.remove(0);
+    let scenario = crate::physics_sweep::with_mapper_overrides(
+        load_scenarios(std::slice::from_ref(&file))?,
+        std::slice::from_ref(&file),
+        &args.mapper,
+    )?
+    .remove(0);
     let outputs = [
         ("--json", args.batch.json.as_deref()),
         ("--csv", args.csv.as_deref()),

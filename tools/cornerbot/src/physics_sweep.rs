@@ -19,16 +19,14 @@ use crate::merge::{part_output, present, write_json, Output};
 
 pub fn run(args: SweepArgs) -> Result<()> {
     // Options of the idealised sweep only: refuse rather than ignore them, and say what to do
-    // instead (each for its own reason).
-    const MAPPER: &str = "with --physics, mapper settings come from each scenario file's \
-                          `mapper: (…)` section (e.g. `mapper: (beta: 0.999)`), over the error \
-                          model and r* each run derives";
+    // instead.
     let idealised_only = [
-        ("--variant", args.variant != ["paper"], MAPPER),
-        ("--beta", args.model.beta.is_some(), MAPPER),
-        ("--alpha", args.alpha.is_some(), MAPPER),
-        ("--r-star", args.model.r_star != "auto", MAPPER),
-        ("--mapper", !args.model.mapper.is_empty(), MAPPER),
+        (
+            "--r-star",
+            args.model.r_star != "auto",
+            "with --physics r* comes from each world, unless the scenario file's `mapper: (…)` \
+             section or --mapper r_star=M fixes it",
+        ),
         (
             "--turn-scale",
             args.model.turn_scale != 1.0,
@@ -43,7 +41,8 @@ pub fn run(args: SweepArgs) -> Result<()> {
     } else {
         world_files::expand(&args.worlds, &world_files::bundled(PHYSICS_SCENARIOS))?
     };
-    let scenarios = load_scenarios(&files)?;
+    let overrides = mapper_flags(&args)?;
+    let scenarios = with_mapper_overrides(load_scenarios(&files)?, &files, &overrides)?;
     let outputs = [
         ("--json", args.batch.json.as_deref()),
         ("--csv", args.csv.as_deref()),
@@ -207,6 +206,45 @@ pub fn scenario_inputs<'a>(
         }
     }
     inputs
+}
+
+/// The mapper overrides of `sweep --physics`: `--beta`, `--alpha` and one `--variant` as
+/// `key=value`, then each `--mapper`; a key given both ways is refused (by `apply_overrides`).
+fn mapper_flags(args: &SweepArgs) -> Result<Vec<String>> {
+    let mut overrides = Vec::new();
+    if let Some(b) = args.model.beta {
+        overrides.push(format!("beta={b}"));
+    }
+    if let Some(a) = args.alpha {
+        overrides.push(format!("alpha={a}"));
+    }
+    match args.variant.as_slice() {
+        [] => {}
+        [v] => overrides.push(format!("variant={v}")),
+        _ => bail!(
+            "--variant with --physics takes one variant (the physics table has no variant \
+             columns); run one sweep per variant"
+        ),
+    }
+    overrides.extend(args.model.mapper.iter().cloned());
+    Ok(overrides)
+}
+
+/// Each scenario with `overrides` applied over its `mapper` section
+/// ([`Scenario::with_mapper_overrides`]); an error names the scenario file.
+pub fn with_mapper_overrides(
+    scenarios: Vec<Scenario>,
+    files: &[PathBuf],
+    overrides: &[String],
+) -> Result<Vec<Scenario>> {
+    scenarios
+        .into_iter()
+        .zip(files)
+        .map(|(s, f)| {
+            s.with_mapper_overrides(overrides)
+                .with_context(|| format!("scenario {}", shown(f)))
+        })
+        .collect()
 }
 
 pub fn load_scenarios(files: &[PathBuf]) -> Result<Vec<Scenario>> {

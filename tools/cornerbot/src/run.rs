@@ -29,10 +29,13 @@ pub fn run(args: RunArgs) -> Result<()> {
         let profile = crate::physics_sweep::noise_profile(name, "")?;
         scenario = scenario.with_noise(profile);
     }
+    scenario = scenario
+        .with_mapper_overrides(&args.mapper)
+        .with_context(|| format!("scenario {}", shown(&scenario_file)))?;
     let out = args
         .out
         .clone()
-        .unwrap_or_else(|| default_out(&scenario, args.noise.as_deref()));
+        .unwrap_or_else(|| default_out(&scenario, args.noise.as_deref(), &args.mapper));
     let outputs = OUTPUTS.map(|f| out.join(f));
     let log_path = (!args.no_log).then(|| args.log.clone().unwrap_or_else(|| out.join("run.mcap")));
     // Before anything is made: a command line the log cannot record is refused, not a panic.
@@ -197,11 +200,13 @@ const OUTPUTS: [&str; 3] = ["map.svg", "belief.svg", "result.json"];
 
 /// The output folder when `--out` is not given: out/run-SCENARIO-seedN, and the profile's name
 /// when `--noise` is given, so runs under different profiles do not overwrite each other.
-fn default_out(scenario: &Scenario, noise: Option<&str>) -> PathBuf {
+fn default_out(scenario: &Scenario, noise: Option<&str>, mapper: &[String]) -> PathBuf {
     let mut name = format!("run-{}-seed{}", folder_part(&scenario.name), scenario.seed);
-    if let Some(noise) = noise {
-        // `paper:8` → `paper-8`: no `:` in a folder name (it is a separator on some systems).
-        name += &format!("-{}", noise.replace([':', '/', '\\'], "-"));
+    // `paper:8` → `paper-8`: no `:` in a folder name (it is a separator on some systems).
+    // Each setting given on the command line names the folder, so that runs of one scenario
+    // under different settings do not replace each other's outputs.
+    for part in noise.into_iter().chain(mapper.iter().map(|m| m.trim())) {
+        name += &format!("-{}", part.replace([':', '/', '\\', ' '], "-"));
     }
     Path::new("out").join(name)
 }

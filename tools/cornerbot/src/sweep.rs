@@ -50,11 +50,14 @@ pub fn run(args: SweepArgs) -> Result<()> {
     for &s in &args.sigma {
         check_sigma(s)?;
     }
-    let variants = args
-        .variant
-        .iter()
-        .map(|v| Variant::parse(v))
-        .collect::<Result<Vec<_>, _>>()?;
+    let variants = if args.variant.is_empty() {
+        vec![Variant::Paper]
+    } else {
+        args.variant
+            .iter()
+            .map(|v| Variant::parse(v))
+            .collect::<Result<Vec<_>, _>>()?
+    };
     let mut base_params = mapper_overrides(
         &args.model.mapper,
         &[

@@ -321,31 +321,26 @@ fn physics_sweep_header_records_each_scenarios_behavior_and_mapper_sections() {
 /// The idealised-only flags of `sweep` are refused with `--physics` for their own reason, and
 /// say what to do instead. Before, every one was refused because "the mapper's error model
 /// follows each noise profile", which says nothing about β. (`--csv` was refused the same way;
-/// it now writes the physics CSV, tests/physics_csv.rs.)
+/// it now writes the physics CSV, tests/physics_csv.rs; `--beta`, `--alpha`, `--variant` and
+/// `--mapper` now apply over each scenario's mapper section, tests/mapper_options.rs.)
 #[test]
 fn idealised_only_flags_with_physics_say_what_to_use_instead() {
-    for flag in [
-        ["--beta", "0.999"],
-        ["--alpha", "0.95"],
-        ["--mapper", "max_frame=4"],
-    ] {
-        let err = fails(&[
-            "sweep",
-            "--physics",
-            "w1",
-            "--noise",
-            "ideal",
-            "--runs",
-            "1",
-            flag[0],
-            flag[1],
-        ]);
-        assert!(
-            err.contains(&format!("{} applies to the idealised sweep only", flag[0]))
-                && err.contains("`mapper: (…)` section"),
-            "{err}"
-        );
-    }
+    let err = fails(&[
+        "sweep",
+        "--physics",
+        "w1",
+        "--noise",
+        "ideal",
+        "--runs",
+        "1",
+        "--r-star",
+        "0.5",
+    ]);
+    assert!(
+        err.contains("--r-star applies to the idealised sweep only")
+            && err.contains("`mapper: (…)` section"),
+        "{err}"
+    );
     let err = fails(&[
         "sweep",
         "--physics",

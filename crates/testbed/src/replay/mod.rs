@@ -37,13 +37,12 @@ use serde_json::Value;
 mod compare;
 mod fast;
 mod in_memory;
-mod overrides;
 mod reevaluation;
 mod report;
 mod setup;
 mod streamed;
 
-pub use overrides::{apply_overrides, resolve_key};
+pub use crate::mapper_overrides::{apply_overrides, resolve_key, OverrideError};
 pub use reevaluation::{reevaluate, ClosingOutcome, MadeHypothesis, ReevaluationReport};
 pub use report::{ChannelCount, Divergence, Recovered, ReplayReport};
 pub use setup::{ReplayOptions, ReplaySetup};
@@ -119,6 +118,15 @@ impl fmt::Display for Partial {
         match self {
             Partial::Replay(r) => r.fmt(f),
             Partial::Reevaluation(r) => r.fmt(f),
+        }
+    }
+}
+
+impl From<OverrideError> for ReplayLogError {
+    fn from(e: OverrideError) -> Self {
+        ReplayLogError::Override {
+            given: e.given,
+            reason: e.reason,
         }
     }
 }

@@ -10,9 +10,9 @@ use mapper::{Mapper, MapperEvent, MapperParams};
 use runlog::LogReader;
 use serde::{Deserialize, Serialize};
 
-use super::overrides::apply_overrides;
 use super::{collect, setup_of, Partial, ReplayLogError};
 use crate::corner_truth::CornerTruth;
+use crate::mapper_overrides::apply_overrides;
 use crate::outcome::Outcome;
 use crate::record::MAPPER_START_TOPIC;
 use crate::robot_run::StartVertex;
@@ -130,7 +130,7 @@ pub struct ReevaluationReport {
     /// corners the recording goes on after its own acceptance (a run stops a few corners after
     /// it closes its loop, `extra_corners`). "Not accepted" then means "not within this log": a
     /// later decision cannot be seen, and stricter settings (a higher β) are judged only on a
-    /// recording that went on, e.g. one made with `mapper: (beta: 0.9999999)` in its scenario.
+    /// recording that went on, e.g. one made with `--mapper beta=0.9999999`.
     pub recording_ends_after_acceptance: Option<usize>,
     /// Set when the re-evaluation took no decision on a recording of a run that was stopped
     /// (Ctrl-C, SIGTERM) before any of its limits, as its corner matching says
@@ -187,8 +187,8 @@ impl fmt::Display for ReevaluationReport {
                 f,
                 "\nnote: the recording ends {n} corner{} after its own acceptance, so a decision \
                  later than that cannot be seen in this log; to judge stricter settings, \
-                 re-evaluate a recording that went on (one made with `mapper: (beta: 0.9999999)` \
-                 in its scenario)",
+                 re-evaluate a recording that went on (one made with `--mapper beta=0.9999999`, \
+                 or `mapper: (beta: 0.9999999)` in its scenario)",
                 if n == 1 { "" } else { "s" }
             )?;
         }

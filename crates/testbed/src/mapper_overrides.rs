@@ -1,11 +1,27 @@
 //! Mapper overrides (`--mapper key=value`): [`apply_overrides`] sets fields of `MapperParams`
 //! by their dotted paths, with aliases ([`resolve_key`]) and other spellings of enum values, or
-//! a named variant, and validates the result.
+//! a named variant, and validates the result. Used by re-evaluation of a log
+//! ([`crate::replay::reevaluate`]), the idealised sweep and trace, and physics runs
+//! ([`crate::scenario::Scenario::with_mapper_overrides`]).
 
 use mapper::MapperParams;
+use serde::Serialize;
 use serde_json::Value;
 
-use super::{to_json, ReplayLogError};
+/// A mapper override (`key=value`) that is not valid.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("--mapper {given}: {reason}")]
+pub struct OverrideError {
+    /// The override as given (all of them, when the combination is what is wrong).
+    pub given: String,
+    /// What is wrong.
+    pub reason: String,
+}
+
+fn to_json<T: Serialize>(v: &T) -> Value {
+    // Serialising plain data to a Value cannot fail (no maps with non-string keys here).
+    serde_json::to_value(v).unwrap_or(Value::Null)
+}
 
 /// Optional mapper parameters (`group.field`): unset, they are left out of the JSON, which is
 /// why [`with_optional`] lists them, so that they can still be set.
@@ -82,11 +98,11 @@ fn leaves(v: &Value, prefix: &str, out: &mut Vec<String>) {
 pub fn apply_overrides(
     base: &MapperParams,
     overrides: &[String],
-) -> Result<MapperParams, ReplayLogError> {
+) -> Result<MapperParams, OverrideError> {
     let mut v = with_optional(to_json(base));
     let mut seen: Vec<(&str, &str)> = Vec::new();
     for given in overrides {
-        let bad = |reason: String| ReplayLogError::Override {
+        let bad = |reason: String| OverrideError {
             given: given.clone(),
             reason,
         };
@@ -137,11 +153,11 @@ pub fn apply_overrides(
         }
         *slot = serde_json::from_str(value).unwrap_or_else(|_| Value::String(value.to_owned()));
     }
-    let params: MapperParams = serde_json::from_value(v).map_err(|e| ReplayLogError::Override {
+    let params: MapperParams = serde_json::from_value(v).map_err(|e| OverrideError {
         given: overrides.join(" "),
         reason: e.to_string(),
     })?;
-    params.validate().map_err(|e| ReplayLogError::Override {
+    params.validate().map_err(|e| OverrideError {
         given: overrides.join(" "),
         reason: e.to_string(),
     })?;
