@@ -132,12 +132,17 @@ pub fn run(args: BoardArgs) -> Result<()> {
             shown(&robot_file)
         )
     })?;
+    let mut mapper = MapperParams {
+        odometry: OdometryModel::paper(args.sigma),
+        ..MapperParams::default()
+    };
+    if !args.mapper.is_empty() {
+        // Over the error model of --sigma (a board has no world to derive r* from either).
+        mapper = testbed::replay::apply_overrides(&mapper, &args.mapper)?;
+    }
     let params = RobotRunParams {
         behavior,
-        mapper: MapperParams {
-            odometry: OdometryModel::paper(args.sigma),
-            ..MapperParams::default()
-        },
+        mapper,
         max_time_s: args.max_time,
         ..RobotRunParams::default()
     };

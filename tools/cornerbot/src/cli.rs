@@ -124,6 +124,10 @@ pub struct BoardArgs {
     /// The mapper's odometry error model, σ% of each length and turn.
     #[arg(long, default_value_t = 10.0)]
     pub sigma: f64,
+    /// Change mapper settings, KEY=VALUE (repeatable), as for `replay --mapper`: beta=0.999,
+    /// r_star, variant=NAME, odometry.sigma_turn (over the model of --sigma), …
+    #[arg(long = "mapper", value_name = "KEY=VALUE")]
+    pub mapper: Vec<String>,
     /// Stop after this many seconds of board time.
     #[arg(long)]
     pub max_time: Option<f64>,

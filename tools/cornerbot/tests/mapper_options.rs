@@ -241,3 +241,46 @@ fn settings_that_cannot_apply_are_refused_with_the_reason() {
     ]);
     assert!(err.contains("--mapper r_star=M"), "{err}");
 }
+
+/// `board --mapper` applies over the model of `--sigma`, is recorded in the log (so a replay
+/// re-evaluates from it), and a bad one is refused before the port is opened.
+#[test]
+fn board_mapper_is_used_and_recorded() {
+    let err = fails(&["board", "--port", "/dev/no-such-port", "--mapper", "beta=2"]);
+    assert!(err.contains("--mapper beta=2"), "{err}");
+    let dir = fresh_dir("mapper_options", "board");
+    let (mut vb, port) = common::virtual_board();
+    let o = cornerbot(&[
+        "board",
+        "--port",
+        &port,
+        "--max-time",
+        "60",
+        "--mapper",
+        "beta=0.95",
+        "--mapper",
+        "odometry.sigma_turn=0.2",
+        "--out",
+        s(&dir),
+    ]);
+    let _ = vb.kill();
+    let _ = vb.wait();
+    let (_, err) = text(&o);
+    assert!(o.status.success(), "{err}");
+    let r = cornerbot(&[
+        "replay",
+        s(&dir.join("board.mcap")),
+        "--mapper",
+        "max_frame=16",
+        "--json",
+    ]);
+    let (out, err) = text(&r);
+    assert!(r.status.success(), "{err}");
+    let r: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let p = &r["recorded_params"];
+    assert_eq!(p["beta"], 0.95);
+    // --sigma's default (10 %) for lengths, the override for turns.
+    assert_eq!(p["odometry"]["sigma_length"], 0.1);
+    assert_eq!(p["odometry"]["sigma_turn"], 0.2);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
