@@ -41,8 +41,10 @@
 //! the current chunks and flushes the file to the operating system — the lag is only the queue,
 //! normally well under a second of wall time. So a process killed with SIGKILL leaves a file whose
 //! complete chunks are all readable: about the last period of log time is lost (plus what is
-//! still queued), and [`crate::recover()`] rebuilds an indexed file from the rest. (Flushing
-//! hands the bytes to the kernel; it does not `fsync`, so a power cut may lose more.)
+//! still queued), and [`crate::recover()`] rebuilds an indexed file from the rest. Flushing
+//! hands the bytes to the kernel; a power cut or a system crash may lose more, unless
+//! [`ChunkPolicy::sync`] is on: then each flush also waits for the storage device
+//! (`fsync`), and so does the end of the file, with the folder that holds it.
 //! [`Recorder::finish`] hands over the rest, waits for the writer thread and writes the summary
 //! and index. Dropping a recorder without `finish` does the same and ignores errors (the Ctrl-C
 //! path); call `finish` to see them.
@@ -88,6 +90,14 @@ pub struct ChunkPolicy {
     pub flush_period_ns: u64,
     /// Also finish a chunk once it holds more than this many bytes.
     pub max_chunk_bytes: u64,
+    /// After each flush, also have the file written to the storage device (`fsync`, on the
+    /// writer thread), and at the end the whole file and the folder entry naming it, so that a
+    /// power cut or a system crash, not only a killed process, loses at most about one period.
+    /// Only for a log made by [`Recorder::create`] (a plain writer has nothing to sync). Off by
+    /// default: a simulated run can be run again from its seed, and syncing a fast simulation's
+    /// log costs it far more than the writing; a board run, which cannot be repeated and writes
+    /// in real time, turns it on.
+    pub sync: bool,
 }
 
 impl Default for ChunkPolicy {
@@ -95,6 +105,7 @@ impl Default for ChunkPolicy {
         Self {
             flush_period_ns: 1_000_000_000,
             max_chunk_bytes: 1 << 20,
+            sync: false,
         }
     }
 }
@@ -313,17 +324,31 @@ impl Recorder<BufWriter<File>> {
         if file.metadata().map_err(io)?.len() != 0 {
             file.set_len(0).map_err(io)?;
         }
-        Self::with_path(BufWriter::with_capacity(1 << 16, file), path, config)
+        let sync = if config.chunk_policy.sync {
+            // A second handle on the same open file, for the writer thread's fsync calls.
+            Some(worker::DeviceSync {
+                file: file.try_clone().map_err(io)?,
+                path: path.to_owned(),
+            })
+        } else {
+            None
+        };
+        Self::start(BufWriter::with_capacity(1 << 16, file), path, config, sync)
     }
 }
 
 impl<W: Write + Send + 'static> Recorder<W> {
     /// Start recording into `writer` (e.g. a `Cursor<Vec<u8>>`).
     pub fn new(writer: W, config: RecorderConfig) -> Result<Self, RecordError> {
-        Self::with_path(writer, Path::new(""), config)
+        Self::start(writer, Path::new(""), config, None)
     }
 
-    fn with_path(writer: W, path: &Path, config: RecorderConfig) -> Result<Self, RecordError> {
+    fn start(
+        writer: W,
+        path: &Path,
+        config: RecorderConfig,
+        sync: Option<worker::DeviceSync>,
+    ) -> Result<Self, RecordError> {
         config.validate()?;
         let RecorderConfig {
             metadata,
@@ -390,6 +415,7 @@ impl<W: Write + Send + 'static> Recorder<W> {
             sensors: rec.sensors.clone(),
             flush_period_ns: chunk_policy.flush_period_ns,
             path: path.to_owned(),
+            sync,
         };
         let (batches, batches_rx) = mpsc::sync_channel(QUEUED_BATCHES);
         let (spare_tx, spare) = mpsc::sync_channel(8);

@@ -104,6 +104,36 @@ pub(crate) struct Start<W> {
     pub sensors: Vec<SensorMount>,
     pub flush_period_ns: u64,
     pub path: PathBuf,
+    /// Sync the file to its device at each flush and at the end ([`crate::ChunkPolicy::sync`]).
+    pub sync: Option<DeviceSync>,
+}
+
+/// The file a log with [`crate::ChunkPolicy::sync`] syncs, and its path (for its folder).
+pub(crate) struct DeviceSync {
+    pub file: std::fs::File,
+    pub path: PathBuf,
+}
+
+impl DeviceSync {
+    /// The data written so far, on the device (at each flush).
+    fn data(&self) -> std::io::Result<()> {
+        self.file.sync_data()
+    }
+
+    /// The whole file, then the folder entry that names it (a new file's name is only durable
+    /// once its folder is synced too).
+    fn all(&self) -> std::io::Result<()> {
+        self.file.sync_all()?;
+        let folder = match self.path.parent() {
+            Some(p) if !p.as_os_str().is_empty() => p,
+            _ => std::path::Path::new("."),
+        };
+        match std::fs::File::open(folder).and_then(|d| d.sync_all()) {
+            // Some file systems cannot sync a folder; the file itself is synced.
+            Err(e) if e.kind() == std::io::ErrorKind::InvalidInput => Ok(()),
+            r => r,
+        }
+    }
 }
 
 impl<W: Write> Start<W> {
@@ -133,12 +163,12 @@ impl<W: Write> Start<W> {
             file.attachment(0, 0, &a.name, &a.media_type, &a.data)?;
         }
         file.flush()?;
-        Ok(Worker::new(
-            file,
-            self.path,
-            &self.sensors,
-            self.flush_period_ns,
-        ))
+        if let Some(s) = &self.sync {
+            s.data()?;
+        }
+        let mut worker = Worker::new(file, self.path, &self.sensors, self.flush_period_ns);
+        worker.sync = self.sync;
+        Ok(worker)
     }
 }
 
@@ -184,6 +214,7 @@ pub(crate) struct Worker<W: Write> {
     /// Flush period (log time / period) whose `/tf` carried the sensor mounts.
     tf_sensors_period: Option<u64>,
     scratch: Vec<u8>,
+    sync: Option<DeviceSync>,
 }
 
 impl<W: Write> Worker<W> {
@@ -210,6 +241,7 @@ impl<W: Write> Worker<W> {
                 .collect(),
             tf_sensors_period: None,
             scratch: Vec::new(),
+            sync: None,
         }
     }
 
@@ -325,7 +357,10 @@ impl<W: Write> Worker<W> {
                 .map(drop),
             Message::Metadata(record) => self.file.metadata(&record.0, &record.1),
             Message::Flush { ack: tell } => {
-                let r = self.file.flush();
+                let r = self.file.flush().and_then(|()| match &self.sync {
+                    Some(s) => s.data(),
+                    None => Ok(()),
+                });
                 if tell && r.is_ok() {
                     // The recorder waits for this; if it is gone, nobody needs to know.
                     let _ = ack.send(());
@@ -446,7 +481,18 @@ fn drain<W: Write>(
         // The recorder reuses it; when it has enough spares, let it go.
         let _ = spare.try_send(batch);
     }
-    let Worker { file, path, .. } = worker;
-    file.finish()
-        .map_err(|source| RecordError::Io { path, source })
+    let Worker {
+        file, path, sync, ..
+    } = worker;
+    let io = |source| RecordError::Io {
+        path: path.clone(),
+        source,
+    };
+    let mut out = file.finish().map_err(io)?;
+    if let Some(s) = sync {
+        // What the writer still buffers goes to the file first.
+        out.flush().map_err(io)?;
+        s.all().map_err(io)?;
+    }
+    Ok(out)
 }

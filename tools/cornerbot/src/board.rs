@@ -177,6 +177,9 @@ pub fn run(args: BoardArgs) -> Result<()> {
                 crate::observer::command_line()?,
             )?;
             setup.compression = args.log_compression.into();
+            // A board run cannot be repeated: each flush waits for the disk, so a power cut
+            // (a laptop riding on the robot) loses about a second, not the page cache.
+            setup.chunk_policy.sync = true;
             Some(setup)
         }
         None => None,
