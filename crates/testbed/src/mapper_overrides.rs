@@ -163,3 +163,53 @@ pub fn apply_overrides(
     })?;
     Ok(params)
 }
+
+/// `key = value` for each leaf of `params` whose dotted path `keep` accepts, sorted by path
+/// (for the one line under a table that says which settings it ran with).
+#[must_use]
+pub fn settings(params: &MapperParams, keep: impl Fn(&str) -> bool) -> Vec<String> {
+    let v = to_json(params);
+    let mut keys = Vec::new();
+    leaves(&v, "", &mut keys);
+    keys.into_iter()
+        .filter(|k| keep(k))
+        .filter_map(|k| {
+            let value = k.split('.').try_fold(&v, |v, part| v.get(part))?;
+            let shown = match value {
+                Value::String(s) => s.clone(),
+                other => other.to_string(),
+            };
+            Some(format!("{k} = {shown}"))
+        })
+        .collect()
+}
+
+/// [`settings`] of the fields a scenario's `mapper` section (with any overrides) gives, by their
+/// top-level names `fields` ([`crate::scenario::Scenario::mapper_fields`]): a top-level value
+/// always, a field of a group (`nth_lap.window`) where it differs from the default, since a
+/// group is named whole.
+#[must_use]
+pub fn given_settings(params: &MapperParams, fields: &[String]) -> Vec<String> {
+    let default = to_json(&MapperParams::default());
+    let v = to_json(params);
+    settings(params, |k| {
+        let (top, rest) = k.split_once('.').unwrap_or((k, ""));
+        let at = |v: &Value| k.split('.').try_fold(v, |v, p| v.get(p)).cloned();
+        fields.iter().any(|f| f == top) && (rest.is_empty() || at(&v) != at(&default))
+    })
+}
+
+/// [`settings`] of the leaves that differ from the defaults (`MapperParams::default()`), all
+/// but those `skip` names (dotted paths, or a group's name for all of its fields).
+#[must_use]
+pub fn non_default_settings(params: &MapperParams, skip: &[&str]) -> Vec<String> {
+    let default = to_json(&MapperParams::default());
+    let v = to_json(params);
+    settings(params, |k| {
+        let skipped = skip
+            .iter()
+            .any(|s| k == *s || k.strip_prefix(s).is_some_and(|r| r.starts_with('.')));
+        let at = |v: &Value| k.split('.').try_fold(v, |v, p| v.get(p)).cloned();
+        !skipped && at(&v) != at(&default)
+    })
+}

@@ -17,6 +17,24 @@ pub fn markdown(result: &SweepResult) -> String {
             "### Variant `{variant}` — {} runs a cell, seed {}\n",
             result.runs, result.seed
         );
+        // Settings other than the defaults (the variant's readings are in the title; the error
+        // model and r* are set per cell), so two tables of a study can be told apart.
+        let mut given = crate::mapper_overrides::non_default_settings(
+            &result.params,
+            &["odometry", "r_star", "eta", "dof", "bpa"],
+        );
+        if result.r_star != crate::sweep::RStar::default() {
+            given.push(match result.r_star {
+                crate::sweep::RStar::FromWorld { fraction } => format!("r* = auto:{fraction}"),
+                crate::sweep::RStar::Fixed(r) => format!("r* = {r} m"),
+            });
+        }
+        if result.turn_scale != 1.0 {
+            given.push(format!("turn scale = {}", result.turn_scale));
+        }
+        if !given.is_empty() {
+            let _ = writeln!(out, "Settings: {}.\n", given.join(", "));
+        }
         out.push_str("| σ% |");
         for w in &result.worlds {
             let _ = write!(out, " {w} |");

@@ -237,7 +237,11 @@ fn the_board_ends_the_run_when_the_simulation_ends() {
             match robot.next_frame() {
                 Ok(f) => {
                     n += 1;
-                    robot.apply(&MotorCommand::stop(f.seq)).unwrap();
+                    // The board may read the reply to its last frame and close the pty before
+                    // the host's flush of it returns: then the reply itself meets the end.
+                    if let Err(e) = robot.apply(&MotorCommand::stop(f.seq)) {
+                        break e;
+                    }
                 }
                 Err(e) => break e,
             }

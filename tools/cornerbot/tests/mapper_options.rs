@@ -284,3 +284,91 @@ fn board_mapper_is_used_and_recorded() {
     assert_eq!(p["odometry"]["sigma_turn"], 0.2);
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// A table says which settings its runs were given, so two tables of a β study can be told
+/// apart; a table at the defaults has no such line.
+#[test]
+fn tables_name_the_settings_they_were_run_with() {
+    let dir = fresh_dir("mapper_options", "tables");
+    let table = |args: &[&str]| ok_in(&dir, args);
+    let plain = table(&[
+        "sweep",
+        "--physics",
+        "w1",
+        "--noise",
+        "ideal",
+        "--runs",
+        "1",
+        "-q",
+    ]);
+    assert!(!plain.contains("ettings"), "{plain}");
+    let all = table(&[
+        "sweep",
+        "--physics",
+        "w1",
+        "w7",
+        "--noise",
+        "ideal",
+        "--runs",
+        "1",
+        "--beta",
+        "0.999",
+        "-q",
+    ]);
+    assert!(
+        all.contains("Mapper settings (every scenario): beta = 0.999.\n"),
+        "{all}"
+    );
+    // One scenario whose file gives a section, one without: named each.
+    let copy = w1_copy(&dir, "(nth_lap: (window: 2, min_count: 2))");
+    let each = table(&[
+        "sweep",
+        "--physics",
+        s(&copy),
+        "w7",
+        "--noise",
+        "ideal",
+        "--runs",
+        "1",
+        "-q",
+    ]);
+    assert!(
+        each.contains("Mapper settings: w1-room: nth_lap.min_count = 2, nth_lap.window = 2.\n"),
+        "{each}"
+    );
+    let compare = table(&[
+        "compare",
+        "w1-room",
+        "--noise",
+        "ideal",
+        "--runs",
+        "1",
+        "--mapper",
+        "max_frame=8",
+        "-q",
+    ]);
+    assert!(
+        compare.contains("Mapper settings: max_frame = 8.\n"),
+        "{compare}"
+    );
+    let ideal = table(&[
+        "sweep",
+        "w1",
+        "--sigma",
+        "8",
+        "--runs",
+        "1",
+        "--beta",
+        "0.999",
+        "--turn-scale",
+        "0",
+        "-q",
+    ]);
+    assert!(
+        ideal.contains("Settings: beta = 0.999, turn scale = 0.\n"),
+        "{ideal}"
+    );
+    let ideal_plain = table(&["sweep", "w1", "--sigma", "8", "--runs", "1", "-q"]);
+    assert!(!ideal_plain.contains("ettings"), "{ideal_plain}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
