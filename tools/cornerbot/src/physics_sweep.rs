@@ -212,11 +212,18 @@ pub fn scenario_inputs<'a>(
 /// `key=value`, then each `--mapper`; a key given both ways is refused (by `apply_overrides`).
 fn mapper_flags(args: &SweepArgs) -> Result<Vec<String>> {
     let mut overrides = Vec::new();
-    if let Some(b) = args.model.beta {
-        overrides.push(format!("beta={b}"));
-    }
-    if let Some(a) = args.alpha {
-        overrides.push(format!("alpha={a}"));
+    for (flag, key, value) in [
+        ("--beta", "beta", args.model.beta),
+        ("--alpha", "alpha", args.alpha),
+    ] {
+        if let Some(v) = value {
+            // Checked here, so that the error names the flag given (NaN would not even parse
+            // as a --mapper value).
+            if !(v.is_finite() && v > 0.0 && v < 1.0) {
+                bail!("{flag} {v}: expected a number with 0 < {key} < 1");
+            }
+            overrides.push(format!("{key}={v}"));
+        }
     }
     match args.variant.as_slice() {
         [] => {}

@@ -372,3 +372,26 @@ fn tables_name_the_settings_they_were_run_with() {
     assert!(!ideal_plain.contains("ettings"), "{ideal_plain}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// `--beta` and `--alpha` out of range are named as the flags given, not as `--mapper`.
+#[test]
+fn bad_beta_and_alpha_name_their_flag() {
+    for (flag, value) in [("--beta", "nan"), ("--beta", "1"), ("--alpha", "inf")] {
+        let err = fails(&[
+            "sweep",
+            "--physics",
+            "w1",
+            "--noise",
+            "ideal",
+            "--runs",
+            "1",
+            flag,
+            value,
+        ]);
+        assert!(
+            err.contains(&format!("{flag} ")) && err.contains("expected a number with 0 <"),
+            "{err}"
+        );
+        assert!(!err.contains("--mapper"), "{err}");
+    }
+}
