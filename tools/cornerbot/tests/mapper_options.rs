@@ -28,6 +28,21 @@ fn fails(args: &[&str]) -> String {
     err
 }
 
+/// `cornerbot sweep --physics w1 --noise ideal --runs 1 EXTRA…`, which must fail.
+fn sweep_fails(extra: &[&str]) -> String {
+    let mut args = vec![
+        "sweep",
+        "--physics",
+        "w1",
+        "--noise",
+        "ideal",
+        "--runs",
+        "1",
+    ];
+    args.extend(extra);
+    fails(&args)
+}
+
 fn json(path: &Path) -> serde_json::Value {
     serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
 }
@@ -192,32 +207,10 @@ fn settings_that_cannot_apply_are_refused_with_the_reason() {
         "{err}"
     );
     // A key given twice, by its flag and by --mapper.
-    let err = fails(&[
-        "sweep",
-        "--physics",
-        "w1",
-        "--noise",
-        "ideal",
-        "--runs",
-        "1",
-        "--beta",
-        "0.999",
-        "--mapper",
-        "beta=0.9",
-    ]);
+    let err = sweep_fails(&["--beta", "0.999", "--mapper", "beta=0.9"]);
     assert!(err.contains("`beta` is already given"), "{err}");
     // One variant only: the physics table has no variant columns.
-    let err = fails(&[
-        "sweep",
-        "--physics",
-        "w1",
-        "--noise",
-        "ideal",
-        "--runs",
-        "1",
-        "--variant",
-        "paper,printed-bpa",
-    ]);
+    let err = sweep_fails(&["--variant", "paper,printed-bpa"]);
     assert!(err.contains("takes one variant"), "{err}");
     // An unknown key or a bad value, on compare.
     let err = fails(&[
@@ -228,17 +221,7 @@ fn settings_that_cannot_apply_are_refused_with_the_reason() {
         "{err}"
     );
     // r* by its idealised flag: say how to fix it with --physics.
-    let err = fails(&[
-        "sweep",
-        "--physics",
-        "w1",
-        "--noise",
-        "ideal",
-        "--runs",
-        "1",
-        "--r-star",
-        "0.5",
-    ]);
+    let err = sweep_fails(&["--r-star", "0.5"]);
     assert!(err.contains("--mapper r_star=M"), "{err}");
 }
 
@@ -377,17 +360,7 @@ fn tables_name_the_settings_they_were_run_with() {
 #[test]
 fn bad_beta_and_alpha_name_their_flag() {
     for (flag, value) in [("--beta", "nan"), ("--beta", "1"), ("--alpha", "inf")] {
-        let err = fails(&[
-            "sweep",
-            "--physics",
-            "w1",
-            "--noise",
-            "ideal",
-            "--runs",
-            "1",
-            flag,
-            value,
-        ]);
+        let err = sweep_fails(&[flag, value]);
         assert!(
             err.contains(&format!("{flag} ")) && err.contains("expected a number with 0 <"),
             "{err}"
