@@ -48,21 +48,28 @@ fn json(path: &Path) -> serde_json::Value {
 }
 
 /// A copy of the bundled physics scenario `w1-room` (same file name, so the same scenario name
-/// and seeds) in `dir`, with `mapper` added, naming its world by absolute path.
+/// and seeds) in `dir`, with `mapper` added, naming its world and robot by absolute path (the
+/// scratch folder may lie outside the checkout, with `CARGO_TARGET_DIR`).
 fn w1_copy(dir: &Path, mapper: &str) -> PathBuf {
     let world = root()
         .join("scenarios/paper/w1-room.ron")
+        .canonicalize()
+        .unwrap();
+    let robot = root()
+        .join("assets/robots/paper.ron")
         .canonicalize()
         .unwrap();
     let path = dir.join("w1-room.ron");
     std::fs::write(
         &path,
         format!(
-            "Scenario(\n    world: File(\"{}\"),\n    noise: Paper(sigma_percent: 8.0),\n    \
+            "Scenario(\n    world: File(\"{}\"),\n    robot: \"{}\",\n    \
+             noise: Paper(sigma_percent: 8.0),\n    \
              seed: 1,\n    limits: (max_time_s: 1000.0, max_laps: 10),\n    \
              physics: (physics_hz: 100, frame_period_us: 20000),\n    \
              start: Auto(follow_distance: 0.20, setback: 0.25),\n    mapper: {mapper},\n)\n",
-            world.display()
+            world.display(),
+            robot.display()
         ),
     )
     .unwrap();
