@@ -194,6 +194,11 @@ pub struct PhysicsRunResult {
     /// defaults, `side` the circuit's).
     #[serde(default)]
     pub behavior: BehaviorParams,
+    /// The distance from the wall the robot started at, metres, when the scenario's `Auto`
+    /// start gives one that differs from `behavior.follow_distance` (the robot then starts off
+    /// the line it follows); absent otherwise, so other results are unchanged.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub start_follow_distance: Option<f64>,
     /// The cornerbot version that made the result.
     #[serde(default)]
     pub software_version: String,
@@ -421,6 +426,12 @@ pub fn run_physics_observed(
         _ => EndReason::TimeLimit,
     };
     let mapper_params_used = scored.mapper.as_ref().map(|s| &s.params);
+    let start_follow_distance = match scenario.start_rule {
+        StartPose::Auto {
+            follow_distance, ..
+        } if follow_distance != behavior.follow_distance => Some(follow_distance),
+        _ => None,
+    };
 
     Ok(PhysicsRunResult {
         scenario: scenario.name.clone(),
@@ -446,6 +457,7 @@ pub fn run_physics_observed(
         r_star: mapper_params_used.map(|p| p.r_star),
         mapper: mapper_params_used.cloned(),
         behavior,
+        start_follow_distance,
         software_version: env!("CARGO_PKG_VERSION").into(),
         trajectory: scored.trajectory,
     })

@@ -18,6 +18,7 @@
 //!     physics: (physics_hz: 100, frame_period_us: 20000), // optional, these are the defaults
 //!     circuit: (wall: Boundary, corner: 0, side: Right), // optional, default: the world's
 //!     start: Auto(follow_distance: 0.20, setback: 0.25),  // optional, or Pose(x:, y:, heading_deg:)
+//!                                             //   (follow_distance left out: the behaviour's)
 //!     mapper: (alpha: 0.99),                  // optional mapper parameters
 //!     behavior: (drift_correction: false),    // optional behaviour parameters (`side` is the
 //!                                             //   circuit's, whatever is written here)
@@ -42,9 +43,10 @@
 //! - `circuit: (…)`: `wall` (`Boundary`, or `Island(i)`), `corner` (index of the start vertex
 //!   on that wall), `side` (`Left` or `Right`: which side of the robot the followed wall is on); see
 //!   `crates/world/FORMAT.md`.
-//! - `start:` `Auto(follow_distance: m, setback: m)` (both > 0, defaults 0.20 and 0.25, each may
-//!   be left out) or `Pose(x: m, y: m, heading_deg: degrees counter-clockwise from +x, within
-//!   ±360)`.
+//! - `start:` `Auto(follow_distance: m, setback: m)` (both > 0, each may be left out: then
+//!   `follow_distance` is the behaviour's, `behavior: (follow_distance: …)` or its default 0.20,
+//!   and `setback` 0.25) or `Pose(x: m, y: m, heading_deg: degrees counter-clockwise from +x,
+//!   within ±360)`.
 //! - `noise: Custom((…))` ([`sim::physics::NoiseParams`], `crates/sim/src/physics/noise.rs`):
 //!   `wheel_scale_sigma`, `base_scale_sigma`, `slip_sigma`, `distance_sigma_percent`,
 //!   `sensor_voltage_sigma`, `sensor_gain_sigma` (each ≥ 0, default 0) and
@@ -88,6 +90,12 @@
 //! metres past the vertex, `follow_distance` metres (axle midpoint to wall) from the wall on the
 //! free side, heading along it ([`sim::physics::default_start_pose`]). `Pose` gives it
 //! explicitly. Either way the chassis must lie in free space, clear of every wall.
+//!
+//! Unless `Auto` gives its own `follow_distance`, the robot starts at the distance its
+//! behaviour follows the wall at (`behavior: (follow_distance: …)`, else 0.20 m), so a scenario
+//! that moves the robot off the wall moves its start with it. One that gives both, different, is
+//! accepted (it starts off its line and converges to it, e.g. to study that), and its run says
+//! so: [`crate::physics_run::PhysicsRunResult::start_follow_distance`] (`result.json`).
 
 use std::fmt;
 use std::path::{Path, PathBuf};
@@ -158,18 +166,15 @@ impl Default for PhysicsTiming {
     }
 }
 
-/// How the start pose is chosen.
+/// How the start pose is chosen, its follow distance resolved ([`Scenario::start_rule`]).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-// A misspelt field (`setbak`) would otherwise be dropped silently and its default used.
 #[serde(deny_unknown_fields)]
 pub enum StartPose {
     /// Near the circuit's start vertex, following the wall (see the module docs).
     Auto {
         /// Axle midpoint to the followed wall, metres (> 0).
-        #[serde(default = "default_follow")]
         follow_distance: f64,
         /// Distance past the start vertex along the wall, metres (> 0).
-        #[serde(default = "default_setback")]
         setback: f64,
     },
     /// An explicit pose.
@@ -183,18 +188,59 @@ pub enum StartPose {
     },
 }
 
-fn default_follow() -> f64 {
-    0.20
+/// The `start:` field as written ([`ScenarioFile::start`]): [`StartPose`], but `Auto`'s
+/// `follow_distance` may be left out, and then is the behaviour's.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+// A misspelt field (`setbak`) would otherwise be dropped silently and its default used.
+#[serde(deny_unknown_fields)]
+pub enum StartRule {
+    /// As [`StartPose::Auto`]; `follow_distance: None`: the behaviour's `follow_distance` (the
+    /// scenario's `behavior:` section, else its default, 0.20 m).
+    Auto {
+        /// Axle midpoint to the followed wall, metres (> 0), if given.
+        #[serde(default)]
+        follow_distance: Option<f64>,
+        /// Distance past the start vertex along the wall, metres (> 0).
+        #[serde(default = "default_setback")]
+        setback: f64,
+    },
+    /// As [`StartPose::Pose`].
+    Pose {
+        /// x of the axle midpoint, metres.
+        x: f64,
+        /// y of the axle midpoint, metres.
+        y: f64,
+        /// Heading, degrees counter-clockwise from +x.
+        heading_deg: f64,
+    },
+}
+
+impl StartRule {
+    /// The rule with `Auto`'s follow distance filled in from the behaviour's, `behavior_follow`
+    /// metres, when the file leaves it out.
+    #[must_use]
+    pub fn resolve(self, behavior_follow: f64) -> StartPose {
+        match self {
+            StartRule::Auto {
+                follow_distance,
+                setback,
+            } => StartPose::Auto {
+                follow_distance: follow_distance.unwrap_or(behavior_follow),
+                setback,
+            },
+            StartRule::Pose { x, y, heading_deg } => StartPose::Pose { x, y, heading_deg },
+        }
+    }
 }
 
 fn default_setback() -> f64 {
     0.25
 }
 
-impl Default for StartPose {
+impl Default for StartRule {
     fn default() -> Self {
-        StartPose::Auto {
-            follow_distance: default_follow(),
+        StartRule::Auto {
+            follow_distance: None,
             setback: default_setback(),
         }
     }
@@ -230,9 +276,9 @@ pub struct ScenarioFile<'a> {
     /// The wall loop followed; default: the world's `start`.
     #[serde(default)]
     pub circuit: Option<StartSpec>,
-    /// Start pose.
+    /// Start pose rule.
     #[serde(default)]
-    pub start: StartPose,
+    pub start: StartRule,
     /// Mapper parameters, if the scenario sets any.
     #[serde(default)]
     pub mapper: Option<MapperParams>,
@@ -266,7 +312,8 @@ pub struct Scenario {
     pub limits: Limits,
     /// Physics timing.
     pub physics: PhysicsTiming,
-    /// How the start pose was asked for.
+    /// How the start pose was asked for; an `Auto` start's `follow_distance` left out of the
+    /// file is here the behaviour's (the scenario's `behavior:` section, else its default).
     pub start_rule: StartPose,
     /// The start pose (checked: the chassis is in free space).
     pub start: Pose2,
@@ -608,7 +655,12 @@ impl Scenario {
                 invalid(&[Seg::Field("world")], format!("default start pose: {why}"))
             }
         };
-        let start = match file.start {
+        // Left out, the start's distance from the wall is the one the behaviour follows at, so
+        // that the robot does not begin by steering to another.
+        let start_rule = file
+            .start
+            .resolve(file.behavior.unwrap_or_default().follow_distance);
+        let start = match start_rule {
             StartPose::Auto {
                 follow_distance,
                 setback,
@@ -706,7 +758,7 @@ impl Scenario {
             seed: file.seed,
             limits,
             physics: file.physics,
-            start_rule: file.start,
+            start_rule,
             start,
             mapper_fields: file
                 .mapper

@@ -228,6 +228,14 @@ fn summary(scenario: &Scenario, r: &PhysicsRunResult, wall_s: f64) -> String {
         "scenario {} (seed {}, noise {}): {outcome}; ended by {:?}\n",
         scenario.name, r.seed, r.noise, r.end
     );
+    if let Some(d) = r.start_follow_distance {
+        s += &format!(
+            "note: started {} m from the wall, which the behaviour follows at {} m \
+             (the scenario's start: Auto(follow_distance: …))\n",
+            testbed::hal::source::num(d),
+            testbed::hal::source::num(r.behavior.follow_distance)
+        );
+    }
     if let Some(a) = &r.accepted {
         s += &format!(
             "accepted v{} = v0 at v{} (Bel {:.4}) after {:.1} s and {:.1} m\n",
