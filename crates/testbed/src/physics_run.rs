@@ -196,8 +196,9 @@ pub struct PhysicsRunResult {
     pub behavior: BehaviorParams,
     /// The distance from the wall the robot started at, metres, when the scenario's `Auto`
     /// start gives one that differs from `behavior.follow_distance` (the robot then starts off
-    /// the line it follows); absent otherwise, so other results are unchanged.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    /// the line it follows); `None` otherwise (an `Auto` start without its own is the
+    /// behaviour's, a `Pose` start has none).
+    #[serde(default)]
     pub start_follow_distance: Option<f64>,
     /// The cornerbot version that made the result.
     #[serde(default)]

@@ -86,8 +86,7 @@ fn a_start_off_the_followed_line_is_run_and_said_in_the_result() {
     assert_eq!(r.behavior.follow_distance, 0.25);
     let json = serde_json::to_value(&r).unwrap();
     assert_eq!(json["start_follow_distance"], serde_json::json!(0.30));
-    // Following the behaviour's (or giving the same): nothing to say, and the result's JSON is
-    // as it was before the field existed.
+    // Following the behaviour's (or giving the same): nothing to say.
     for start in ["", "start: Auto(follow_distance: 0.25),"] {
         let s = room(
             "behavior: (follow_distance: 0.25, interior_distance: 0.27),",
@@ -96,7 +95,11 @@ fn a_start_off_the_followed_line_is_run_and_said_in_the_result() {
         let r = run_physics(&s, &params).unwrap();
         assert_eq!(r.start_follow_distance, None, "{start}");
         let json = serde_json::to_value(&r).unwrap();
-        assert!(json.get("start_follow_distance").is_none(), "{start}");
+        assert_eq!(
+            json.get("start_follow_distance"),
+            Some(&serde_json::Value::Null),
+            "{start}"
+        );
     }
 }
 
