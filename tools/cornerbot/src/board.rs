@@ -196,10 +196,9 @@ pub fn run(args: BoardArgs) -> Result<()> {
     };
     let recorder = match (&log, setup) {
         (Some(path), Some(setup)) => {
-            if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-                std::fs::create_dir_all(dir)
-                    .with_context(|| format!("creating {}", shown(&dir)))?;
-            }
+            // Kept, once the log is there, by the log in it.
+            let flag = if args.log.is_some() { "--log" } else { "--out" };
+            let _folders = crate::files::MadeFolders::parents_of(flag, path)?;
             Some(
                 RunRecorder::create(path, setup)
                     .with_context(|| format!("creating {}", shown(&path)))?,

@@ -46,16 +46,14 @@ pub fn run(args: CompareArgs) -> Result<()> {
     };
     let total = config.as_sweep().total_runs();
     check_runs(args.runs, total)?;
-    let config = CompareConfig {
-        logs: crate::physics_sweep::sweep_logs(
-            &args.logs,
-            &config.as_sweep(),
-            std::slice::from_ref(&file),
-            args.batch.shard,
-            &outputs,
-        )?,
-        ..config
-    };
+    let (logs, _log_dir) = crate::physics_sweep::sweep_logs(
+        &args.logs,
+        &config.as_sweep(),
+        std::slice::from_ref(&file),
+        args.batch.shard,
+        &outputs,
+    )?;
+    let config = CompareConfig { logs, ..config };
     let pool = crate::sweep::rayon_pool(args.batch.threads)?;
     let started = std::time::Instant::now();
     // Created before the runs, so that a bad path fails at once.

@@ -1,5 +1,5 @@
-//! Guards for the files a command writes: is this the same file as that one, may this
-//! existing file be replaced, and writing a file whole or not at all.
+//! Guards for the files a command writes: the folders made for them, is this the same file as
+//! that one, may this existing file be replaced, and writing a file whole or not at all.
 
 use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
@@ -10,19 +10,89 @@ use testbed::hal::source::shown;
 /// The first bytes of every MCAP file.
 const MCAP_MAGIC: &[u8; 8] = b"\x89MCAP0\r\n";
 
-/// When opening `path` for writing failed with `err` because its folder does not exist (the
-/// usual cause of "No such file or directory" there), the message that says so and how to fix
-/// it, for the flag `flag` that named the file.
-pub fn missing_folder(flag: &str, path: &Path, err: &std::io::Error) -> Option<String> {
-    let folder = path.parent().filter(|p| !p.as_os_str().is_empty())?;
-    (err.kind() == std::io::ErrorKind::NotFound && folder.symlink_metadata().is_err()).then(|| {
-        format!(
-            "{flag}: cannot create {}: the folder {} does not exist (create it first: mkdir -p {})",
-            shown(&path),
-            shown(&folder),
-            shown(&folder)
-        )
-    })
+/// The folders made for an output: every output option (`--out`, `--log`, `--log-dir`,
+/// `--json`, `--csv`, `--svg`, `-o`) makes the missing folders of its path, as `mkdir -p`
+/// would. Dropped, this removes those of them that are still empty, deepest first, so a command
+/// refused or failed before it wrote anything leaves no empty folders behind; a folder with
+/// anything in it (an output, a log, a file a user put there meanwhile) is kept, so removing
+/// never loses data.
+#[must_use = "dropped at once, it removes the folders it made"]
+pub struct MadeFolders(Vec<PathBuf>);
+
+impl MadeFolders {
+    /// No folders (nothing was made).
+    pub fn none() -> Self {
+        Self(Vec::new())
+    }
+
+    /// Make the folder `dir` (the value of `flag`) and its missing parents. A folder that cannot
+    /// be made (a file in its place, no permission) is an error naming it.
+    pub fn create(flag: &str, dir: &Path) -> Result<Self> {
+        Self::make(flag, dir, dir)
+    }
+
+    /// Make the missing folders of the file `path` (the value of `flag`; "-", standard output,
+    /// has none).
+    pub fn parents_of(flag: &str, path: &Path) -> Result<Self> {
+        match path.parent().filter(|d| !d.as_os_str().is_empty()) {
+            Some(dir) if path.as_os_str() != "-" => Self::make(flag, path, dir),
+            _ => Ok(Self::none()),
+        }
+    }
+
+    fn make(flag: &str, named: &Path, dir: &Path) -> Result<Self> {
+        let mut missing = Vec::new();
+        let mut existing = None;
+        for d in dir.ancestors().filter(|d| !d.as_os_str().is_empty()) {
+            if d.symlink_metadata().is_ok() {
+                existing = Some(d);
+                break;
+            }
+            missing.push(d);
+        }
+        if let Some(d) = existing.filter(|d| !d.is_dir()) {
+            if d == named {
+                bail!("{flag} {}: exists and is not a folder", shown(&named));
+            }
+            bail!(
+                "{flag} {}: {} exists and is not a folder",
+                shown(&named),
+                shown(&d)
+            );
+        }
+        let mut made = Self::none();
+        for d in missing.into_iter().rev() {
+            match std::fs::create_dir(d) {
+                Ok(()) => made.0.insert(0, d.to_path_buf()),
+                // Made meanwhile (another shard writing beside this one): not ours to remove.
+                Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists && d.is_dir() => {}
+                Err(e) => {
+                    return Err(anyhow::Error::new(e).context(format!(
+                        "{flag} {}: cannot create the folder {}",
+                        shown(&named),
+                        shown(&d)
+                    )))
+                }
+            }
+        }
+        Ok(made)
+    }
+
+    /// Keep the folders whatever they hold (the command has written what it was for).
+    pub fn keep(&mut self) {
+        self.0.clear();
+    }
+}
+
+impl Drop for MadeFolders {
+    fn drop(&mut self) {
+        for d in &self.0 {
+            // Fails, harmlessly, on a folder that is not empty.
+            if std::fs::remove_dir(d).is_err() {
+                break;
+            }
+        }
+    }
 }
 
 /// `path` made absolute and free of `.`, `..` and symlinks as far as it exists, so two spellings
@@ -102,7 +172,16 @@ pub fn check_log_target(path: &Path, flag: &str, others: &[(&Path, &str)]) -> Re
     }
     let meta = match std::fs::metadata(path) {
         Ok(m) => m,
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(()),
+        // Nothing there to replace; a folder of its path that cannot be made is said when the
+        // folders are made (`MadeFolders`), naming the file in the way.
+        Err(e)
+            if matches!(
+                e.kind(),
+                std::io::ErrorKind::NotFound | std::io::ErrorKind::NotADirectory
+            ) =>
+        {
+            return Ok(())
+        }
         Err(e) => return Err(e).with_context(|| format!("{flag} {}", shown(&path))),
     };
     if meta.is_dir() {

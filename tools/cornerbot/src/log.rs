@@ -55,7 +55,10 @@ pub fn recover(args: RecoverArgs) -> Result<()> {
     let options = runlog::RecoverOptions {
         compression: args.compression.map(Into::into),
     };
+    // A recovery that keeps nothing writes nothing, and leaves no folder made for it.
+    let mut folders = crate::files::MadeFolders::parents_of("-o", &output)?;
     let report = runlog::recover_with(&args.log, &output, &options)?;
+    folders.keep();
     if args.json {
         crate::output::print(&(serde_json::to_string_pretty(&report)? + "\n"))?;
     } else {

@@ -108,14 +108,17 @@ fn check_outputs(args: &MergeArgs) -> Result<()> {
 }
 
 /// An output file (or "-": standard output), opened before any work so that a bad path fails at
-/// once rather than after every run. An existing file keeps its content until the new text is
-/// written whole (a full disk keeps it as it was), and a file opened here but never written is
-/// removed again: a failed run loses nothing and leaves nothing behind.
+/// once rather than after every run; missing folders are made. An existing file keeps its
+/// content until the new text is written whole (a full disk keeps it as it was), and a file
+/// opened here but never written is removed again, with the folders made for it: a failed run
+/// loses nothing and leaves nothing behind.
 pub struct Output {
     path: PathBuf,
     file: Option<std::fs::File>,
     /// The file did not exist before (so it is removed if nothing is written).
     created: bool,
+    /// Dropped after `file` (fields drop in order, after `Drop::drop` has removed the file).
+    folders: crate::files::MadeFolders,
 }
 
 impl Output {
@@ -126,23 +129,22 @@ impl Output {
                 path: path.to_owned(),
                 file: None,
                 created: false,
+                folders: crate::files::MadeFolders::parents_of(flag, path)?,
             });
         }
+        let folders = crate::files::MadeFolders::parents_of(flag, path)?;
         let created = std::fs::symlink_metadata(path).is_err();
         let file = std::fs::OpenOptions::new()
             .write(true)
             .create(true)
             .truncate(false)
             .open(path)
-            .map_err(|e| {
-                let what = crate::files::missing_folder(flag, path, &e)
-                    .unwrap_or_else(|| format!("{flag}: opening {} for writing", shown(&path)));
-                anyhow::Error::new(e).context(what)
-            })?;
+            .with_context(|| format!("{flag}: opening {} for writing", shown(&path)))?;
         Ok(Self {
             path: path.to_owned(),
             file: Some(file),
             created,
+            folders,
         })
     }
 
@@ -173,6 +175,7 @@ impl Output {
         }
         // Written: nothing for `drop` to remove.
         self.file = None;
+        self.folders.keep();
         eprintln!("wrote {}", shown(&self.path));
         Ok(())
     }

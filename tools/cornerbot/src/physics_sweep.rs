@@ -15,6 +15,7 @@ use testbed::sweep_log::SweepLogs;
 use testbed::world_files;
 
 use crate::cli::{LogCompression, LogDirArgs, SweepArgs};
+use crate::files::MadeFolders;
 use crate::merge::{part_output, present, write_json, Output};
 
 pub fn run(args: SweepArgs) -> Result<()> {
@@ -77,10 +78,8 @@ pub fn run(args: SweepArgs) -> Result<()> {
         logs: None,
     };
     crate::sweep::check_runs(args.runs, config.total_runs())?;
-    let config = PhysicsSweepConfig {
-        logs: sweep_logs(&args.logs, &config, &files, args.batch.shard, &outputs)?,
-        ..config
-    };
+    let (logs, _log_dir) = sweep_logs(&args.logs, &config, &files, args.batch.shard, &outputs)?;
+    let config = PhysicsSweepConfig { logs, ..config };
     let pool = crate::sweep::rayon_pool(args.batch.threads)?;
     let started = std::time::Instant::now();
     // Created before the runs, so that a bad path fails at once.
@@ -304,17 +303,18 @@ pub fn parse_rows(names: &[String]) -> Result<Vec<NoiseRow>> {
 }
 
 /// `--log-dir`: the sweep's logs ([`testbed::sweep_log`]), checked before any run — no log may
-/// replace an input, an output or a file that is not an earlier log — and the folder made. Says
-/// first when the logs may be large. `None` without `--log-dir`.
+/// replace an input, an output or a file that is not an earlier log — and the folder made (kept
+/// while the result lives: a command refused before its first run leaves none). Says first when
+/// the logs may be large. `None` without `--log-dir`.
 pub fn sweep_logs(
     args: &LogDirArgs,
     config: &PhysicsSweepConfig,
     files: &[PathBuf],
     shard: Option<Shard>,
     outputs: &[(&str, Option<&Path>)],
-) -> Result<Option<SweepLogs>> {
+) -> Result<(Option<SweepLogs>, MadeFolders)> {
     let Some(dir) = &args.log_dir else {
-        return Ok(None);
+        return Ok((None, MadeFolders::none()));
     };
     if dir.exists() && !dir.is_dir() {
         bail!("--log-dir {}: exists and is not a folder", shown(dir));
@@ -358,6 +358,5 @@ pub fn sweep_logs(
             bytes / 1e9
         );
     }
-    std::fs::create_dir_all(dir).with_context(|| format!("--log-dir {}", shown(dir)))?;
-    Ok(config.logs)
+    Ok((config.logs, MadeFolders::create("--log-dir", dir)?))
 }

@@ -107,7 +107,9 @@ fn belief_svg(svg: &Path, log: &Path, r: &ReevaluationReport) -> Result<()> {
         .clone()
         .chart(&format!("{name} — belief with {with}"), r.params.beta)
         .to_svg();
+    let mut folders = crate::files::MadeFolders::parents_of("--svg", svg)?;
     crate::files::write_whole(svg, |out| Ok(out.write_all(chart.as_bytes())?))?;
+    folders.keep();
     eprintln!("wrote {}", shown(svg));
     Ok(())
 }

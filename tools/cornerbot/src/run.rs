@@ -63,7 +63,7 @@ pub fn run(args: RunArgs) -> Result<()> {
     }
     // A run refused or failed before it wrote anything (another run holds the log, a robot file
     // that cannot be read) leaves no empty folders behind.
-    let _made = MadeFolders::create(&out)?;
+    let _made = crate::files::MadeFolders::create("--out", &out)?;
     let params = PhysicsRunParams::default();
 
     let recorder = match &log_path {
@@ -75,16 +75,12 @@ pub fn run(args: RunArgs) -> Result<()> {
                 command_line.unwrap_or_default(),
             )?;
             setup.compression = args.log_compression.into();
-            Some(RunRecorder::create(path, setup).map_err(|e| {
-                let missing = match &e {
-                    testbed::runlog::RecordError::Io { source, .. } => {
-                        crate::files::missing_folder("--log", path, source)
-                    }
-                    _ => None,
-                };
-                let what = missing.unwrap_or_else(|| format!("creating {}", shown(&path)));
-                anyhow::Error::new(e).context(what)
-            })?)
+            // Kept, once the log is there, by the log in it.
+            let _log_folders = crate::files::MadeFolders::parents_of("--log", path)?;
+            Some(
+                RunRecorder::create(path, setup)
+                    .with_context(|| format!("creating {}", shown(&path)))?,
+            )
         }
         None => None,
     };
@@ -161,38 +157,6 @@ pub fn run(args: RunArgs) -> Result<()> {
         eprintln!("wrote {} (cornerbot inspect / replay it)", shown(&p));
     }
     Ok(())
-}
-
-/// The folders `create` made for the output folder (it and any missing parents). Dropped, it
-/// removes those that are still empty, deepest first: a folder with anything in it (a log, a
-/// result, a file a user put there meanwhile) is kept, so removing never loses data.
-struct MadeFolders(Vec<PathBuf>);
-
-impl MadeFolders {
-    fn create(out: &Path) -> Result<Self> {
-        let mut missing = Vec::new();
-        let mut dir = Some(out);
-        while let Some(d) = dir.filter(|d| !d.as_os_str().is_empty() && !d.exists()) {
-            missing.push(d.to_path_buf());
-            dir = d.parent();
-        }
-        if out.exists() && !out.is_dir() {
-            anyhow::bail!("--out {}: exists and is not a folder", shown(&out));
-        }
-        std::fs::create_dir_all(out).with_context(|| format!("creating {}", shown(&out)))?;
-        Ok(Self(missing))
-    }
-}
-
-impl Drop for MadeFolders {
-    fn drop(&mut self) {
-        for d in &self.0 {
-            // Fails, harmlessly, on a folder that is not empty.
-            if std::fs::remove_dir(d).is_err() {
-                break;
-            }
-        }
-    }
 }
 
 /// The files a run writes into its output folder besides the log.

@@ -65,6 +65,11 @@ pub fn run(args: TraceArgs) -> Result<()> {
             .map(|f| (f.as_path(), "the world file".to_string()))
             .collect::<Vec<_>>(),
     )?;
+    // Made before the run, so that a bad path fails at once; a failed run leaves none behind.
+    let _folders = [
+        crate::files::MadeFolders::parents_of("--json", &json)?,
+        crate::files::MadeFolders::parents_of("--svg", &svg)?,
+    ];
     // The lines are written as the run produces them, so a long trace is not held in memory.
     let (result, curves) = if json.as_os_str() == "-" {
         trace_ideal_to(&spec, crate::output::QuietStdout::new()).map_err(|e| match e {
@@ -72,7 +77,6 @@ pub fn run(args: TraceArgs) -> Result<()> {
             run => run.into(),
         })?
     } else {
-        create_parent(&json)?;
         // Whole or not at all: a trace cut by a full disk would end early yet look complete.
         crate::files::write_whole(&json, |out| {
             trace_ideal_to(&spec, out).map_err(|e| match e {
@@ -85,7 +89,6 @@ pub fn run(args: TraceArgs) -> Result<()> {
         "{} — σ% = {}, seed {}, variant {}",
         world.name, args.sigma, args.seed, variant
     );
-    create_parent(&svg)?;
     let chart = curves.chart(&title, params.beta).to_svg();
     crate::files::write_whole(&svg, |out| Ok(out.write_all(chart.as_bytes())?))?;
 
@@ -131,11 +134,4 @@ fn describe(o: Outcome) -> &'static str {
         Outcome::CorrectNeverMade => "correct hypothesis never made",
         Outcome::Undecided => "undecided at the lap limit",
     }
-}
-
-fn create_parent(path: &std::path::Path) -> Result<()> {
-    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", shown(&dir)))?;
-    }
-    Ok(())
 }

@@ -254,7 +254,8 @@ fn duplicate_worlds_and_scenarios_are_refused() {
 fn output_paths_are_checked_before_the_runs() {
     let dir = tmp("");
     let dir = dir.to_str().unwrap();
-    let missing = "/nonexistent-cornerbot-dir/x.json";
+    // A folder that cannot be made (a missing one is made: inputs_qa.rs).
+    let missing = "Cargo.toml/x.json";
     for (args, flag) in [
         (
             &["sweep", "-q", "w1", "--runs", "1", "--csv", dir][..],

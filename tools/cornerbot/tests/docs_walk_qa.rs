@@ -1,7 +1,7 @@
 //! A new user's first-day mistakes, as found by walking the docs: each error names the file and
 //! points to the fix — a world file given to `run` (or a scenario to `sweep`), a misspelt or
 //! extension-suffixed bundled name, a README path typed in another folder, an output in a folder
-//! that does not exist, and `board`'s default robot from outside the checkout.
+//! that cannot be made, and `board`'s default robot from outside the checkout.
 
 mod common;
 
@@ -149,14 +149,17 @@ fn a_readme_path_typed_in_another_folder_points_to_the_checkouts_file() {
     assert_eq!(std::fs::read_dir(&elsewhere.0).unwrap().count(), 0);
 }
 
-/// An output in a folder that does not exist: the error names the missing folder and the fix,
-/// and the command leaves nothing behind.
+/// An output in a folder that cannot be made (a file is in its place; a missing folder is made,
+/// tools/cornerbot/tests/inputs_qa.rs): the error names the file in the way, and the command
+/// leaves nothing behind.
 #[test]
 fn an_output_in_a_missing_folder_names_the_folder() {
     let dir = fresh_dir("docs_walk_qa", "missing-folder");
-    let missing = dir.join("not-made");
+    let blocker = dir.join("a-file");
+    std::fs::write(&blocker, "not a folder").unwrap();
+    let missing = blocker.join("not-made");
     let path = |name: &str| missing.join(name).to_str().unwrap().to_string();
-    let shown_missing = missing.to_str().unwrap();
+    let shown_blocker = blocker.to_str().unwrap();
     for args in [
         vec![
             "sweep".to_string(),
@@ -182,15 +185,11 @@ fn an_output_in_a_missing_folder_names_the_folder() {
         let args: Vec<&str> = args.iter().map(String::as_str).collect();
         let err = failure(&cornerbot(&args));
         assert!(
-            err.contains(&format!("the folder {shown_missing} does not exist")),
-            "{args:?}: {err}"
-        );
-        assert!(
-            err.contains(&format!("mkdir -p {shown_missing}")),
+            err.contains(&format!("{shown_blocker} exists and is not a folder")),
             "{args:?}: {err}"
         );
     }
-    // `run --log` in a folder that does not exist (its --out folder is made, the log's is not).
+    // `run --log` in a folder that cannot be made: its --out folder is not left behind.
     let out = dir.join("out");
     let err = failure(&cornerbot(&[
         "run",
@@ -200,12 +199,11 @@ fn an_output_in_a_missing_folder_names_the_folder() {
         "--log",
         &path("run.mcap"),
     ]));
-    assert!(err.contains("--log: cannot create"), "{err}");
+    assert!(err.contains("--log"), "{err}");
     assert!(
-        err.contains(&format!("the folder {shown_missing} does not exist")),
+        err.contains(&format!("{shown_blocker} exists and is not a folder")),
         "{err}"
     );
-    assert!(!missing.exists());
     assert!(!out.exists(), "a refused run leaves no folder behind");
 }
 

@@ -222,9 +222,10 @@ fn merge_names_a_file_given_twice_and_refuses_a_bad_csv_before_writing() {
         err.contains(&format!("{}: given twice", p0.display())),
         "{err}"
     );
-    // An output that cannot be made (a CSV in a missing folder) is refused before any other
-    // is written. (A physics merge once refused --csv itself; it now writes the physics CSV.)
-    let (out_json, out_csv) = (tmp("twice-merged.json"), tmp("no-such-folder/merged.csv"));
+    // An output that cannot be made (a CSV "in" a part file, whose folder cannot be made) is
+    // refused before any other is written. (A physics merge once refused --csv itself; it now
+    // writes the physics CSV.)
+    let (out_json, out_csv) = (tmp("twice-merged.json"), p0.join("merged.csv"));
     let _ = std::fs::remove_file(&out_json);
     let err = fails(&[
         "merge",
