@@ -232,7 +232,8 @@ pub struct SweepArgs {
     /// [default: scenarios/physics/w*.ron].
     pub worlds: Vec<PathBuf>,
     /// Odometry error levels σ% (percent of each measured length, each in (0, 1000]), comma
-    /// separated.
+    /// separated. With --physics, 0 too: no odometry noise (as paper:0, the ideal profile's
+    /// physics and error model).
     /// With --physics and --noise, give σ% in the profile names (paper:<σ%>) instead.
     #[arg(
         long,
@@ -267,9 +268,9 @@ pub struct SweepArgs {
     /// are noise profiles, columns physics scenarios.
     #[arg(long)]
     pub physics: bool,
-    /// With --physics: the noise profiles (rows), comma separated: ideal, paper, paper:<σ%>,
-    /// hard-floor, carpet, or own (each scenario file's own noise, e.g. a Custom one)
-    /// [default: paper:σ for each --sigma].
+    /// With --physics: the noise profiles (rows), comma separated: ideal, paper, paper:<σ%>
+    /// (σ% from 0, no odometry noise, to 1000), hard-floor, carpet, or own (each scenario file's
+    /// own noise, e.g. a Custom one) [default: paper:σ for each --sigma].
     #[arg(long, value_delimiter = ',', requires = "physics")]
     pub noise: Option<Vec<String>>,
     /// Write one CSV row per cell to this file (with --physics: every statistic of the cell;

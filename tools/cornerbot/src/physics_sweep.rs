@@ -61,7 +61,7 @@ pub fn run(args: SweepArgs) -> Result<()> {
             .sigma
             .iter()
             .map(|&sigma_percent| {
-                crate::sweep::check_sigma(sigma_percent)?;
+                crate::sweep::check_physics_sigma("--sigma", sigma_percent)?;
                 Ok(NoiseProfile::Paper { sigma_percent }.into())
             })
             .collect::<Result<_>>()?,
@@ -254,15 +254,16 @@ pub fn load_scenarios(files: &[PathBuf]) -> Result<Vec<Scenario>> {
 }
 
 /// A named noise profile of `--noise NAME`; `what_else` lists the other accepted names.
+/// `paper:0` is no odometry noise ([`crate::sweep::check_physics_sigma`]).
 pub fn noise_profile(name: &str, what_else: &str) -> Result<NoiseProfile> {
     if let Some(sigma) = name.strip_prefix("paper:") {
-        let ok = sigma
-            .parse::<f64>()
-            .is_ok_and(|s| s.is_finite() && s >= 0.0);
-        anyhow::ensure!(
-            ok,
-            "--noise {name}: σ% must be a number of at least 0 (e.g. paper:8), not {sigma:?}"
-        );
+        let Ok(sigma_percent) = sigma.parse::<f64>() else {
+            bail!(
+                "--noise {name}: σ% must be a number of at least 0 (e.g. paper:8), not {sigma:?}"
+            );
+        };
+        // Refused here rather than by the mapper after a sweep has started.
+        crate::sweep::check_physics_sigma(&format!("--noise {name}"), sigma_percent)?;
     }
     NoiseProfile::from_name(name).with_context(|| {
         format!(
@@ -288,15 +289,6 @@ pub fn parse_rows(names: &[String]) -> Result<Vec<NoiseRow>> {
                 return Ok(NoiseRow::Own);
             }
             let profile = noise_profile(n.trim(), ", or own for each scenario file's own noise")?;
-            // Refused here rather than by the mapper after the sweep has started.
-            if let NoiseProfile::Paper { sigma_percent } = profile {
-                anyhow::ensure!(
-                    sigma_percent <= crate::sweep::MAX_SIGMA_PERCENT,
-                    "--noise {n}: σ% must be at most {} (the mapper's error model takes σ up \
-                     to 10 times the length)",
-                    crate::sweep::MAX_SIGMA_PERCENT
-                );
-            }
             Ok(NoiseRow::Profile(profile))
         })
         .collect()

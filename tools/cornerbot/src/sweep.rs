@@ -228,10 +228,37 @@ pub(crate) use testbed::scenario::MAX_SIGMA_PERCENT;
 
 /// Check one `--sigma` value: the mapper's error model needs 0 < σ ≤ 10 (σ% ≤ 1000).
 pub(crate) fn check_sigma(sigma_percent: f64) -> Result<()> {
+    // The idealised simulator gives the mapper its own σ% as the error model; a physics run
+    // derives a floored one from its noise, so there σ% 0 is fine (`check_physics_sigma`).
+    ensure!(
+        sigma_percent != 0.0,
+        "--sigma 0: σ% must be > 0 here: the idealised simulator gives the mapper σ% itself as \
+         its error model, and the mapper divides by it (eq. 7). For noise-free runs use the \
+         physics pipeline, whose error model has a floor: `sweep --physics --sigma 0` \
+         or `--noise paper:0` (the `ideal` profile's physics)"
+    );
     ensure!(
         sigma_percent.is_finite() && sigma_percent > 0.0 && sigma_percent <= MAX_SIGMA_PERCENT,
         "--sigma: σ% must be a finite number > 0 and at most {MAX_SIGMA_PERCENT} (the mapper's \
          error model takes σ up to 10 times the length), got {sigma_percent}"
+    );
+    Ok(())
+}
+
+/// σ% of a physics run (`--sigma` with `--physics`, `--noise paper:<σ%>`): 0 is no odometry
+/// noise, the `ideal` profile's physics and error model under the name `paper:0`.
+pub(crate) fn check_physics_sigma(what: &str, sigma_percent: f64) -> Result<()> {
+    ensure!(
+        sigma_percent.is_finite() && sigma_percent >= 0.0,
+        "{what}: σ% must be a number of at least 0 (0: noise-free, as the ideal profile) and at \
+         most {MAX_SIGMA_PERCENT}, got {}",
+        testbed::hal::source::num(sigma_percent)
+    );
+    ensure!(
+        sigma_percent <= MAX_SIGMA_PERCENT,
+        "{what}: σ% must be at most {MAX_SIGMA_PERCENT} (the mapper's error model takes σ up to \
+         10 times the length), got {}",
+        testbed::hal::source::num(sigma_percent)
     );
     Ok(())
 }

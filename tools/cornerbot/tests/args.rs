@@ -91,12 +91,21 @@ fn sigma_must_be_positive_and_finite() {
         let sigma = &format!("--sigma={sigma}");
         for args in [
             &["sweep", "-q", "w1", "--runs", "1", sigma][..],
-            &["sweep", "--physics", "-q", "w1", "--runs", "1", sigma],
             &["trace", "w1", sigma, "--out", out.to_str().unwrap()],
         ] {
             let err = fails(args);
             assert!(
-                err.contains("--sigma: σ% must be a finite number > 0"),
+                err.contains("--sigma: σ% must be a finite number > 0")
+                    || err.contains("--sigma 0: σ% must be > 0"),
+                "{err}"
+            );
+            assert!(!err.contains("odometry"), "{err}");
+        }
+        // A physics run takes σ% 0 (no odometry noise, as `--noise paper:0`: inputs_qa.rs).
+        if sigma != "--sigma=0" {
+            let err = fails(&["sweep", "--physics", "-q", "w1", "--runs", "1", sigma]);
+            assert!(
+                err.contains("--sigma: σ% must be a number of at least 0"),
                 "{err}"
             );
             assert!(!err.contains("odometry"), "{err}");

@@ -1,7 +1,9 @@
 //! Input consistency on the command line: every output option makes the missing folders of its
 //! path (`run --out` and `--log-dir` did; `--json`, `--csv`, `--svg`, `run --log`, `replay
 //! --svg` and `recover -o` refused them); a folder that cannot be made is an error naming it,
-//! nothing written before is lost and nothing made is left behind.
+//! nothing written before is lost and nothing made is left behind. And σ% 0: the physics
+//! pipeline takes it from `--sigma` as from `--noise paper:0` (it refused `--sigma 0`), the
+//! idealised one refuses it saying why.
 
 mod common;
 
@@ -283,4 +285,58 @@ fn a_folder_that_cannot_be_made_is_named_and_nothing_is_lost_or_left() {
         std::fs::read_to_string(p("blocker")).unwrap(),
         "a file, not a folder"
     );
+}
+
+#[test]
+fn sigma_0_is_the_physics_pipelines_paper_0_and_refused_by_the_idealised_one() {
+    let physics = |noise: &[&str]| {
+        let mut args = vec![
+            "sweep",
+            "--physics",
+            "w1-room",
+            "--runs",
+            "2",
+            "-q",
+            "--json",
+            "-",
+        ];
+        args.extend_from_slice(noise);
+        ok(&args)
+    };
+    let by_sigma = physics(&["--sigma", "0"]);
+    let by_name = physics(&["--noise", "paper:0"]);
+    assert_eq!(by_sigma, by_name);
+    let json: serde_json::Value = serde_json::from_str(&by_sigma).unwrap();
+    assert_eq!(json["header"]["noises"][0], "paper:0", "{json}");
+    // It runs as the ideal profile does: every run closes its loop correctly.
+    assert!(by_sigma.contains("\"correct\": 2"), "{by_sigma}");
+    // The idealised sweep and trace say why not, and what to use.
+    for args in [
+        vec!["sweep", "w1", "--sigma", "0", "--runs", "1", "-q"],
+        vec!["trace", "w1", "--sigma", "0"],
+    ] {
+        let err = fails(&args);
+        assert!(err.contains("--sigma 0: σ% must be > 0 here"), "{err}");
+        assert!(err.contains("sweep --physics --sigma 0"), "{err}");
+    }
+    // The bounds are one rule for both spellings.
+    for (noise, why) in [
+        ("--sigma=-1", "--sigma: σ% must be a number of at least 0"),
+        (
+            "--noise=paper:-1",
+            "--noise paper:-1: σ% must be a number of at least 0",
+        ),
+        ("--sigma=1001", "--sigma: σ% must be at most 1000"),
+        (
+            "--noise=paper:1001",
+            "--noise paper:1001: σ% must be at most 1000",
+        ),
+    ] {
+        let args = ["sweep", "--physics", "w1-room", "--runs", "1", "-q", noise];
+        let err = fails(&args);
+        assert!(err.contains(why), "{err}");
+    }
+    // `run --noise` too (the mapper refused it after the run had begun).
+    let err = fails(&["run", "w1-room", "--noise", "paper:1001", "--no-log"]);
+    assert!(err.contains("σ% must be at most 1000"), "{err}");
 }
