@@ -15,6 +15,7 @@ use testbed::sweep_log::SweepLogs;
 use testbed::world_files;
 
 use crate::cli::{LogCompression, LogDirArgs, SweepArgs};
+use crate::files::MadeFolders;
 use crate::merge::{part_output, present, write_json, Output};
 
 pub fn run(args: SweepArgs) -> Result<()> {
@@ -60,7 +61,7 @@ pub fn run(args: SweepArgs) -> Result<()> {
             .sigma
             .iter()
             .map(|&sigma_percent| {
-                crate::sweep::check_sigma(sigma_percent)?;
+                crate::sweep::check_physics_sigma("--sigma", sigma_percent)?;
                 Ok(NoiseProfile::Paper { sigma_percent }.into())
             })
             .collect::<Result<_>>()?,
@@ -77,10 +78,8 @@ pub fn run(args: SweepArgs) -> Result<()> {
         logs: None,
     };
     crate::sweep::check_runs(args.runs, config.total_runs())?;
-    let config = PhysicsSweepConfig {
-        logs: sweep_logs(&args.logs, &config, &files, args.batch.shard, &outputs)?,
-        ..config
-    };
+    let (logs, _log_dir) = sweep_logs(&args.logs, &config, &files, args.batch.shard, &outputs)?;
+    let config = PhysicsSweepConfig { logs, ..config };
     let pool = crate::sweep::rayon_pool(args.batch.threads)?;
     let started = std::time::Instant::now();
     // Created before the runs, so that a bad path fails at once.
@@ -262,15 +261,16 @@ pub fn load_scenarios(files: &[PathBuf]) -> Result<Vec<Scenario>> {
 }
 
 /// A named noise profile of `--noise NAME`; `what_else` lists the other accepted names.
+/// `paper:0` is no odometry noise ([`crate::sweep::check_physics_sigma`]).
 pub fn noise_profile(name: &str, what_else: &str) -> Result<NoiseProfile> {
     if let Some(sigma) = name.strip_prefix("paper:") {
-        let ok = sigma
-            .parse::<f64>()
-            .is_ok_and(|s| s.is_finite() && s >= 0.0);
-        anyhow::ensure!(
-            ok,
-            "--noise {name}: σ% must be a number of at least 0 (e.g. paper:8), not {sigma:?}"
-        );
+        let Ok(sigma_percent) = sigma.parse::<f64>() else {
+            bail!(
+                "--noise {name}: σ% must be a number of at least 0 (e.g. paper:8), not {sigma:?}"
+            );
+        };
+        // Refused here rather than by the mapper after a sweep has started.
+        crate::sweep::check_physics_sigma(&format!("--noise {name}"), sigma_percent)?;
     }
     NoiseProfile::from_name(name).with_context(|| {
         format!(
@@ -296,32 +296,24 @@ pub fn parse_rows(names: &[String]) -> Result<Vec<NoiseRow>> {
                 return Ok(NoiseRow::Own);
             }
             let profile = noise_profile(n.trim(), ", or own for each scenario file's own noise")?;
-            // Refused here rather than by the mapper after the sweep has started.
-            if let NoiseProfile::Paper { sigma_percent } = profile {
-                anyhow::ensure!(
-                    sigma_percent <= crate::sweep::MAX_SIGMA_PERCENT,
-                    "--noise {n}: σ% must be at most {} (the mapper's error model takes σ up \
-                     to 10 times the length)",
-                    crate::sweep::MAX_SIGMA_PERCENT
-                );
-            }
             Ok(NoiseRow::Profile(profile))
         })
         .collect()
 }
 
 /// `--log-dir`: the sweep's logs ([`testbed::sweep_log`]), checked before any run — no log may
-/// replace an input, an output or a file that is not an earlier log — and the folder made. Says
-/// first when the logs may be large. `None` without `--log-dir`.
+/// replace an input, an output or a file that is not an earlier log — and the folder made (kept
+/// while the result lives: a command refused before its first run leaves none). Says first when
+/// the logs may be large. `None` without `--log-dir`.
 pub fn sweep_logs(
     args: &LogDirArgs,
     config: &PhysicsSweepConfig,
     files: &[PathBuf],
     shard: Option<Shard>,
     outputs: &[(&str, Option<&Path>)],
-) -> Result<Option<SweepLogs>> {
+) -> Result<(Option<SweepLogs>, MadeFolders)> {
     let Some(dir) = &args.log_dir else {
-        return Ok(None);
+        return Ok((None, MadeFolders::none()));
     };
     if dir.exists() && !dir.is_dir() {
         bail!("--log-dir {}: exists and is not a folder", shown(dir));
@@ -365,6 +357,5 @@ pub fn sweep_logs(
             bytes / 1e9
         );
     }
-    std::fs::create_dir_all(dir).with_context(|| format!("--log-dir {}", shown(dir)))?;
-    Ok(config.logs)
+    Ok((config.logs, MadeFolders::create("--log-dir", dir)?))
 }
