@@ -261,6 +261,10 @@ impl<C: Connector> BoardRobot<C> {
         // What the board said meanwhile, for the error if no session opens.
         let mut beacons = false;
         let mut refused = None;
+        // Bytes that arrived while no frame was valid: a wrong baud rate or another device, not
+        // a silent board.
+        let mut heard = 0u64;
+        let before = self.stats;
         loop {
             let now = Instant::now();
             if now >= deadline {
@@ -272,6 +276,16 @@ impl<C: Connector> BoardRobot<C> {
                     (None, true) => "the board's beacons arrive, but it never answered Connect: \
                                      is the host → board line connected?"
                         .to_owned(),
+                    (None, false)
+                        if heard > 0 && self.stats.frames_accepted == before.frames_accepted =>
+                    {
+                        let rejected = (self.stats.crc_rejected - before.crc_rejected)
+                            + (self.stats.malformed - before.malformed);
+                        format!(
+                            "{heard} bytes arrived but not one valid frame ({rejected} rejected): \
+                             is the baud rate right, and is this the board's port?"
+                        )
+                    }
                     (None, false) => "is the firmware running, is the baud rate right?".to_owned(),
                 };
                 return Err(BridgeError::Handshake {
@@ -287,6 +301,7 @@ impl<C: Connector> BoardRobot<C> {
             let wait = next_connect.min(deadline).saturating_duration_since(now);
             let n = link.read(&mut buf, wait)?;
             self.stats.bytes_received += n as u64;
+            heard += n as u64;
             let mut hello = None;
             let mut foreign = None;
             // What follows the hello in the same read is the new session's first traffic (the
