@@ -447,7 +447,10 @@ fn header_difference<H: Serialize>(here: &H, there: &H, first: &str) -> String {
     fn walk(a: &Value, b: &Value, path: &mut String) -> Option<(String, String)> {
         match (a, b) {
             (Value::Object(x), Value::Object(y)) => {
-                for (key, va) in x {
+                // A `name` first: parts of another scenario differ in its limits and world
+                // too, which come first alphabetically but would hide what the user mixed up.
+                let named = x.iter().filter(|(key, _)| *key == "name");
+                for (key, va) in named.chain(x.iter().filter(|(key, _)| *key != "name")) {
                     let at = path.len();
                     path.push('.');
                     path.push_str(key);

@@ -84,6 +84,13 @@ fn find_robot(given: &Path) -> Result<PathBuf> {
         Ok(found) => return Ok(found),
         Err(tried) => tried,
     };
+    if given.is_dir() {
+        bail!(
+            "--robot {}: a folder, not a robot description; give its file, e.g. --robot {}",
+            shown(&given),
+            testbed::scenario::DEFAULT_ROBOT
+        );
+    }
     let default = Path::new(testbed::scenario::DEFAULT_ROBOT);
     let bundled = default
         .parent()
@@ -115,8 +122,7 @@ pub fn run(args: BoardArgs) -> Result<()> {
         bail!("--port: empty; give the board's serial port, e.g. /dev/ttyUSB0");
     }
     let robot_file = find_robot(&args.robot)?;
-    let spec =
-        RobotSpec::load(&robot_file).with_context(|| format!("loading {}", shown(&robot_file)))?;
+    let spec = load_robot(&robot_file)?;
     let side = match args.side.as_str() {
         "left" => Side::Left,
         "right" => Side::Right,
@@ -184,6 +190,14 @@ pub fn run(args: BoardArgs) -> Result<()> {
         }
         None => None,
     };
+    // Checked before the port is opened: a log that cannot be created is not found out only
+    // after the board has been connected to.
+    if let Some(path) = &log {
+        match &args.log {
+            Some(_) => check_folder("--log", path, path.parent()),
+            None => check_folder("--out", &out, Some(&out)),
+        }?;
+    }
     // The port first: a board that cannot be reached leaves no empty log behind.
     let board = BoardRobot::open_serial(&args.port, args.baud, BoardConfig::default())
         .with_context(|| format!("opening the board on {}", shown(&args.port)))?;
@@ -240,6 +254,56 @@ pub fn run(args: BoardArgs) -> Result<()> {
     );
     if let Some(path) = &log {
         eprintln!("wrote {}", shown(&path));
+    }
+    Ok(())
+}
+
+/// The robot description in `file`. A scenario or world file in its place (they look alike: RON
+/// files under `scenarios/`) says so, instead of only the parser's "expected `RobotSpec`".
+fn load_robot(file: &Path) -> Result<RobotSpec> {
+    RobotSpec::load(file).map_err(|e| {
+        let e = anyhow::Error::new(e).context(format!("loading {}", shown(&file)));
+        // Only on the error path: parsing the file again costs nothing that matters.
+        let what = if testbed::scenario::Scenario::load(file).is_ok() {
+            "a scenario file, not a robot description (a scenario names its robot's file in \
+             its `robot:` field)"
+        } else if testbed::world::World::load(file).is_ok() {
+            "a world file, not a robot description"
+        } else {
+            return e;
+        };
+        e.context(format!(
+            "--robot {}: this is {what}; give the robot's file, e.g. --robot {}",
+            shown(&file),
+            testbed::scenario::DEFAULT_ROBOT
+        ))
+    })
+}
+
+/// Refuse (naming `flag` and the path it gave) a log folder `dir` that cannot be made because
+/// it, or a folder above it, exists and is not a folder, as `run --out` does.
+fn check_folder(flag: &str, given: &Path, dir: Option<&Path>) -> Result<()> {
+    let Some(dir) = dir else { return Ok(()) };
+    for above in dir.ancestors().filter(|a| !a.as_os_str().is_empty()) {
+        match above.metadata() {
+            Ok(m) if m.is_dir() => return Ok(()),
+            Ok(_) if above == given => {
+                bail!("{flag} {}: exists and is not a folder", shown(&given))
+            }
+            Ok(_) => bail!(
+                "{flag} {}: {} exists and is not a folder",
+                shown(&given),
+                shown(&above)
+            ),
+            // Missing: made with the folders below it. Any other error is reported by the
+            // creation itself.
+            Err(e)
+                if matches!(
+                    e.kind(),
+                    std::io::ErrorKind::NotFound | std::io::ErrorKind::NotADirectory
+                ) => {}
+            Err(_) => return Ok(()),
+        }
     }
     Ok(())
 }

@@ -8,7 +8,46 @@ use testbed::runlog;
 
 use crate::cli::{InspectArgs, RecoverArgs};
 
+/// Refuse a folder given as LOG, naming the logs in it (`inspect out/board` for
+/// `out/board/board.mcap` is the likely mistake), rather than the OS's "Is a directory".
+pub fn not_a_folder(log: &Path) -> Result<()> {
+    if !log.is_dir() {
+        return Ok(());
+    }
+    // Sorted, so the message is the same whatever order the folder lists its entries in.
+    let mut logs: Vec<PathBuf> = std::fs::read_dir(log)
+        .map(|entries| {
+            entries
+                .filter_map(|e| e.ok().map(|e| e.path()))
+                .filter(|p| p.is_file() && p.extension().is_some_and(|e| e == "mcap"))
+                .collect()
+        })
+        .unwrap_or_default();
+    logs.sort();
+    const SHOWN: usize = 5;
+    let mut names: Vec<String> = logs
+        .iter()
+        .take(SHOWN)
+        .map(|p| shown(p).to_string())
+        .collect();
+    if logs.len() > SHOWN {
+        names.push(format!("… ({} in all)", logs.len()));
+    }
+    if names.is_empty() {
+        bail!(
+            "{}: a folder, not a log file (it holds no .mcap file)",
+            shown(&log)
+        );
+    }
+    bail!(
+        "{}: a folder, not a log file; give one of its logs: {}",
+        shown(&log),
+        names.join(", ")
+    )
+}
+
 pub fn inspect(args: InspectArgs) -> Result<()> {
+    not_a_folder(&args.log)?;
     if args.json {
         crate::output::json_names(&args.log)?;
     }
@@ -40,6 +79,7 @@ pub fn inspect(args: InspectArgs) -> Result<()> {
 }
 
 pub fn recover(args: RecoverArgs) -> Result<()> {
+    not_a_folder(&args.log)?;
     let output = args
         .output
         .clone()
@@ -73,10 +113,19 @@ pub fn recover(args: RecoverArgs) -> Result<()> {
             Some(t) => text += &format!("last message kept at log time {:.3} s\n", t as f64 * 1e-9),
             None => text += "no message could be kept\n",
         }
-        text += &format!(
-            "lost: {} bytes of the input's {} (damaged, or after the last readable record)\n",
-            report.bytes_lost, report.input_bytes
-        );
+        if report.damage.is_none() && report.bytes_lost == 0 {
+            // Said plainly: "lost: 0 bytes (damaged, …)" reads as if something were wrong.
+            text += &format!(
+                "the input was complete: no damage, none of its {} bytes lost (nothing needed \
+                 recovering)\n",
+                report.input_bytes
+            );
+        } else {
+            text += &format!(
+                "lost: {} bytes of the input's {} (damaged, or after the last readable record)\n",
+                report.bytes_lost, report.input_bytes
+            );
+        }
         if let Some(d) = &report.damage {
             text += &format!("input damaged at byte offset {}: {}\n", d.offset, d.problem);
         }

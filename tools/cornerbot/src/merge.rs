@@ -20,8 +20,7 @@ pub fn run(args: MergeArgs) -> Result<()> {
         if args.parts[..i].contains(path) {
             bail!("{}: given twice", shown(&path));
         }
-        let text =
-            std::fs::read_to_string(path).with_context(|| format!("reading {}", shown(&path)))?;
+        let text = read_part(path)?;
         // A shard creates its part file before its runs and fills it at the end, so a killed
         // shard leaves it empty: collected, to name every such shard at once.
         if text.trim().is_empty() {
@@ -91,6 +90,29 @@ pub fn run(args: MergeArgs) -> Result<()> {
 
 /// Refuse an output that is one of the part files (the merged result would replace a shard's
 /// work) or the file of another output, before any file is opened.
+/// The text of the part file `path`. A folder, or a file that is not text (an MCAP log in the
+/// part list), is named as not a part file rather than by the OS's or UTF-8's words alone.
+fn read_part(path: &Path) -> Result<String> {
+    let not_part = || {
+        format!(
+            "{}: not a part file (written by `--shard K/N --json FILE`)",
+            shown(&path)
+        )
+    };
+    if path.is_dir() {
+        bail!("{}: it is a folder", not_part());
+    }
+    let bytes = std::fs::read(path).with_context(|| format!("reading {}", shown(&path)))?;
+    String::from_utf8(bytes).map_err(|e| {
+        let what = if e.as_bytes().starts_with(b"\x89MCAP") {
+            "it is an MCAP log"
+        } else {
+            "it is not text"
+        };
+        anyhow::anyhow!("{}: {what}", not_part())
+    })
+}
+
 fn check_outputs(args: &MergeArgs) -> Result<()> {
     let parts: Vec<(&Path, String)> = args
         .parts

@@ -13,6 +13,7 @@ use testbed::replay::{
 use crate::cli::ReplayArgs;
 
 pub fn run(args: ReplayArgs) -> Result<()> {
+    crate::log::not_a_folder(&args.log)?;
     if args.json {
         // The report names the log.
         crate::output::json_names(&args.log)?;

@@ -28,6 +28,21 @@ pub fn run(args: VirtualBoardArgs) -> Result<()> {
                 shown(&link)
             );
         }
+        // Named here with the flag: the pseudo-terminal's own error would only say "cannot open".
+        if let Some(dir) = link
+            .parent()
+            .filter(|d| !d.as_os_str().is_empty() && !d.is_dir())
+        {
+            if dir.exists() {
+                bail!("--link {}: {} is not a folder", shown(&link), shown(&dir));
+            }
+            bail!(
+                "--link {}: the folder {} does not exist (create it first: mkdir -p {})",
+                shown(&link),
+                shown(&dir),
+                shown(&dir)
+            );
+        }
     }
     let options = VirtualBoardOptions {
         pacing: if args.lock_step {
