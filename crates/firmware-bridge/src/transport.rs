@@ -135,6 +135,11 @@ fn open_reason(path: &str, e: &serialport::Error) -> String {
     };
     match what {
         Some(what) => format!("{e}: it is {what}, not a serial port"),
+        // serialport's words when another process holds the port's flock: it is in use.
+        None if e.to_string().contains("exclusive lock") => format!(
+            "{e}: another program has the port open (another host, a serial monitor); close it \
+             first"
+        ),
         None => e.to_string(),
     }
 }

@@ -1,5 +1,6 @@
 //! First-day mistakes on the board link (walk 3): a port where bytes arrive but no frame
-//! decodes (a wrong baud rate, another device) is told apart from a silent one.
+//! decodes (a wrong baud rate, another device) is told apart from a silent one, and a port
+//! another host holds says so.
 
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
@@ -67,4 +68,19 @@ fn a_silent_port_still_asks_whether_the_firmware_runs() {
     let e = handshake_error(&[]);
     assert!(e.contains("is the firmware running"), "{e}");
     assert!(!e.contains("bytes arrived"), "{e}");
+}
+
+#[cfg(unix)]
+#[test]
+fn a_port_another_host_holds_says_so() {
+    use cornerbot_firmware_bridge::{Connector, PseudoTerminal, SerialConnector};
+    let pty = PseudoTerminal::open().unwrap();
+    let mut first = SerialConnector::new(pty.path(), 115_200);
+    let _held = first.connect().unwrap();
+    let e = match SerialConnector::new(pty.path(), 115_200).connect() {
+        Ok(_) => panic!("a second host opened a port the first holds"),
+        Err(e) => e.to_string(),
+    };
+    assert!(e.contains(pty.path()), "{e}");
+    assert!(e.contains("another program has the port open"), "{e}");
 }
