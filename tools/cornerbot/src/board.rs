@@ -152,6 +152,15 @@ pub fn run(args: BoardArgs) -> Result<()> {
         max_time_s: args.max_time,
         ..RobotRunParams::default()
     };
+    // Checked here as `run_robot` would, but before the board is connected to and a log made:
+    // a run refused then would leave an empty recording (and the next run's log at board-2.mcap).
+    if let Some(t) = args.max_time.filter(|t| !(t.is_finite() && *t > 0.0)) {
+        bail!("--max-time {t}: must be a positive number of seconds");
+    }
+    params
+        .mapper
+        .validate()
+        .map_err(|e| anyhow::anyhow!("--sigma {}: {e}", args.sigma))?;
     let out = args
         .out
         .clone()

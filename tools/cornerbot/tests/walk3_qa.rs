@@ -305,3 +305,29 @@ fn a_virtual_board_link_in_a_missing_folder_names_the_flag_and_the_folder() {
         "{err}"
     );
 }
+
+#[test]
+fn a_bad_sigma_or_time_limit_is_refused_before_the_board_is_connected_to() {
+    // Found only by the run before: after the handshake, with an empty log already recorded.
+    for (flag, shown) in [
+        ("--sigma=0", "--sigma 0: "),
+        ("--sigma=-5", "--sigma -5: "),
+        ("--sigma=nan", "--sigma NaN: "),
+        (
+            "--max-time=0",
+            "--max-time 0: must be a positive number of seconds",
+        ),
+        (
+            "--max-time=-1",
+            "--max-time -1: must be a positive number of seconds",
+        ),
+        (
+            "--max-time=nan",
+            "--max-time NaN: must be a positive number of seconds",
+        ),
+    ] {
+        let e = fails(&["board", "--port", NO_PORT, "--no-log", flag]);
+        assert!(e.contains(shown), "{flag}: {e}");
+        assert!(!e.contains("opening the board"), "{flag}: {e}");
+    }
+}
