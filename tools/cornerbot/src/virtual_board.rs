@@ -17,6 +17,16 @@ pub fn run(args: VirtualBoardArgs) -> Result<()> {
     if let Some(seed) = args.seed {
         scenario = scenario.with_seed(seed);
     }
+    // Named by their flags; a negative or NaN --host-gone would otherwise mean "never".
+    if let Some(t) = args.time_limit.filter(|t| !(t.is_finite() && *t > 0.0)) {
+        bail!("--time-limit {t}: must be a positive number of seconds");
+    }
+    if !(args.host_gone.is_finite() && args.host_gone >= 0.0) {
+        bail!(
+            "--host-gone {}: must be a number of seconds, at least 0 (0: serve until Ctrl-C)",
+            args.host_gone
+        );
+    }
     if let Some(link) = &args.link {
         // The link is re-pointed by replacing it: only an earlier link may be replaced.
         if link

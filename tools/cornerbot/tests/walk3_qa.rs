@@ -331,3 +331,32 @@ fn a_bad_sigma_or_time_limit_is_refused_before_the_board_is_connected_to() {
         assert!(!e.contains("opening the board"), "{flag}: {e}");
     }
 }
+
+#[test]
+fn virtual_board_times_that_mean_nothing_are_refused_by_their_flags() {
+    // A negative or NaN --host-gone served until Ctrl-C, as 0 does; --time-limit was named by
+    // its field. `--time-limit 2` ends the board if the check is missing.
+    for (args, shown) in [
+        (
+            ["--host-gone=-1", "--time-limit=2"],
+            "--host-gone -1: must be a number of seconds",
+        ),
+        (
+            ["--host-gone=nan", "--time-limit=2"],
+            "--host-gone NaN: must be a number of seconds",
+        ),
+        (
+            ["--time-limit=0", "--host-gone=1"],
+            "--time-limit 0: must be a positive number",
+        ),
+        (
+            ["--time-limit=nan", "--host-gone=1"],
+            "--time-limit NaN: must be a positive number",
+        ),
+    ] {
+        let mut all = vec!["virtual-board", "w2-l-room"];
+        all.extend(args);
+        let e = fails(&all);
+        assert!(e.contains(shown), "{args:?}: {e}");
+    }
+}
