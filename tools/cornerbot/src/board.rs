@@ -142,6 +142,12 @@ pub fn run(args: BoardArgs) -> Result<()> {
         odometry: OdometryModel::paper(args.sigma),
         ..MapperParams::default()
     };
+    // Checked as `run_robot` would, but before the board is connected to and a log made (a run
+    // refused then leaves an empty recording, and the next run's log at board-2.mcap); and
+    // before --mapper, which would otherwise be named for a bad --sigma.
+    mapper
+        .validate()
+        .map_err(|e| anyhow::anyhow!("--sigma {}: {e}", args.sigma))?;
     if !args.mapper.is_empty() {
         // Over the error model of --sigma (a board has no world to derive r* from either).
         mapper = testbed::replay::apply_overrides(&mapper, &args.mapper)?;
@@ -152,15 +158,10 @@ pub fn run(args: BoardArgs) -> Result<()> {
         max_time_s: args.max_time,
         ..RobotRunParams::default()
     };
-    // Checked here as `run_robot` would, but before the board is connected to and a log made:
-    // a run refused then would leave an empty recording (and the next run's log at board-2.mcap).
+    // As for --sigma above.
     if let Some(t) = args.max_time.filter(|t| !(t.is_finite() && *t > 0.0)) {
         bail!("--max-time {t}: must be a positive number of seconds");
     }
-    params
-        .mapper
-        .validate()
-        .map_err(|e| anyhow::anyhow!("--sigma {}: {e}", args.sigma))?;
     let out = args
         .out
         .clone()
@@ -199,14 +200,14 @@ pub fn run(args: BoardArgs) -> Result<()> {
         }
         None => None,
     };
-    // Checked before the port is opened: a log that cannot be created is not found out only
-    // after the board has been connected to.
-    if let Some(path) = &log {
-        match &args.log {
-            Some(_) => check_folder("--log", path, path.parent()),
-            None => check_folder("--out", &out, Some(&out)),
-        }?;
-    }
+    // The log's folders before the port is opened: one that cannot be made (a file in the way)
+    // is not found out only after connecting to the board. Removed again if the board cannot be
+    // reached; kept, once the log is there, by the log in them.
+    let _folders = match (&log, &args.log) {
+        (Some(path), Some(_)) => crate::files::MadeFolders::parents_of("--log", path)?,
+        (Some(_), None) => crate::files::MadeFolders::create("--out", &out)?,
+        (None, _) => crate::files::MadeFolders::none(),
+    };
     // The port first: a board that cannot be reached leaves no empty log behind.
     let board = BoardRobot::open_serial(&args.port, args.baud, BoardConfig::default())
         .with_context(|| format!("opening the board on {}", shown(&args.port)))?;
@@ -218,15 +219,10 @@ pub fn run(args: BoardArgs) -> Result<()> {
         silent_since: None,
     };
     let recorder = match (&log, setup) {
-        (Some(path), Some(setup)) => {
-            // Kept, once the log is there, by the log in it.
-            let flag = if args.log.is_some() { "--log" } else { "--out" };
-            let _folders = crate::files::MadeFolders::parents_of(flag, path)?;
-            Some(
-                RunRecorder::create(path, setup)
-                    .with_context(|| format!("creating {}", shown(&path)))?,
-            )
-        }
+        (Some(path), Some(setup)) => Some(
+            RunRecorder::create(path, setup)
+                .with_context(|| format!("creating {}", shown(&path)))?,
+        ),
         _ => None,
     };
     eprintln!(
@@ -287,34 +283,6 @@ fn load_robot(file: &Path) -> Result<RobotSpec> {
             testbed::scenario::DEFAULT_ROBOT
         ))
     })
-}
-
-/// Refuse (naming `flag` and the path it gave) a log folder `dir` that cannot be made because
-/// it, or a folder above it, exists and is not a folder, as `run --out` does.
-fn check_folder(flag: &str, given: &Path, dir: Option<&Path>) -> Result<()> {
-    let Some(dir) = dir else { return Ok(()) };
-    for above in dir.ancestors().filter(|a| !a.as_os_str().is_empty()) {
-        match above.metadata() {
-            Ok(m) if m.is_dir() => return Ok(()),
-            Ok(_) if above == given => {
-                bail!("{flag} {}: exists and is not a folder", shown(&given))
-            }
-            Ok(_) => bail!(
-                "{flag} {}: {} exists and is not a folder",
-                shown(&given),
-                shown(&above)
-            ),
-            // Missing: made with the folders below it. Any other error is reported by the
-            // creation itself.
-            Err(e)
-                if matches!(
-                    e.kind(),
-                    std::io::ErrorKind::NotFound | std::io::ErrorKind::NotADirectory
-                ) => {}
-            Err(_) => return Ok(()),
-        }
-    }
-    Ok(())
 }
 
 /// OUT/board.mcap, or if that exists (an earlier run's recording, which cannot be made again)

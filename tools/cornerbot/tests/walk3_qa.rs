@@ -330,6 +330,18 @@ fn a_bad_sigma_or_time_limit_is_refused_before_the_board_is_connected_to() {
         assert!(e.contains(shown), "{flag}: {e}");
         assert!(!e.contains("opening the board"), "{flag}: {e}");
     }
+    // A bad --sigma is not blamed on a good --mapper setting applied over it.
+    let e = fails(&[
+        "board",
+        "--port",
+        NO_PORT,
+        "--no-log",
+        "--sigma=0",
+        "--mapper",
+        "beta=0.9",
+    ]);
+    assert!(e.contains("--sigma 0: "), "{e}");
+    assert!(!e.contains("--mapper beta=0.9"), "{e}");
 }
 
 #[test]
