@@ -153,7 +153,14 @@ pub fn load_scenario(file: &std::path::Path, doing: &str) -> Result<Scenario> {
     Scenario::load(file).map_err(|e| {
         let e = anyhow::Error::new(e);
         // Only on the error path: parsing the file again as a world costs nothing that matters.
-        if testbed::world::World::load(file).is_ok() {
+        if testbed::hal::RobotSpec::load(file).is_ok() {
+            e.context(format!(
+                "{doing} {}: this is a robot description, not a scenario; a scenario names its \
+                 robot's file in its `robot:` field (scenarios/physics/, or a bundled name such \
+                 as w1-room)",
+                shown(&file)
+            ))
+        } else if testbed::world::World::load(file).is_ok() {
             e.context(format!(
                 "{doing} {}: this is a world file, not a scenario; `run`, `compare`, \
                  `sweep --physics` and `virtual-board` take a scenario file (scenarios/physics/, \

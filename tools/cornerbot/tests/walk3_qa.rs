@@ -372,3 +372,17 @@ fn virtual_board_times_that_mean_nothing_are_refused_by_their_flags() {
         assert!(e.contains(shown), "{args:?}: {e}");
     }
 }
+
+/// A robot description given where a scenario goes (`run`, `virtual-board`, …) says what it
+/// is, as a world file there does, instead of only "unexpected field `chassis` in `Scenario`".
+#[test]
+fn a_robot_file_in_a_scenarios_place_is_named_as_such() {
+    for command in ["run", "virtual-board", "compare"] {
+        let err = fails(&[command, "assets/robots/paper.ron"]);
+        assert!(
+            err.contains("this is a robot description, not a scenario")
+                && err.contains("`robot:` field"),
+            "{command}: {err}"
+        );
+    }
+}
