@@ -143,6 +143,10 @@ pub fn check_outputs(outputs: &[(&str, Option<&Path>)], inputs: &[(&Path, String
         .filter(|(_, path)| path.as_os_str() != "-")
         .collect();
     for (i, &(flag, path)) in outputs.iter().enumerate() {
+        // Said before any work, not when the result is written at the end.
+        if path.is_dir() {
+            bail!("{flag} {}: a folder; give a file name", shown(&path));
+        }
         if let Some((input, what)) = inputs.iter().find(|(p, _)| same_file(path, p)) {
             bail!(
                 "{flag} {}: that is {what} {}; refusing to overwrite an input",

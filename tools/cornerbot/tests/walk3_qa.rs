@@ -386,3 +386,27 @@ fn a_robot_file_in_a_scenarios_place_is_named_as_such() {
         );
     }
 }
+
+/// An output given as a folder is refused before the work, not after it (`replay --svg DIR`
+/// replayed the whole log first).
+#[test]
+fn an_output_that_is_a_folder_is_refused_before_the_work() {
+    let dir = common::fresh_dir("walk3_qa", "output_folder");
+    let log = common::corridor_log("walk3_qa");
+    for args in [
+        vec!["replay", s(log), "--svg", s(&dir)],
+        vec!["sweep", "w1", "--runs", "1", "--json", s(&dir)],
+        vec!["compare", "w1-room", "--runs", "1", "--csv", s(&dir)],
+    ] {
+        let o = cornerbot(&args);
+        let (out, err) = text(&o);
+        assert_eq!(o.status.code(), Some(1), "{args:?}: {err}");
+        assert!(
+            err.contains("a folder; give a file name"),
+            "{args:?}: {err}"
+        );
+        // Refused before the replay ran (its report goes to standard output).
+        assert!(out.is_empty(), "{args:?}: {out}");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
