@@ -187,7 +187,9 @@ pub fn settings(params: &MapperParams, keep: impl Fn(&str) -> bool) -> Vec<Strin
 /// [`settings`] of the fields a scenario's `mapper` section (with any overrides) gives, by their
 /// top-level names `fields` ([`crate::scenario::Scenario::mapper_fields`]): a top-level value
 /// always, a field of a group (`nth_lap.window`) where it differs from the default, since a
-/// group is named whole.
+/// group is named whole; but every field of `odometry`, which, given, replaces the error model
+/// derived from the noise, not the library's default (a field equal to that default would
+/// otherwise read as still derived).
 #[must_use]
 pub fn given_settings(params: &MapperParams, fields: &[String]) -> Vec<String> {
     let default = to_json(&MapperParams::default());
@@ -195,7 +197,8 @@ pub fn given_settings(params: &MapperParams, fields: &[String]) -> Vec<String> {
     settings(params, |k| {
         let (top, rest) = k.split_once('.').unwrap_or((k, ""));
         let at = |v: &Value| k.split('.').try_fold(v, |v, p| v.get(p)).cloned();
-        fields.iter().any(|f| f == top) && (rest.is_empty() || at(&v) != at(&default))
+        fields.iter().any(|f| f == top)
+            && (rest.is_empty() || top == "odometry" || at(&v) != at(&default))
     })
 }
 
