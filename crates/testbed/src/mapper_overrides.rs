@@ -202,6 +202,25 @@ pub fn given_settings(params: &MapperParams, fields: &[String]) -> Vec<String> {
     })
 }
 
+/// `given` (`key=value`) in one spelling, for a folder named after the settings: the key's
+/// alias resolved (`r*` → `r_star`), blanks around key and value removed, the value's other
+/// spelling resolved and a JSON string unquoted (`eta="paper"` → `eta=paper`), so that
+/// `beta= 0.999` names the folder `beta=0.999`, not `beta=-0.999` (a blank becomes `-`). Without
+/// `=`, `given` trimmed.
+#[must_use]
+pub fn canonical(given: &str) -> String {
+    let Some((key, value)) = given.split_once('=') else {
+        return given.trim().to_owned();
+    };
+    let value = value.trim();
+    let value = serde_json::from_str::<String>(value).unwrap_or_else(|_| value.to_owned());
+    let value = VALUE_ALIASES
+        .iter()
+        .find(|(a, _)| *a == value)
+        .map_or(value.as_str(), |(_, k)| k);
+    format!("{}={value}", resolve_key(key))
+}
+
 /// [`settings`] of the leaves that differ from the defaults (`MapperParams::default()`), all
 /// but those `skip` names (dotted paths, or a group's name for all of its fields).
 #[must_use]

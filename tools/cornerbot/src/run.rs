@@ -3,7 +3,7 @@
 
 use std::path::{Path, PathBuf};
 
-use anyhow::{Context, Result};
+use anyhow::{bail, Context, Result};
 use testbed::corner_truth::CornerTruth;
 use testbed::hal::source::shown;
 use testbed::map_svg::{MapPicture, MapVertex};
@@ -32,10 +32,10 @@ pub fn run(args: RunArgs) -> Result<()> {
     scenario = scenario
         .with_mapper_overrides(&args.mapper)
         .with_context(|| format!("scenario {}", shown(&scenario_file)))?;
-    let out = args
-        .out
-        .clone()
-        .unwrap_or_else(|| default_out(&scenario, args.noise.as_deref(), &args.mapper));
+    let out = match &args.out {
+        Some(out) => out.clone(),
+        None => default_out(&scenario, args.noise.as_deref(), &args.mapper)?,
+    };
     let outputs = OUTPUTS.map(|f| out.join(f));
     let log_path = (!args.no_log).then(|| args.log.clone().unwrap_or_else(|| out.join("run.mcap")));
     // Before anything is made: a command line the log cannot record is refused, not a panic.
@@ -164,15 +164,29 @@ const OUTPUTS: [&str; 3] = ["map.svg", "belief.svg", "result.json"];
 
 /// The output folder when `--out` is not given: out/run-SCENARIO-seedN, and the profile's name
 /// when `--noise` is given, so runs under different profiles do not overwrite each other.
-fn default_out(scenario: &Scenario, noise: Option<&str>, mapper: &[String]) -> PathBuf {
+fn default_out(scenario: &Scenario, noise: Option<&str>, mapper: &[String]) -> Result<PathBuf> {
     let mut name = format!("run-{}-seed{}", folder_part(&scenario.name), scenario.seed);
     // `paper:8` → `paper-8`: no `:` in a folder name (it is a separator on some systems).
     // Each setting given on the command line names the folder, so that runs of one scenario
-    // under different settings do not replace each other's outputs.
-    for part in noise.into_iter().chain(mapper.iter().map(|m| m.trim())) {
+    // under different settings do not replace each other's outputs; in one spelling, so that a
+    // blank in `beta= 0.999` does not read as a minus sign.
+    let mapper = mapper
+        .iter()
+        .map(|m| testbed::mapper_overrides::canonical(m));
+    for part in noise.map(str::to_owned).into_iter().chain(mapper) {
         name += &format!("-{}", part.replace([':', '/', '\\', ' '], "-"));
     }
-    Path::new("out").join(name)
+    // NAME_MAX of Linux (and most file systems): a longer name fails as the folder is made.
+    const NAME_MAX: usize = 255;
+    if name.len() > NAME_MAX {
+        bail!(
+            "the default output folder's name (out/run-SCENARIO-seedN, then -KEY=VALUE for each \
+             --mapper) would be {} bytes long, more than a file name may have ({NAME_MAX}); \
+             name the folder with --out DIR",
+            name.len()
+        );
+    }
+    Ok(Path::new("out").join(name))
 }
 
 /// `name` (a scenario's or world's, from its file) as part of one folder name: a `/` or `\`

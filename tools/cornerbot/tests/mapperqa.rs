@@ -1,6 +1,9 @@
 //! Mapper settings of physics runs, as a β / variant study uses them: a table's `Mapper
 //! settings` line names every field of an `odometry` section the file gives (a field at the
-//! library's default was left out, so a fixed σ% 10 model read as derived).
+//! library's default was left out, so a fixed σ% 10 model read as derived); `run`'s default
+//! folder is named after the settings in one spelling (a blank in `beta= 0.999` no longer reads
+//! as a minus sign, `r*` is `r_star`), and one too long for a file name is refused saying to use
+//! `--out`.
 
 mod common;
 
@@ -39,7 +42,6 @@ fn cornerbot(dir: &Path, args: &[&str]) -> (Option<i32>, String, String) {
 }
 
 /// The folders in `dir/out`, sorted.
-#[allow(dead_code)] // used by the folder tests
 fn out_folders(dir: &Path) -> Vec<String> {
     let mut names: Vec<String> = std::fs::read_dir(dir.join("out"))
         .map(|d| {
@@ -49,6 +51,85 @@ fn out_folders(dir: &Path) -> Vec<String> {
         .unwrap_or_default();
     names.sort();
     names
+}
+
+#[test]
+fn run_folder_names_a_setting_in_one_spelling() {
+    let dir = Scratch::new("folder");
+    let args = [
+        "run",
+        "w1-room",
+        "--no-log",
+        "--mapper",
+        "beta= 0.999",
+        "--mapper",
+        "r*=1.5",
+        "--mapper",
+        "dof = n_minus_1",
+    ];
+    let (code, _, err) = cornerbot(&dir.0, &args);
+    assert_eq!(code, Some(0), "{err}");
+    // Before: `run-w1-room-seed1-beta=-0.999-r*=1.5-dof-=-n_minus_1`, a negative β to the eye.
+    assert_eq!(
+        out_folders(&dir.0),
+        ["run-w1-room-seed1-beta=0.999-r_star=1.5-dof=n-minus-one"]
+    );
+    // The plain spelling of the same settings names the same folder (its run replaces the
+    // first one's outputs, as any run of the same settings does).
+    let args = [
+        "run",
+        "w1-room",
+        "--no-log",
+        "--mapper",
+        "beta=0.999",
+        "--mapper",
+        "r_star=1.5",
+        "--mapper",
+        "dof=n-minus-one",
+    ];
+    let (code, _, err) = cornerbot(&dir.0, &args);
+    assert_eq!(code, Some(0), "{err}");
+    assert_eq!(out_folders(&dir.0).len(), 1, "{:?}", out_folders(&dir.0));
+}
+
+#[test]
+fn run_folder_too_long_for_a_file_name_says_to_use_out() {
+    let dir = Scratch::new("long");
+    let long = format!("beta=0.{}", "9".repeat(14));
+    let alpha = format!("alpha=0.{}", "9".repeat(14));
+    let mut args = vec!["run", "w1-room", "--no-log"];
+    for m in [
+        long.as_str(),
+        alpha.as_str(),
+        "max_frame=4",
+        "nth_lap=true",
+        "nth_lap.window=3",
+        "nth_lap.min_count=3",
+        "variant=printed-bpa-n-minus-1",
+        "eta=renormalised",
+        "r_star=1.234567890123456789",
+        "nth_lap.eta_max=0.000000000000123456789",
+        "nth_lap.min_phi=0.00000000000000001234567890123",
+    ] {
+        args.extend(["--mapper", m]);
+    }
+    let (code, _, err) = cornerbot(&dir.0, &args);
+    assert_eq!(code, Some(1), "{err}");
+    // Before: "--out out/run-…: cannot create the folder …: File name too long (os error 36)",
+    // naming an option that was not given.
+    assert!(
+        err.contains("default output folder") && err.contains("--out DIR"),
+        "{err}"
+    );
+    assert!(
+        !dir.0.join("out").exists(),
+        "a refused run leaves no folder"
+    );
+    // With --out the same settings run.
+    args.extend(["--out", "here"]);
+    let (code, _, err) = cornerbot(&dir.0, &args);
+    assert_eq!(code, Some(0), "{err}");
+    assert!(dir.0.join("here/result.json").is_file());
 }
 
 /// A copy of the bundled `w1-room` physics scenario (same name and seeds) in `dir` with the
