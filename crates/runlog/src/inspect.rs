@@ -126,6 +126,10 @@ fn summary_of(path: &Path, scan: &Scan) -> LogSummary {
 /// Long metadata values (scenario text) are cut to this many characters in the text view.
 const SHOWN_VALUE_CHARS: usize = 60;
 
+/// Metadata entries shown whole in the text view: the command line says how the run was made
+/// (its settings, `--mapper beta=…`, come last, where a cut would lose them).
+const SHOWN_WHOLE: [&str; 1] = ["command_line"];
+
 impl fmt::Display for LogSummary {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         writeln!(
@@ -184,8 +188,13 @@ impl fmt::Display for LogSummary {
             writeln!(f, "metadata {}:", m.name)?;
             for (k, v) in &m.entries {
                 let one_line = v.replace('\n', " ");
-                let shown: String = one_line.chars().take(SHOWN_VALUE_CHARS).collect();
-                let more = if one_line.chars().count() > SHOWN_VALUE_CHARS {
+                let limit = if SHOWN_WHOLE.contains(&k.as_str()) {
+                    usize::MAX
+                } else {
+                    SHOWN_VALUE_CHARS
+                };
+                let shown: String = one_line.chars().take(limit).collect();
+                let more = if one_line.chars().count() > limit {
                     "…"
                 } else {
                     ""

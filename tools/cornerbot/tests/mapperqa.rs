@@ -3,7 +3,8 @@
 //! library's default was left out, so a fixed σ% 10 model read as derived); `run`'s default
 //! folder is named after the settings in one spelling (a blank in `beta= 0.999` no longer reads
 //! as a minus sign, `r*` is `r_star`), and one too long for a file name is refused saying to use
-//! `--out`.
+//! `--out`; `inspect` shows a log's command line whole (it was cut before the
+//! settings).
 
 mod common;
 
@@ -211,5 +212,34 @@ fn settings_line_names_the_whole_error_model_a_file_gives() {
              odometry.sigma_turn_floor = 0.0.\n"
         ),
         "{over}"
+    );
+}
+
+#[test]
+fn inspect_shows_the_whole_command_line() {
+    let dir = Scratch::new("inspect");
+    let args = [
+        "run",
+        "w1-room",
+        "--out",
+        "o",
+        "-q",
+        "--mapper",
+        "beta=0.9999",
+        "--mapper",
+        "variant=printed-bpa",
+    ];
+    let (code, _, err) = cornerbot(&dir.0, &args);
+    assert_eq!(code, Some(0), "{err}");
+    let (code, out, err) = cornerbot(&dir.0, &["inspect", "o/run.mcap"]);
+    assert_eq!(code, Some(0), "{err}");
+    // Before: cut after 60 characters, at the program's path, so the settings never showed.
+    let line = out
+        .lines()
+        .find(|l| l.trim_start().starts_with("command_line = "))
+        .unwrap_or_else(|| panic!("{out}"));
+    assert!(
+        line.ends_with(r#""--mapper","beta=0.9999","--mapper","variant=printed-bpa"]"#),
+        "{line}"
     );
 }
