@@ -18,6 +18,10 @@ use crate::sweep::SweepResult;
 pub struct OutcomeGrid {
     /// Title above the grid.
     pub title: String,
+    /// The settings the table was run with, in a smaller line under the title (the table's
+    /// `Mapper settings: …` line, so that two pictures of a β study can be told apart); `None`
+    /// at the defaults.
+    pub settings: Option<String>,
     /// Heading of the row labels (`σ%`, `noise`).
     pub row_heading: String,
     /// Row labels, top to bottom.
@@ -37,6 +41,9 @@ const CELL_W: f64 = 124.0;
 const CELL_H: f64 = 46.0;
 const HEAD_H: f64 = 30.0;
 const TITLE_H: f64 = 30.0;
+const SETTINGS_H: f64 = 16.0;
+/// The narrowest picture (room for the legend).
+const MIN_W: f64 = 560.0;
 const GAP: f64 = 26.0;
 const MARGIN: f64 = 16.0;
 const LEGEND_H: f64 = 62.0;
@@ -61,7 +68,11 @@ impl OutcomeGrid {
     }
 
     fn height(&self) -> f64 {
-        TITLE_H + HEAD_H + CELL_H * (self.rows.len() + 1) as f64
+        self.title_h() + HEAD_H + CELL_H * (self.rows.len() + 1) as f64
+    }
+
+    fn title_h(&self) -> f64 {
+        TITLE_H + self.settings.as_ref().map_or(0.0, |_| SETTINGS_H)
     }
 
     /// Draw at vertical offset `y0`.
@@ -82,7 +93,16 @@ impl OutcomeGrid {
             y0 + 20.0,
             escape(&title)
         );
-        let top = y0 + TITLE_H;
+        if let Some(settings) = &self.settings {
+            let _ = writeln!(
+                s,
+                r#"<text x="{x0:.1}" y="{:.1}" font-size="11"{}>{}</text>"#,
+                y0 + 36.0,
+                fit(settings, self.width().max(MIN_W), 6.0),
+                escape(settings)
+            );
+        }
+        let top = y0 + self.title_h();
         let _ = writeln!(
             s,
             r#"<text x="{:.1}" y="{:.1}" font-weight="bold" text-anchor="middle">{}</text>"#,
@@ -182,11 +202,7 @@ fn cell(s: &mut String, x: f64, y: f64, counts: Option<OutcomeCounts>, bold: boo
 /// Several tables stacked top to bottom, with one legend below them.
 #[must_use]
 pub fn grids_svg(grids: &[OutcomeGrid]) -> String {
-    let width = grids
-        .iter()
-        .map(OutcomeGrid::width)
-        .fold(560.0_f64, f64::max)
-        + 2.0 * MARGIN;
+    let width = grids.iter().map(OutcomeGrid::width).fold(MIN_W, f64::max) + 2.0 * MARGIN;
     let height = grids.iter().map(|g| g.height() + GAP).sum::<f64>() + LEGEND_H + MARGIN;
     let mut s = String::new();
     let _ = writeln!(
@@ -290,6 +306,7 @@ pub fn sweep_grids(result: &SweepResult) -> Vec<OutcomeGrid> {
                     "Fig. 3, variant {variant}: {} runs a cell, seed {}",
                     result.runs, result.seed
                 ),
+                settings: crate::report::settings_line(result),
                 row_heading: "σ%".into(),
                 rows: result.sigmas.iter().map(|&s| sigma_label(s)).collect(),
                 columns: result.worlds.clone(),
@@ -319,6 +336,12 @@ pub fn sweep_grids(result: &SweepResult) -> Vec<OutcomeGrid> {
         .collect()
 }
 
+/// The `Mapper settings: …` line of a physics table, `None` at the defaults.
+fn settings_of(h: &crate::physics_sweep::PhysicsSweepHeader) -> Option<String> {
+    let line = crate::physics_sweep::mapper_settings_line(h);
+    (!line.is_empty()).then(|| line.trim_end().to_owned())
+}
+
 /// The physics sweep: rows noise profiles, columns scenarios.
 #[must_use]
 pub fn physics_grid(result: &PhysicsSweepResult) -> OutcomeGrid {
@@ -326,6 +349,7 @@ pub fn physics_grid(result: &PhysicsSweepResult) -> OutcomeGrid {
     let scenarios: Vec<String> = h.scenarios.iter().map(|s| s.name.clone()).collect();
     OutcomeGrid {
         title: format!("Physics sweep: {} runs a cell, seed {}", h.runs, h.seed),
+        settings: settings_of(h),
         row_heading: "noise".into(),
         rows: h.noises.clone(),
         columns: scenarios.clone(),
@@ -365,6 +389,7 @@ pub fn compare_grid(result: &CompareResult) -> OutcomeGrid {
             "{}: {} runs a profile, seed {}",
             result.scenario, result.header.runs, result.header.seed
         ),
+        settings: settings_of(&result.header),
         row_heading: "noise".into(),
         rows: result.rows.iter().map(|r| r.noise.clone()).collect(),
         columns: vec![result.scenario.clone()],
@@ -394,6 +419,7 @@ mod tests {
     fn grid() -> OutcomeGrid {
         OutcomeGrid {
             title: "t".into(),
+            settings: None,
             row_heading: "σ%".into(),
             rows: vec!["4".into(), "8".into()],
             columns: vec!["w1 <room> & co".into(), "w7-comb".into()],

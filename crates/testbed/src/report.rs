@@ -7,6 +7,27 @@ use std::fmt::Write as _;
 use crate::sweep::{SweepResult, Total};
 use crate::Variant;
 
+/// The `Settings: …` line under each table of an idealised sweep, `None` at the defaults: the
+/// settings other than the defaults (the variant's readings are in the title; the error model
+/// and r* are set per cell), so two tables of a study can be told apart.
+#[must_use]
+pub fn settings_line(result: &SweepResult) -> Option<String> {
+    let mut given = crate::mapper_overrides::non_default_settings(
+        &result.params,
+        &["odometry", "r_star", "eta", "dof", "bpa"],
+    );
+    if result.r_star != crate::sweep::RStar::default() {
+        given.push(match result.r_star {
+            crate::sweep::RStar::FromWorld { fraction } => format!("r* = auto:{fraction}"),
+            crate::sweep::RStar::Fixed(r) => format!("r* = {r} m"),
+        });
+    }
+    if result.turn_scale != 1.0 {
+        given.push(format!("turn scale = {}", result.turn_scale));
+    }
+    (!given.is_empty()).then(|| format!("Settings: {}.", given.join(", ")))
+}
+
 /// The markdown report of a sweep: one Fig. 3 table per variant, then totals.
 #[must_use]
 pub fn markdown(result: &SweepResult) -> String {
@@ -17,23 +38,8 @@ pub fn markdown(result: &SweepResult) -> String {
             "### Variant `{variant}` — {} runs a cell, seed {}\n",
             result.runs, result.seed
         );
-        // Settings other than the defaults (the variant's readings are in the title; the error
-        // model and r* are set per cell), so two tables of a study can be told apart.
-        let mut given = crate::mapper_overrides::non_default_settings(
-            &result.params,
-            &["odometry", "r_star", "eta", "dof", "bpa"],
-        );
-        if result.r_star != crate::sweep::RStar::default() {
-            given.push(match result.r_star {
-                crate::sweep::RStar::FromWorld { fraction } => format!("r* = auto:{fraction}"),
-                crate::sweep::RStar::Fixed(r) => format!("r* = {r} m"),
-            });
-        }
-        if result.turn_scale != 1.0 {
-            given.push(format!("turn scale = {}", result.turn_scale));
-        }
-        if !given.is_empty() {
-            let _ = writeln!(out, "Settings: {}.\n", given.join(", "));
+        if let Some(line) = settings_line(result) {
+            let _ = writeln!(out, "{line}\n");
         }
         out.push_str("| σ% |");
         for w in &result.worlds {

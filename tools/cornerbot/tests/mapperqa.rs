@@ -243,3 +243,60 @@ fn inspect_shows_the_whole_command_line() {
         "{line}"
     );
 }
+
+#[test]
+fn pictures_name_the_settings_as_the_tables_do() {
+    let dir = Scratch::new("svg");
+    let svg = |args: &[&str], file: &str| {
+        let mut all = args.to_vec();
+        all.extend(["--runs", "1", "-q", "--svg", file]);
+        let (code, _, err) = cornerbot(&dir.0, &all);
+        assert_eq!(code, Some(0), "{err}");
+        std::fs::read_to_string(dir.0.join(file)).unwrap()
+    };
+    let sweep = ["sweep", "--physics", "w1-room", "--noise", "paper:8"];
+    // Before: the pictures of a β study were the same but for their counts.
+    let at = svg(&[&sweep[..], &["--beta", "0.999"]].concat(), "beta.svg");
+    assert!(
+        at.contains(">Mapper settings: beta = 0.999.</text>"),
+        "{at}"
+    );
+    let plain = svg(&sweep, "plain.svg");
+    assert!(!plain.contains("Mapper settings"), "{plain}");
+    let compare = [
+        "compare",
+        "w1-room",
+        "--noise",
+        "ideal",
+        "--mapper",
+        "max_frame=8",
+    ];
+    let at = svg(&compare, "compare.svg");
+    assert!(
+        at.contains(">Mapper settings: max_frame = 8.</text>"),
+        "{at}"
+    );
+}
+
+#[test]
+fn idealised_pictures_name_their_settings_too() {
+    let dir = Scratch::new("svg-idealised");
+    let args = [
+        "sweep",
+        "w1",
+        "--sigma",
+        "8",
+        "--runs",
+        "2",
+        "-q",
+        "--mapper",
+        "max_frame=4",
+        "--svg",
+        "s.svg",
+    ];
+    let (code, out, err) = cornerbot(&dir.0, &args);
+    assert_eq!(code, Some(0), "{err}");
+    assert!(out.contains("Settings: max_frame = 4.\n"), "{out}");
+    let svg = std::fs::read_to_string(dir.0.join("s.svg")).unwrap();
+    assert!(svg.contains(">Settings: max_frame = 4.</text>"), "{svg}");
+}
