@@ -27,6 +27,10 @@ impl Scratch {
 impl Drop for Scratch {
     fn drop(&mut self) {
         let _ = std::fs::remove_dir_all(&self.0);
+        // The group folder too, once the last test's is gone (fails while others remain).
+        if let Some(group) = self.0.parent() {
+            let _ = std::fs::remove_dir(group);
+        }
     }
 }
 
