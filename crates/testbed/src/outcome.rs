@@ -36,6 +36,17 @@ impl Outcome {
             (None, false) => Outcome::CorrectNeverMade,
         }
     }
+
+    /// The outcome in words, as the reports print it (a false alarm in capitals).
+    #[must_use]
+    pub fn words(self) -> &'static str {
+        match self {
+            Outcome::Correct => "correct",
+            Outcome::IncorrectAccepted => "INCORRECT (false alarm)",
+            Outcome::CorrectNeverMade => "correct hypothesis never made",
+            Outcome::Undecided => "undecided",
+        }
+    }
 }
 
 /// Counts of outcomes over a set of runs.

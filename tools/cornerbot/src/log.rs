@@ -53,10 +53,13 @@ pub fn inspect(args: InspectArgs) -> Result<()> {
     }
     let summary =
         runlog::summarize(&args.log).with_context(|| format!("reading {}", shown(&args.log)))?;
+    let outcome = LogOutcome::of(&args.log);
     if args.json {
-        crate::output::print(&(serde_json::to_string_pretty(&summary)? + "\n"))?;
+        let mut v = serde_json::to_value(&summary)?;
+        v["outcome"] = outcome.json();
+        crate::output::print(&(serde_json::to_string_pretty(&v)? + "\n"))?;
     } else {
-        crate::output::print(&summary.to_string())?;
+        crate::output::print(&(summary.to_string() + &outcome.text()))?;
     }
     // What was readable has been shown; a damaged file is still an error.
     if let Some(d) = &summary.damage {
@@ -76,6 +79,89 @@ pub fn inspect(args: InspectArgs) -> Result<()> {
         );
     }
     Ok(())
+}
+
+/// What a log says of its loop closing, for `inspect`: the recorded decision (read from the
+/// mapper events), the mapper settings it was made with, and, when the log holds the run's
+/// corner matching, the decision scored against the true corners. Of a damaged log, its
+/// readable part; `None` fields, with `why`, when the log has no mapper (no corner reached).
+struct LogOutcome {
+    /// The recorded decision: accepted vertex, belief, hypotheses made.
+    decision: Option<testbed::replay::ClosingOutcome>,
+    /// It scored against the true corners, when the log holds them.
+    scored: Option<testbed::Outcome>,
+    /// The mapper settings of the run.
+    params: Option<testbed::MapperParams>,
+    /// Set when part of the log could not be read: the outcome is that of the readable part.
+    partial: bool,
+    /// Why there is no decision, when there is none.
+    why: Option<String>,
+}
+
+impl LogOutcome {
+    /// Read from the log's corner and mapper events, as `replay --mapper` reads them (a re-
+    /// evaluation with nothing changed reports the recorded decision and its score).
+    fn of(log: &Path) -> Self {
+        use testbed::replay::{reevaluate, Partial, ReplayLogError};
+        let (report, partial) = match reevaluate(log, &[]) {
+            Ok(r) => (r, false),
+            Err(ReplayLogError::Damaged {
+                partial: Partial::Reevaluation(r),
+                ..
+            }) => (*r, true),
+            Err(e) => {
+                return Self {
+                    decision: None,
+                    scored: None,
+                    params: None,
+                    partial: false,
+                    why: Some(e.to_string()),
+                }
+            }
+        };
+        Self {
+            decision: Some(report.recorded),
+            scored: report.recorded_outcome,
+            params: Some(report.recorded_params),
+            partial,
+            why: None,
+        }
+    }
+
+    /// As `inspect --json` gives it (docs/json-outputs.md).
+    fn json(&self) -> serde_json::Value {
+        serde_json::json!({
+            "decision": self.decision,
+            "scored": self.scored,
+            "params": self.params,
+            "partial": self.partial,
+            "why": self.why,
+        })
+    }
+
+    /// The lines `inspect` prints.
+    fn text(&self) -> String {
+        let (Some(decision), Some(params)) = (&self.decision, &self.params) else {
+            return format!(
+                "outcome:   none ({})\n",
+                self.why.as_deref().unwrap_or("no mapper")
+            );
+        };
+        let scored = match self.scored {
+            Some(o) => format!("; scored against the true corners: {}", o.words()),
+            None => "; not scored (the log holds no true corners)".to_owned(),
+        };
+        let part = if self.partial {
+            " (of the readable part)"
+        } else {
+            ""
+        };
+        let settings = testbed::mapper_overrides::settings(params, |_| true);
+        format!(
+            "outcome:   {decision}{scored}{part}\nmapper:    {}\n",
+            settings.join(", ")
+        )
+    }
 }
 
 pub fn recover(args: RecoverArgs) -> Result<()> {

@@ -170,8 +170,8 @@ impl fmt::Display for ReevaluationReport {
             write!(
                 f,
                 "\nscored against the true corners: recorded {}, re-evaluated {}",
-                outcome_words(recorded),
-                outcome_words(new)
+                recorded.words(),
+                new.words()
             )?;
         } else {
             write!(
@@ -200,16 +200,6 @@ impl fmt::Display for ReevaluationReport {
             )?;
         }
         Ok(())
-    }
-}
-
-/// An outcome as the report says it.
-fn outcome_words(o: Outcome) -> &'static str {
-    match o {
-        Outcome::Correct => "correct",
-        Outcome::IncorrectAccepted => "INCORRECT (false alarm)",
-        Outcome::CorrectNeverMade => "correct hypothesis never made",
-        Outcome::Undecided => "undecided",
     }
 }
 
