@@ -151,7 +151,23 @@ pub fn apply_overrides(
                 "`{key}` is a group of parameters; set one of its fields (`{key}.…`)"
             )));
         }
-        *slot = serde_json::from_str(value).unwrap_or_else(|_| Value::String(value.to_owned()));
+        let parsed = serde_json::from_str::<Value>(value);
+        // A number or a switch given something else says so in words (serde would say
+        // `invalid type: string "abc", expected usize`); `null` clears an optional field.
+        match (&*slot, &parsed) {
+            (Value::Number(_), Ok(Value::Number(_) | Value::Null))
+            | (Value::Bool(_), Ok(Value::Bool(_)))
+            | (Value::Null | Value::String(_), _) => {}
+            (Value::Number(_), _) => {
+                let range = match &parsed {
+                    Err(e) if e.to_string().contains("out of range") => " (out of range)",
+                    _ => "",
+                };
+                return Err(bad(format!("`{key}` takes a number, not `{value}`{range}")));
+            }
+            _ => return Err(bad(format!("`{key}` takes true or false, not `{value}`"))),
+        }
+        *slot = parsed.unwrap_or_else(|_| Value::String(value.to_owned()));
     }
     let params: MapperParams = serde_json::from_value(v).map_err(|e| OverrideError {
         given: overrides.join(" "),

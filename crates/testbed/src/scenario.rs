@@ -809,7 +809,19 @@ impl Scenario {
             }
         }
         let base = self.mapper.clone().unwrap_or_default();
-        self.mapper = Some(crate::mapper_overrides::apply_overrides(&base, overrides)?);
+        let params =
+            crate::mapper_overrides::apply_overrides(&base, overrides).map_err(|mut e| {
+                // A combination refused may be the file's doing (`nth_lap.window=1` over its
+                // `min_count: 2`): say what the overrides were applied over.
+                if !self.mapper_fields.is_empty() && e.reason.contains("is invalid") {
+                    e.reason += &format!(
+                        " (over the scenario file's `mapper` section, which gives {})",
+                        self.mapper_fields.join(", ")
+                    );
+                }
+                e
+            })?;
+        self.mapper = Some(params);
         fields.sort();
         fields.dedup();
         self.mapper_fields = fields;
