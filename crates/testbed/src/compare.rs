@@ -134,7 +134,9 @@ pub fn markdown(result: &CompareResult) -> String {
             .max_laps
             .map_or(String::new(), |l| format!(", lap limit {l}"))
     );
-    out.push_str(&crate::physics_sweep::mapper_settings_line(h));
+    if let Some(line) = crate::physics_sweep::mapper_settings_line(h) {
+        let _ = writeln!(out, "{line}\n");
+    }
     out.push_str(&stats_table(
         "noise",
         result.rows.iter().map(|r| (r.noise.as_str(), &r.stats)),

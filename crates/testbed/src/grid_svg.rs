@@ -336,12 +336,6 @@ pub fn sweep_grids(result: &SweepResult) -> Vec<OutcomeGrid> {
         .collect()
 }
 
-/// The `Mapper settings: …` line of a physics table, `None` at the defaults.
-fn settings_of(h: &crate::physics_sweep::PhysicsSweepHeader) -> Option<String> {
-    let line = crate::physics_sweep::mapper_settings_line(h);
-    (!line.is_empty()).then(|| line.trim_end().to_owned())
-}
-
 /// The physics sweep: rows noise profiles, columns scenarios.
 #[must_use]
 pub fn physics_grid(result: &PhysicsSweepResult) -> OutcomeGrid {
@@ -349,7 +343,7 @@ pub fn physics_grid(result: &PhysicsSweepResult) -> OutcomeGrid {
     let scenarios: Vec<String> = h.scenarios.iter().map(|s| s.name.clone()).collect();
     OutcomeGrid {
         title: format!("Physics sweep: {} runs a cell, seed {}", h.runs, h.seed),
-        settings: settings_of(h),
+        settings: crate::physics_sweep::mapper_settings_line(h),
         row_heading: "noise".into(),
         rows: h.noises.clone(),
         columns: scenarios.clone(),
@@ -389,7 +383,7 @@ pub fn compare_grid(result: &CompareResult) -> OutcomeGrid {
             "{}: {} runs a profile, seed {}",
             result.scenario, result.header.runs, result.header.seed
         ),
-        settings: settings_of(&result.header),
+        settings: crate::physics_sweep::mapper_settings_line(&result.header),
         row_heading: "noise".into(),
         rows: result.rows.iter().map(|r| r.noise.clone()).collect(),
         columns: vec![result.scenario.clone()],

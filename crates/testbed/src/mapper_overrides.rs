@@ -184,15 +184,24 @@ pub fn apply_overrides(
 /// (for the one line under a table that says which settings it ran with).
 #[must_use]
 pub fn settings(params: &MapperParams, keep: impl Fn(&str) -> bool) -> Vec<String> {
+    leaf_settings(params, |k, _| keep(k))
+}
+
+/// [`settings`], `keep` also told whether the leaf differs from `MapperParams::default()`.
+fn leaf_settings(params: &MapperParams, keep: impl Fn(&str, bool) -> bool) -> Vec<String> {
     let v = to_json(params);
+    let default = to_json(&MapperParams::default());
+    let at = |v: &'_ Value, k: &str| k.split('.').try_fold(v, |v, p| v.get(p)).cloned();
     let mut keys = Vec::new();
     leaves(&v, "", &mut keys);
     keys.into_iter()
-        .filter(|k| keep(k))
         .filter_map(|k| {
-            let value = k.split('.').try_fold(&v, |v, part| v.get(part))?;
+            let value = at(&v, &k)?;
+            if !keep(&k, Some(&value) != at(&default, &k).as_ref()) {
+                return None;
+            }
             let shown = match value {
-                Value::String(s) => s.clone(),
+                Value::String(s) => s,
                 other => other.to_string(),
             };
             Some(format!("{k} = {shown}"))
@@ -208,16 +217,11 @@ pub fn settings(params: &MapperParams, keep: impl Fn(&str) -> bool) -> Vec<Strin
 /// otherwise read as still derived).
 #[must_use]
 pub fn given_settings(params: &MapperParams, fields: &[String]) -> Vec<String> {
-    let default = to_json(&MapperParams::default());
-    let v = to_json(params);
-    settings(params, |k| {
+    leaf_settings(params, |k, differs| {
         let (top, rest) = k.split_once('.').unwrap_or((k, ""));
-        let at = |v: &Value| k.split('.').try_fold(v, |v, p| v.get(p)).cloned();
-        fields.iter().any(|f| f == top)
-            && (rest.is_empty() || top == "odometry" || at(&v) != at(&default))
+        fields.iter().any(|f| f == top) && (rest.is_empty() || top == "odometry" || differs)
     })
 }
-
 /// `given` (`key=value`) in one spelling, for a folder named after the settings: the key's
 /// alias resolved (`r*` → `r_star`), blanks around key and value removed, the value's other
 /// spelling resolved and a JSON string unquoted (`eta="paper"` → `eta=paper`), so that
@@ -241,13 +245,10 @@ pub fn canonical(given: &str) -> String {
 /// but those `skip` names (dotted paths, or a group's name for all of its fields).
 #[must_use]
 pub fn non_default_settings(params: &MapperParams, skip: &[&str]) -> Vec<String> {
-    let default = to_json(&MapperParams::default());
-    let v = to_json(params);
-    settings(params, |k| {
+    leaf_settings(params, |k, differs| {
         let skipped = skip
             .iter()
             .any(|s| k == *s || k.strip_prefix(s).is_some_and(|r| r.starts_with('.')));
-        let at = |v: &Value| k.split('.').try_fold(v, |v, p| v.get(p)).cloned();
-        !skipped && at(&v) != at(&default)
+        differs && !skipped
     })
 }

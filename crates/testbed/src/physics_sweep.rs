@@ -190,14 +190,14 @@ pub struct ScenarioInfo {
     pub mapper_fields: Vec<String>,
 }
 
-/// The line under a table's title that says which mapper settings its runs were given (each
-/// scenario's `mapper` section with the command line's `--beta`, `--mapper`, … over it), with
-/// a blank line after it; empty when none were given, so a default table is as before.
+/// The line under a table's title (and a picture's) that says which mapper settings its runs
+/// were given (each scenario's `mapper` section with the command line's `--beta`, `--mapper`,
+/// … over it); `None` when none were given, so a default table is as before.
 #[must_use]
-pub fn mapper_settings_line(h: &PhysicsSweepHeader) -> String {
+pub fn mapper_settings_line(h: &PhysicsSweepHeader) -> Option<String> {
     if let Some(p) = &h.params.mapper {
         let s = crate::mapper_overrides::non_default_settings(p, &[]);
-        return format!("Mapper settings (every run): {}.\n\n", s.join(", "));
+        return Some(format!("Mapper settings (every run): {}.", s.join(", ")));
     }
     let given: Vec<(&str, String)> = h
         .scenarios
@@ -208,19 +208,19 @@ pub fn mapper_settings_line(h: &PhysicsSweepHeader) -> String {
             (!set.is_empty()).then(|| (s.name.as_str(), set.join(", ")))
         })
         .collect();
-    match given.as_slice() {
-        [] => String::new(),
-        [(_, only)] if h.scenarios.len() == 1 => format!("Mapper settings: {only}.\n\n"),
+    Some(match given.as_slice() {
+        [] => return None,
+        [(_, only)] if h.scenarios.len() == 1 => format!("Mapper settings: {only}."),
         [(_, first), ..]
             if given.len() == h.scenarios.len() && given.iter().all(|(_, s)| s == first) =>
         {
-            format!("Mapper settings (every scenario): {first}.\n\n")
+            format!("Mapper settings (every scenario): {first}.")
         }
         _ => {
             let each: Vec<String> = given.iter().map(|(n, s)| format!("{n}: {s}")).collect();
-            format!("Mapper settings: {}.\n\n", each.join("; "))
+            format!("Mapper settings: {}.", each.join("; "))
         }
-    }
+    })
 }
 
 /// A physics sweep's description: what every shard must agree on.
@@ -769,7 +769,9 @@ pub fn markdown(result: &PhysicsSweepResult) -> String {
             .max_laps
             .map_or(String::new(), |l| format!(", lap limit {l}"))
     );
-    out.push_str(&mapper_settings_line(h));
+    if let Some(line) = mapper_settings_line(h) {
+        let _ = writeln!(out, "{line}\n");
+    }
     out.push_str("| noise |");
     for s in &h.scenarios {
         let _ = write!(out, " {} |", s.name);
