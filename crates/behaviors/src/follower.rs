@@ -234,6 +234,16 @@ impl WallFollower {
         &self.params
     }
 
+    /// Skip the dead reckoning of the position, which the behaviours do not use (they use the
+    /// heading): every command and event stays the same, bit for bit, and a step takes about a
+    /// third less time; [`odometry`](Self::odometry) then reads x and y NaN
+    /// ([`Odometry::heading_only`]). For a caller that needs the commands only (a replay).
+    #[must_use]
+    pub fn without_position(mut self) -> Self {
+        self.odometry = self.odometry.heading_only();
+        self
+    }
+
     /// The encoder dead reckoning (pose relative to the first frame).
     pub fn odometry(&self) -> &Odometry {
         &self.odometry

@@ -4,6 +4,10 @@
 //! counter that wraps past `i32::MAX` still gives the right (small) delta. Each update integrates
 //! one constant-curvature arc: the chord `ds · sinc(dθ/2)` along the mid-step heading, exact for
 //! constant wheel speeds between two frames.
+//!
+//! A consumer that needs only the heading (the behaviours do; a replay that compares commands
+//! asks for nothing else) can skip the position: [`Odometry::heading_only`] integrates the same
+//! heading and path length, bit for bit, without the sine and cosine of every step.
 
 use crate::spec::Wheels;
 use crate::Pose2;
@@ -37,6 +41,14 @@ pub struct Odometry {
     pose: Pose2,
     last: Option<[i32; 2]>,
     path_length: f64,
+    /// The position is integrated (false: [`Odometry::heading_only`]; `pose.x`, `pose.y` then
+    /// stay where they were and [`Odometry::pose`] reads them NaN).
+    #[serde(default = "integrated")]
+    position: bool,
+}
+
+fn integrated() -> bool {
+    true
 }
 
 impl Odometry {
@@ -47,7 +59,22 @@ impl Odometry {
             pose: Pose2::default(),
             last: None,
             path_length: 0.0,
+            position: true,
         }
+    }
+
+    /// Integrate only the heading and the path length, exactly as [`update`](Self::update)
+    /// would; the position is not worked out and reads NaN from now on (so nothing mistakes it
+    /// for a place).
+    #[must_use]
+    pub fn heading_only(mut self) -> Self {
+        self.position = false;
+        self
+    }
+
+    /// Whether the position is integrated (see [`heading_only`](Self::heading_only)).
+    pub fn tracks_position(&self) -> bool {
+        self.position
     }
 
     /// Start from `pose` instead of the origin.
@@ -80,14 +107,31 @@ impl Odometry {
             count_delta(last[1], encoders[1]),
         ];
         let step = self.step_from_deltas(delta);
-        self.pose = integrate(self.pose, step.distance, step.rotation);
+        self.pose = if self.position {
+            integrate(self.pose, step.distance, step.rotation)
+        } else {
+            // The heading as `integrate` adds it.
+            Pose2 {
+                theta: self.pose.theta + step.rotation,
+                ..self.pose
+            }
+        };
         self.path_length += step.distance.abs();
         step
     }
 
-    /// Current pose estimate (heading cumulative, not wrapped).
+    /// Current pose estimate (heading cumulative, not wrapped; x and y NaN if
+    /// [`heading_only`](Self::heading_only)).
     pub fn pose(&self) -> Pose2 {
-        self.pose
+        if self.position {
+            self.pose
+        } else {
+            Pose2 {
+                x: f64::NAN,
+                y: f64::NAN,
+                theta: self.pose.theta,
+            }
+        }
     }
 
     /// Sum of |distance| over all updates, metres.

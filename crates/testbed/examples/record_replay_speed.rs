@@ -21,9 +21,31 @@ use std::time::Instant;
 use cornerbot_testbed::physics_run::{run_physics, run_physics_observed, PhysicsRunParams};
 use cornerbot_testbed::record::{RecordSetup, RunRecorder};
 use cornerbot_testbed::replay::{reevaluate, replay_log, ReplayOptions, ReplaySetup};
-use cornerbot_testbed::robot_run::{run_robot, NoObserver, RobotRunParams, StartVertex};
+use cornerbot_testbed::robot_run::{
+    run_robot, ObserverError, RobotRunParams, RunObserver, StartVertex,
+};
 use cornerbot_testbed::runlog::{Compression, LogReader, ReplayRobot};
 use cornerbot_testbed::scenario::Scenario;
+
+/// Sees nothing and, like a replay, needs no odometry position.
+struct NoPosition;
+
+impl RunObserver for NoPosition {
+    fn frame(
+        &mut self,
+        _: u64,
+        _: &cornerbot_testbed::hal::SensorFrame,
+        _: &cornerbot_testbed::behaviors::Step,
+        _: &cornerbot_testbed::hal::Pose2,
+        _: Option<&cornerbot_testbed::hal::Truth>,
+    ) -> Result<(), ObserverError> {
+        Ok(())
+    }
+
+    fn needs_position(&self) -> bool {
+        false
+    }
+}
 
 /// The floor of a replay: the behaviours and the mapper on the log's frames already decoded in
 /// memory (no reading, no decoding, no comparison), as `replay_log` runs them. Seconds.
@@ -53,7 +75,7 @@ fn floor_times(log: &Path, loops: usize) -> Vec<f64> {
         .map(|_| {
             let mut robot = ReplayRobot::new(frames.clone(), Vec::new());
             let t = Instant::now();
-            let r = run_robot(&mut robot, &setup.robot, &params, &mut NoObserver).unwrap();
+            let r = run_robot(&mut robot, &setup.robot, &params, &mut NoPosition).unwrap();
             let dt = t.elapsed().as_secs_f64();
             std::hint::black_box(r);
             dt

@@ -97,6 +97,15 @@ pub trait RunObserver {
     fn should_stop(&mut self) -> bool {
         false
     }
+
+    /// Whether the odometry pose given to [`RunObserver::frame`] needs its position. An
+    /// observer that uses the heading at most says `false`, and the behaviours skip the
+    /// position's dead reckoning (a third of their time; the commands and events are the same,
+    /// bit for bit): the pose's x and y, and those of [`RobotRunResult::odometry`], are then NaN.
+    /// Asked once, before the first frame, by [`run_robot`].
+    fn needs_position(&self) -> bool {
+        true
+    }
 }
 
 /// An observer that sees nothing.
@@ -254,7 +263,8 @@ pub struct RobotRunResult {
     pub accepted: Option<RobotClosure>,
     /// Hypotheses made.
     pub hypotheses_made: u32,
-    /// Encoder odometry at the end (relative to the first frame).
+    /// Encoder odometry at the end (relative to the first frame; x and y NaN if the observer
+    /// did not need the position, [`RunObserver::needs_position`]).
     pub odometry: Pose2,
     /// Encoder path length, metres.
     pub path_length: f64,
@@ -498,6 +508,9 @@ pub fn run_robot<R: Robot + ?Sized>(
     };
     params.mapper.validate().map_err(RunError::Mapper)?;
     let mut core = Core::new(spec, params.behavior, params.start, params.extra_corners)?;
+    if !observer.needs_position() {
+        core.follower = core.follower.without_position();
+    }
     let mut referee = Fixed(params.mapper.clone());
     let limits = Limits {
         max_time_ns,

@@ -277,6 +277,10 @@ impl<C: AsRef<[u8]>, R: Recorded<C>> RunObserver for Comparer<C, R> {
     fn should_stop(&mut self) -> bool {
         self.divergence.is_some()
     }
+    /// Commands, corner events and mapper events are compared; the position is not.
+    fn needs_position(&self) -> bool {
+        false
+    }
 }
 
 /// The report of a replay of `path` that `comparer` followed, `damage` being where reading

@@ -369,6 +369,10 @@ impl RunObserver for Compare<'_> {
     fn should_stop(&mut self) -> bool {
         self.0.borrow().differs
     }
+    /// Commands, corner events and mapper events are compared; the position is not.
+    fn needs_position(&self) -> bool {
+        false
+    }
 }
 
 /// The setup from what the stream read first; `None` on any problem.
