@@ -148,7 +148,9 @@ impl fmt::Display for LogSummary {
             Some(d) if matches!(d.problem, crate::reader::Problem::Unsupported(_)) => {
                 writeln!(f, "status:    UNREADABLE from {d}")?
             }
-            Some(d) => writeln!(f, "status:    DAMAGED at {d} (run `cornerbot recover`)")?,
+            // What `recover` would keep is not this walk's to say (it also takes the chunks
+            // after the damage): `cornerbot inspect` adds it ([`crate::recoverable`]).
+            Some(d) => writeln!(f, "status:    DAMAGED at {d}")?,
         }
         // Which compressions the chunks use: `mcap compress`ed logs say so here.
         let compressions = match self.chunk_compressions.len() {

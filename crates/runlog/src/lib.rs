@@ -70,7 +70,8 @@ pub use reader::{
 pub use recorder::{ChunkPolicy, RecordError, Recorder, RecorderConfig};
 pub use records::MAX_CHUNK_BYTES;
 pub use recover::{
-    create_new_beside, recover, recover_with, RecoverError, RecoverOptions, RecoverReport,
+    create_new_beside, recover, recover_with, recoverable, RecoverError, RecoverOptions,
+    RecoverReport, Recoverable,
 };
 pub use replay::{CommandDivergence, ReplayError, ReplayRobot};
 pub use schema::JsonSchema;

@@ -64,6 +64,36 @@ pub struct RecoverReport {
     pub output_compression: String,
 }
 
+/// What [`recover`] of a damaged log would keep, found without writing anything: what
+/// `inspect` tells before one runs it (a log cut inside its first chunk keeps nothing, and
+/// `recover` then refuses to write).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+pub struct Recoverable {
+    /// Messages [`recover`] would write ([`RecoverReport::messages_recovered`]); 0: it would
+    /// fail with [`RecoverError::NothingKept`].
+    pub messages: u64,
+    /// Whole chunks whose messages it would keep ([`RecoverReport::chunks_recovered`]).
+    pub chunks: u32,
+    /// Bytes of the data section it would not keep ([`RecoverReport::bytes_lost`]).
+    pub bytes_lost: u64,
+}
+
+/// What [`recover`] of the log at `input` would keep, writing nothing (the same walk, so the
+/// two never disagree). Fails as [`recover`] does on a file that cannot be read or is not MCAP.
+pub fn recoverable(input: impl AsRef<Path>) -> Result<Recoverable, RecoverError> {
+    let input = input.as_ref();
+    let bytes = crate::mapped::load(input).map_err(|source| RecoverError::Io {
+        path: input.to_owned(),
+        source,
+    })?;
+    let plan = plan(&bytes, count(&bytes)).map_err(|e| named(e, input, input))?;
+    Ok(Recoverable {
+        messages: plan.scan.message_count,
+        chunks: plan.scan.chunks,
+        bytes_lost: plan.bytes_lost,
+    })
+}
+
 /// How [`recover_with`] writes its output.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct RecoverOptions {

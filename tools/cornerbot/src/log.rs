@@ -54,31 +54,73 @@ pub fn inspect(args: InspectArgs) -> Result<()> {
     let summary =
         runlog::summarize(&args.log).with_context(|| format!("reading {}", shown(&args.log)))?;
     let outcome = LogOutcome::of(&args.log);
+    // Of a damaged log, what `recover` would keep, by its own walk: the advice must match what
+    // it then does (a log cut inside its first chunk keeps nothing, and `recover` writes nothing).
+    // Not to be had (the file gone meanwhile), the readable part is still shown.
+    let recoverable = summary
+        .damage
+        .as_ref()
+        .and_then(|_| runlog::recoverable(&args.log).ok());
     if args.json {
         let mut v = serde_json::to_value(&summary)?;
         v["outcome"] = outcome.json();
+        v["recoverable"] = serde_json::to_value(recoverable)?;
         crate::output::print(&(serde_json::to_string_pretty(&v)? + "\n"))?;
     } else {
-        crate::output::print(&(summary.to_string() + &outcome.text()))?;
+        let recover = recoverable.map_or(String::new(), |r| {
+            format!("recover:   {}\n", would_keep(&r))
+        });
+        crate::output::print(&(summary.to_string() + &outcome.text() + &recover))?;
     }
     // What was readable has been shown; a damaged file is still an error.
     if let Some(d) = &summary.damage {
-        if matches!(d.problem, runlog::Problem::Unsupported(_)) {
-            bail!(
-                "{}: unreadable from byte offset {}: {}",
-                shown(&args.log),
-                d.offset,
-                d.problem
-            );
-        }
+        // A chunk no cornerbot reader reads is no case for `recover` (it reads what this
+        // reads): the error does not send one there; the `recover:` line says what it would do.
+        let unreadable = matches!(d.problem, runlog::Problem::Unsupported(_));
+        let what = if unreadable {
+            "unreadable from"
+        } else {
+            "damaged at"
+        };
+        let advice = match recoverable {
+            Some(r) if !unreadable => format!(" (`cornerbot recover` {})", would_keep(&r)),
+            _ => String::new(),
+        };
         bail!(
-            "{}: damaged at byte offset {}: {} (`cornerbot recover` keeps the complete chunks)",
+            "{}: {what} byte offset {}: {}{advice}",
             shown(&args.log),
             d.offset,
             d.problem
         );
     }
     Ok(())
+}
+
+/// What `cornerbot recover` would do with a log, in words (after "`cornerbot recover` …").
+fn would_keep(r: &runlog::Recoverable) -> String {
+    match (r.messages, r.chunks) {
+        (0, 0) => "would keep nothing: no complete chunk is readable".to_owned(),
+        (0, _) => "would keep nothing: no message is readable".to_owned(),
+        // Only the summary is damaged: `recover` rebuilds it.
+        (m, c) if r.bytes_lost == 0 => {
+            format!(
+                "would keep all {} in {}",
+                plural(m, "message"),
+                plural(c.into(), "chunk")
+            )
+        }
+        (m, c) => format!(
+            "would keep {} in {}, losing {}",
+            plural(m, "message"),
+            plural(c.into(), "complete chunk"),
+            plural(r.bytes_lost, "byte")
+        ),
+    }
+}
+
+/// `n thing`, or `n things`.
+fn plural(n: u64, thing: &str) -> String {
+    format!("{n} {thing}{}", if n == 1 { "" } else { "s" })
 }
 
 /// What a log says of its loop closing, for `inspect`: the recorded decision (read from the
