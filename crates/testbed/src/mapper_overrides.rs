@@ -222,23 +222,53 @@ pub fn given_settings(params: &MapperParams, fields: &[String]) -> Vec<String> {
         fields.iter().any(|f| f == top) && (rest.is_empty() || top == "odometry" || differs)
     })
 }
-/// `given` (`key=value`) in one spelling, for a folder named after the settings: the key's
-/// alias resolved (`r*` → `r_star`), blanks around key and value removed, the value's other
-/// spelling resolved and a JSON string unquoted (`eta="paper"` → `eta=paper`), so that
-/// `beta= 0.999` names the folder `beta=0.999`, not `beta=-0.999` (a blank becomes `-`). Without
-/// `=`, `given` trimmed.
+
+/// `overrides` (`key=value`, each as [`apply_overrides`] took it to make `params`) in one
+/// spelling and one order, for a folder named after the settings: one name per set of settings,
+/// never one name for two. Each is `KEY=VALUE`, sorted by KEY: the key's alias resolved (`r*`
+/// → `r_star`), the value the one `params` holds, so a number is spelt as its parsed value's
+/// shortest round-trip form (`0.9990` → `0.999`, `9.99e-1` → `0.999`; a float's `.0` left out:
+/// `2.0` → `2`), an enum by its name (`n_minus_1` → `n-minus-one`); `variant=NAME` keeps the
+/// variant's name; a key that is no parameter, its value as given. Keys are distinct ([`apply_overrides`] refuses one given twice), and a
+/// setting a later `variant` replaced shows the value the run used, so the order given does
+/// not matter. An override without `=` (refused by [`apply_overrides`]) is left out.
 #[must_use]
-pub fn canonical(given: &str) -> String {
-    let Some((key, value)) = given.split_once('=') else {
-        return given.trim().to_owned();
-    };
-    let value = value.trim();
-    let value = serde_json::from_str::<String>(value).unwrap_or_else(|_| value.to_owned());
-    let value = VALUE_ALIASES
+pub fn folder_settings(params: &MapperParams, overrides: &[String]) -> Vec<String> {
+    let v = with_optional(to_json(params));
+    let mut parts: Vec<(String, String)> = overrides
         .iter()
-        .find(|(a, _)| *a == value)
-        .map_or(value.as_str(), |(_, k)| k);
-    format!("{}={value}", resolve_key(key))
+        .filter_map(|given| {
+            let (key, value) = given.split_once('=')?;
+            let key = resolve_key(key);
+            let value = if key == "variant" {
+                let value = value.trim();
+                let value = VALUE_ALIASES
+                    .iter()
+                    .find(|(a, _)| *a == value)
+                    .map_or(value, |(_, k)| k);
+                crate::variant::Variant::parse(value)
+                    .map_or_else(|_| value.to_owned(), |v| v.name().to_owned())
+            } else {
+                match key.split('.').try_fold(&v, |v, p| v.get(p)) {
+                    Some(Value::String(s)) => s.clone(),
+                    // serde_json writes a float in its shortest round-trip form, `2.0` for 2.
+                    Some(Value::Number(n)) => {
+                        let text = n.to_string();
+                        match text.strip_suffix(".0") {
+                            Some(whole) if n.is_f64() => whole.to_owned(),
+                            _ => text,
+                        }
+                    }
+                    Some(other) => other.to_string(),
+                    // Not a parameter (refused by apply_overrides): as given.
+                    None => value.trim().to_owned(),
+                }
+            };
+            Some((key.to_owned(), value))
+        })
+        .collect();
+    parts.sort();
+    parts.into_iter().map(|(k, v)| format!("{k}={v}")).collect()
 }
 
 /// [`settings`] of the leaves that differ from the defaults (`MapperParams::default()`), all

@@ -63,7 +63,8 @@ pub struct RunArgs {
     #[arg(long = "mapper", value_name = "KEY=VALUE")]
     pub mapper: Vec<String>,
     /// Output folder. Default: out/run-SCENARIO-seedN (with -NOISE after it with --noise, and
-    /// -KEY=VALUE for each --mapper).
+    /// -KEY=VALUE for each --mapper, sorted by key, each value as the run holds it: equal
+    /// settings name one folder, `beta=0.9990` and `beta=0.999` both `-beta=0.999`).
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// Write the MCAP log here instead of OUT/run.mcap. It may replace an earlier MCAP log, never

@@ -163,16 +163,17 @@ pub fn run(args: RunArgs) -> Result<()> {
 const OUTPUTS: [&str; 3] = ["map.svg", "belief.svg", "result.json"];
 
 /// The output folder when `--out` is not given: out/run-SCENARIO-seedN, and the profile's name
-/// when `--noise` is given, so runs under different profiles do not overwrite each other.
+/// when `--noise` is given, so runs under different profiles do not overwrite each other, then
+/// each `--mapper` setting as `scenario`'s mapper holds it (`folder_settings`).
 fn default_out(scenario: &Scenario, noise: Option<&str>, mapper: &[String]) -> Result<PathBuf> {
     let mut name = format!("run-{}-seed{}", folder_part(&scenario.name), scenario.seed);
     // `paper:8` → `paper-8`: no `:` in a folder name (it is a separator on some systems).
     // Each setting given on the command line names the folder, so that runs of one scenario
-    // under different settings do not replace each other's outputs; in one spelling, so that a
-    // blank in `beta= 0.999` does not read as a minus sign.
-    let mapper = mapper
-        .iter()
-        .map(|m| testbed::mapper_overrides::canonical(m));
+    // under different settings do not replace each other's outputs; in one spelling and order,
+    // so that equal settings share a folder (`beta=0.9990` is `beta=0.999`) and a blank in
+    // `beta= 0.999` does not read as a minus sign.
+    let params = scenario.mapper.clone().unwrap_or_default();
+    let mapper = testbed::mapper_overrides::folder_settings(&params, mapper);
     for part in noise.map(str::to_owned).into_iter().chain(mapper) {
         name += &format!("-{}", part.replace([':', '/', '\\', ' '], "-"));
     }

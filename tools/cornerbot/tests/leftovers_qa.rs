@@ -138,3 +138,95 @@ fn inspect_of_a_log_cut_later_says_what_recover_then_keeps() {
     let v: Value = serde_json::from_str(&out).unwrap();
     assert!(v["recoverable"].is_null(), "{out}");
 }
+
+// --- 2. `run`'s default folder: one name per set of settings -------------------------------
+
+/// The folders in `dir/out`, sorted.
+fn out_folders(dir: &Path) -> Vec<String> {
+    let mut names: Vec<String> = std::fs::read_dir(dir.join("out"))
+        .map(|d| {
+            d.map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+                .collect()
+        })
+        .unwrap_or_default();
+    names.sort();
+    names
+}
+
+/// The default folder `run w1-room --no-log --mapper M …` writes (alone in a fresh `out/`).
+fn folder_of(dir: &Path, mapper: &[&str]) -> String {
+    let _ = std::fs::remove_dir_all(dir.join("out"));
+    let mut args = vec!["run", "w1-room", "--no-log"];
+    for m in mapper {
+        args.extend(["--mapper", m]);
+    }
+    ok(dir, &args);
+    let folders = out_folders(dir);
+    assert_eq!(folders.len(), 1, "{folders:?}");
+    folders[0].clone()
+}
+
+#[test]
+fn equal_settings_name_one_folder_and_different_ones_never_share_it() {
+    let dir = Scratch::new("folders");
+    let d = &dir.0;
+    // Numbers as their parsed value's shortest form.
+    let beta = folder_of(d, &["beta=0.999"]);
+    assert_eq!(beta, "run-w1-room-seed1-beta=0.999");
+    assert_eq!(folder_of(d, &["beta=0.9990"]), beta);
+    assert_eq!(folder_of(d, &["beta=9.99e-1"]), beta);
+    assert_eq!(folder_of(d, &["beta = 0.999000"]), beta);
+    assert_ne!(folder_of(d, &["beta=0.9991"]), beta);
+    // A float's `.0` left out; an integer as it is.
+    let r = folder_of(d, &["r*=2"]);
+    assert_eq!(r, "run-w1-room-seed1-r_star=2");
+    assert_eq!(folder_of(d, &["r_star=2.0"]), r);
+    assert_eq!(folder_of(d, &["r_star=2e0"]), r);
+    assert_ne!(folder_of(d, &["r_star=2.5"]), r);
+    let frame = folder_of(d, &["max_frame=12"]);
+    assert_eq!(frame, "run-w1-room-seed1-max_frame=12");
+    assert_ne!(folder_of(d, &["max_frame=11"]), frame);
+    // Keys in one order, whatever order they are given in.
+    let both = folder_of(d, &["alpha=0.95", "max_frame=12"]);
+    assert_eq!(both, "run-w1-room-seed1-alpha=0.95-max_frame=12");
+    assert_eq!(folder_of(d, &["max_frame=12", "alpha=0.95"]), both);
+    assert_ne!(folder_of(d, &["max_frame=12", "alpha=0.96"]), both);
+    // Enum spellings, and a variant that replaces a setting given before it: the folder says
+    // what the run used, so the two orders (different settings) name different folders.
+    assert_eq!(
+        folder_of(d, &["dof=n_minus_1"]),
+        folder_of(d, &["dof=n-minus-one"])
+    );
+    let replaced = folder_of(d, &["eta=paper", "variant=renormalised"]);
+    assert_eq!(
+        replaced,
+        "run-w1-room-seed1-eta=renormalised-variant=renormalised"
+    );
+    assert_eq!(
+        folder_of(d, &["variant=renormalized", "eta=renormalised"]),
+        replaced
+    );
+    assert_eq!(
+        folder_of(d, &["variant=renormalised", "eta=paper"]),
+        "run-w1-room-seed1-eta=paper-variant=renormalised"
+    );
+}
+
+#[test]
+fn a_float_for_an_integer_and_a_key_given_twice_are_still_refused_and_make_no_folder() {
+    let dir = Scratch::new("refused");
+    for mapper in [
+        ["max_frame=12.0", "beta=0.999"],
+        ["beta=0.999", "beta=0.9990"],
+        ["r*=2", "r_star=2"],
+    ] {
+        let mut args = vec!["run", "w1-room", "--no-log"];
+        for m in mapper {
+            args.extend(["--mapper", m]);
+        }
+        let (code, _, err) = cornerbot(&dir.0, &args);
+        assert_eq!(code, Some(1), "{mapper:?}: {err}");
+        assert!(err.contains("--mapper"), "{err}");
+        assert!(!dir.0.join("out").exists(), "{mapper:?}");
+    }
+}

@@ -77,7 +77,7 @@ fn run_folder_names_a_setting_in_one_spelling() {
     // Before: `run-w1-room-seed1-beta=-0.999-r*=1.5-dof-=-n_minus_1`, a negative β to the eye.
     assert_eq!(
         out_folders(&dir.0),
-        ["run-w1-room-seed1-beta=0.999-r_star=1.5-dof=n-minus-one"]
+        ["run-w1-room-seed1-beta=0.999-dof=n-minus-one-r_star=1.5"]
     );
     // The plain spelling of the same settings names the same folder (its run replaces the
     // first one's outputs, as any run of the same settings does).
