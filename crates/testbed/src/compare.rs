@@ -96,16 +96,24 @@ impl CompareResult {
 }
 
 /// One CSV row per profile, with every statistic of its runs (the columns of
-/// [`crate::physics_sweep::CSV_HEADER`]).
+/// [`crate::physics_sweep::CSV_HEADER`]), and the `mapper_settings` column last when the runs
+/// were given mapper settings ([`crate::physics_sweep::csv_mapper_settings`]).
 #[must_use]
 pub fn csv(result: &CompareResult) -> String {
-    let mut out = format!("{}\n", crate::physics_sweep::CSV_HEADER);
+    let settings = crate::physics_sweep::csv_mapper_settings(&result.header);
+    let mut out = crate::physics_sweep::csv_header(settings.as_deref());
     for r in &result.rows {
         out.push_str(&crate::physics_sweep::csv_row(
             &result.scenario,
             &r.noise,
             &r.stats,
         ));
+        if let Some(each) = &settings {
+            out.push(',');
+            out.push_str(&crate::report::csv_field(
+                each.first().map_or("", String::as_str),
+            ));
+        }
         out.push('\n');
     }
     out

@@ -203,8 +203,7 @@ pub fn mapper_settings_line(h: &PhysicsSweepHeader) -> Option<String> {
         .scenarios
         .iter()
         .filter_map(|s| {
-            let p = s.mapper.as_ref()?;
-            let set = crate::mapper_overrides::given_settings(p, &s.mapper_fields);
+            let set = scenario_mapper_settings(h, s);
             (!set.is_empty()).then(|| (s.name.as_str(), set.join(", ")))
         })
         .collect();
@@ -221,6 +220,40 @@ pub fn mapper_settings_line(h: &PhysicsSweepHeader) -> Option<String> {
             format!("Mapper settings: {}.", each.join("; "))
         }
     })
+}
+
+/// The mapper settings the runs of scenario `s` of `h` were given, as [`mapper_settings_line`]
+/// names them (`beta = 0.999`, sorted by key); empty when none were (the defaults).
+#[must_use]
+pub fn scenario_mapper_settings(h: &PhysicsSweepHeader, s: &ScenarioInfo) -> Vec<String> {
+    match (&h.params.mapper, &s.mapper) {
+        (Some(p), _) => crate::mapper_overrides::non_default_settings(p, &[]),
+        (None, Some(p)) => crate::mapper_overrides::given_settings(p, &s.mapper_fields),
+        (None, None) => Vec::new(),
+    }
+}
+
+/// The `mapper_settings` column of [`csv`] and `compare::csv`: `Some` of each scenario's
+/// settings (in `h.scenarios` order, joined with `; `, empty for one at the defaults) when any
+/// scenario has some, `None` when none has: then the CSV has no such column and is as it was
+/// before the column existed.
+#[must_use]
+pub fn csv_mapper_settings(h: &PhysicsSweepHeader) -> Option<Vec<String>> {
+    let each: Vec<String> = h
+        .scenarios
+        .iter()
+        .map(|s| scenario_mapper_settings(h, s).join("; "))
+        .collect();
+    each.iter().any(|s| !s.is_empty()).then_some(each)
+}
+
+/// [`CSV_HEADER`], with the `mapper_settings` column last when `settings` is `Some`.
+#[must_use]
+pub fn csv_header(settings: Option<&[String]>) -> String {
+    match settings {
+        Some(_) => format!("{CSV_HEADER},mapper_settings\n"),
+        None => format!("{CSV_HEADER}\n"),
+    }
 }
 
 /// A physics sweep's description: what every shard must agree on.
@@ -743,12 +776,23 @@ pub fn csv_row(scenario: &str, noise: &str, stats: &PhysicsStats) -> String {
 }
 
 /// One CSV row per cell (scenario × noise profile), in the JSON's order, with every statistic
-/// of the cell ([`CSV_HEADER`]): the per-setting table a study plots from.
+/// of the cell ([`CSV_HEADER`]): the per-setting table a study plots from. When any scenario's
+/// runs were given mapper settings, a last column `mapper_settings` says which, per row
+/// ([`csv_mapper_settings`]), so that the files of a β study tell themselves apart.
 #[must_use]
 pub fn csv(result: &PhysicsSweepResult) -> String {
-    let mut out = format!("{CSV_HEADER}\n");
+    let h = &result.header;
+    let settings = csv_mapper_settings(h);
+    let mut out = csv_header(settings.as_deref());
     for c in &result.cells {
         out.push_str(&csv_row(&c.scenario, &c.noise, &c.stats));
+        if let Some(each) = &settings {
+            let of = h.scenarios.iter().position(|s| s.name == c.scenario);
+            out.push(',');
+            out.push_str(&crate::report::csv_field(
+                of.map_or("", |i| each[i].as_str()),
+            ));
+        }
         out.push('\n');
     }
     out

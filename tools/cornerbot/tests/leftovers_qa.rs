@@ -230,3 +230,75 @@ fn a_float_for_an_integer_and_a_key_given_twice_are_still_refused_and_make_no_fo
         assert!(!dir.0.join("out").exists(), "{mapper:?}");
     }
 }
+
+// --- 3. the `--csv` of `sweep --physics` and `compare` names the mapper settings -----------
+
+/// The CSV at `path`: its header's columns and its rows' fields (no field here is quoted).
+fn csv_lines(path: &Path) -> Vec<Vec<String>> {
+    std::fs::read_to_string(path)
+        .unwrap()
+        .lines()
+        .map(|l| l.split(',').map(str::to_owned).collect())
+        .collect()
+}
+
+#[test]
+fn a_physics_csv_names_the_mapper_settings_it_was_run_with() {
+    let dir = Scratch::new("csv");
+    let (csv, part, merged) = (
+        dir.0.join("beta.csv"),
+        dir.0.join("part.json"),
+        dir.0.join("merged.csv"),
+    );
+    let sweep = [
+        "sweep",
+        "--physics",
+        "w1-room",
+        "--noise",
+        "ideal",
+        "--runs",
+        "1",
+        "-q",
+        "--beta",
+        "0.999",
+        "--mapper",
+        "max_frame=12",
+    ];
+    let mut args = sweep.to_vec();
+    args.extend(["--csv", s(&csv)]);
+    ok(&root(), &args);
+    let rows = csv_lines(&csv);
+    assert_eq!(rows[0].len(), 29, "{rows:?}");
+    assert_eq!(rows[0].last().unwrap(), "mapper_settings");
+    assert_eq!(rows[1].last().unwrap(), "beta = 0.999; max_frame = 12");
+    // A merge of the parts writes the same file.
+    let mut args = sweep.to_vec();
+    args.extend(["--shard", "0/1", "--json", s(&part)]);
+    ok(&root(), &args);
+    ok(&root(), &["merge", s(&part), "--csv", s(&merged), "-q"]);
+    assert_eq!(
+        std::fs::read_to_string(&merged).unwrap(),
+        std::fs::read_to_string(&csv).unwrap()
+    );
+
+    let compared = dir.0.join("compare.csv");
+    ok(
+        &root(),
+        &[
+            "compare",
+            "w1-room",
+            "--noise",
+            "ideal",
+            "--runs",
+            "1",
+            "-q",
+            "--mapper",
+            "beta=0.999",
+            "--csv",
+            s(&compared),
+        ],
+    );
+    let rows = csv_lines(&compared);
+    assert_eq!(rows[0].last().unwrap(), "mapper_settings");
+    assert_eq!(rows[1].last().unwrap(), "beta = 0.999");
+}
