@@ -330,6 +330,20 @@ pub fn scenario_behavior(scenario: &Scenario, params: &BehaviorParams) -> Behavi
     }
 }
 
+/// The distance from the wall a run of `scenario` with the behaviour `behavior` starts at,
+/// metres, when its `Auto` start gives one that differs from `behavior.follow_distance` (it
+/// starts off the line it follows); `None` otherwise: an `Auto` start without its own starts at
+/// the behaviour's, a `Pose` start is explicit.
+#[must_use]
+pub fn start_follow_distance(scenario: &Scenario, behavior: &BehaviorParams) -> Option<f64> {
+    match scenario.start_rule {
+        StartPose::Auto {
+            follow_distance, ..
+        } if follow_distance != behavior.follow_distance => Some(follow_distance),
+        _ => None,
+    }
+}
+
 /// [`run_physics`] with an observer that sees every frame, corner and mapper event (with ground
 /// truth), e.g. a [`crate::record::RunRecorder`]. The observer does not change the result.
 pub fn run_physics_observed(
@@ -427,12 +441,7 @@ pub fn run_physics_observed(
         _ => EndReason::TimeLimit,
     };
     let mapper_params_used = scored.mapper.as_ref().map(|s| &s.params);
-    let start_follow_distance = match scenario.start_rule {
-        StartPose::Auto {
-            follow_distance, ..
-        } if follow_distance != behavior.follow_distance => Some(follow_distance),
-        _ => None,
-    };
+    let start_follow_distance = start_follow_distance(scenario, &behavior);
 
     Ok(PhysicsRunResult {
         scenario: scenario.name.clone(),

@@ -23,8 +23,8 @@ use serde::{Deserialize, Serialize};
 pub use sim::physics::{NoiseParams, NoiseProfile};
 
 use crate::physics_run::{
-    run_physics, scenario_behavior, DetectionScore, EdgeErrors, EndReason, PhysicsRunError,
-    PhysicsRunParams, PhysicsRunResult,
+    run_physics, scenario_behavior, start_follow_distance, DetectionScore, EdgeErrors, EndReason,
+    PhysicsRunError, PhysicsRunParams, PhysicsRunResult,
 };
 use crate::scenario::{Limits, PhysicsTiming, Scenario};
 use crate::seed::{name_hash, run_seed};
@@ -188,6 +188,13 @@ pub struct ScenarioInfo {
     /// unless `odometry` or `r_star` is among them. Left out when empty.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub mapper_fields: Vec<String>,
+    /// The distance from the wall its runs start at, metres, when its file's `start:
+    /// Auto(follow_distance: …)` differs from the follow distance of the behaviour its runs use
+    /// (each run's `start_follow_distance` of `result.json`,
+    /// [`crate::physics_run::start_follow_distance`]). Left out otherwise, as the start is then
+    /// the behaviour's (or a `Pose`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub start_follow_distance: Option<f64>,
 }
 
 /// The line under a table's title (and a picture's) that says which mapper settings its runs
@@ -648,6 +655,10 @@ impl PhysicsSweepConfig {
                         .map(|_| scenario_behavior(s, &self.params.behavior)),
                     mapper: s.mapper.clone(),
                     mapper_fields: s.mapper_fields.clone(),
+                    start_follow_distance: start_follow_distance(
+                        s,
+                        &scenario_behavior(s, &self.params.behavior),
+                    ),
                 })
                 .collect(),
             noises: self.noises.iter().map(NoiseRow::name).collect(),

@@ -1,12 +1,13 @@
 //! What a physics sweep's and a comparison's outputs say about their runs: the CSV names the
 //! mapper settings they were given (a `mapper_settings` column, none at the defaults, where the
-//! CSV is as before).
+//! CSV is as before), and the JSON header a start off the behaviour's follow distance (each
+//! run's `start_follow_distance` of `result.json`).
 
 use std::path::{Path, PathBuf};
 
 use cornerbot_testbed as testbed;
 use testbed::compare::{CompareConfig, CompareResult};
-use testbed::physics_run::{DetectionScore, EdgeErrors, EndReason, PhysicsRunParams};
+use testbed::physics_run::{run_physics, DetectionScore, EdgeErrors, EndReason, PhysicsRunParams};
 use testbed::physics_sweep::{
     NoiseProfile, PhysicsRunSummary, PhysicsSweepConfig, PhysicsSweepResult, CSV_HEADER,
 };
@@ -169,4 +170,45 @@ fn a_comparisons_csv_names_its_mapper_settings_and_none_at_the_defaults() {
             "{strict}"
         );
     }
+}
+
+#[test]
+fn the_sweep_header_gives_a_start_off_the_behaviours_follow_distance_as_the_run_does() {
+    let off = room("off", "", "Auto(follow_distance: 0.25, setback: 0.25)");
+    let on = room("on", "", "Auto(follow_distance: 0.2, setback: 0.25)");
+    let auto = room("auto", "", auto_start());
+    let moved = room(
+        "moved",
+        "    behavior: (follow_distance: 0.24, interior_distance: 0.26),\n",
+        auto_start(),
+    );
+    let config = sweep(vec![off.clone(), on, auto, moved]);
+    let header = config.header();
+    let starts: Vec<Option<f64>> = header
+        .scenarios
+        .iter()
+        .map(|s| s.start_follow_distance)
+        .collect();
+    assert_eq!(starts, [Some(0.25), None, None, None]);
+    // What the run itself reports.
+    let params = PhysicsRunParams {
+        max_laps: Some(1),
+        ..PhysicsRunParams::default()
+    };
+    let run = run_physics(&off, &params).unwrap();
+    assert_eq!(run.start_follow_distance, Some(0.25));
+    // In the JSON, only where it differs (the default header is as before).
+    let json = serde_json::to_value(&header).unwrap();
+    assert_eq!(json["scenarios"][0]["start_follow_distance"], 0.25);
+    for s in &json["scenarios"].as_array().unwrap()[1..] {
+        assert!(s.get("start_follow_distance").is_none(), "{s}");
+    }
+    // A part file written before the field existed still reads.
+    let mut old = json.clone();
+    old["scenarios"][0]
+        .as_object_mut()
+        .unwrap()
+        .remove("start_follow_distance");
+    let back: testbed::physics_sweep::PhysicsSweepHeader = serde_json::from_value(old).unwrap();
+    assert_eq!(back.scenarios[0].start_follow_distance, None);
 }

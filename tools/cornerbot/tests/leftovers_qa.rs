@@ -302,3 +302,61 @@ fn a_physics_csv_names_the_mapper_settings_it_was_run_with() {
     assert_eq!(rows[0].last().unwrap(), "mapper_settings");
     assert_eq!(rows[1].last().unwrap(), "beta = 0.999");
 }
+
+// --- 4. the physics JSON gives a start off the behaviour's follow distance ------------------
+
+#[test]
+fn sweep_and_compare_json_give_a_start_off_the_behaviours_follow_distance() {
+    let dir = Scratch::new("start");
+    let root = root().canonicalize().unwrap();
+    let scenario = dir.0.join("off.ron");
+    std::fs::write(
+        &scenario,
+        format!(
+            "Scenario(\n    name: \"off\",\n    world: File({:?}),\n    robot: {:?},\n    \
+             noise: Paper(sigma_percent: 8.0),\n    limits: (max_time_s: 400.0, max_laps: 1),\n    \
+             start: Auto(follow_distance: 0.25, setback: 0.25),\n)\n",
+            root.join("scenarios/paper/w1-room.ron"),
+            root.join("assets/robots/paper.ron"),
+        ),
+    )
+    .unwrap();
+    let run: Value = serde_json::from_str(&ok(
+        &dir.0,
+        &["run", s(&scenario), "--no-log", "--json", "--out", "run"],
+    ))
+    .unwrap();
+    assert_eq!(run["start_follow_distance"], 0.25);
+    let (sweep, compare) = (dir.0.join("sweep.json"), dir.0.join("compare.json"));
+    let common = ["--noise", "ideal", "--runs", "1", "-q", "--json"];
+    let mut args = vec!["sweep", "--physics", s(&scenario)];
+    args.extend(common);
+    args.push(s(&sweep));
+    ok(&dir.0, &args);
+    let mut args = vec!["compare", s(&scenario)];
+    args.extend(common);
+    args.push(s(&compare));
+    ok(&dir.0, &args);
+    for file in [&sweep, &compare] {
+        let v: Value = serde_json::from_str(&std::fs::read_to_string(file).unwrap()).unwrap();
+        assert_eq!(
+            v["header"]["scenarios"][0]["start_follow_distance"],
+            run["start_follow_distance"],
+            "{}",
+            file.display()
+        );
+    }
+    // The bundled scenarios start at their behaviour's distance: nothing to say.
+    let plain = dir.0.join("plain.json");
+    let mut args = vec!["sweep", "--physics", "w1-room"];
+    args.extend(common);
+    args.push(s(&plain));
+    ok(&dir.0, &args);
+    let v: Value = serde_json::from_str(&std::fs::read_to_string(&plain).unwrap()).unwrap();
+    assert!(
+        v["header"]["scenarios"][0]
+            .get("start_follow_distance")
+            .is_none(),
+        "{v}"
+    );
+}
