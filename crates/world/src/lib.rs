@@ -86,6 +86,40 @@ struct WorldFile {
     start: StartSpec,
 }
 
+/// `ron`'s message for an error at `pos`, with the item it is in (`islands: Expected opening
+/// `[``) and, for a value of the wrong form, what that item takes; an empty file says so.
+fn syntax_message(text: &str, pos: SourcePos, code: &ron::Error) -> String {
+    let message = code.to_string();
+    if locate::is_blank(text) {
+        return "the file is empty (a world is `World(name: \"…\", boundary: [(x, y), …])`, see crates/world/FORMAT.md)".to_string();
+    }
+    let Some(item) = locate::item_at(text, pos) else {
+        return message;
+    };
+    let takes = match item.as_str() {
+        "name" | "description" => Some("a string in double quotes"),
+        "boundary" => Some("a list of (x, y) vertices"),
+        "islands" => Some("a list of polygons, each a list of (x, y) vertices"),
+        "start" => Some("(wall: …, corner: …, side: …)"),
+        "start.wall" => Some("Boundary or Island(i)"),
+        "start.corner" => Some("a vertex index, a whole number from 0"),
+        "start.side" => Some("Left or Right"),
+        i if i.contains("vertex") => Some("a vertex is (x, y), two numbers"),
+        i if i.starts_with("island ") => Some("a list of (x, y) vertices"),
+        _ => None,
+    };
+    match takes {
+        // Only for a value of the wrong form: the other messages name what they are about, and a
+        // missing comma is about the text between two values.
+        Some(takes)
+            if message.starts_with("Expected") && !message.starts_with("Expected comma") =>
+        {
+            format!("{item}: {message} ({takes})")
+        }
+        _ => format!("{item}: {message}"),
+    }
+}
+
 /// Drops a final vertex that repeats the first (the polygon is implicitly closed).
 fn closed(mut vertices: Vec<[f64; 2]>) -> Polygon {
     if vertices.len() > 1 {
@@ -102,13 +136,16 @@ impl World {
     /// error message, followed by the line and column.
     pub fn from_ron_str(text: &str, origin: &str) -> Result<World, WorldError> {
         let text = hal::source::strip_bom(text);
-        let file: WorldFile = ron::from_str(text).map_err(|e| WorldError::Syntax {
-            origin: origin.to_string(),
-            pos: SourcePos {
+        let file: WorldFile = ron::from_str(text).map_err(|e| {
+            let pos = SourcePos {
                 line: e.span.start.line,
                 col: e.span.start.col,
-            },
-            message: e.code.to_string(),
+            };
+            WorldError::Syntax {
+                origin: origin.to_string(),
+                pos,
+                message: syntax_message(text, pos, &e.code),
+            }
         })?;
         let world = World {
             name: file.name,

@@ -224,6 +224,87 @@ fn is_raw_string_start(chars: &[char], mut i: usize) -> bool {
     chars.get(i) == Some(&'"')
 }
 
+/// Whether `text` holds nothing but whitespace and comments.
+pub(crate) fn is_blank(text: &str) -> bool {
+    tokenize(text).is_empty()
+}
+
+/// The item of a world file that the place `pos` is in (`islands`, `boundary vertex 4`,
+/// `island 0 vertex 2`, `start.corner`), for a syntax or type error that `ron` reports with a
+/// place but no name. `None` outside every field (before `World(`, at its closing bracket, at the
+/// end of the text, or on a field's name, which `ron`'s message then names itself).
+pub(crate) fn item_at(text: &str, pos: SourcePos) -> Option<String> {
+    /// An open bracket: for a struct, the field being read; for a list, the element's index.
+    struct Frame {
+        list: bool,
+        field: Option<String>,
+        index: usize,
+    }
+    let tokens = tokenize(text);
+    let mut stack: Vec<Frame> = Vec::new();
+    for (k, (tok, at)) in tokens.iter().enumerate() {
+        if *at >= pos {
+            return describe(&stack, tok);
+        }
+        match tok {
+            Tok::Open(c) => stack.push(Frame {
+                list: *c == '[',
+                field: None,
+                index: 0,
+            }),
+            Tok::Close => {
+                stack.pop();
+            }
+            Tok::Comma => {
+                if let Some(top) = stack.last_mut() {
+                    top.index += 1;
+                    top.field = None;
+                }
+            }
+            Tok::Ident(name) if matches!(tokens.get(k + 1), Some((Tok::Colon, _))) => {
+                if let Some(top) = stack.last_mut().filter(|f| !f.list) {
+                    top.field = Some(name.clone());
+                }
+            }
+            _ => {}
+        }
+    }
+    return None;
+
+    fn describe(stack: &[Frame], at: &Tok) -> Option<String> {
+        let closing = *at == Tok::Close;
+        // At the closing bracket of the world, no field is being read.
+        let field = stack
+            .first()
+            .filter(|_| !(closing && stack.len() == 1))?
+            .field
+            .clone()?;
+        // Inside a list (not at its closing bracket): the element's index.
+        let element = |depth: usize| {
+            stack
+                .get(depth)
+                .filter(|f| f.list && !(closing && stack.len() == depth + 1))
+                .map(|f| f.index)
+        };
+        Some(match field.as_str() {
+            "boundary" => match element(1) {
+                Some(v) => format!("boundary vertex {v}"),
+                None => field,
+            },
+            "islands" => match (element(1), element(2)) {
+                (Some(i), Some(v)) => format!("island {i} vertex {v}"),
+                (Some(i), None) => format!("island {i}"),
+                _ => field,
+            },
+            "start" => match stack.get(1).and_then(|f| f.field.as_deref()) {
+                Some(sub) if !(closing && stack.len() == 2) => format!("start.{sub}"),
+                _ => field,
+            },
+            _ => field,
+        })
+    }
+}
+
 struct Walker<'t> {
     tokens: &'t [(Tok, SourcePos)],
     at: usize,
@@ -433,6 +514,24 @@ World(
     }
 
     #[test]
+    fn names_the_item_at_a_place() {
+        let text = "World(\n  name: 3,\n  boundary: [(0, 0), 2.5, (1, 2, 3)],\n  islands: [[(1, 1)], [(2, 2), x]],\n  start: (corner: \"0\"),\n)";
+        let at = |line, col| item_at(text, p(line, col));
+        assert_eq!(at(2, 9).as_deref(), Some("name"));
+        assert_eq!(at(3, 22).as_deref(), Some("boundary vertex 1"));
+        assert_eq!(at(3, 34).as_deref(), Some("boundary vertex 2"));
+        assert_eq!(at(3, 36).as_deref(), Some("boundary"));
+        assert_eq!(at(4, 25).as_deref(), Some("island 1 vertex 0"));
+        assert_eq!(at(4, 32).as_deref(), Some("island 1 vertex 1"));
+        assert_eq!(at(4, 33).as_deref(), Some("island 1"));
+        assert_eq!(at(5, 19).as_deref(), Some("start.corner"));
+        assert_eq!(at(2, 3), None); // a field's name
+        assert_eq!(at(6, 1), None); // the world's closing bracket
+        assert_eq!(at(9, 1), None); // past the end
+        assert_eq!(item_at("islands: 3", p(1, 10)), None); // no `World(`
+    }
+
+    #[test]
     fn never_panics_on_garbage() {
         for text in [
             "",
@@ -445,6 +544,7 @@ World(
             "(a:",
         ] {
             let _ = SourceMap::scan(text);
+            let _ = item_at(text, p(1, 2));
         }
     }
 }
