@@ -17,7 +17,9 @@ pub struct UnknownVariant {
     pub given: String,
 }
 
-/// A named combination of the mapper's algorithmic variants.
+/// A named combination of the mapper's algorithmic variants. Serialised by its [`name`](Self::name),
+/// so a sweep's JSON spells it as its CSV, its table and the command line do; the kebab-case form
+/// older outputs wrote (`n-minus-one`) is still read.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Variant {
@@ -26,13 +28,16 @@ pub enum Variant {
     /// η as the PIC of the renormalised Φ_i / p_A, n degrees of freedom.
     Renormalised,
     /// As printed, but n − 1 degrees of freedom (ℓ̂ is the sample mean).
+    #[serde(rename = "n-minus-1", alias = "n-minus-one")]
     NMinusOne,
     /// Renormalised η and n − 1 degrees of freedom.
+    #[serde(rename = "renormalised-n-minus-1", alias = "renormalised-n-minus-one")]
     RenormalisedNMinusOne,
     /// Algorithm 1 exactly as printed (t_i = max(1, Σ η_A), Φ_i ← t_i Φ_i), divided by its total;
     /// printed η weighting, n degrees of freedom.
     PrintedBpa,
     /// Algorithm 1 as printed (as `PrintedBpa`) with n − 1 degrees of freedom.
+    #[serde(rename = "printed-bpa-n-minus-1", alias = "printed-bpa-n-minus-one")]
     PrintedBpaNMinusOne,
 }
 
@@ -68,8 +73,8 @@ impl Variant {
         }
     }
 
-    /// Parse a variant name: as above, or as JSON outputs spell it (`n-minus-one` for
-    /// `n-minus-1`), so a name copied from a result file works. Also `str::parse`.
+    /// Parse a variant name: as above, or as older JSON outputs spelt it (`n-minus-one` for
+    /// `n-minus-1`), so a name copied from an old result file works. Also `str::parse`.
     pub fn parse(name: &str) -> Result<Variant, UnknownVariant> {
         let spelled = name.replace("n-minus-one", "n-minus-1");
         Variant::ALL
@@ -117,9 +122,12 @@ mod tests {
     fn names_round_trip() {
         for v in Variant::ALL {
             assert_eq!(Variant::parse(v.name()), Ok(v));
-            // The name a JSON output gives (…-n-minus-one) is accepted too.
+            // JSON spells it as the name; the older …-n-minus-one is accepted too.
             let json = serde_json::to_string(&v).unwrap();
-            assert_eq!(Variant::parse(json.trim_matches('"')), Ok(v));
+            assert_eq!(json.trim_matches('"'), v.name());
+            let old = v.name().replace("n-minus-1", "n-minus-one");
+            assert_eq!(Variant::parse(&old), Ok(v));
+            assert_eq!(serde_json::from_str(&format!("\"{old}\"")).ok(), Some(v));
         }
         assert!(Variant::parse("bogus")
             .unwrap_err()
