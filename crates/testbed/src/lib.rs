@@ -125,6 +125,15 @@ pub enum TestbedError {
     /// A σ% that is not a finite number > 0.
     #[error("σ% must be a finite number > 0, got {0}")]
     BadSigma(f64),
+    /// A world or scenario path that exists but is neither a file nor a folder (a pipe, a
+    /// device, a socket).
+    #[error("{}: {kind}, not a regular file: give a world or scenario file, a folder of them or a bundled name", hal::source::shown(.path))]
+    NotAFile {
+        /// The path given.
+        path: PathBuf,
+        /// What it is instead.
+        kind: &'static str,
+    },
     /// A folder given as worlds holds no `.ron` file.
     #[error("{}: no .ron world files in this folder", hal::source::shown(.0))]
     NoWorlds(PathBuf),

@@ -66,11 +66,42 @@ pub fn expand(paths: &[PathBuf], bundled: &Path) -> Result<Vec<PathBuf>, Testbed
             files.append(&mut in_dir);
         } else if p.is_file() {
             files.push(p.clone());
+        } else if let Ok(meta) = std::fs::metadata(p) {
+            // It exists, so it is no bundled name: refused by what it is, not as "no such file".
+            // A pipe (`<(…)`) too: a command may read an input twice (a run attaches its
+            // scenario to its log), and a pipe gives its text only once.
+            return Err(TestbedError::NotAFile {
+                path: p.clone(),
+                kind: special_kind(&meta),
+            });
         } else {
             files.push(find_bundled(p, bundled)?);
         }
     }
     Ok(files)
+}
+
+/// What a path that is neither a file nor a folder is, in words.
+#[cfg(unix)]
+fn special_kind(meta: &std::fs::Metadata) -> &'static str {
+    use std::os::unix::fs::FileTypeExt;
+    let t = meta.file_type();
+    if t.is_fifo() {
+        "a pipe"
+    } else if t.is_char_device() {
+        "a character device"
+    } else if t.is_block_device() {
+        "a block device"
+    } else if t.is_socket() {
+        "a socket"
+    } else {
+        "a special file"
+    }
+}
+
+#[cfg(not(unix))]
+fn special_kind(_: &std::fs::Metadata) -> &'static str {
+    "a special file"
 }
 
 fn ron_files(dir: &Path) -> Result<Vec<PathBuf>, TestbedError> {
