@@ -15,6 +15,19 @@ pub fn run(args: TraceArgs) -> Result<()> {
         std::slice::from_ref(&args.world),
         &world_files::bundled(world_files::PAPER_WORLDS),
     )?;
+    // A folder of several worlds would trace its last one, unasked.
+    if files.len() != 1 {
+        anyhow::bail!(
+            "{}: trace takes one world, this folder holds {} ({}); name one of them",
+            shown(&args.world),
+            files.len(),
+            files
+                .iter()
+                .map(|f| shown(f).to_string())
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+    }
     let world = crate::sweep::load_worlds(&files)?
         .pop()
         .context("no world loaded")?;
