@@ -29,8 +29,9 @@ pub fn run(args: MergeArgs) -> Result<()> {
         }
         let part = Part::from_json(&text).with_context(|| {
             format!(
-                "{}: not a part file (written by `--shard K/N --json FILE`)",
-                shown(&path)
+                "{}: not a part file (written by `--shard K/N --json FILE`){}",
+                shown(&path),
+                whole_result(&text)
             )
         })?;
         parts.push((shown(&path).to_string(), part));
@@ -86,6 +87,26 @@ pub fn run(args: MergeArgs) -> Result<()> {
         out.write(&grid_svg::grids_svg(&grids))?;
     }
     Ok(())
+}
+
+/// For a file that is the `--json` of a whole (unsharded) command, which has nothing to merge:
+/// what it is, after a separator; else nothing.
+fn whole_result(text: &str) -> &'static str {
+    let Ok(serde_json::Value::Object(top)) = serde_json::from_str(text) else {
+        return "";
+    };
+    let has = |k: &str| top.contains_key(k);
+    if has("kind") {
+        ""
+    } else if has("cells") && has("variant_totals") {
+        ": it is the whole result of an unsharded `sweep --json`, which needs no merge"
+    } else if has("cells") && has("overall") {
+        ": it is the whole result of an unsharded `sweep --physics --json`, which needs no merge"
+    } else if has("rows") && has("scenario") {
+        ": it is the whole result of an unsharded `compare --json`, which needs no merge"
+    } else {
+        ""
+    }
 }
 
 /// Refuse an output that is one of the part files (the merged result would replace a shard's

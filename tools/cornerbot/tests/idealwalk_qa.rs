@@ -1,5 +1,6 @@
 //! Found walking the idealised side as a researcher: `trace` of a folder holding several worlds
-//! traced the last of them without a word; it now says it takes one world and names them.
+//! traced the last of them without a word; it now says it takes one world and names them. `merge`
+//! given the JSON of an unsharded sweep says so, not only that a field `kind` is missing.
 
 mod common;
 
@@ -42,4 +43,26 @@ fn trace_of_a_folder_of_worlds_names_them_instead_of_tracing_the_last() {
     assert!(out.join("t1/trace.jsonl").is_file());
     std::fs::remove_dir_all(&out).unwrap();
     let _ = std::fs::remove_dir(out.parent().unwrap()); // the group folder, if now empty
+}
+
+#[test]
+fn merge_of_an_unsharded_result_says_what_it_is() {
+    let out = fresh_dir("idealwalk_qa", "whole");
+    let whole = out.join("fig3.json");
+    let whole = whole.to_str().unwrap();
+    let o = cornerbot(&["sweep", "w1", "--runs", "1", "--json", whole, "-q"]);
+    assert!(o.status.success(), "{}", text(&o).1);
+    // Was only "not a part file" and serde's "missing field `kind` at line 96 column 1".
+    let o = cornerbot(&["merge", whole]);
+    let (_, err) = text(&o);
+    assert!(!o.status.success());
+    assert!(
+        err.contains(
+            "fig3.json: not a part file (written by `--shard K/N --json FILE`): it is the whole \
+             result of an unsharded `sweep --json`, which needs no merge"
+        ),
+        "{err}"
+    );
+    std::fs::remove_dir_all(&out).unwrap();
+    let _ = std::fs::remove_dir(out.parent().unwrap());
 }
