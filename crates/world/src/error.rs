@@ -241,7 +241,8 @@ pub enum WorldError {
         origin: String,
         /// Where the parser stopped.
         pos: SourcePos,
-        /// The parser's message.
+        /// The parser's message, after the item it is in when that is known (`islands: Expected
+        /// opening `[` (…what it takes)`); for a file with no world at all, that it is empty.
         message: String,
     },
     /// The world parsed but is not a valid world.
