@@ -6,8 +6,8 @@
 //! the same run recorded to a file (creation, every message and `finish` included), `replay_log`
 //! of that file (reading and checking what a replay reads included), `reevaluate` with
 //! `beta=0.999`, and the *floor* of a replay: the behaviours and mapper alone on the frames
-//! already decoded in memory (no reading, decoding or comparing), which bounds any replay's
-//! speed-up from above. Targets: recording adds ≤ 10 % to the run's wall time; replay ≥ 20×
+//! already decoded in memory (no reading, decoding or comparing; no odometry position, as in a
+//! replay), which bounds any replay's speed-up from above. Targets: recording adds ≤ 10 % to the run's wall time; replay ≥ 20×
 //! faster than the recording run. Below each row: the same two ratios taken within each
 //! repetition (median and quartiles), which the machine's drifting speed disturbs less.
 //! `REPS=n` (≥ 1) sets the repetitions; `VIEW_PERIOD=n` (≥ 1) records the Foxglove views every
