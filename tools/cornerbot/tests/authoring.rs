@@ -5,33 +5,13 @@ mod common;
 
 use std::path::{Path, PathBuf};
 
-use common::{cornerbot_in, root, text};
+use common::{cornerbot_in, root, text, Scratch};
 
 /// A fresh scratch folder outside the checkout (the system's temporary directory), so that the
 /// search for referenced files up the parents does not reach the repository. Removed when the
 /// test ends, so the suite leaves nothing in the system's temporary directory.
 fn scratch(name: &str) -> Scratch {
-    let dir =
-        std::env::temp_dir().join(format!("cornerbot-authoring-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    Scratch(dir)
-}
-
-/// A scratch folder, removed on drop.
-struct Scratch(PathBuf);
-
-impl std::ops::Deref for Scratch {
-    type Target = Path;
-    fn deref(&self) -> &Path {
-        &self.0
-    }
-}
-
-impl Drop for Scratch {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
-    }
+    Scratch::outside("cornerbot-authoring", name)
 }
 
 fn write(dir: &Path, name: &str, text: &str) -> PathBuf {

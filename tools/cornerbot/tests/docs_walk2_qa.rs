@@ -4,30 +4,15 @@
 
 mod common;
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Command, Output};
 
-use common::{cornerbot_in, root, text};
+use common::{cornerbot_in, root, text, Scratch};
 
-/// A scratch folder outside the checkout, removed when the test ends.
-struct Scratch(PathBuf);
-
-impl Scratch {
-    fn new(name: &str) -> Self {
-        let dir = std::env::temp_dir().join(format!(
-            "cornerbot-docs-walk2-{name}-{}",
-            std::process::id()
-        ));
-        let _ = std::fs::remove_dir_all(&dir);
-        std::fs::create_dir_all(&dir).unwrap();
-        Self(dir)
-    }
-}
-
-impl Drop for Scratch {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
-    }
+/// A scratch folder of this test file (in the system's temporary directory), removed when
+/// the test ends.
+fn scratch(name: &str) -> Scratch {
+    Scratch::outside("cornerbot-docs-walk2", name)
 }
 
 /// `python3 tools/trace-stats/beta_from_logs.py ARGS` run in `dir`; `None` without python3.
@@ -49,7 +34,7 @@ fn beta_from_logs(dir: &Path, args: &[&str]) -> Option<Output> {
 
 #[test]
 fn beta_from_logs_takes_relative_paths_and_counts_a_cut_log_as_unscored() {
-    let scratch = Scratch::new("beta");
+    let scratch = scratch("beta");
     let dir = &scratch.0;
     let o = cornerbot_in(dir, &["run", "corridor", "--out", "room", "-q"]);
     assert!(o.status.success(), "{}", text(&o).1);

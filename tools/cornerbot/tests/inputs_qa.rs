@@ -7,31 +7,13 @@
 
 mod common;
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
-use common::{cornerbot, text};
+use common::{cornerbot, text, Scratch};
 
-/// A scratch folder, removed when the test ends.
-struct Scratch(PathBuf);
-
-impl Scratch {
-    fn new(name: &str) -> Self {
-        let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR"))
-            .join(format!("inputs-qa-{name}-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&dir);
-        std::fs::create_dir_all(&dir).unwrap();
-        Self(dir)
-    }
-
-    fn path(&self, rel: &str) -> String {
-        self.0.join(rel).to_str().unwrap().to_owned()
-    }
-}
-
-impl Drop for Scratch {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
-    }
+/// A scratch folder of this test file, removed when the test ends.
+fn scratch(name: &str) -> Scratch {
+    Scratch::new("inputs_qa", name)
 }
 
 fn ok(args: &[&str]) -> String {
@@ -54,7 +36,7 @@ fn exists(p: &str) -> bool {
 
 #[test]
 fn every_output_option_makes_its_missing_folders() {
-    let s = Scratch::new("made");
+    let s = scratch("made");
     let p = |rel: &str| s.path(rel);
     // The idealised sweep, its shards and their merge.
     ok(&[
@@ -169,7 +151,7 @@ fn every_output_option_makes_its_missing_folders() {
 
 #[test]
 fn a_folder_that_cannot_be_made_is_named_and_nothing_is_lost_or_left() {
-    let s = Scratch::new("refused");
+    let s = scratch("refused");
     let p = |rel: &str| s.path(rel);
     std::fs::write(p("blocker"), "a file, not a folder").unwrap();
     std::fs::write(p("earlier.json"), "an earlier result").unwrap();

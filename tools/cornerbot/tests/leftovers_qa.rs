@@ -7,41 +7,13 @@ mod common;
 
 use std::path::{Path, PathBuf};
 
-use common::{cornerbot_in, root, text, tmp_in};
+use common::{root, run_in as cornerbot, s, Scratch};
 use serde_json::Value;
 
 /// A scratch folder, removed with everything in it when the test ends (passed or failed).
-struct Scratch(PathBuf);
-
-impl Scratch {
-    fn new(name: &str) -> Self {
-        let dir = tmp_in("leftovers_qa", name);
-        let _ = std::fs::remove_dir_all(&dir);
-        std::fs::create_dir_all(&dir).unwrap();
-        Scratch(dir)
-    }
-}
-
-impl Drop for Scratch {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
-        // The group folder too, once the last test's is gone (fails while others remain).
-        if let Some(group) = self.0.parent() {
-            let _ = std::fs::remove_dir(group);
-        }
-    }
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
-}
-
-/// `cornerbot ARGS` in `dir`: its exit code, standard output and standard error.
-fn cornerbot(dir: &Path, args: &[&str]) -> (Option<i32>, String, String) {
-    let o = cornerbot_in(dir, args);
-    let (out, err) = text(&o);
-    assert!(!err.contains("panicked"), "cornerbot {args:?}: {err}");
-    (o.status.code(), out, err)
+/// A scratch folder of this test file, removed when the test ends.
+fn scratch(name: &str) -> Scratch {
+    Scratch::new("leftovers_qa", name)
 }
 
 /// `cornerbot ARGS` in `dir`, which must succeed: its standard output.
@@ -62,7 +34,7 @@ fn w1_log(dir: &Path) -> PathBuf {
 
 #[test]
 fn inspect_of_a_log_cut_inside_its_first_chunk_says_recover_would_keep_nothing() {
-    let dir = Scratch::new("cut-first-chunk");
+    let dir = scratch("cut-first-chunk");
     let bytes = std::fs::read(w1_log(&dir.0)).unwrap();
     let cut = dir.0.join("cut.mcap");
     std::fs::write(&cut, &bytes[..3000]).unwrap();
@@ -98,7 +70,7 @@ fn inspect_of_a_log_cut_inside_its_first_chunk_says_recover_would_keep_nothing()
 
 #[test]
 fn inspect_of_a_log_cut_later_says_what_recover_then_keeps() {
-    let dir = Scratch::new("cut-later");
+    let dir = scratch("cut-later");
     let bytes = std::fs::read(w1_log(&dir.0)).unwrap();
     let cut = dir.0.join("cut.mcap");
     std::fs::write(&cut, &bytes[..bytes.len() / 2]).unwrap();
@@ -168,7 +140,7 @@ fn folder_of(dir: &Path, mapper: &[&str]) -> String {
 
 #[test]
 fn equal_settings_name_one_folder_and_different_ones_never_share_it() {
-    let dir = Scratch::new("folders");
+    let dir = scratch("folders");
     let d = &dir.0;
     // Numbers as their parsed value's shortest form.
     let beta = folder_of(d, &["beta=0.999"]);
@@ -214,7 +186,7 @@ fn equal_settings_name_one_folder_and_different_ones_never_share_it() {
 
 #[test]
 fn a_float_for_an_integer_and_a_key_given_twice_are_still_refused_and_make_no_folder() {
-    let dir = Scratch::new("refused");
+    let dir = scratch("refused");
     for mapper in [
         ["max_frame=12.0", "beta=0.999"],
         ["beta=0.999", "beta=0.9990"],
@@ -244,7 +216,7 @@ fn csv_lines(path: &Path) -> Vec<Vec<String>> {
 
 #[test]
 fn a_physics_csv_names_the_mapper_settings_it_was_run_with() {
-    let dir = Scratch::new("csv");
+    let dir = scratch("csv");
     let (csv, part, merged) = (
         dir.0.join("beta.csv"),
         dir.0.join("part.json"),
@@ -307,7 +279,7 @@ fn a_physics_csv_names_the_mapper_settings_it_was_run_with() {
 
 #[test]
 fn sweep_and_compare_json_give_a_start_off_the_behaviours_follow_distance() {
-    let dir = Scratch::new("start");
+    let dir = scratch("start");
     let root = root().canonicalize().unwrap();
     let scenario = dir.0.join("off.ron");
     std::fs::write(

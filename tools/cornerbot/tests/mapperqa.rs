@@ -10,40 +10,11 @@ mod common;
 
 use std::path::{Path, PathBuf};
 
-use common::{cornerbot_in, root, text, tmp_in};
+use common::{root, run_in as cornerbot, s, Scratch};
 
-/// A scratch folder, removed when the test ends (also when it fails).
-struct Scratch(PathBuf);
-
-impl Scratch {
-    fn new(name: &str) -> Self {
-        let dir = tmp_in("mapperqa", name);
-        let _ = std::fs::remove_dir_all(&dir);
-        std::fs::create_dir_all(&dir).unwrap();
-        Scratch(dir)
-    }
-}
-
-impl Drop for Scratch {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
-        // The group folder too, once the last test's is gone (fails while others remain).
-        if let Some(group) = self.0.parent() {
-            let _ = std::fs::remove_dir(group);
-        }
-    }
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
-}
-
-/// `cornerbot ARGS` in `dir`: its exit code, standard output and standard error.
-fn cornerbot(dir: &Path, args: &[&str]) -> (Option<i32>, String, String) {
-    let o = cornerbot_in(dir, args);
-    let (out, err) = text(&o);
-    assert!(!err.contains("panicked"), "cornerbot {args:?}: {err}");
-    (o.status.code(), out, err)
+/// A scratch folder of this test file, removed when the test ends.
+fn scratch(name: &str) -> Scratch {
+    Scratch::new("mapperqa", name)
 }
 
 /// The folders in `dir/out`, sorted.
@@ -60,7 +31,7 @@ fn out_folders(dir: &Path) -> Vec<String> {
 
 #[test]
 fn run_folder_names_a_setting_in_one_spelling() {
-    let dir = Scratch::new("folder");
+    let dir = scratch("folder");
     let args = [
         "run",
         "w1-room",
@@ -99,7 +70,7 @@ fn run_folder_names_a_setting_in_one_spelling() {
 
 #[test]
 fn run_folder_too_long_for_a_file_name_says_to_use_out() {
-    let dir = Scratch::new("long");
+    let dir = scratch("long");
     let long = format!("beta=0.{}", "9".repeat(14));
     let alpha = format!("alpha=0.{}", "9".repeat(14));
     let mut args = vec!["run", "w1-room", "--no-log"];
@@ -161,7 +132,7 @@ fn w1_copy(dir: &Path, mapper: &str) -> PathBuf {
 
 #[test]
 fn settings_line_names_the_whole_error_model_a_file_gives() {
-    let dir = Scratch::new("odometry");
+    let dir = scratch("odometry");
     // σ% 10 for lengths and turns: the library's default model, fixed in place of the paper:8
     // model the run would derive.
     let copy = w1_copy(
@@ -221,7 +192,7 @@ fn settings_line_names_the_whole_error_model_a_file_gives() {
 
 #[test]
 fn inspect_shows_the_whole_command_line() {
-    let dir = Scratch::new("inspect");
+    let dir = scratch("inspect");
     let args = [
         "run",
         "w1-room",
@@ -250,7 +221,7 @@ fn inspect_shows_the_whole_command_line() {
 
 #[test]
 fn pictures_name_the_settings_as_the_tables_do() {
-    let dir = Scratch::new("svg");
+    let dir = scratch("svg");
     let svg = |args: &[&str], file: &str| {
         let mut all = args.to_vec();
         all.extend(["--runs", "1", "-q", "--svg", file]);
@@ -284,7 +255,7 @@ fn pictures_name_the_settings_as_the_tables_do() {
 
 #[test]
 fn idealised_pictures_name_their_settings_too() {
-    let dir = Scratch::new("svg-idealised");
+    let dir = scratch("svg-idealised");
     let args = [
         "sweep",
         "w1",

@@ -5,36 +5,15 @@
 
 mod common;
 
-use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-use common::{cornerbot, cornerbot_in, root, text};
+use common::{cornerbot, cornerbot_in, root, s, text, Scratch};
 
-/// A scratch folder removed when dropped, so the tests leave nothing behind.
-struct Scratch(PathBuf);
-
-impl Scratch {
-    fn new(name: &str) -> Self {
-        let dir =
-            std::env::temp_dir().join(format!("cornerbot-walk3-{}-{name}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&dir);
-        std::fs::create_dir_all(&dir).unwrap();
-        Scratch(dir)
-    }
-    fn join(&self, name: &str) -> PathBuf {
-        self.0.join(name)
-    }
-}
-
-impl Drop for Scratch {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
-    }
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
+/// A scratch folder of this test file (in the system's temporary directory), removed when
+/// the test ends.
+fn scratch(name: &str) -> Scratch {
+    Scratch::outside("cornerbot-walk3", name)
 }
 
 /// A port that cannot be opened: any error about it comes after the checks of the arguments.
@@ -51,7 +30,7 @@ fn fails(args: &[&str]) -> String {
 
 #[test]
 fn a_board_log_folder_that_is_a_file_is_refused_before_the_port_is_opened() {
-    let tmp = Scratch::new("out-file");
+    let tmp = scratch("out-file");
     let file = tmp.join("notes.txt");
     std::fs::write(&file, "my notes\n").unwrap();
     let e = fails(&["board", "--port", NO_PORT, "--out", s(&file)]);
@@ -132,7 +111,7 @@ fn a_robot_that_is_a_folder_a_scenario_or_a_world_is_named_as_such() {
 
 #[test]
 fn log_commands_given_a_folder_name_the_logs_in_it() {
-    let tmp = Scratch::new("log-folder");
+    let tmp = scratch("log-folder");
     let out = tmp.join("board");
     std::fs::create_dir_all(&out).unwrap();
     // Not read: only the names are listed, sorted.
@@ -166,7 +145,7 @@ fn log_commands_given_a_folder_name_the_logs_in_it() {
 
 #[test]
 fn recover_of_a_complete_log_says_nothing_was_lost() {
-    let tmp = Scratch::new("recover-complete");
+    let tmp = scratch("recover-complete");
     let o = cornerbot(&["run", "w2-l-room", "--out", s(&tmp.0), "-q"]);
     assert!(o.status.success(), "{}", text(&o).1);
     let out = tmp.join("copy.mcap");
@@ -185,7 +164,7 @@ fn recover_of_a_complete_log_says_nothing_was_lost() {
 
 #[test]
 fn merge_names_a_log_or_a_folder_among_the_parts_as_not_a_part_file() {
-    let tmp = Scratch::new("merge-not-part");
+    let tmp = scratch("merge-not-part");
     let log = tmp.join("board.mcap");
     let mut bytes = b"\x89MCAP0\r\n".to_vec();
     bytes.extend_from_slice(&[0xff, 0x00, 0x13]);
@@ -211,7 +190,7 @@ fn merge_names_a_log_or_a_folder_among_the_parts_as_not_a_part_file() {
 
 #[test]
 fn merge_of_parts_of_two_scenarios_names_the_scenarios() {
-    let tmp = Scratch::new("merge-two-scenarios");
+    let tmp = scratch("merge-two-scenarios");
     let part = |scenario: &str, shard: &str, file: &str| {
         let path = tmp.join(file);
         let o = cornerbot(&[
@@ -246,7 +225,7 @@ fn merge_of_parts_of_two_scenarios_names_the_scenarios() {
 #[cfg(unix)]
 #[test]
 fn a_virtual_board_link_in_a_missing_folder_names_the_flag_and_the_folder() {
-    let tmp = Scratch::new("link");
+    let tmp = scratch("link");
     let link = tmp.join("no-such-folder/cornerbot");
     let mut vb = Command::new(env!("CARGO_BIN_EXE_cornerbot"))
         .args([

@@ -57,6 +57,71 @@ pub fn fresh_dir(group: &str, name: &str) -> PathBuf {
     dir
 }
 
+/// A scratch folder for one test, fresh when made and removed when the test ends (also when it
+/// fails).
+pub struct Scratch(pub PathBuf);
+
+impl Scratch {
+    /// `NAME` in the scratch folder `group` under Cargo's temporary directory (the group
+    /// folder goes too, once its last test's folder is gone).
+    pub fn new(group: &str, name: &str) -> Self {
+        Scratch(fresh_dir(group, name))
+    }
+
+    /// A folder in the system's temporary directory, outside the checkout (so that a search for
+    /// referenced files up the parents does not reach the repository).
+    pub fn outside(prefix: &str, name: &str) -> Self {
+        let dir = std::env::temp_dir().join(format!("{prefix}-{}-{name}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        Scratch(dir)
+    }
+
+    /// `rel` in the folder.
+    pub fn join(&self, rel: &str) -> PathBuf {
+        self.0.join(rel)
+    }
+
+    /// `rel` in the folder, as text (for an argument).
+    pub fn path(&self, rel: &str) -> String {
+        self.0.join(rel).to_str().unwrap().to_owned()
+    }
+}
+
+impl std::ops::Deref for Scratch {
+    type Target = Path;
+    fn deref(&self) -> &Path {
+        &self.0
+    }
+}
+
+impl Drop for Scratch {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+        // The group folder of `new`, once empty (fails while other tests' folders remain; the
+        // system's temporary directory is never empty).
+        if let Some(group) = self.0.parent() {
+            if group.starts_with(env!("CARGO_TARGET_TMPDIR")) {
+                let _ = std::fs::remove_dir(group);
+            }
+        }
+    }
+}
+
+/// A path as a command-line argument.
+pub fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+/// `cornerbot ARGS` in `dir`: its exit code, standard output and standard error (a panic
+/// fails the test).
+pub fn run_in(dir: &Path, args: &[&str]) -> (Option<i32>, String, String) {
+    let o = cornerbot_in(dir, args);
+    let (out, err) = text(&o);
+    assert!(!err.contains("panicked"), "cornerbot {args:?}: {err}");
+    (o.status.code(), out, err)
+}
+
 /// The log of the flagship corridor run (about 0.1 s of work, 25 MB), made in `group` the first
 /// time a test of this test crate asks for it.
 pub fn corridor_log(group: &str) -> &'static Path {
