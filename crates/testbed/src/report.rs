@@ -12,6 +12,14 @@ use crate::Variant;
 /// and r* are set per cell), so two tables of a study can be told apart.
 #[must_use]
 pub fn settings_line(result: &SweepResult) -> Option<String> {
+    let given = settings(result);
+    (!given.is_empty()).then(|| format!("Settings: {}.", given.join(", ")))
+}
+
+/// The settings of [`settings_line`], one item each (`beta = 0.999`, `r* = 0.3 m`), empty at
+/// the defaults: also the `mapper_settings` column of [`csv`].
+#[must_use]
+pub fn settings(result: &SweepResult) -> Vec<String> {
     let mut given = crate::mapper_overrides::non_default_settings(
         &result.params,
         &["odometry", "r_star", "eta", "dof", "bpa"],
@@ -25,7 +33,7 @@ pub fn settings_line(result: &SweepResult) -> Option<String> {
     if result.turn_scale != 1.0 {
         given.push(format!("turn scale = {}", result.turn_scale));
     }
-    (!given.is_empty()).then(|| format!("Settings: {}.", given.join(", ")))
+    given
 }
 
 /// The markdown report of a sweep: one Fig. 3 table per variant, then totals.
@@ -123,14 +131,24 @@ pub fn markdown(result: &SweepResult) -> String {
     out
 }
 
-/// One CSV row per cell.
+/// One CSV row per cell. When the sweep was given settings other than the defaults
+/// ([`settings`]), a last column `mapper_settings` names them on every row (joined with `; `, as
+/// the physics CSV's column), so that the files of a study tell themselves apart; at the defaults
+/// there is no such column and the CSV is as it was before the column existed.
 #[must_use]
 pub fn csv(result: &SweepResult) -> String {
+    let given = settings(result);
     let mut out = String::from(
-        "variant,world,sigma_percent,runs,correct,incorrect,not_made,undecided,percent_correct,mean_steps,mean_steps_to_accept,mean_hypotheses,mean_entropy_bits\n",
+        "variant,world,sigma_percent,runs,correct,incorrect,not_made,undecided,percent_correct,mean_steps,mean_steps_to_accept,mean_hypotheses,mean_entropy_bits",
     );
+    // Every cell shares the sweep's settings: one field, written on each row.
+    let settings_field = (!given.is_empty()).then(|| csv_field(&given.join("; ")));
+    if settings_field.is_some() {
+        out.push_str(",mapper_settings");
+    }
+    out.push('\n');
     for c in &result.cells {
-        let _ = writeln!(
+        let _ = write!(
             out,
             "{},{},{},{},{},{},{},{},{:.4},{:.4},{},{:.4},{:.4}",
             c.variant,
@@ -148,6 +166,11 @@ pub fn csv(result: &SweepResult) -> String {
             c.mean_hypotheses,
             c.mean_entropy_bits,
         );
+        if let Some(field) = &settings_field {
+            out.push(',');
+            out.push_str(field);
+        }
+        out.push('\n');
     }
     out
 }
