@@ -154,7 +154,25 @@ pub fn apply_overrides(
         let parsed = serde_json::from_str::<Value>(value);
         // A number or a switch given something else says so in words (serde would say
         // `invalid type: string "abc", expected usize`); `null` clears an optional field.
+        // A whole-number field (its default serialises as an integer) given a fraction or a
+        // negative number says so too (serde: `invalid type: floating point 12.0`).
+        let optional = OPTIONAL
+            .iter()
+            .any(|(g, f)| key.split_once('.') == Some((*g, *f)));
         match (&*slot, &parsed) {
+            (Value::Number(now), Ok(Value::Number(n))) if !now.is_f64() && !n.is_u64() => {
+                let (kind, why) = if n.is_i64() {
+                    ("a whole number, 0 or more", "")
+                } else if !value.contains(['.', 'e', 'E']) {
+                    ("a whole number", " (out of range)")
+                } else {
+                    ("a whole number", "")
+                };
+                return Err(bad(format!("`{key}` takes {kind}, not `{value}`{why}")));
+            }
+            (Value::Number(_), Ok(Value::Null)) if !optional => {
+                return Err(bad(format!("`{key}` takes a number, not `{value}`")));
+            }
             (Value::Number(_), Ok(Value::Number(_) | Value::Null))
             | (Value::Bool(_), Ok(Value::Bool(_)))
             | (Value::Null | Value::String(_), _) => {}

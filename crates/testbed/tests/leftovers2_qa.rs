@@ -84,3 +84,59 @@ fn an_idealised_sweeps_csv_names_its_settings_on_every_row() {
         "{csv}"
     );
 }
+
+fn refused(given: &str) -> String {
+    apply_overrides(&MapperParams::default(), &[given.to_owned()])
+        .unwrap_err()
+        .reason
+}
+
+#[test]
+fn a_whole_number_field_given_a_fraction_says_it_takes_a_whole_number() {
+    for key in ["max_frame", "nth_lap.window", "nth_lap.min_count"] {
+        assert_eq!(
+            refused(&format!("{key}=12.0")),
+            format!("`{key}` takes a whole number, not `12.0`")
+        );
+        assert_eq!(
+            refused(&format!("{key}=2.5")),
+            format!("`{key}` takes a whole number, not `2.5`")
+        );
+        assert_eq!(
+            refused(&format!("{key}=1e3")),
+            format!("`{key}` takes a whole number, not `1e3`")
+        );
+        assert_eq!(
+            refused(&format!("{key}=-1")),
+            format!("`{key}` takes a whole number, 0 or more, not `-1`")
+        );
+        assert_eq!(
+            refused(&format!("{key}=99999999999999999999")),
+            format!("`{key}` takes a whole number, not `99999999999999999999` (out of range)")
+        );
+        assert_eq!(
+            refused(&format!("{key}=null")),
+            format!("`{key}` takes a number, not `null`")
+        );
+    }
+    // A float field still takes a whole number written either way, and a negative one reaches
+    // the mapper's own check (not serde's wording).
+    let p = apply_overrides(&MapperParams::default(), &["r_star=1".into()]).unwrap();
+    assert_eq!(p.r_star, 1.0);
+    let p = apply_overrides(&MapperParams::default(), &["max_frame=12".into()]).unwrap();
+    assert_eq!(p.max_frame, 12);
+    assert_eq!(refused("beta=null"), "`beta` takes a number, not `null`");
+    assert!(!refused("r_star=-1").contains("invalid type"));
+}
+
+#[test]
+fn an_optional_field_is_still_cleared_by_null() {
+    let p = apply_overrides(
+        &MapperParams::default(),
+        &["sigma_turn_floor_exterior=0.2".into()],
+    )
+    .unwrap();
+    assert_eq!(p.odometry.sigma_turn_floor_exterior, Some(0.2));
+    let p = apply_overrides(&p, &["odometry.sigma_turn_floor_exterior=null".into()]).unwrap();
+    assert_eq!(p.odometry.sigma_turn_floor_exterior, None);
+}

@@ -92,3 +92,31 @@ fn sweep_csv_names_the_settings_it_was_given_and_none_at_the_defaults() {
         "{table}"
     );
 }
+
+#[test]
+fn a_fraction_for_a_whole_number_field_is_refused_in_words() {
+    for (command, key) in [
+        (
+            vec!["sweep", "-q", "w1", "--runs", "1", "--sigma", "4"],
+            "max_frame",
+        ),
+        (
+            vec!["sweep", "-q", "w1", "--runs", "1", "--sigma", "4"],
+            "nth_lap.window",
+        ),
+        (vec!["trace", "w1"], "nth_lap.min_count"),
+    ] {
+        let given = format!("{key}=12.0");
+        let mut args = command.clone();
+        args.extend_from_slice(&["--mapper", &given]);
+        let (code, _, err) = run_in(&root(), &args);
+        assert_eq!(code, Some(1), "{err}");
+        assert!(
+            err.contains(&format!(
+                "--mapper {given}: `{key}` takes a whole number, not `12.0`"
+            )),
+            "{err}"
+        );
+        assert!(!err.contains("invalid type"), "{err}");
+    }
+}
