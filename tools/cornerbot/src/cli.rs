@@ -385,7 +385,16 @@ pub struct MergeArgs {
     pub quiet: bool,
 }
 
-/// Settings shared by the idealised `sweep` and `trace`.
+/// `trace --mapper`'s help: the flag is shared with `sweep` (whose help speaks of `--alpha` and
+/// `--physics`, which `trace` has not).
+const TRACE_MAPPER_HELP: &str = "Other mapper settings, KEY=VALUE (repeatable), as for \
+    `replay --mapper`: e.g. max_frame=4, nth_lap.window=2 with nth_lap.min_count=2, alpha=0.95; \
+    applied together. The error model, r* and the variant's η, dof and b.p.a. reading come from \
+    --sigma, --turn-scale, --r-star and --variant, so those keys are refused, as is beta when \
+    --beta is given too";
+
+/// Settings shared by the idealised `sweep` and `trace` (`trace` words the help of --beta and
+/// --mapper for itself: see [`TraceArgs`]).
 #[derive(Debug, Args)]
 pub struct IdealModelArgs {
     /// Acceptance threshold β on Bel({H}) [default: 0.99; with `sweep --physics`: each
@@ -411,7 +420,13 @@ pub struct IdealModelArgs {
     pub mapper: Vec<String>,
 }
 
+// The shared --beta and --mapper help speaks of `sweep` (`--physics`, `--alpha`): `trace` says
+// what holds for it instead, and `sweep --help` stays as it was.
 #[derive(Debug, Args)]
+#[command(
+    mut_arg("beta", |a| a.help("Acceptance threshold β on Bel({H}) [default: 0.99]")),
+    mut_arg("mapper", |a| a.help(TRACE_MAPPER_HELP)),
+)]
 pub struct TraceArgs {
     /// A world file or a bundled world name (w1, w7-comb, …).
     pub world: PathBuf,

@@ -120,3 +120,27 @@ fn a_fraction_for_a_whole_number_field_is_refused_in_words() {
         assert!(!err.contains("invalid type"), "{err}");
     }
 }
+
+#[test]
+fn trace_help_says_what_holds_for_trace() {
+    for flag in ["--help", "-h"] {
+        let help = ok(&["trace", flag]);
+        assert!(!help.contains("--physics"), "{help}");
+        assert!(!help.contains("sweep"), "{help}");
+        assert!(
+            help.contains("Acceptance threshold β on Bel({H}) [default: 0.99]"),
+            "{help}"
+        );
+        assert!(
+            help.contains("as is beta when --beta is given too"),
+            "{help}"
+        );
+    }
+    // `sweep --help` as it was: its --beta and --mapper speak of --physics.
+    let help = ok(&["sweep", "--help"]);
+    assert!(
+        help.contains("[default: 0.99; with `sweep --physics`: each scenario's]"),
+        "{help}"
+    );
+    assert!(help.contains("(--beta; on `sweep` also --alpha)"), "{help}");
+}
