@@ -7,7 +7,7 @@ mod common;
 
 use std::path::{Path, PathBuf};
 
-use common::{root, run_in as cornerbot, s, Scratch};
+use common::{out_folders, root, run_in as cornerbot, s, Scratch};
 use serde_json::Value;
 
 /// A scratch folder, removed with everything in it when the test ends (passed or failed).
@@ -112,18 +112,6 @@ fn inspect_of_a_log_cut_later_says_what_recover_then_keeps() {
 }
 
 // --- 2. `run`'s default folder: one name per set of settings -------------------------------
-
-/// The folders in `dir/out`, sorted.
-fn out_folders(dir: &Path) -> Vec<String> {
-    let mut names: Vec<String> = std::fs::read_dir(dir.join("out"))
-        .map(|d| {
-            d.map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-                .collect()
-        })
-        .unwrap_or_default();
-    names.sort();
-    names
-}
 
 /// The default folder `run w1-room --no-log --mapper M …` writes (alone in a fresh `out/`).
 fn folder_of(dir: &Path, mapper: &[&str]) -> String {

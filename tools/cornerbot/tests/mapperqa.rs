@@ -10,23 +10,11 @@ mod common;
 
 use std::path::{Path, PathBuf};
 
-use common::{root, run_in as cornerbot, s, Scratch};
+use common::{out_folders, root, run_in as cornerbot, s, Scratch};
 
 /// A scratch folder of this test file, removed when the test ends.
 fn scratch(name: &str) -> Scratch {
     Scratch::new("mapperqa", name)
-}
-
-/// The folders in `dir/out`, sorted.
-fn out_folders(dir: &Path) -> Vec<String> {
-    let mut names: Vec<String> = std::fs::read_dir(dir.join("out"))
-        .map(|d| {
-            d.map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-                .collect()
-        })
-        .unwrap_or_default();
-    names.sort();
-    names
 }
 
 #[test]

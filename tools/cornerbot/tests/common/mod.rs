@@ -122,6 +122,18 @@ pub fn run_in(dir: &Path, args: &[&str]) -> (Option<i32>, String, String) {
     (o.status.code(), out, err)
 }
 
+/// The folders in `dir/out` (what `run` names by default), sorted.
+pub fn out_folders(dir: &Path) -> Vec<String> {
+    let mut names: Vec<String> = std::fs::read_dir(dir.join("out"))
+        .map(|d| {
+            d.map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+                .collect()
+        })
+        .unwrap_or_default();
+    names.sort();
+    names
+}
+
 /// The log of the flagship corridor run (about 0.1 s of work, 25 MB), made in `group` the first
 /// time a test of this test crate asks for it.
 pub fn corridor_log(group: &str) -> &'static Path {
