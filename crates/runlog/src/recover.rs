@@ -50,6 +50,9 @@ pub struct RecoverReport {
     /// are kept) and what follows the last readable record. 0 when the data section is whole (a
     /// damaged summary is simply rebuilt).
     pub bytes_lost: u64,
+    /// Channels whose definitions were taken from the input's summary section because the
+    /// chunk that defined them was damaged (0 when nothing needed it).
+    pub definitions_from_summary: u32,
     /// Log time of the last message kept, nanoseconds.
     pub last_log_time: Option<u64>,
     /// Size of the input, bytes.
@@ -341,6 +344,8 @@ struct Plan {
     /// The walk (after [`resync`] when the data section is damaged).
     scan: Scan,
     bytes_lost: u64,
+    /// Channels whose definitions came from the input's summary (their chunk was damaged).
+    definitions_from_summary: u32,
 }
 
 impl Plan {
@@ -351,6 +356,7 @@ impl Plan {
             messages_recovered: scan.message_count,
             chunks_recovered: scan.chunks,
             bytes_lost: self.bytes_lost,
+            definitions_from_summary: self.definitions_from_summary,
             last_log_time: crate::reader::end_time_ns(&scan),
             input_bytes: scan.len,
             output_bytes,
@@ -385,8 +391,8 @@ fn plan(input: &[u8], mut scan: Scan) -> Result<Plan, RecoverError> {
             });
         }
     }
-    let bytes_lost = if scan.data_complete {
-        0
+    let (bytes_lost, definitions_from_summary) = if scan.data_complete {
+        (0, 0)
     } else {
         // Damage mid-file: the whole chunks beyond it are kept too.
         let resynced = resync(input, &mut scan);
@@ -395,9 +401,13 @@ fn plan(input: &[u8], mut scan: Scan) -> Result<Plan, RecoverError> {
         } else {
             scan.len - scan.good_end
         };
-        resynced.skipped + tail
+        (resynced.skipped + tail, resynced.definitions_from_summary)
     };
-    Ok(Plan { scan, bytes_lost })
+    Ok(Plan {
+        scan,
+        bytes_lost,
+        definitions_from_summary,
+    })
 }
 
 fn write_err(source: mcap::McapError) -> RecoverError {
@@ -455,6 +465,10 @@ fn write_head<W: Write + Seek>(
         ("bytes_lost", plan.bytes_lost.to_string()),
         ("messages_recovered", scan.message_count.to_string()),
         ("chunks_recovered", scan.chunks.to_string()),
+        (
+            "definitions_from_summary",
+            plan.definitions_from_summary.to_string(),
+        ),
         (
             "damage",
             scan.damage

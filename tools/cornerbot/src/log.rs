@@ -257,6 +257,15 @@ pub fn recover(args: RecoverArgs) -> Result<()> {
         if let Some(d) = &report.damage {
             text += &format!("input damaged at byte offset {}: {}\n", d.offset, d.problem);
         }
+        if report.definitions_from_summary > 0 {
+            text += &format!(
+                "{} taken from the input's summary (the chunk that defined them was damaged)\n",
+                plural(
+                    u64::from(report.definitions_from_summary),
+                    "channel definition"
+                )
+            );
+        }
         let input: Vec<&str> = report
             .input_compressions
             .keys()

@@ -54,7 +54,7 @@ fn a_recovered_log_replays_and_says_where_the_original_was_cut() {
     assert!(out.contains("identical"), "{out}");
     assert!(
         out.contains("rebuilt by `cornerbot recover`")
-            && out.contains("where the original was cut"),
+            && out.contains("with the last readable chunk of the original"),
         "{out}"
     );
     let o = cornerbot(&["replay", s(&recovered), "--json"]);
@@ -254,4 +254,40 @@ fn recover_of_a_temporary_name_keeps_its_input() {
     assert_eq!(std::fs::read(&input).unwrap(), before);
     let o = cornerbot(&["inspect", s(&output)]);
     assert!(o.status.success(), "{}", text(&o).1);
+}
+
+#[test]
+fn a_flipped_bit_in_the_first_chunk_loses_only_that_chunk() {
+    // The recorder's first chunk holds the channel definitions and no message: before, `recover`
+    // kept nothing of such a log, and `inspect` said so. Now every message is kept.
+    let dir = fresh_dir("first-chunk");
+    let input = dir.join("flipped.mcap");
+    let mut bytes = std::fs::read(corridor_log()).unwrap();
+    // Magic (8), header record (9 + its length), then the first chunk record.
+    let header_len = u64::from_le_bytes(bytes[9..17].try_into().unwrap()) as usize;
+    let chunk_at = 8 + 9 + header_len;
+    assert_eq!(bytes[chunk_at], 0x06, "a chunk follows the header");
+    let chunk_len = u64::from_le_bytes(bytes[chunk_at + 1..chunk_at + 9].try_into().unwrap());
+    bytes[chunk_at + 9 + chunk_len as usize / 2] ^= 0x10;
+    std::fs::write(&input, &bytes).unwrap();
+    let whole = inspected_messages(corridor_log());
+
+    let o = cornerbot(&["inspect", s(&input)]);
+    let (out, _) = text(&o);
+    assert!(
+        out.contains(&format!("would keep {whole} messages")),
+        "{out}"
+    );
+    let o = cornerbot(&["recover", s(&input)]);
+    let (out, err) = text(&o);
+    assert!(o.status.success(), "{err}");
+    assert!(
+        out.contains(&format!("recovered {whole} messages"))
+            && out.contains("channel definitions taken from the input's summary"),
+        "{out}"
+    );
+    let o = cornerbot(&["replay", s(&dir.join("flipped.recovered.mcap"))]);
+    let (out, err) = text(&o);
+    assert!(o.status.success(), "{err}");
+    assert!(out.contains("identical"), "{out}");
 }

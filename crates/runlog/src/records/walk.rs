@@ -633,19 +633,22 @@ impl Walker<'_> {
 /// accepted, the next offset where a chunk record frames and checks (a stored CRC that matches,
 /// its records against the definitions read so far), and every record the walk accepts from
 /// there on, again and again to the end of the data section. `scan`'s messages and chunks are
-/// extended (its damage stays the first). For `recover`: one flipped
-/// length field or torn write mid-file need not lose the rest of the run. The summary is not
-/// read (`recover` writes its own).
+/// extended (its damage stays the first). A chunk whose checksum alone failed is stepped over
+/// instead of searched past ([`past_damaged_chunk`]), and the channel definitions the damage
+/// took are taken from the summary when it checks ([`adopt_summary_definitions`]). For
+/// `recover`: one flipped bit, length field or torn write mid-file need not lose the rest of
+/// the run. The summary's other records are not used (`recover` writes its own).
 pub(crate) fn resync(bytes: &[u8], scan: &mut Scan) -> Resynced {
     let mut done = Resynced::default();
     let mut w = Walker {
         bytes,
         out: std::mem::take(scan),
     };
+    done.definitions_from_summary = adopt_summary_definitions(&mut w);
     let first_damage = w.out.damage.clone();
     while !w.out.data_complete && w.out.damage.is_some() {
         let from = w.out.good_end as usize;
-        let Some(next) = next_chunk(&w, from + 1) else {
+        let Some(next) = past_damaged_chunk(&w, from).or_else(|| next_chunk(&w, from + 1)) else {
             break;
         };
         done.skipped += (next - from) as u64;
@@ -671,6 +674,102 @@ pub(crate) struct Resynced {
     pub skipped: u64,
     /// The data end record was reached after the last stretch.
     pub reached_end: bool,
+    /// Channels whose definitions were taken from the summary section (see
+    /// [`adopt_summary_definitions`]).
+    pub definitions_from_summary: u32,
+}
+
+/// The record after the damaged one at `from`, when that is a chunk whose checksum alone failed:
+/// its fields (lengths included) parsed and agreed with its record length, so its end is where
+/// the next record starts, and the metadata and attachments between it and the next chunk are
+/// kept (searching for the next chunk would skip them).
+fn past_damaged_chunk(w: &Walker<'_>, from: usize) -> Option<usize> {
+    let d = w.out.damage.as_ref()?;
+    let crc_only = d.offset == from as u64 && matches!(d.problem, Problem::BadCrc { .. });
+    if !crc_only || w.bytes.get(from) != Some(&op::CHUNK) {
+        return None;
+    }
+    let end = frame(w.bytes, from, w.bytes.len()).ok()?.body.end;
+    (end < w.bytes.len()).then_some(end)
+}
+
+/// Take into `w` the schema and channel definitions of the file's summary section that the walk
+/// has not read: the recorder defines each channel once, in the first chunk of its lane, so
+/// without this a damaged first chunk would make every later chunk unreadable ("message on
+/// unknown channel") although the summary, written at the end, repeats the definitions. Used
+/// only when the summary checks (footer and end magic in place, its CRC matching when stored)
+/// and agrees with every definition already read; returns the number of channels taken.
+fn adopt_summary_definitions(w: &mut Walker<'_>) -> u32 {
+    let Some(defs) = summary_definitions(w.bytes) else {
+        return 0;
+    };
+    let agrees = defs
+        .schemas
+        .iter()
+        .all(|(id, d)| w.out.schemas.get(id).is_none_or(|o| o == d))
+        && defs
+            .channels
+            .iter()
+            .all(|(id, d)| w.out.channels.get(id).is_none_or(|o| o == d));
+    if !agrees {
+        return 0;
+    }
+    let mut taken = 0;
+    for (id, d) in defs.schemas {
+        w.out.schemas.entry(id).or_insert(d);
+    }
+    for (id, d) in defs.channels {
+        if let std::collections::btree_map::Entry::Vacant(e) = w.out.channels.entry(id) {
+            e.insert(d);
+            taken += 1;
+        }
+    }
+    taken
+}
+
+/// The schema and channel records of the summary section of `bytes`, read from the footer
+/// back: `None` unless the file ends with a footer and the end magic, the footer points to a
+/// summary, the summary's CRC matches (when stored) and its records frame and parse.
+fn summary_definitions(bytes: &[u8]) -> Option<Staged> {
+    // Footer: opcode, length, summary_start, summary_offset_start, summary_crc.
+    const FOOTER: usize = 1 + 8 + 8 + 8 + 4;
+    let end = bytes.len().checked_sub(MAGIC.len())?;
+    let footer_at = end.checked_sub(FOOTER)?;
+    if !bytes.ends_with(MAGIC) || bytes[footer_at] != op::FOOTER {
+        return None;
+    }
+    let fr = frame(bytes, footer_at, end).ok()?;
+    if fr.body.end != end {
+        return None;
+    }
+    let mut f = Fields::new(&bytes[fr.body.clone()], "footer");
+    let start = usize::try_from(f.u64("summary_start").ok()?).ok()?;
+    f.u64("summary_offset_start").ok()?;
+    let crc_at = fr.body.start + f.pos;
+    let crc = f.u32("summary_crc").ok()?;
+    if start < MAGIC.len() || start >= footer_at {
+        return None;
+    }
+    if crc != 0 && crc32fast::hash(&bytes[start..crc_at]) != crc {
+        return None;
+    }
+    let reader = Walker {
+        bytes,
+        out: Scan::default(),
+    };
+    let mut defs = Staged::default();
+    let mut pos = start;
+    while pos < footer_at {
+        let fr = frame(bytes, pos, footer_at).ok()?;
+        let body = &bytes[fr.body.clone()];
+        match fr.opcode {
+            op::SCHEMA => reader.define_schema(&mut defs, body).ok()?,
+            op::CHANNEL => reader.define_channel(&mut defs, body).ok()?,
+            _ => {}
+        }
+        pos = fr.body.end;
+    }
+    Some(defs)
 }
 
 /// The first offset from `from` where a chunk record frames, has a stored CRC, and checks.

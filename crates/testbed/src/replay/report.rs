@@ -70,7 +70,7 @@ pub struct ReplayReport {
     /// The first difference; `None`: the replay reproduced the recording.
     pub divergence: Option<Divergence>,
     /// Of a log rebuilt by `cornerbot recover`: what its recovery record says of the original.
-    /// The recording ends where the original was cut, not where the run ended.
+    /// The recording ends with the original's last readable chunk, not perhaps where the run ended.
     pub recovered: Option<Recovered>,
 }
 
@@ -136,7 +136,7 @@ impl fmt::Display for ReplayReport {
                     write!(
                         f,
                         "; a log rebuilt by `cornerbot recover`: the recording ends at {:.1} s, \
-                         where the original was cut",
+                         with the last readable chunk of the original",
                         self.time_s
                     )?;
                 } else {
