@@ -1,7 +1,8 @@
 //! One damaged chunk costs `recover` that chunk's messages and nothing else — including the first
-//! chunk, which holds the channel definitions every later chunk relies on. Before, a single
-//! flipped bit there (an 18 MB log's byte 47 onwards) made `recover` keep nothing, and the
-//! metadata and attachments just after any damaged chunk were lost with it.
+//! chunk, which holds the channel definitions every later chunk relies on — and one damaged
+//! attachment costs only that attachment. Before, a single flipped bit in the first chunk (an
+//! 18 MB log's byte 47 onwards) made `recover` keep nothing, and the metadata and attachments
+//! just after any damaged chunk or attachment were lost with it.
 
 mod common;
 
@@ -153,5 +154,43 @@ fn a_log_cut_short_has_no_summary_to_lend_definitions() {
         Ok((_, report)) => assert_eq!(report.definitions_from_summary, 0),
         Err(RecoverError::NothingKept { .. }) => {}
         Err(e) => panic!("unexpected error: {e}"),
+    }
+}
+
+#[test]
+fn a_flipped_bit_in_an_attachment_costs_only_that_attachment() {
+    const ATTACHMENT: u8 = 0x09;
+    let (log, _) = synthetic::run_bytes(14, 200);
+    let whole = LogReader::from_bytes("whole.mcap", log.clone()).unwrap();
+    let attachments: Vec<_> = records(&log, MAGIC_LEN, summary_start(&log))
+        .into_iter()
+        .filter(|r| r.1 == ATTACHMENT)
+        .collect();
+    assert_eq!(attachments.len(), whole.attachments().len());
+    for (k, (_, _, body)) in attachments.iter().enumerate() {
+        // Past log_time, create_time and the name's length: inside the name or data.
+        let (out, report) = recover_bytes(&flipped(&log, body.start + 22))
+            .unwrap_or_else(|e| panic!("attachment {k} flipped: {e}"));
+        assert_eq!(report.messages_recovered, whole.message_count(), "{k}");
+        let back = LogReader::from_bytes("recovered.mcap", out).unwrap();
+        let mut expected = whole.attachments();
+        expected.remove(k);
+        let names = |a: &[cornerbot_runlog::FileAttachment]| -> Vec<String> {
+            a.iter().map(|a| a.name.clone()).collect()
+        };
+        assert_eq!(
+            names(&back.attachments()),
+            names(&expected),
+            "attachment {k}"
+        );
+        assert!(
+            back.attachments() == expected,
+            "attachment {k}: contents differ"
+        );
+        assert_eq!(
+            back.metadata().len(),
+            whole.metadata().len() + 1,
+            "every metadata record and the recovery record"
+        );
     }
 }

@@ -633,8 +633,8 @@ impl Walker<'_> {
 /// accepted, the next offset where a chunk record frames and checks (a stored CRC that matches,
 /// its records against the definitions read so far), and every record the walk accepts from
 /// there on, again and again to the end of the data section. `scan`'s messages and chunks are
-/// extended (its damage stays the first). A chunk whose checksum alone failed is stepped over
-/// instead of searched past ([`past_damaged_chunk`]), and the channel definitions the damage
+/// extended (its damage stays the first). A chunk or attachment whose checksum alone failed is
+/// stepped over instead of searched past ([`past_damaged_record`]), and the channel definitions the damage
 /// took are taken from the summary when it checks ([`adopt_summary_definitions`]). For
 /// `recover`: one flipped bit, length field or torn write mid-file need not lose the rest of
 /// the run. The summary's other records are not used (`recover` writes its own).
@@ -648,7 +648,7 @@ pub(crate) fn resync(bytes: &[u8], scan: &mut Scan) -> Resynced {
     let first_damage = w.out.damage.clone();
     while !w.out.data_complete && w.out.damage.is_some() {
         let from = w.out.good_end as usize;
-        let Some(next) = past_damaged_chunk(&w, from).or_else(|| next_chunk(&w, from + 1)) else {
+        let Some(next) = past_damaged_record(&w, from).or_else(|| next_chunk(&w, from + 1)) else {
             break;
         };
         done.skipped += (next - from) as u64;
@@ -679,14 +679,14 @@ pub(crate) struct Resynced {
     pub definitions_from_summary: u32,
 }
 
-/// The record after the damaged one at `from`, when that is a chunk whose checksum alone failed:
-/// its fields (lengths included) parsed and agreed with its record length, so its end is where
-/// the next record starts, and the metadata and attachments between it and the next chunk are
-/// kept (searching for the next chunk would skip them).
-fn past_damaged_chunk(w: &Walker<'_>, from: usize) -> Option<usize> {
+/// The record after the damaged one at `from`, when that is a chunk or attachment whose checksum
+/// alone failed: its fields (lengths included) parsed and agreed with its record length, so its
+/// end is where the next record starts, and the records between it and the next chunk are kept
+/// (searching for the next chunk would skip them).
+fn past_damaged_record(w: &Walker<'_>, from: usize) -> Option<usize> {
     let d = w.out.damage.as_ref()?;
     let crc_only = d.offset == from as u64 && matches!(d.problem, Problem::BadCrc { .. });
-    if !crc_only || w.bytes.get(from) != Some(&op::CHUNK) {
+    if !crc_only || !matches!(w.bytes.get(from), Some(&(op::CHUNK | op::ATTACHMENT))) {
         return None;
     }
     let end = frame(w.bytes, from, w.bytes.len()).ok()?.body.end;
