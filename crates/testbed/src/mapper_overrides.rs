@@ -170,22 +170,30 @@ pub fn apply_overrides(
                 };
                 return Err(bad(format!("`{key}` takes {kind}, not `{value}`{why}")));
             }
-            (Value::Number(_), Ok(Value::Null)) if !optional => {
-                return Err(bad(format!("`{key}` takes a number, not `{value}`")));
+            (Value::Number(now), Ok(Value::Null)) if !optional => {
+                return Err(bad(format!("`{key}` takes {}, not `{value}`", number(now))));
             }
             (Value::Number(_), Ok(Value::Number(_) | Value::Null))
             | (Value::Bool(_), Ok(Value::Bool(_)))
             | (Value::Null | Value::String(_), _) => {}
-            (Value::Number(_), _) => {
+            (Value::Number(now), _) => {
                 let range = match &parsed {
                     Err(e) if e.to_string().contains("out of range") => " (out of range)",
                     _ => "",
                 };
-                return Err(bad(format!("`{key}` takes a number, not `{value}`{range}")));
+                return Err(bad(format!(
+                    "`{key}` takes {}, not `{value}`{range}",
+                    number(now)
+                )));
             }
             _ => return Err(bad(format!("`{key}` takes true or false, not `{value}`"))),
         }
-        *slot = parsed.unwrap_or_else(|_| Value::String(value.to_owned()));
+        *slot = match parsed {
+            // A named choice (`eta`, `dof`, `bpa`) given `null`, a number or a switch is a name
+            // that is not one of its choices, as serde then says (not `invalid type: null`).
+            Ok(p) if !slot.is_string() || p.is_string() => p,
+            _ => Value::String(value.to_owned()),
+        };
     }
     let params: MapperParams = serde_json::from_value(v).map_err(|e| OverrideError {
         given: overrides.join(" "),
@@ -196,6 +204,16 @@ pub fn apply_overrides(
         reason: e.to_string(),
     })?;
     Ok(params)
+}
+
+/// What a number field whose value is now `now` takes, in words: a whole-number field's default
+/// serialises as an integer.
+fn number(now: &serde_json::Number) -> &'static str {
+    if now.is_f64() {
+        "a number"
+    } else {
+        "a whole number"
+    }
 }
 
 /// `key = value` for each leaf of `params` whose dotted path `keep` accepts, sorted by path

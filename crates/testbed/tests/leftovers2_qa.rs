@@ -116,7 +116,7 @@ fn a_whole_number_field_given_a_fraction_says_it_takes_a_whole_number() {
         );
         assert_eq!(
             refused(&format!("{key}=null")),
-            format!("`{key}` takes a number, not `null`")
+            format!("`{key}` takes a whole number, not `null`")
         );
     }
     // A float field still takes a whole number written either way, and a negative one reaches

@@ -19,7 +19,7 @@ fn refused(given: &str) -> String {
 fn a_value_of_the_wrong_kind_says_what_the_field_takes() {
     assert_eq!(
         refused("max_frame=abc"),
-        "`max_frame` takes a number, not `abc`"
+        "`max_frame` takes a whole number, not `abc`"
     );
     assert_eq!(
         refused("beta=1e400"),
@@ -63,4 +63,22 @@ fn a_clash_with_the_files_section_says_so() {
     // A bad key is not the file's doing: no such note.
     let e = s.with_mapper_overrides(&["gamma=1".into()]).unwrap_err();
     assert!(!e.reason.contains("scenario file"), "{e}");
+}
+
+#[test]
+fn a_named_choice_given_null_or_a_number_lists_its_choices() {
+    // serde said `invalid type: null, expected string or map` for `eta=null`.
+    for given in ["eta=null", "eta=1", "dof=true", "bpa=0"] {
+        let reason = refused(given);
+        assert!(
+            reason.starts_with("unknown variant `") && reason.contains("expected"),
+            "{given}: {reason}"
+        );
+        assert!(!reason.contains("invalid type"), "{given}: {reason}");
+    }
+    let p = apply_overrides(&MapperParams::default(), &["eta=\"renormalised\"".into()]).unwrap();
+    assert_eq!(
+        p,
+        apply_overrides(&MapperParams::default(), &["eta=renormalised".into()]).unwrap()
+    );
 }
