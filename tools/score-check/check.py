@@ -395,6 +395,31 @@ def recompute(topics, metadata, attachments, log_path):
         })
         prev_ns, prev_frame = ns, fi
 
+    # Corners passed undetected after the last match (or from the start): the next in order,
+    # each once the true pose has come within the tolerance and left it again with no detection
+    # waiting for its event (scored_run.rs module docs). From the /ground_truth samples, which
+    # the frames' own poses may cross a disc's edge between.
+    if last is not None and n:
+        events = [ns for ns, _ in topics["/cornerbot/corners"]]
+        from_ns = None
+        for c in out_corners:
+            if c["true_corner"] is not None and not c["duplicate"]:
+                from_ns = c["log_ns"]
+        passed, inside = 0, False
+        for i, t in enumerate(truth.t):
+            if from_ns is not None and t <= from_ns:
+                continue
+            last_det = max((d for d in detections if d <= t), default=None)
+            last_ev = max((e for e in events if e <= t), default=None)
+            pending = last_det is not None and (last_ev is None or last_det > last_ev)
+            kind, pos, _turn = corners_true[(last + passed + 1) % n]
+            if math.hypot(pos[0] - truth.x[i], pos[1] - truth.y[i]) <= tolerance:
+                inside = True
+            elif inside and not pending:
+                inside = False
+                passed += 1
+        missed += passed
+
     precision = 1.0 if detected == 0 else correct / detected
     recall = 1.0 if correct + missed == 0 else correct / (correct + missed)
 

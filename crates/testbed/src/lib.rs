@@ -14,7 +14,9 @@
 //! - [`scenario`]: scenario files (RON), validated into a [`scenario::Scenario`].
 //! - [`robot_run`]: the run loop over any `hal::Robot` (frames → behaviours → mapper), with an
 //!   observer hook; [`scored_run`] adds ground-truth scoring for any back end that knows its
-//!   truth (`hal::GroundTruth`); [`physics_run`] is that with the rapier2d back end.
+//!   truth (`hal::GroundTruth`); [`physics_run`] is that with the rapier2d back end;
+//!   [`world_check`]: what a scenario's world asks of the physics robot that it cannot do
+//!   (corners outside the angles its behaviours detect, a lap longer than the time limit).
 //! - [`record`] / [`replay`]: runs recorded to MCAP, replayed and re-evaluated;
 //!   [`corner_truth`]: the matching of a simulated run's corners to true corners that its log
 //!   keeps, so that a re-evaluation scores its own decision.
@@ -83,6 +85,7 @@ pub mod sweep_log;
 pub mod trace;
 pub mod variant;
 pub mod virtual_board;
+pub mod world_check;
 pub mod world_files;
 
 use std::path::PathBuf;

@@ -89,7 +89,16 @@
 //! `Auto` (the default) puts the robot on the wall leaving the circuit's start vertex, `setback`
 //! metres past the vertex, `follow_distance` metres (axle midpoint to wall) from the wall on the
 //! free side, heading along it ([`sim::physics::default_start_pose`]). `Pose` gives it
-//! explicitly. Either way the chassis must lie in free space, clear of every wall.
+//! explicitly. Either way the chassis must lie in free space, clear of every wall. An `Auto`
+//! start that is not (an acute start corner, a wall shorter than the chassis) is refused naming
+//! the wall it overlaps, the start corner's angle, and the nearest setback that clears it, or
+//! that none does.
+//!
+//! # What a world asks of the robot
+//! A scenario that loads may still ask what the physics robot cannot do: corners outside the
+//! angles its behaviours detect (a hexagon's 120°, a 30° wedge), or a lap longer than
+//! `max_time_s` allows. [`crate::world_check::scenario_warnings`] says so, and the `cornerbot`
+//! commands print it when they load the scenario, before any run.
 //!
 //! Unless `Auto` gives its own `follow_distance`, the robot starts at the distance its
 //! behaviour follows the wall at (`behavior: (follow_distance: …)`, else 0.20 m), so a scenario
@@ -693,6 +702,13 @@ impl Scenario {
             }
         };
         if let Some(why) = start_blocked(&world, &robot.chassis, start) {
+            let why = match start_rule {
+                StartPose::Auto {
+                    follow_distance,
+                    setback,
+                } => why + &auto_start_hint(&world, &circuit, &robot, follow_distance, setback),
+                StartPose::Pose { .. } => why,
+            };
             return Err(start_error(why));
         }
 
@@ -858,4 +874,71 @@ impl Scenario {
     pub fn physics_robot(&self) -> Result<PhysicsRobot, BuildError> {
         PhysicsRobot::new(&self.world, &self.robot, self.start, &self.physics_config())
     }
+}
+/// Why an automatic start is blocked and what clears it, appended to [`start_blocked`]'s reason:
+/// where the rule put the robot (which wall, the corner's angle) and the clear setback nearest
+/// the one given (5 cm steps up to 5 m), or that none is (a wall shorter than the chassis, a
+/// corner too sharp). An own world's acute or short-walled start corner otherwise gives only "overlaps
+/// the wall from vertex 2 to vertex 0", which does not say that the setback is the cure.
+fn auto_start_hint(
+    world: &World,
+    spec: &StartSpec,
+    robot: &RobotSpec,
+    follow_distance: f64,
+    setback: f64,
+) -> String {
+    let Ok(c) = world.circuit(spec) else {
+        return String::new();
+    };
+    let (Some(v0), Some(v1)) = (c.corners.first(), c.corners.get(1 % c.len().max(1))) else {
+        return String::new();
+    };
+    let turn = v0.turn.abs().to_degrees();
+    let angle = match v0.kind {
+        hal::CornerKind::Interior => 180.0 - turn,
+        hal::CornerKind::Exterior => 180.0 + turn,
+    };
+    let num = hal::source::num;
+    let mut s = format!(
+        "; the automatic start is {} m along the wall from vertex {} to vertex {} ({:.2} m \
+         long), {} m from it, and the corner at vertex {} is {angle:.0}°",
+        num(setback),
+        v0.vertex,
+        v1.vertex,
+        v1.edge_in,
+        num(follow_distance),
+        v0.vertex,
+    );
+    // The clear setback nearest the one given (the larger of two as near): 5 cm steps up to
+    // 5 m or the wall's end, whichever is first.
+    let clear = (1..=100u32)
+        .map(|k| f64::from(k * 5) / 100.0)
+        .take_while(|&b| b < v1.edge_in)
+        .filter(|&b| {
+            default_start_pose(world, spec, follow_distance, b)
+                .is_ok_and(|p| start_blocked(world, &robot.chassis, p).is_none())
+        })
+        .min_by(|a, b| {
+            (a - setback)
+                .abs()
+                .total_cmp(&(b - setback).abs())
+                .then(b.total_cmp(a))
+        });
+    let others = "another `circuit: (corner: …)` or an explicit `start: Pose(x: …, y: …, \
+                  heading_deg: …)`";
+    match clear {
+        Some(b) => {
+            s += &format!(
+                ": `start: Auto(setback: {})` clears it (or choose {others})",
+                num(b)
+            );
+        }
+        None => {
+            s += &format!(
+                ": no setback along this wall clears it (the wall is too short or the corner \
+                 too sharp for the chassis at that distance); choose {others}"
+            );
+        }
+    }
+    s
 }

@@ -16,6 +16,11 @@
 //!   [`ScoredRunParams::match_tolerance`]; unmatched detections are spurious. Matched corners are
 //!   unwrapped along the circuit (the robot goes round in order): a step of `k > 1` corners means
 //!   `k − 1` corners were missed; a step of 0 (the same corner twice) counts as spurious.
+//!   After the last matched detection (or from the start, when nothing matched), a true corner
+//!   counts as missed once the robot's true pose has come within the tolerance of it and left
+//!   again with no detection under way: the next corners in order, so that a run that follows
+//!   shallow corners round as one wall (a hexagon's) scores the corners it passed as missed
+//!   instead of recall 1 with nothing detected.
 //!   Precision = correct detections / detections; recall = correct detections / (correct + missed).
 //! - Odometry error per edge: the event's `path_length` against the robot's true travel between
 //!   the same two frames (`Truth::path_length`); the heading change against the true turn of the
@@ -273,6 +278,12 @@ struct Matcher<'a> {
     /// Unwrapped index of the last matched corner (`None`: nothing to count misses from).
     last: Option<u64>,
     score: DetectionScore,
+    /// True corners after `last` the robot has passed undetected since (module docs).
+    passed: u64,
+    /// The robot is within the tolerance of the next such corner.
+    inside_next: bool,
+    /// A corner was detected and its event has not come yet.
+    pending: bool,
 }
 
 impl Matcher<'_> {
@@ -283,6 +294,7 @@ impl Matcher<'_> {
         pose: Pose2,
     ) -> (Option<usize>, Option<f64>, bool, u32) {
         self.score.detected += 1;
+        self.pending = false;
         let best = self
             .circuit
             .corners
@@ -312,6 +324,11 @@ impl Matcher<'_> {
                 }
             }
         };
+        if !duplicate {
+            // Misses up to this corner are its step's; counting passes starts again from it.
+            self.passed = 0;
+            self.inside_next = false;
+        }
         if duplicate {
             self.score.spurious += 1;
         } else {
@@ -319,6 +336,26 @@ impl Matcher<'_> {
             self.score.missed += missed;
         }
         (Some(j), Some(d), duplicate, missed)
+    }
+}
+
+impl Matcher<'_> {
+    /// One frame's true pose, `detecting` when a corner was confirmed on it: an undetected
+    /// pass of the next true corner after the last match (module docs).
+    fn track(&mut self, pose: Pose2, detecting: bool) {
+        self.pending |= detecting;
+        let (Some(last), false) = (self.last, self.circuit.corners.is_empty()) else {
+            return;
+        };
+        let n = self.circuit.corners.len() as u64;
+        let next = &self.circuit.corners[((last + self.passed + 1) % n) as usize];
+        let near = (next.position[0] - pose.x).hypot(next.position[1] - pose.y) <= self.tolerance;
+        if near {
+            self.inside_next = true;
+        } else if self.inside_next && !self.pending {
+            self.inside_next = false;
+            self.passed += 1;
+        }
     }
 }
 
@@ -428,6 +465,7 @@ impl<R: GroundTruth + ?Sized> Referee<R> for Scorer<'_> {
         if step.detected.is_some() {
             self.detection = Some((truth.time_s, truth.pose));
         }
+        self.matcher.track(truth.pose, step.detected.is_some());
     }
 }
 
@@ -486,6 +524,9 @@ pub fn run_scored<R: Robot + GroundTruth + ?Sized>(
             tolerance: match_tolerance(params.match_tolerance, &params.behavior),
             last: world.leaves_corner_0.then_some(0),
             score: DetectionScore::default(),
+            passed: 0,
+            inside_next: false,
+            pending: false,
         },
         circuit,
         n,
@@ -545,6 +586,10 @@ pub fn run_scored<R: Robot + GroundTruth + ?Sized>(
     );
 
     let mut score = matcher.score;
+    // Corners passed undetected after the last match (module docs).
+    score.missed = score
+        .missed
+        .saturating_add(u32::try_from(matcher.passed).unwrap_or(u32::MAX));
     score.precision = if score.detected == 0 {
         1.0
     } else {

@@ -149,8 +149,10 @@ fn default_scenarios() -> Result<Vec<PathBuf>> {
 /// Load the scenario file `file`; `doing` starts the error's first line (`loading scenario`). A
 /// world file in a scenario's place (a first-day mistake: the two look alike) says so and names
 /// the commands that take each, instead of only the parser's "expected `Scenario`, found `World`".
+/// A scenario that loads is checked against what the robot can do
+/// ([`testbed::world_check::scenario_warnings`]), each warning printed on standard error.
 pub fn load_scenario(file: &std::path::Path, doing: &str) -> Result<Scenario> {
-    Scenario::load(file).map_err(|e| {
+    let scenario = Scenario::load(file).map_err(|e| {
         let e = anyhow::Error::new(e);
         // Only on the error path: parsing the file again as a world costs nothing that matters.
         if testbed::hal::RobotSpec::load(file).is_ok() {
@@ -171,7 +173,13 @@ pub fn load_scenario(file: &std::path::Path, doing: &str) -> Result<Scenario> {
         } else {
             e.context(format!("{doing} {}", shown(&file)))
         }
-    })
+    })?;
+    // Before any run: corners the behaviours will not detect, or a lap longer than the time
+    // limit, are otherwise found only at a run's end.
+    for w in testbed::world_check::scenario_warnings(&scenario) {
+        eprintln!("warning: {}: {w}", shown(&file));
+    }
+    Ok(scenario)
 }
 
 /// The one scenario file `given` names for `command`: a file, or a bundled scenario's name

@@ -243,8 +243,8 @@ fn summary(scenario: &Scenario, r: &PhysicsRunResult, wall_s: f64) -> String {
         "{:.1} s simulated ({:.1} laps, {:.1} m) in {:.2} s wall time\n",
         r.time_s, r.laps, r.distance_m, wall_s
     );
-    // Laps, misses and the lap limit all count matched corners, so a run that matched none
-    // reports recall 1 and 0 laps however far it went: say why instead.
+    // Laps and the lap limit count matched corners, so a run that matched none reports 0 laps
+    // however far it went: say why.
     let perimeter = scenario
         .world
         .circuit(&scenario.circuit)
@@ -252,7 +252,8 @@ fn summary(scenario: &Scenario, r: &PhysicsRunResult, wall_s: f64) -> String {
     if r.detection.correct == 0 && r.distance_m > perimeter {
         s += &format!(
             "warning: no corner of the world was detected in {:.1} m (the circuit is {:.1} m \
-             around), so laps, missed corners and the lap limit could not be counted; the \
+             around), so laps and the lap limit could not be counted (the corners passed count \
+             as missed); the \
              behaviours are tuned for right-angled corners and may follow shallow ones \
              (such as 135° vertices) round as one wall\n",
             r.distance_m, perimeter
