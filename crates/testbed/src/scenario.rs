@@ -875,11 +875,13 @@ impl Scenario {
         PhysicsRobot::new(&self.world, &self.robot, self.start, &self.physics_config())
     }
 }
+
 /// Why an automatic start is blocked and what clears it, appended to [`start_blocked`]'s reason:
 /// where the rule put the robot (which wall, the corner's angle) and the clear setback nearest
 /// the one given (5 cm steps up to 5 m), or that none is (a wall shorter than the chassis, a
-/// corner too sharp). An own world's acute or short-walled start corner otherwise gives only "overlaps
-/// the wall from vertex 2 to vertex 0", which does not say that the setback is the cure.
+/// corner too sharp). An own world's acute or short-walled start corner otherwise gave only
+/// "overlaps the wall from vertex 2 to vertex 0", which does not say that the setback is the
+/// cure.
 fn auto_start_hint(
     world: &World,
     spec: &StartSpec,

@@ -337,9 +337,7 @@ impl Matcher<'_> {
         }
         (Some(j), Some(d), duplicate, missed)
     }
-}
 
-impl Matcher<'_> {
     /// One frame's true pose, `detecting` when a corner was confirmed on it: an undetected
     /// pass of the next true corner after the last match (module docs).
     fn track(&mut self, pose: Pose2, detecting: bool) {
