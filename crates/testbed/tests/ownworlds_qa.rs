@@ -204,7 +204,7 @@ fn corners_passed_without_any_detection_count_as_missed() {
     let s = Scenario::from_ron_str(&text, "own.ron", &root().join("scenarios/physics")).unwrap();
     let r = run_physics(&s, &PhysicsRunParams::default()).unwrap();
     assert_eq!(r.detection.detected, 0, "{:?}", r.detection);
-    // About 21 m of travel round a 10.6 m offset path: two laps, 12 corners passed.
+    // About 20 m of travel round a 10.6 m offset path: almost two laps, some 11 corners passed.
     assert!(
         (10..=14).contains(&r.detection.missed),
         "{:?} after {} m",
