@@ -13,7 +13,7 @@ use crate::metadata::MetadataRecord;
 /// Bytes of the footer record and the closing magic.
 pub(crate) const FOOTER_LEN: usize = 9 + 20 + MAGIC.len();
 /// Bytes of the data end record.
-const DATA_END_LEN: usize = 9 + 4;
+pub(crate) const DATA_END_LEN: usize = 9 + 4;
 
 /// What the summary of a finished file says: definitions, where the chunks and the metadata and
 /// attachment records are, and the statistics' message counts.

@@ -9,6 +9,7 @@ use std::ops::Range;
 
 use super::compressed::inside;
 use super::fields::{frame, Fields};
+use super::indexed::{index, summary_start, DATA_END_LEN, FOOTER_LEN};
 use super::{
     decompress, op, record_name, AttachmentRef, ChannelDef, Damage, Header, MessageRef, Problem,
     Scan, SchemaDef, Tally, MAGIC,
@@ -319,6 +320,12 @@ impl Walker<'_> {
     }
 
     pub(super) fn attachment(&mut self, pos: usize, body: Range<usize>) -> Result<(), Problem> {
+        let a = self.parse_attachment(pos, body)?;
+        self.out.attachments.push(a);
+        Ok(())
+    }
+
+    fn parse_attachment(&self, pos: usize, body: Range<usize>) -> Result<AttachmentRef, Problem> {
         let b = &self.bytes[body.clone()];
         let mut f = Fields::new(b, "attachment");
         let log_time = f.u64("log_time")?;
@@ -340,15 +347,14 @@ impl Walker<'_> {
                 });
             }
         }
-        self.out.attachments.push(AttachmentRef {
+        Ok(AttachmentRef {
             offset: pos as u64,
             log_time,
             create_time,
             name,
             media_type,
             data: body.start + data.start..body.start + data.end,
-        });
-        Ok(())
+        })
     }
 
     /// The data section: from after the leading magic to the data end record.
@@ -629,13 +635,15 @@ impl Walker<'_> {
     }
 }
 
-/// After damage in the data section, the whole chunks beyond it: from just past the last record
-/// accepted, the next offset where a chunk record frames and checks (a stored CRC that matches,
-/// its records against the definitions read so far), and every record the walk accepts from
-/// there on, again and again to the end of the data section. `scan`'s messages and chunks are
-/// extended (its damage stays the first). A chunk or attachment whose checksum alone failed is
-/// stepped over instead of searched past ([`past_damaged_record`]), and the channel definitions the damage
-/// took are taken from the summary when it checks ([`adopt_summary_definitions`]). For
+/// After damage in the data section, the whole records beyond it: from just past the last
+/// record accepted, the next record the summary indexes when it checks ([`indexed_offsets`]:
+/// chunk, metadata, attachment, data end), else the next offset where a chunk or attachment
+/// record frames and checks (a stored CRC that matches; a chunk's records against the
+/// definitions read so far: [`next_chunk`]), and every record the walk accepts from there on,
+/// again and again to the end of the data section. `scan`'s messages and chunks are extended
+/// (its damage stays the first). A chunk or attachment whose checksum alone failed is stepped
+/// over instead of searched past ([`past_damaged_record`]), and the channel definitions the
+/// damage took are taken from the summary when it checks ([`adopt_summary_definitions`]). For
 /// `recover`: one flipped bit, length field or torn write mid-file need not lose the rest of
 /// the run. The summary's other records are not used (`recover` writes its own).
 pub(crate) fn resync(bytes: &[u8], scan: &mut Scan) -> Resynced {
@@ -645,12 +653,27 @@ pub(crate) fn resync(bytes: &[u8], scan: &mut Scan) -> Resynced {
         out: std::mem::take(scan),
     };
     done.definitions_from_summary = adopt_summary_definitions(&mut w);
+    let indexed = indexed_offsets(bytes);
     let first_damage = w.out.damage.clone();
+    // With definitions just taken from the summary, the record that failed for want of them is
+    // tried again first; after that the search starts past both the last record accepted and
+    // the last place tried.
+    let mut retry = done.definitions_from_summary > 0;
+    let mut tried = 0;
     while !w.out.data_complete && w.out.damage.is_some() {
         let from = w.out.good_end as usize;
-        let Some(next) = past_damaged_record(&w, from).or_else(|| next_chunk(&w, from + 1)) else {
+        let floor = if std::mem::take(&mut retry) {
+            from
+        } else {
+            tried.max(from + 1)
+        };
+        let Some(next) = past_damaged_record(&w, from)
+            .or_else(|| indexed.range(floor..).next().copied())
+            .or_else(|| next_chunk(&w, floor))
+        else {
             break;
         };
+        tried = next + 1;
         done.skipped += (next - from) as u64;
         w.out.damage = None;
         match w.data_section_from(next, true) {
@@ -691,6 +714,27 @@ fn past_damaged_record(w: &Walker<'_>, from: usize) -> Option<usize> {
     }
     let end = frame(w.bytes, from, w.bytes.len()).ok()?.body.end;
     (end < w.bytes.len()).then_some(end)
+}
+
+/// The offsets of the data-section records the file's summary indexes (chunks, metadata and
+/// attachment records, and the data end record), when the summary checks ([`index`]: footer,
+/// end magic, the data end just before the summary, its CRC): after damage that breaks the
+/// framing (a length field), the walk resumes at the next of them, so the metadata and
+/// attachments between the damage and the next chunk are kept too. Empty without a summary (a
+/// killed writer's log): then the next chunk is searched for.
+fn indexed_offsets(bytes: &[u8]) -> std::collections::BTreeSet<usize> {
+    let len = bytes.len();
+    let index = len
+        .checked_sub(FOOTER_LEN)
+        .and_then(|at| summary_start(&bytes[at..], len))
+        .and_then(|start| index(&bytes[start.checked_sub(DATA_END_LEN)?..], start, len));
+    let Some(index) = index else {
+        return Default::default();
+    };
+    let records = index.records.iter().map(|r| r.0);
+    let chunks = index.chunks.iter().map(|c| c.0);
+    let data_end = index.summary_start - DATA_END_LEN;
+    chunks.chain(records).chain([data_end]).collect()
 }
 
 /// Take into `w` the schema and channel definitions of the file's summary section that the walk
@@ -772,17 +816,24 @@ fn summary_definitions(bytes: &[u8]) -> Option<Staged> {
     Some(defs)
 }
 
-/// The first offset from `from` where a chunk record frames, has a stored CRC, and checks.
+/// The first offset from `from` where a chunk or attachment record frames, has a stored CRC,
+/// and checks (the records with a checksum: anything else could be noise).
 fn next_chunk(w: &Walker<'_>, from: usize) -> Option<usize> {
     let len = w.bytes.len();
-    (from..len).find(|&p| {
-        w.bytes[p] == op::CHUNK
-            && frame(w.bytes, p, len).is_ok_and(|fr| {
-                // A stored CRC of 0 means "not computed": nothing to tell a chunk from noise.
-                let crc_at = fr.body.start + 24;
-                w.bytes.get(crc_at..crc_at + 4).is_some_and(|c| c != [0; 4])
-                    && w.chunk(p, fr.body).is_ok()
-            })
+    (from..len).find(|&p| match w.bytes[p] {
+        op::CHUNK => frame(w.bytes, p, len).is_ok_and(|fr| {
+            // A stored CRC of 0 means "not computed": nothing to tell a chunk from noise.
+            let crc_at = fr.body.start + 24;
+            w.bytes.get(crc_at..crc_at + 4).is_some_and(|c| c != [0; 4])
+                && w.chunk(p, fr.body).is_ok()
+        }),
+        op::ATTACHMENT => frame(w.bytes, p, len).is_ok_and(|fr| {
+            let crc_at = fr.body.end.saturating_sub(4);
+            fr.body.len() >= 4
+                && w.bytes[crc_at..fr.body.end] != [0; 4]
+                && w.parse_attachment(p, fr.body).is_ok()
+        }),
+        _ => false,
     })
 }
 
