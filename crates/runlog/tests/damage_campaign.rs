@@ -400,8 +400,9 @@ fn judge(i: &Intact, rec: &Rec, d: &Damage, o: &Outcome) -> Vec<String> {
     // or, for what only a whole-section checksum or count covers, at the record that checks it
     // (FORMAT.md, "Reading"): the data end (data-section CRC: the header, metadata and message
     // index contents, a record whose opcode became an unknown one and is skipped), the
-    // statistics record (counts: a duplicated record) or the footer (summary CRC: any summary
-    // record's contents). An insertion moves those records by its length.
+    // statistics record (counts: a duplicated record), a summary offset (its group: a summary
+    // record duplicated or turned into another kind) or the footer (summary CRC: a summary
+    // record's contents no index check covers). An insertion moves those records by its length.
     let (lo, hi, shift) = match *d {
         Damage::Cut { len } => (rec.at.min(len), len, 0),
         Damage::Garbage { at, n } => (at, at + n, n),
@@ -422,7 +423,7 @@ fn judge(i: &Intact, rec: &Rec, d: &Damage, o: &Outcome) -> Vec<String> {
     let checks: Vec<usize> = i
         .recs
         .iter()
-        .filter(|r| [0x0F, 0x0B, 0x02].contains(&r.op) && r.at >= rec.at)
+        .filter(|r| [0x0F, 0x0B, 0x0E, 0x02].contains(&r.op) && r.at >= rec.at)
         .map(|r| r.at + shift)
         .collect();
     for (what, off) in &o.offsets {
@@ -623,6 +624,9 @@ fn every_record_damaged_every_way() {
                 );
             }
             for f in found {
+                if report {
+                    eprintln!("FINDING {} at {}, {what}: {f}", name(r.op), r.at);
+                }
                 failures.push(format!(
                     "{} at {} ({}..{}), {what}: {f}",
                     name(r.op),
@@ -704,6 +708,33 @@ fn garbage_before_an_attachment_costs_no_attachment() {
     assert_eq!(meta, names(&i.metadata));
     assert_eq!(att, names(&i.attachments));
     assert_eq!(messages, i.messages.len() as u64);
+}
+
+#[test]
+fn a_damaged_summary_index_is_reported_at_itself() {
+    // Before, any changed summary record was "summary section CRC mismatch" at the footer: the
+    // index records are now checked against the records they index (and the statistics' time
+    // range against the messages), so the error names the damaged record.
+    let i = intact(synthetic::run_bytes(25, 60).0);
+    // (opcode, a body byte in a field the check compares: an offset, or a time).
+    let fields = [
+        (0x08, 16),
+        (0x08, 0),
+        (0x09 + 1, 0),
+        (0x0D, 0),
+        (0x0E, 1),
+        (0x0B, 26),
+    ];
+    for (opcode, byte) in fields {
+        let r = i.recs.iter().find(|r| r.op == opcode).unwrap();
+        let bad = Damage::Flip {
+            at: r.at + 9 + byte,
+            bit: 1,
+        }
+        .apply(&i.bytes);
+        let err = LogReader::from_bytes("bad.mcap", bad).unwrap_err();
+        assert_eq!(err.offset(), Some(r.at as u64), "{}: {err}", name(opcode));
+    }
 }
 
 /// The invariants that hold for any damage: no reader panics, an error's offset lies within the

@@ -29,6 +29,7 @@ use crate::metadata::MetadataRecord;
 mod compressed;
 mod damage;
 mod fields;
+mod index_check;
 mod indexed;
 mod walk;
 

@@ -561,7 +561,9 @@ impl Walker<'_> {
                 op::CHUNK_INDEX
                 | op::ATTACHMENT_INDEX
                 | op::METADATA_INDEX
-                | op::SUMMARY_OFFSET => {}
+                | op::SUMMARY_OFFSET => {
+                    super::index_check::check(self.bytes, fr.opcode, body, start).map_err(at)?
+                }
                 o if o >= 0x80 => {}
                 o => {
                     return Err(at(Problem::Malformed {
@@ -583,8 +585,8 @@ impl Walker<'_> {
         let attachment_count = f.u32("attachment_count")?;
         let metadata_count = f.u32("metadata_count")?;
         let chunk_count = f.u32("chunk_count")?;
-        f.u64("message_start_time")?;
-        f.u64("message_end_time")?;
+        let start_time = f.u64("message_start_time")?;
+        let end_time = f.u64("message_end_time")?;
         let n = f.len_u32("channel_message_counts")?;
         let counts = f.take(n, "channel_message_counts")?;
         f.end()?;
@@ -592,6 +594,15 @@ impl Walker<'_> {
             return Err(f.bad("channel_message_counts are not (u16, u64) pairs"));
         }
         let o = &self.out;
+        let first = o.tally.values().map(|t| t.first).min();
+        let last = o.tally.values().map(|t| t.last).max();
+        if first.is_some_and(|t| t != start_time) || last.is_some_and(|t| t != end_time) {
+            return Err(f.bad(format!(
+                "says messages from {start_time} to {end_time} ns, the data section holds {} to {}",
+                first.unwrap_or(0),
+                last.unwrap_or(0)
+            )));
+        }
         let checks = [
             ("messages", message_count, o.message_count),
             ("schemas", schema_count.into(), o.schemas.len() as u64),
