@@ -125,7 +125,9 @@ fn intact(bytes: Vec<u8>) -> Intact {
                 // records' length, the records.
                 let clen =
                     u32::from_le_bytes(bytes[body.start + 28..body.start + 32].try_into().unwrap());
-                assert_eq!(clen, 0, "the synthetic log is uncompressed");
+                if clen != 0 {
+                    continue;
+                }
                 let mut p = body.start + 40;
                 while p < body.end {
                     let e = p + 9 + u64_at(&bytes, p + 1) as usize;
@@ -153,6 +155,23 @@ fn intact(bytes: Vec<u8>) -> Intact {
             }
             _ => {}
         }
+    }
+    if reader.chunk_compressions().keys().any(|c| !c.is_empty() && c != "none") {
+        // Compressed: only what the invariants of any damage need (every message, by content).
+        messages = reader
+            .messages()
+            .map(|m| {
+                (
+                    (
+                        m.topic.to_owned(),
+                        m.log_time_ns,
+                        m.sequence,
+                        m.data.to_vec(),
+                    ),
+                    0,
+                )
+            })
+            .collect();
     }
     assert_eq!(messages.len() as u64, reader.message_count());
     Intact {
@@ -783,6 +802,20 @@ mod random {
         LOG.get_or_init(|| intact(synthetic::run_bytes(22, 60).0))
     }
 
+    fn lz4_log() -> &'static Intact {
+        static LOG: std::sync::OnceLock<Intact> = std::sync::OnceLock::new();
+        LOG.get_or_init(|| {
+            let config = cornerbot_runlog::RecorderConfig {
+                compression: cornerbot_runlog::Compression::Lz4,
+                ..synthetic::config(26)
+            };
+            let mut rec =
+                cornerbot_runlog::Recorder::new(std::io::Cursor::new(Vec::new()), config).unwrap();
+            synthetic::record(&mut rec, 26, 60, |_| {}).unwrap();
+            intact(rec.finish().unwrap().into_inner())
+        })
+    }
+
     proptest! {
         #![proptest_config(ProptestConfig { cases: 300, ..ProptestConfig::default() })]
 
@@ -795,6 +828,18 @@ mod random {
                 bad[at.index(n)] ^= 1 << bit;
             }
             let file = Scratch::new("random-flip");
+            prop_assert_eq!(any_damage_invariants(i, &bad, &file), Ok(()));
+        }
+
+        #[test]
+        fn flipped_bits_in_an_lz4_log(flips in proptest::collection::vec((any::<prop::sample::Index>(), 0u8..8), 1..=3)) {
+            let i = lz4_log();
+            let mut bad = i.bytes.clone();
+            for (at, bit) in &flips {
+                let n = bad.len();
+                bad[at.index(n)] ^= 1 << bit;
+            }
+            let file = Scratch::new("random-lz4");
             prop_assert_eq!(any_damage_invariants(i, &bad, &file), Ok(()));
         }
 
