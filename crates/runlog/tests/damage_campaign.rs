@@ -92,6 +92,16 @@ fn records(b: &[u8]) -> Vec<Rec> {
 /// A message of the intact file: (topic, log time, sequence, payload), and the record holding it.
 type Msg = (String, u64, u32, Vec<u8>);
 
+/// A message by its content.
+fn msg(m: &cornerbot_runlog::RawMessage<'_>) -> Msg {
+    (
+        m.topic.to_owned(),
+        m.log_time_ns,
+        m.sequence,
+        m.data.to_vec(),
+    )
+}
+
 /// What the intact file holds, and where.
 struct Intact {
     bytes: Vec<u8>,
@@ -156,22 +166,13 @@ fn intact(bytes: Vec<u8>) -> Intact {
             _ => {}
         }
     }
-    if reader.chunk_compressions().keys().any(|c| !c.is_empty() && c != "none") {
+    if reader
+        .chunk_compressions()
+        .keys()
+        .any(|c| !c.is_empty() && c != "none")
+    {
         // Compressed: only what the invariants of any damage need (every message, by content).
-        messages = reader
-            .messages()
-            .map(|m| {
-                (
-                    (
-                        m.topic.to_owned(),
-                        m.log_time_ns,
-                        m.sequence,
-                        m.data.to_vec(),
-                    ),
-                    0,
-                )
-            })
-            .collect();
+        messages = reader.messages().map(|m| (msg(&m), 0)).collect();
     }
     assert_eq!(messages.len() as u64, reader.message_count());
     Intact {
@@ -361,17 +362,7 @@ fn read_all(bad: &[u8], file: &Scratch) -> Outcome {
                     .notes
                     .push(format!("our reader refuses recover's output: {e}")),
                 Ok(back) => {
-                    let msgs = back
-                        .messages()
-                        .map(|m| {
-                            (
-                                m.topic.to_owned(),
-                                m.log_time_ns,
-                                m.sequence,
-                                m.data.to_vec(),
-                            )
-                        })
-                        .collect();
+                    let msgs = back.messages().map(|m| msg(&m)).collect();
                     let meta = back
                         .metadata()
                         .iter()

@@ -5,7 +5,7 @@ mod common;
 
 use std::path::{Path, PathBuf};
 
-use common::{cornerbot_in, root, text, Scratch};
+use common::{cornerbot_in, paper_robot, text, Scratch};
 
 /// A fresh scratch folder outside the checkout (the system's temporary directory), so that the
 /// search for referenced files up the parents does not reach the repository. Removed when the
@@ -18,15 +18,6 @@ fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
     let p = dir.join(name);
     std::fs::write(&p, text).unwrap();
     p
-}
-
-fn paper_robot() -> String {
-    root()
-        .join("assets/robots/paper.ron")
-        .canonicalize()
-        .unwrap()
-        .display()
-        .to_string()
 }
 
 const U_ROOM: &str = "// A U-shaped room with one island in its left arm.

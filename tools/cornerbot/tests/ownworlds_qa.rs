@@ -6,19 +6,10 @@ mod common;
 
 use std::path::Path;
 
-use common::{cornerbot_in, root, text, Scratch};
+use common::{cornerbot_in, paper_robot, text, Scratch};
 
 fn scratch(name: &str) -> Scratch {
     Scratch::outside("cornerbot-ownworlds", name)
-}
-
-fn paper_robot() -> String {
-    root()
-        .join("assets/robots/paper.ron")
-        .canonicalize()
-        .unwrap()
-        .display()
-        .to_string()
 }
 
 /// The world `world` in `dir/worlds/` and the scenario `dir/file` of it (`sweep --physics DIR`

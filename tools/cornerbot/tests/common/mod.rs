@@ -10,6 +10,17 @@ pub fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
 }
 
+/// The bundled paper robot's description, by absolute path (for scenario files written
+/// outside the repository).
+pub fn paper_robot() -> String {
+    root()
+        .join("assets/robots/paper.ron")
+        .canonicalize()
+        .unwrap()
+        .display()
+        .to_string()
+}
+
 /// `cornerbot ARGS` in `dir`.
 pub fn cornerbot_in(dir: &Path, args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_cornerbot"))
