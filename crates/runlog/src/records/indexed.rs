@@ -28,7 +28,8 @@ pub(crate) struct Index {
     /// Names of the metadata records, by offset (MCAP gives metadata no CRC: the index is
     /// the one thing to check a record against without reading the whole data section).
     metadata_names: BTreeMap<usize, String>,
-    defs: Staged,
+    /// The schemas and channels the summary defines.
+    pub(super) defs: Staged,
     /// Messages per channel, from the statistics record.
     counts: Option<BTreeMap<u16, u64>>,
 }

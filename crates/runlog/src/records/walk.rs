@@ -663,8 +663,11 @@ pub(crate) fn resync(bytes: &[u8], scan: &mut Scan) -> Resynced {
         bytes,
         out: std::mem::take(scan),
     };
-    done.definitions_from_summary = adopt_summary_definitions(&mut w);
-    let indexed = indexed_offsets(bytes);
+    let summary = summary_index(bytes);
+    done.definitions_from_summary = summary
+        .as_ref()
+        .map_or(0, |index| adopt_summary_definitions(&mut w, index));
+    let indexed = summary.as_ref().map(indexed_offsets).unwrap_or_default();
     let first_damage = w.out.damage.clone();
     // With definitions just taken from the summary, the record that failed for want of them is
     // tried again first; after that the search starts past both the last record accepted and
@@ -727,37 +730,33 @@ fn past_damaged_record(w: &Walker<'_>, from: usize) -> Option<usize> {
     (end < w.bytes.len()).then_some(end)
 }
 
-/// The offsets of the data-section records the file's summary indexes (chunks, metadata and
-/// attachment records, and the data end record), when the summary checks ([`index`]: footer,
-/// end magic, the data end just before the summary, its CRC): after damage that breaks the
-/// framing (a length field), the walk resumes at the next of them, so the metadata and
-/// attachments between the damage and the next chunk are kept too. Empty without a summary (a
-/// killed writer's log): then the next chunk is searched for.
-fn indexed_offsets(bytes: &[u8]) -> std::collections::BTreeSet<usize> {
+/// The file's summary ([`index`]: footer, end magic, the data end just before the summary,
+/// its CRC, its records framing and parsing), read once for [`resync`]; `None` without one that
+/// checks (a killed writer's log).
+fn summary_index(bytes: &[u8]) -> Option<super::indexed::Index> {
     let len = bytes.len();
-    let index = len
-        .checked_sub(FOOTER_LEN)
-        .and_then(|at| summary_start(&bytes[at..], len))
-        .and_then(|start| index(&bytes[start.checked_sub(DATA_END_LEN)?..], start, len));
-    let Some(index) = index else {
-        return Default::default();
-    };
+    let start = summary_start(&bytes[len.checked_sub(FOOTER_LEN)?..], len)?;
+    index(&bytes[start.checked_sub(DATA_END_LEN)?..], start, len)
+}
+
+/// The offsets of the data-section records the summary `index` indexes (chunks, metadata and
+/// attachment records, and the data end record): after damage that breaks the framing (a
+/// length field), the walk resumes at the next of them, so the metadata and attachments between
+/// the damage and the next chunk are kept too. Without a summary the next chunk is searched for.
+fn indexed_offsets(index: &super::indexed::Index) -> std::collections::BTreeSet<usize> {
     let records = index.records.iter().map(|r| r.0);
     let chunks = index.chunks.iter().map(|c| c.0);
     let data_end = index.summary_start - DATA_END_LEN;
     chunks.chain(records).chain([data_end]).collect()
 }
 
-/// Take into `w` the schema and channel definitions of the file's summary section that the walk
-/// has not read: the recorder defines each channel once, in the first chunk of its lane, so
-/// without this a damaged first chunk would make every later chunk unreadable ("message on
-/// unknown channel") although the summary, written at the end, repeats the definitions. Used
-/// only when the summary checks (footer and end magic in place, its CRC matching when stored)
-/// and agrees with every definition already read; returns the number of channels taken.
-fn adopt_summary_definitions(w: &mut Walker<'_>) -> u32 {
-    let Some(defs) = summary_definitions(w.bytes) else {
-        return 0;
-    };
+/// Take into `w` the schema and channel definitions of the summary `index` that the walk has
+/// not read: the recorder defines each channel once, in the first chunk of its lane, so without
+/// this a damaged first chunk would make every later chunk unreadable ("message on unknown
+/// channel") although the summary, written at the end, repeats the definitions. Used only when
+/// they agree with every definition already read; returns the number of channels taken.
+fn adopt_summary_definitions(w: &mut Walker<'_>, index: &super::indexed::Index) -> u32 {
+    let defs = &index.defs;
     let agrees = defs
         .schemas
         .iter()
@@ -770,61 +769,16 @@ fn adopt_summary_definitions(w: &mut Walker<'_>) -> u32 {
         return 0;
     }
     let mut taken = 0;
-    for (id, d) in defs.schemas {
-        w.out.schemas.entry(id).or_insert(d);
+    for (id, d) in &defs.schemas {
+        w.out.schemas.entry(*id).or_insert_with(|| d.clone());
     }
-    for (id, d) in defs.channels {
-        if let std::collections::btree_map::Entry::Vacant(e) = w.out.channels.entry(id) {
-            e.insert(d);
+    for (id, d) in &defs.channels {
+        if let std::collections::btree_map::Entry::Vacant(e) = w.out.channels.entry(*id) {
+            e.insert(d.clone());
             taken += 1;
         }
     }
     taken
-}
-
-/// The schema and channel records of the summary section of `bytes`, read from the footer
-/// back: `None` unless the file ends with a footer and the end magic, the footer points to a
-/// summary, the summary's CRC matches (when stored) and its records frame and parse.
-fn summary_definitions(bytes: &[u8]) -> Option<Staged> {
-    // Footer: opcode, length, summary_start, summary_offset_start, summary_crc.
-    const FOOTER: usize = 1 + 8 + 8 + 8 + 4;
-    let end = bytes.len().checked_sub(MAGIC.len())?;
-    let footer_at = end.checked_sub(FOOTER)?;
-    if !bytes.ends_with(MAGIC) || bytes[footer_at] != op::FOOTER {
-        return None;
-    }
-    let fr = frame(bytes, footer_at, end).ok()?;
-    if fr.body.end != end {
-        return None;
-    }
-    let mut f = Fields::new(&bytes[fr.body.clone()], "footer");
-    let start = usize::try_from(f.u64("summary_start").ok()?).ok()?;
-    f.u64("summary_offset_start").ok()?;
-    let crc_at = fr.body.start + f.pos;
-    let crc = f.u32("summary_crc").ok()?;
-    if start < MAGIC.len() || start >= footer_at {
-        return None;
-    }
-    if crc != 0 && crc32fast::hash(&bytes[start..crc_at]) != crc {
-        return None;
-    }
-    let reader = Walker {
-        bytes,
-        out: Scan::default(),
-    };
-    let mut defs = Staged::default();
-    let mut pos = start;
-    while pos < footer_at {
-        let fr = frame(bytes, pos, footer_at).ok()?;
-        let body = &bytes[fr.body.clone()];
-        match fr.opcode {
-            op::SCHEMA => reader.define_schema(&mut defs, body).ok()?,
-            op::CHANNEL => reader.define_channel(&mut defs, body).ok()?,
-            _ => {}
-        }
-        pos = fr.body.end;
-    }
-    Some(defs)
 }
 
 /// The first offset from `from` where a chunk or attachment record frames, has a stored CRC,
