@@ -342,8 +342,35 @@ def recompute(topics, metadata, attachments, log_path):
 
     # Match every corner event's detection to the true circuit (docs/json-outputs.md
     # `corners[]`, `detection`; crates/testbed/src/scored_run.rs module docs).
+    events = [ns for ns, _ in topics["/cornerbot/corners"]]
+
+    def passes(last, from_ns, to_ns):
+        """True corners passed undetected from the match at `last` (its event at `from_ns`, None:
+        the start) up to `to_ns` (exclusive; None: the end): the next in order, each once the
+        true pose has come within the tolerance and left it again with no detection waiting for
+        its event (scored_run.rs module docs). From the /ground_truth samples, which the frames'
+        own poses may cross a disc's edge between."""
+        passed, inside = 0, False
+        lo = 0 if from_ns is None else bisect.bisect_right(truth.t, from_ns)
+        hi = len(truth.t) if to_ns is None else bisect.bisect_left(truth.t, to_ns)
+        for i in range(lo, hi):
+            t = truth.t[i]
+            k = bisect.bisect_right(detections, t)
+            last_det = detections[k - 1] if k else None
+            k = bisect.bisect_right(events, t)
+            last_ev = events[k - 1] if k else None
+            pending = last_det is not None and (last_ev is None or last_det > last_ev)
+            kind, pos, _turn = corners_true[(last + passed + 1) % n]
+            if math.hypot(pos[0] - truth.x[i], pos[1] - truth.y[i]) <= tolerance:
+                inside = True
+            elif inside and not pending:
+                inside = False
+                passed += 1
+        return passed
+
     detected = correct = spurious = missed = 0
     last = 0 if leaves_corner_0 else None
+    last_match_ns = None
     out_corners = []
     prev_ns, prev_frame = None, 0
     for ns, ev in topics["/cornerbot/corners"]:
@@ -368,6 +395,11 @@ def recompute(topics, metadata, attachments, log_path):
                 last = j
             else:
                 advance = (j - last) % n
+                # Corners passed since the last match lie before this one: whole laps of
+                # them make the step longer (scored_run.rs module docs).
+                p = passes(last, last_match_ns, ns) if n else 0
+                if p > 0 and p + 1 >= advance:
+                    advance += n * ((p + 1 - advance) // n)
                 if advance == 0:
                     dup = True
                 else:
@@ -378,6 +410,7 @@ def recompute(topics, metadata, attachments, log_path):
             else:
                 correct += 1
                 missed += miss
+                last_match_ns = ns
         if ns not in frame_index:
             raise InputError(f"{log_path}: corner event at {ns} ns has no frame at that time")
         fi = frame_index[ns]
@@ -395,30 +428,9 @@ def recompute(topics, metadata, attachments, log_path):
         })
         prev_ns, prev_frame = ns, fi
 
-    # Corners passed undetected after the last match (or from the start): the next in order,
-    # each once the true pose has come within the tolerance and left it again with no detection
-    # waiting for its event (scored_run.rs module docs). From the /ground_truth samples, which
-    # the frames' own poses may cross a disc's edge between.
+    # Corners passed undetected after the last match (or from the start) are missed too.
     if last is not None and n:
-        events = [ns for ns, _ in topics["/cornerbot/corners"]]
-        from_ns = None
-        for c in out_corners:
-            if c["true_corner"] is not None and not c["duplicate"]:
-                from_ns = c["log_ns"]
-        passed, inside = 0, False
-        for i, t in enumerate(truth.t):
-            if from_ns is not None and t <= from_ns:
-                continue
-            last_det = max((d for d in detections if d <= t), default=None)
-            last_ev = max((e for e in events if e <= t), default=None)
-            pending = last_det is not None and (last_ev is None or last_det > last_ev)
-            kind, pos, _turn = corners_true[(last + passed + 1) % n]
-            if math.hypot(pos[0] - truth.x[i], pos[1] - truth.y[i]) <= tolerance:
-                inside = True
-            elif inside and not pending:
-                inside = False
-                passed += 1
-        missed += passed
+        missed += passes(last, last_match_ns, None)
 
     precision = 1.0 if detected == 0 else correct / detected
     recall = 1.0 if correct + missed == 0 else correct / (correct + missed)

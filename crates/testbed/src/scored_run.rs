@@ -16,11 +16,16 @@
 //!   [`ScoredRunParams::match_tolerance`]; unmatched detections are spurious. Matched corners are
 //!   unwrapped along the circuit (the robot goes round in order): a step of `k > 1` corners means
 //!   `k − 1` corners were missed; a step of 0 (the same corner twice) counts as spurious.
-//!   After the last matched detection (or from the start, when nothing matched), a true corner
-//!   counts as missed once the robot's true pose has come within the tolerance of it and left
-//!   again with no detection under way: the next corners in order, so that a run that follows
+//!   From each matched detection (or from the start, when nothing matched yet), a true corner
+//!   counts as *passed* once the robot's true pose has come within the tolerance of it and left
+//!   again with no detection under way: the next corners in order. So a run that follows
 //!   shallow corners round as one wall (a hexagon's) scores the corners it passed as missed
-//!   instead of recall 1 with nothing detected.
+//!   instead of recall 1 with nothing detected. A step of `a` corners (0 ≤ a < n, n corners
+//!   round the circuit) after `p` passes is `a + n·⌊max(0, p + 1 − a)/n⌋`: whole laps of passes make
+//!   it longer, so in a room whose only detectable corner is met once a lap, each lap's
+//!   detection is correct (not the same corner twice) and the others are missed, while a pose
+//!   that leaves a corner's disc and swings back into it (one pass too many) makes no lap of it.
+//!   The corners passed after the last match are missed too.
 //!   Precision = correct detections / detections; recall = correct detections / (correct + missed).
 //! - Odometry error per edge: the event's `path_length` against the robot's true travel between
 //!   the same two frames (`Truth::path_length`); the heading change against the true turn of the
@@ -315,7 +320,15 @@ impl Matcher<'_> {
                 (false, 0)
             }
             Some(last) => {
-                let advance = (j as u64 + n - last % n) % n;
+                let mut advance = (j as u64 + n - last % n) % n;
+                // The corners passed undetected since the last match lie before this one, so
+                // when they go round to it (a whole lap or more, e.g. in a room whose only
+                // detectable corner is met once a lap) the step is that many laps longer. Only
+                // whole laps of passes count: a pose that leaves a corner's disc and comes back
+                // (a wide swing) passes it once too often, and must not make a lap of it.
+                if self.passed > 0 && self.passed + 1 >= advance {
+                    advance += n * ((self.passed + 1 - advance) / n);
+                }
                 if advance == 0 {
                     (true, 0)
                 } else {

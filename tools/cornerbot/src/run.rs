@@ -233,10 +233,14 @@ fn summary(scenario: &Scenario, r: &PhysicsRunResult, wall_s: f64) -> String {
             n => format!("{n} hypotheses"),
         }
     );
+    // A turn is scored only between two consecutive true corners both detected.
+    let turns = match r.edges.turns {
+        0 => "no turn between consecutive detected corners to score".to_owned(),
+        _ => format!("turn error RMS {:.1}°", r.edges.turn_rms_deg),
+    };
     s += &format!(
-        "odometry: edge length error RMS {:.1} %, turn error RMS {:.1}°; wall contacts {}\n",
+        "odometry: edge length error RMS {:.1} %, {turns}; wall contacts {}\n",
         100.0 * r.edges.rms_relative,
-        r.edges.turn_rms_deg,
         r.wall_contacts
     );
     s += &format!(
