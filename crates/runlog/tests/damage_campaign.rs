@@ -408,8 +408,8 @@ fn judge(i: &Intact, rec: &Rec, d: &Damage, o: &Outcome) -> Vec<String> {
     }
     // Where the error should point: at the damaged record (a cut file: at or before the cut),
     // or, for what only a whole-section checksum or count covers, at the record that checks it
-    // (FORMAT.md, "Reading"): the data end (data-section CRC: the header, metadata and message
-    // index contents, a record whose opcode became an unknown one and is skipped), the
+    // (FORMAT.md, "Reading"): the data end (data-section CRC: the header and metadata
+    // contents, a record whose opcode became an unknown one and is skipped), the
     // statistics record (counts: a duplicated record), a summary offset (its group: a summary
     // record duplicated or turned into another kind) or the footer (summary CRC: a summary
     // record's contents no index check covers). An insertion moves those records by its length.

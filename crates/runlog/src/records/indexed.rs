@@ -72,10 +72,7 @@ pub(crate) fn index(tail: &[u8], summary_start: usize, len: usize) -> Option<Ind
     if tail[0] != op::DATA_END || tail[1..9] != 4u64.to_le_bytes() {
         return None;
     }
-    let w = Walker {
-        bytes: tail,
-        out: Scan::default(),
-    };
+    let w = Walker::new(tail, Scan::default());
     let mut index = Index {
         summary_start,
         chunks: Vec::new(),
@@ -230,10 +227,7 @@ pub(crate) fn indexed_record(bytes: &[u8], known: &mut Scan) -> Option<IndexedRe
     if fr.body.end != bytes.len() {
         return None;
     }
-    let mut w = Walker {
-        bytes,
-        out: std::mem::take(known),
-    };
+    let mut w = Walker::new(bytes, std::mem::take(known));
     let out = match fr.opcode {
         op::CHUNK => w.chunk(0, fr.body.clone()).ok().and_then(|staged| {
             // The summary defines every channel and schema.
@@ -277,13 +271,13 @@ pub(crate) fn scan_indexed(
     pieces: &[Piece],
     wanted: &[u16],
 ) -> Option<Scan> {
-    let mut w = Walker {
+    let mut w = Walker::new(
         bytes,
-        out: Scan {
+        Scan {
             len: len as u64,
             ..Scan::default()
         },
-    };
+    );
     let (head, rest) = pieces.split_first()?;
     if head.file != 0 || head.at != 0 || !bytes[..head.len].starts_with(MAGIC) {
         return None;

@@ -26,6 +26,9 @@ pub(super) struct Staged {
     pub(super) compression: String,
     /// A compressed chunk's records, decompressed (its messages' data are ranges in it).
     pub(super) inflated: Option<Vec<u8>>,
+    /// Each message of a chunk as its message index names it: (channel, log time, offset in
+    /// the chunk's uncompressed records), in record order.
+    pub(super) indexed: Vec<(u16, u64, u64)>,
 }
 
 impl Staged {
@@ -43,9 +46,28 @@ impl Staged {
 pub(super) struct Walker<'a> {
     pub(super) bytes: &'a [u8],
     pub(super) out: Scan,
+    /// The chunk the message indexes being read belong to (`None` once another record came).
+    after_chunk: Option<ChunkMessages>,
 }
 
-impl Walker<'_> {
+/// A chunk's messages, for checking the message indexes after it.
+struct ChunkMessages {
+    /// The chunk record's file offset.
+    at: usize,
+    /// (channel, offset in the uncompressed records, log time), sorted.
+    messages: Vec<(u16, u64, u64)>,
+    /// The message index of each channel seen so far.
+    seen: Vec<u16>,
+}
+
+impl<'a> Walker<'a> {
+    pub(super) fn new(bytes: &'a [u8], out: Scan) -> Self {
+        Walker {
+            bytes,
+            out,
+            after_chunk: None,
+        }
+    }
     fn schema(&self, staged: &Staged, id: u16) -> bool {
         self.out.schemas.contains_key(&id) || staged.schemas.contains_key(&id)
     }
@@ -286,14 +308,21 @@ impl Walker<'_> {
             let r = match fr.opcode {
                 op::SCHEMA => self.define_schema(staged, b),
                 op::CHANNEL => self.define_channel(staged, b),
-                op::MESSAGE => self.message(
-                    staged,
-                    bytes,
-                    fr.body.clone(),
-                    offset,
-                    chunk,
-                    compressed.is_some(),
-                ),
+                op::MESSAGE => self
+                    .message(
+                        staged,
+                        bytes,
+                        fr.body.clone(),
+                        offset,
+                        chunk,
+                        compressed.is_some(),
+                    )
+                    .map(|()| {
+                        if let Some(m) = staged.messages.last() {
+                            let at = (p - range.start) as u64;
+                            staged.indexed.push((m.channel_id, m.log_time, at));
+                        }
+                    }),
                 o if o >= 0x80 => Ok(()),
                 o => Err(Problem::Malformed {
                     record: record_name(o),
@@ -369,6 +398,7 @@ impl Walker<'_> {
         let len = self.bytes.len();
         let mut pos = start;
         let mut first = !resumed;
+        self.after_chunk = None;
         loop {
             let at = |problem| Damage {
                 offset: pos as u64,
@@ -384,6 +414,9 @@ impl Walker<'_> {
                     record: record_name(fr.opcode),
                     reason: "the first record must be the header".into(),
                 }));
+            }
+            if fr.opcode != op::MESSAGE_INDEX {
+                self.after_chunk = None;
             }
             match fr.opcode {
                 op::HEADER if first => {
@@ -411,17 +444,30 @@ impl Walker<'_> {
                     self.commit(staged, pos);
                 }
                 op::CHUNK => {
-                    let staged = self.chunk(pos, fr.body.clone())?;
+                    let mut staged = self.chunk(pos, fr.body.clone())?;
+                    let mut messages: Vec<_> = std::mem::take(&mut staged.indexed)
+                        .into_iter()
+                        .map(|(channel, log_time, offset)| (channel, offset, log_time))
+                        .collect();
+                    messages.sort_unstable();
                     self.commit_chunk(staged, pos);
+                    self.after_chunk = Some(ChunkMessages {
+                        at: pos,
+                        messages,
+                        seen: Vec::new(),
+                    });
                 }
                 op::MESSAGE_INDEX => {
                     let mut f = Fields::new(body, "message index");
-                    f.u16("channel_id").map_err(at)?;
+                    let channel = f.u16("channel_id").map_err(at)?;
                     let n = f.len_u32("records").map_err(at)?;
-                    f.take(n, "records").map_err(at)?;
+                    let records = f.take(n, "records").map_err(at)?;
                     f.end().map_err(at)?;
                     if n % 16 != 0 {
                         return Err(at(f.bad("records are not (u64, u64) pairs")));
+                    }
+                    if let Some(chunk) = &mut self.after_chunk {
+                        check_message_index(chunk, channel, records).map_err(at)?;
                     }
                 }
                 op::ATTACHMENT => self.attachment(pos, fr.body.clone()).map_err(at)?,
@@ -659,10 +705,7 @@ impl Walker<'_> {
 /// the run. The summary's other records are not used (`recover` writes its own).
 pub(crate) fn resync(bytes: &[u8], scan: &mut Scan) -> Resynced {
     let mut done = Resynced::default();
-    let mut w = Walker {
-        bytes,
-        out: std::mem::take(scan),
-    };
+    let mut w = Walker::new(bytes, std::mem::take(scan));
     let summary = summary_index(bytes);
     done.definitions_from_summary = summary
         .as_ref()
@@ -704,6 +747,58 @@ pub(crate) fn resync(bytes: &[u8], scan: &mut Scan) -> Resynced {
     done
 }
 
+/// A message index after the chunk `chunk` against it: every entry names a message of its
+/// channel at that offset with that log time, each message of the channel once, and no channel
+/// has two indexes. Indexed readers (Foxglove's) find messages by these entries alone, so a
+/// wrong one is damage at this record, not only the data-section CRC's mismatch further on.
+fn check_message_index(
+    chunk: &mut ChunkMessages,
+    channel: u16,
+    records: &[u8],
+) -> Result<(), Problem> {
+    let bad = |reason: String| Problem::Malformed {
+        record: "message index",
+        reason,
+    };
+    if chunk.seen.contains(&channel) {
+        return Err(bad(format!(
+            "a second message index of channel {channel} after the chunk at byte {}",
+            chunk.at
+        )));
+    }
+    chunk.seen.push(channel);
+    let from = chunk.messages.partition_point(|m| m.0 < channel);
+    let of_channel = &chunk.messages[from..chunk.messages.partition_point(|m| m.0 <= channel)];
+    let mut found = vec![false; of_channel.len()];
+    for (k, entry) in records.chunks_exact(16).enumerate() {
+        let word = |i: usize| u64::from_le_bytes(entry[i..i + 8].try_into().unwrap_or([0; 8]));
+        let (log_time, offset) = (word(0), word(8));
+        let hit = of_channel
+            .binary_search_by(|m| m.1.cmp(&offset))
+            .ok()
+            .filter(|&i| of_channel[i].2 == log_time && !found[i]);
+        match hit {
+            Some(i) => found[i] = true,
+            None => {
+                return Err(bad(format!(
+                    "entry {k} (log time {log_time}, offset {offset}) names no message of \
+                     channel {channel} in the chunk at byte {} (or names one twice)",
+                    chunk.at
+                )))
+            }
+        }
+    }
+    let listed = records.len() / 16;
+    if listed != of_channel.len() {
+        return Err(bad(format!(
+            "lists {listed} of the {} messages of channel {channel} in the chunk at byte {}",
+            of_channel.len(),
+            chunk.at
+        )));
+    }
+    Ok(())
+}
+
 /// What [`resync`] did.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub(crate) struct Resynced {
@@ -717,17 +812,47 @@ pub(crate) struct Resynced {
 }
 
 /// The record after the damaged one at `from`, when that is a chunk or attachment whose checksum
-/// alone failed: its fields (lengths included) parsed and agreed with its record length, so its
-/// end is where the next record starts, and the records between it and the next chunk are kept
-/// (searching for the next chunk would skip them).
+/// alone failed, or a message index whose entries do not fit its chunk: its fields (lengths
+/// included) parsed and agreed with its record length, so its end is where the next record
+/// starts, and the records between it and the next chunk are kept (searching for the next chunk
+/// would skip them).
 fn past_damaged_record(w: &Walker<'_>, from: usize) -> Option<usize> {
     let d = w.out.damage.as_ref()?;
-    let crc_only = d.offset == from as u64 && matches!(d.problem, Problem::BadCrc { .. });
-    if !crc_only || !matches!(w.bytes.get(from), Some(&(op::CHUNK | op::ATTACHMENT))) {
+    let here = d.offset == from as u64;
+    let crc_only = here && matches!(d.problem, Problem::BadCrc { .. });
+    // A message index whose entries do not fit its chunk: the chunk is whole, and `recover`
+    // writes indexes of its own.
+    let index = here
+        && matches!(
+            d.problem,
+            Problem::Malformed {
+                record: "message index",
+                ..
+            }
+        );
+    let kind = w.bytes.get(from).copied();
+    let stepped = (crc_only && matches!(kind, Some(op::CHUNK | op::ATTACHMENT)))
+        || (index && kind == Some(op::MESSAGE_INDEX));
+    if !stepped {
         return None;
     }
-    let end = frame(w.bytes, from, w.bytes.len()).ok()?.body.end;
-    (end < w.bytes.len()).then_some(end)
+    let body = frame(w.bytes, from, w.bytes.len()).ok()?.body;
+    // Only an index whose fields fill its record exactly: with a damaged length (a field that
+    // no longer parses), its end is no record's start.
+    if index && !index_fields_fit(&w.bytes[body.clone()]) {
+        return None;
+    }
+    (body.end < w.bytes.len()).then_some(body.end)
+}
+
+/// A message index body's fields parse and fill it: channel id, records length, whole pairs.
+fn index_fields_fit(body: &[u8]) -> bool {
+    let mut f = Fields::new(body, "message index");
+    f.u16("channel_id").is_ok()
+        && f.len_u32("records")
+            .and_then(|n| f.take(n, "records").map(|r| r.len() % 16 == 0))
+            .unwrap_or(false)
+        && f.end().is_ok()
 }
 
 /// The file's summary ([`index`]: footer, end magic, the data end just before the summary,
@@ -814,14 +939,14 @@ pub(crate) fn count(bytes: &[u8]) -> Scan {
 }
 
 fn walk(bytes: &[u8], count_only: bool) -> Scan {
-    let mut w = Walker {
+    let mut w = Walker::new(
         bytes,
-        out: Scan {
+        Scan {
             len: bytes.len() as u64,
             count_only,
             ..Scan::default()
         },
-    };
+    );
     if !bytes.starts_with(MAGIC) {
         let problem = if bytes.is_empty() {
             Problem::Empty
@@ -878,10 +1003,7 @@ pub(crate) fn kept_source<E>(
     let Some(&pos) = scan.sources.get(i) else {
         return Ok(());
     };
-    let w = Walker {
-        bytes,
-        out: std::mem::take(scan),
-    };
+    let w = Walker::new(bytes, std::mem::take(scan));
     let result = (|| {
         let changed = Err(Rewalk::Changed(pos));
         let Ok(p) = usize::try_from(pos) else {
