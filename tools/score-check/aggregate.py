@@ -193,27 +193,39 @@ def main(argv=None):
     k, noises = header["runs"], header["noises"]
     names = [s["name"] for s in header["scenarios"]]
     m = len(noises)
+    # A sweep of several variants runs the whole table once per variant (`variants`).
+    variants = header.get("variants") or [None]
+    block = len(names) * m * k
 
-    def cell(s, p):
-        # Jobs are laid out scenario → noise → run (docs/sharding.md, physics_sweep.rs).
-        return [jobs[(s * m + p) * k + r] for r in range(k)]
+    def cell(s, p, v=0):
+        # Jobs are laid out (variant →) scenario → noise → run (docs/sharding.md).
+        return [jobs[v * block + (s * m + p) * k + r] for r in range(k)]
+
+    def of(group):
+        v = variants.index(group.get("variant"))
+        return v, "" if variants == [None] else f"variant {variants[v]}, "
 
     out, bad, groups = [], 0, 0
     if kind == "physics_sweep":
         for c in table["cells"]:
-            s, p = names.index(c["scenario"]), noises.index(c["noise"])
-            bad += compare_stats(f"cell {c['scenario']} × {c['noise']}", stats(cell(s, p)),
-                                 c["stats"], out)
+            (v, label), s, p = of(c), names.index(c["scenario"]), noises.index(c["noise"])
+            bad += compare_stats(f"cell {label}{c['scenario']} × {c['noise']}",
+                                 stats(cell(s, p, v)), c["stats"], out)
             groups += 1
         for t in table["scenario_totals"]:
-            s = names.index(t["name"])
-            runs = [r for p in range(m) for r in cell(s, p)]
-            bad += compare_stats(f"scenario {t['name']}", stats(runs), t["stats"], out)
+            (v, label), s = of(t), names.index(t["name"])
+            runs = [r for p in range(m) for r in cell(s, p, v)]
+            bad += compare_stats(f"scenario {label}{t['name']}", stats(runs), t["stats"], out)
             groups += 1
         for t in table["noise_totals"]:
-            p = noises.index(t["name"])
-            runs = [r for s in range(len(names)) for r in cell(s, p)]
-            bad += compare_stats(f"noise {t['name']}", stats(runs), t["stats"], out)
+            (v, label), p = of(t), noises.index(t["name"])
+            runs = [r for s in range(len(names)) for r in cell(s, p, v)]
+            bad += compare_stats(f"noise {label}{t['name']}", stats(runs), t["stats"], out)
+            groups += 1
+        for t in table.get("variant_totals", []):
+            v, _ = of(t)
+            runs = [jobs[j] for j in range(v * block, (v + 1) * block)]
+            bad += compare_stats(f"variant {t['name']}", stats(runs), t["stats"], out)
             groups += 1
         bad += compare_stats("overall", stats([jobs[j] for j in range(total)]),
                              table["overall"], out)

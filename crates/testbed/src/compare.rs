@@ -47,6 +47,7 @@ impl CompareConfig {
             seed: self.seed,
             params: self.params.clone(),
             logs: self.logs.clone(),
+            variants: Vec::new(),
         }
     }
 }

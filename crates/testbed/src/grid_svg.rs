@@ -336,13 +336,34 @@ pub fn sweep_grids(result: &SweepResult) -> Vec<OutcomeGrid> {
         .collect()
 }
 
-/// The physics sweep: rows noise profiles, columns scenarios.
+/// The physics sweep: rows noise profiles, columns scenarios (of the first variant, in a sweep
+/// of variants: [`physics_grids`] draws each).
 #[must_use]
 pub fn physics_grid(result: &PhysicsSweepResult) -> OutcomeGrid {
+    variant_grid(result, result.header.variants.first().copied())
+}
+
+/// The physics sweep's grids: one, or one per variant in a sweep of variants.
+#[must_use]
+pub fn physics_grids(result: &PhysicsSweepResult) -> Vec<OutcomeGrid> {
+    result
+        .tables()
+        .into_iter()
+        .map(|v| variant_grid(result, v))
+        .collect()
+}
+
+/// The grid of `variant`'s cells (`None`: a sweep without variants).
+fn variant_grid(result: &PhysicsSweepResult, variant: Option<crate::Variant>) -> OutcomeGrid {
     let h = &result.header;
     let scenarios: Vec<String> = h.scenarios.iter().map(|s| s.name.clone()).collect();
     OutcomeGrid {
-        title: format!("Physics sweep: {} runs a cell, seed {}", h.runs, h.seed),
+        title: format!(
+            "Physics sweep{}: {} runs a cell, seed {}",
+            variant.map_or(String::new(), |v| format!(", variant {v}")),
+            h.runs,
+            h.seed
+        ),
         settings: crate::physics_sweep::mapper_settings_line(h),
         row_heading: "noise".into(),
         rows: h.noises.clone(),
@@ -353,7 +374,7 @@ pub fn physics_grid(result: &PhysicsSweepResult) -> OutcomeGrid {
             .map(|n| {
                 scenarios
                     .iter()
-                    .map(|s| result.cell(s, n).map(|c| c.stats.counts))
+                    .map(|s| result.variant_cell(variant, s, n).map(|c| c.stats.counts))
                     .collect()
             })
             .collect(),
@@ -363,11 +384,11 @@ pub fn physics_grid(result: &PhysicsSweepResult) -> OutcomeGrid {
                 result
                     .scenario_totals
                     .iter()
-                    .find(|t| &t.name == s)
+                    .find(|t| t.variant == variant && &t.name == s)
                     .map(|t| t.stats.counts)
             })
             .collect(),
-        overall: Some(result.overall.counts),
+        overall: Some(result.overall_of(variant).counts),
     }
 }
 

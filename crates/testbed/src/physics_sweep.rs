@@ -13,6 +13,13 @@
 //! on sharding ([`crate::shard`]). The scenario file's own `seed` is replaced, and so is its
 //! `noise`, except in the row [`NoiseRow::Own`], where every scenario keeps the noise its file
 //! gives (e.g. a `Custom(…)` profile).
+//!
+//! With [`PhysicsSweepConfig::variants`], every mapper variant runs the whole table: jobs are
+//! laid out variant → scenario → profile → run, and a cell's runs have the same seeds under
+//! every variant (the seed never names the variant), so two variants see the same scenario and
+//! noise and differ by the variant alone. Each variant's run is a run of its own, as the
+//! mapper decides when a run stops. Without variants the layout and every output are as they
+//! were before variants existed.
 
 use std::fmt::Write as _;
 use std::path::PathBuf;
@@ -29,7 +36,7 @@ use crate::physics_run::{
 use crate::scenario::{Limits, PhysicsTiming, Scenario};
 use crate::seed::{name_hash, run_seed};
 use crate::sweep_log::{SweepLogError, SweepLogs};
-use crate::{Outcome, OutcomeCounts};
+use crate::{Outcome, OutcomeCounts, Variant};
 use behaviors::BehaviorParams;
 use mapper::MapperParams;
 
@@ -97,6 +104,12 @@ pub struct PhysicsSweepConfig {
     /// Record every run to its own MCAP log ([`crate::sweep_log`]); `None`: no logs. The
     /// results are the same either way.
     pub logs: Option<SweepLogs>,
+    /// Mapper variants to run side by side, each over every scenario's mapper settings
+    /// ([`Variant::apply`]): the whole table once per variant, its cells and totals labelled
+    /// with it, its logs named with it. Empty: the scenarios' settings as they are, unlabelled
+    /// (`cornerbot` gives a single `--variant` as a mapper override instead, so that such a
+    /// sweep's outputs stay as they were).
+    pub variants: Vec<Variant>,
 }
 
 /// Why a physics sweep could not be done.
@@ -115,6 +128,19 @@ pub enum PhysicsSweepError {
     /// Two noise profiles share a name.
     #[error("the noise profile `{0}` is given twice")]
     DuplicateNoise(String),
+    /// A variant is given twice (its grid would be the other's).
+    #[error("the variant `{0}` is given twice")]
+    DuplicateVariant(Variant),
+    /// A variant's settings do not apply over a scenario's mapper settings.
+    #[error("scenario {scenario}, variant {variant}: {source}")]
+    Variant {
+        /// Scenario name.
+        scenario: String,
+        /// The variant.
+        variant: Variant,
+        /// Why.
+        source: crate::mapper_overrides::OverrideError,
+    },
     /// A noise profile with invalid parameters.
     #[error("noise profile `{name}`: `{field}`: {reason}")]
     Noise {
@@ -126,12 +152,14 @@ pub enum PhysicsSweepError {
         reason: String,
     },
     /// One run failed.
-    #[error("scenario {scenario}, noise {noise}, run {run} (seed {seed}): {source}")]
+    #[error("scenario {scenario}, noise {noise}{}, run {run} (seed {seed}): {source}", variant.map_or(String::new(), |v| format!(", variant {v}")))]
     Run {
         /// Scenario name.
         scenario: String,
         /// Noise profile name.
         noise: String,
+        /// The variant, in a sweep of variants.
+        variant: Option<Variant>,
         /// Run number within the cell.
         run: u32,
         /// The run's seed.
@@ -279,6 +307,10 @@ pub struct PhysicsSweepHeader {
     pub noise_params: Vec<Option<NoiseParams>>,
     /// Settings of every run.
     pub params: PhysicsRunParams,
+    /// The mapper variants run side by side ([`PhysicsSweepConfig::variants`]), each over the
+    /// mapper settings of `scenarios`; left out when none were.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub variants: Vec<Variant>,
 }
 
 /// What the table needs of one physics run (a shard stores these).
@@ -476,9 +508,12 @@ impl PhysicsStats {
     }
 }
 
-/// One cell: a scenario under one noise profile.
+/// One cell: a scenario under one noise profile (under one variant).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct PhysicsCell {
+    /// The variant, in a sweep of variants; left out otherwise.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub variant: Option<Variant>,
     /// Scenario name.
     pub scenario: String,
     /// Noise profile name.
@@ -487,9 +522,12 @@ pub struct PhysicsCell {
     pub stats: PhysicsStats,
 }
 
-/// Totals over one scenario or one profile.
+/// Totals over one scenario or one profile (of one variant), or over one variant.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct PhysicsTotal {
+    /// The variant, in a sweep of variants; left out otherwise.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub variant: Option<Variant>,
     /// The scenario or profile name.
     pub name: String,
     /// Statistics of its runs.
@@ -501,65 +539,125 @@ pub struct PhysicsTotal {
 pub struct PhysicsSweepResult {
     /// What was swept.
     pub header: PhysicsSweepHeader,
-    /// Every cell, ordered scenario → noise profile.
+    /// Every cell, ordered (variant →) scenario → noise profile.
     pub cells: Vec<PhysicsCell>,
-    /// Totals per scenario, in column order.
+    /// Totals per scenario, in column order (per variant, then scenario).
     pub scenario_totals: Vec<PhysicsTotal>,
-    /// Totals per noise profile, in row order.
+    /// Totals per noise profile, in row order (per variant, then profile).
     pub noise_totals: Vec<PhysicsTotal>,
-    /// Totals over every run.
+    /// Totals over every run (of every variant).
     pub overall: PhysicsStats,
+    /// Totals per variant, in the header's order (`name` the variant's); left out without
+    /// variants.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub variant_totals: Vec<PhysicsTotal>,
 }
 
 impl PhysicsSweepResult {
-    /// The table from every run's summary in job order (scenario → profile → run).
+    /// The table from every run's summary in job order ((variant →) scenario → profile → run).
     #[must_use]
     pub fn assemble(header: PhysicsSweepHeader, runs: &[PhysicsRunSummary]) -> Self {
-        let (k, m) = (header.runs as usize, header.noises.len());
-        let cell_runs = |s: usize, p: usize| &runs[(s * m + p) * k..(s * m + p + 1) * k];
-        let mut cells = Vec::new();
-        for (s, info) in header.scenarios.iter().enumerate() {
-            for (p, noise) in header.noises.iter().enumerate() {
-                cells.push(PhysicsCell {
-                    scenario: info.name.clone(),
-                    noise: noise.clone(),
-                    stats: PhysicsStats::of(cell_runs(s, p)),
+        let (k, m, n) = (
+            header.runs as usize,
+            header.noises.len(),
+            header.scenarios.len(),
+        );
+        // `None`: the one table of a sweep without variants.
+        let variants: Vec<Option<Variant>> = if header.variants.is_empty() {
+            vec![None]
+        } else {
+            header.variants.iter().copied().map(Some).collect()
+        };
+        let (mut cells, mut scenario_totals, mut noise_totals) =
+            (Vec::new(), Vec::new(), Vec::new());
+        let mut variant_totals = Vec::new();
+        for (v, &variant) in variants.iter().enumerate() {
+            let of_variant = &runs[v * n * m * k..(v + 1) * n * m * k];
+            let cell_runs = |s: usize, p: usize| &of_variant[(s * m + p) * k..(s * m + p + 1) * k];
+            for (s, info) in header.scenarios.iter().enumerate() {
+                for (p, noise) in header.noises.iter().enumerate() {
+                    cells.push(PhysicsCell {
+                        variant,
+                        scenario: info.name.clone(),
+                        noise: noise.clone(),
+                        stats: PhysicsStats::of(cell_runs(s, p)),
+                    });
+                }
+            }
+            scenario_totals.extend(header.scenarios.iter().enumerate().map(|(s, info)| {
+                PhysicsTotal {
+                    variant,
+                    name: info.name.clone(),
+                    stats: PhysicsStats::of((0..m).flat_map(|p| cell_runs(s, p))),
+                }
+            }));
+            noise_totals.extend(
+                header
+                    .noises
+                    .iter()
+                    .enumerate()
+                    .map(|(p, noise)| PhysicsTotal {
+                        variant,
+                        name: noise.clone(),
+                        stats: PhysicsStats::of((0..n).flat_map(|s| cell_runs(s, p))),
+                    }),
+            );
+            if let Some(v) = variant {
+                variant_totals.push(PhysicsTotal {
+                    variant,
+                    name: v.name().to_string(),
+                    stats: PhysicsStats::of(of_variant),
                 });
             }
         }
-        let scenario_totals = header
-            .scenarios
-            .iter()
-            .enumerate()
-            .map(|(s, info)| PhysicsTotal {
-                name: info.name.clone(),
-                stats: PhysicsStats::of((0..m).flat_map(|p| cell_runs(s, p))),
-            })
-            .collect();
-        let noise_totals = header
-            .noises
-            .iter()
-            .enumerate()
-            .map(|(p, noise)| PhysicsTotal {
-                name: noise.clone(),
-                stats: PhysicsStats::of((0..header.scenarios.len()).flat_map(|s| cell_runs(s, p))),
-            })
-            .collect();
         Self {
             overall: PhysicsStats::of(runs),
             header,
             cells,
             scenario_totals,
             noise_totals,
+            variant_totals,
         }
     }
 
-    /// The cell of a scenario and a profile.
+    /// The cell of a scenario and a profile (of the first variant, in a sweep of variants).
     #[must_use]
     pub fn cell(&self, scenario: &str, noise: &str) -> Option<&PhysicsCell> {
         self.cells
             .iter()
             .find(|c| c.scenario == scenario && c.noise == noise)
+    }
+
+    /// The cell of a scenario and a profile under `variant` (`None`: a sweep without variants).
+    #[must_use]
+    pub fn variant_cell(
+        &self,
+        variant: Option<Variant>,
+        scenario: &str,
+        noise: &str,
+    ) -> Option<&PhysicsCell> {
+        self.cells
+            .iter()
+            .find(|c| c.variant == variant && c.scenario == scenario && c.noise == noise)
+    }
+
+    /// The totals over `variant`'s runs (`None`: over every run, [`Self::overall`]).
+    #[must_use]
+    pub fn overall_of(&self, variant: Option<Variant>) -> &PhysicsStats {
+        self.variant_totals
+            .iter()
+            .find(|t| variant.is_some() && t.variant == variant)
+            .map_or(&self.overall, |t| &t.stats)
+    }
+
+    /// The tables of the result: `[None]` without variants, else each variant.
+    #[must_use]
+    pub fn tables(&self) -> Vec<Option<Variant>> {
+        if self.header.variants.is_empty() {
+            vec![None]
+        } else {
+            self.header.variants.iter().copied().map(Some).collect()
+        }
     }
 }
 
@@ -567,7 +665,10 @@ impl PhysicsSweepConfig {
     /// Total number of runs.
     #[must_use]
     pub fn total_runs(&self) -> u64 {
-        self.scenarios.len() as u64 * self.noises.len() as u64 * u64::from(self.runs)
+        (self.variants.len().max(1) as u64)
+            .saturating_mul(self.scenarios.len() as u64)
+            .saturating_mul(self.noises.len() as u64)
+            .saturating_mul(u64::from(self.runs))
     }
 
     /// Check the sweep before any work.
@@ -632,7 +733,35 @@ impl PhysicsSweepConfig {
                 }
             }
         }
+        for (i, &v) in self.variants.iter().enumerate() {
+            if self.variants[..i].contains(&v) {
+                return Err(PhysicsSweepError::DuplicateVariant(v));
+            }
+            // Checked once here rather than by the first run of each.
+            for s in &self.scenarios {
+                self.variant_scenario(s, Some(v))?;
+            }
+        }
         Ok(())
+    }
+
+    /// `base` under `variant` ([`Variant::apply`] over its mapper settings, as the override
+    /// `variant=NAME` does); `base` itself for `None`.
+    fn variant_scenario(
+        &self,
+        base: &Scenario,
+        variant: Option<Variant>,
+    ) -> Result<Scenario, PhysicsSweepError> {
+        let Some(v) = variant else {
+            return Ok(base.clone());
+        };
+        base.clone()
+            .with_mapper_overrides(&[format!("variant={}", v.name())])
+            .map_err(|source| PhysicsSweepError::Variant {
+                scenario: base.name.clone(),
+                variant: v,
+                source,
+            })
     }
 
     /// The sweep's description.
@@ -671,17 +800,21 @@ impl PhysicsSweepConfig {
                 })
                 .collect(),
             params: self.params.clone(),
+            variants: self.variants.clone(),
         }
     }
 
-    /// Job `job`'s scenario (its index), profile and run number (scenario → profile → run
-    /// order).
-    fn job(&self, job: u64) -> (usize, NoiseRow, u32) {
+    /// Job `job`'s variant (`None` without variants), scenario (its index), profile and run
+    /// number ((variant →) scenario → profile → run order).
+    fn job(&self, job: u64) -> (Option<Variant>, usize, NoiseRow, u32) {
         let runs = u64::from(self.runs);
         let m = self.noises.len() as u64;
+        let n = self.scenarios.len() as u64;
         let run = (job % runs) as u32;
         let row = self.noises[((job / runs) % m) as usize];
-        ((job / runs / m) as usize, row, run)
+        let column = ((job / runs / m) % n) as usize;
+        let variant = self.variants.get((job / runs / m / n) as usize).copied();
+        (variant, column, row, run)
     }
 
     /// The log job `job` writes ([`crate::sweep_log`]), if the sweep records logs. `job` must
@@ -689,17 +822,22 @@ impl PhysicsSweepConfig {
     #[must_use]
     pub fn log_path(&self, job: u64) -> Option<PathBuf> {
         let logs = self.logs.as_ref()?;
-        let (column, row, run) = self.job(job);
-        Some(logs.path(&self.scenarios[column].name, &row.name(), run, self.runs))
+        let (variant, column, row, run) = self.job(job);
+        let scenario = &self.scenarios[column].name;
+        Some(match variant {
+            None => logs.path(scenario, &row.name(), run, self.runs),
+            Some(v) => logs.variant_path(scenario, &row.name(), v.name(), run, self.runs),
+        })
     }
 
-    /// Do job `job` (scenario → profile → run order).
+    /// Do job `job` ((variant →) scenario → profile → run order). The seed does not depend on
+    /// the variant: every variant runs the same scenario under the same noise.
     pub(crate) fn run_job(&self, job: u64) -> Result<PhysicsRunSummary, PhysicsSweepError> {
-        let (column, row, run) = self.job(job);
+        let (variant, column, row, run) = self.job(job);
         let base = &self.scenarios[column];
         let seed = physics_run_seed(self.seed, &base.name, &row.name(), u64::from(run));
-        let scenario = base
-            .clone()
+        let scenario = self
+            .variant_scenario(base, variant)?
             .with_seed(seed)
             .with_noise(row.for_scenario(base));
         let result = match (&self.logs, self.log_path(job)) {
@@ -716,6 +854,7 @@ impl PhysicsSweepConfig {
             .map_err(|source| PhysicsSweepError::Run {
                 scenario: base.name.clone(),
                 noise: row.name(),
+                variant,
                 run,
                 seed,
                 source: Box::new(source),
@@ -790,12 +929,22 @@ pub fn csv_row(scenario: &str, noise: &str, stats: &PhysicsStats) -> String {
 /// of the cell ([`CSV_HEADER`]): the per-setting table a study plots from. When any scenario's
 /// runs were given mapper settings, a last column `mapper_settings` says which, per row
 /// ([`csv_mapper_settings`]), so that the files of a β study tell themselves apart.
+/// A sweep of variants has a first column `variant`, the cell's; without variants there is no
+/// such column.
 #[must_use]
 pub fn csv(result: &PhysicsSweepResult) -> String {
     let h = &result.header;
     let settings = csv_mapper_settings(h);
+    let labelled = !h.variants.is_empty();
     let mut out = csv_header(settings.as_deref());
+    if labelled {
+        out.insert_str(0, "variant,");
+    }
     for c in &result.cells {
+        if let (true, Some(v)) = (labelled, c.variant) {
+            out.push_str(v.name());
+            out.push(',');
+        }
         out.push_str(&csv_row(&c.scenario, &c.noise, &c.stats));
         if let Some(each) = &settings {
             let of = h.scenarios.iter().position(|s| s.name == c.scenario);
@@ -810,20 +959,55 @@ pub fn csv(result: &PhysicsSweepResult) -> String {
 }
 
 /// The markdown report: the Fig. 3 table (rows noise profiles, columns scenarios, cells
-/// `correct/incorrect/not made[/undecided]`), then one line of physical scores per profile.
+/// `correct/incorrect/not made[/undecided]`), then one line of physical scores per profile. A
+/// sweep of variants has one such table per variant, then the variants side by side.
 #[must_use]
 pub fn markdown(result: &PhysicsSweepResult) -> String {
     let h = &result.header;
     let mut out = String::new();
-    let _ = writeln!(
-        out,
-        "### Physics sweep — {} runs a cell, seed {}{}\n",
-        h.runs,
-        h.seed,
-        h.params
-            .max_laps
-            .map_or(String::new(), |l| format!(", lap limit {l}"))
-    );
+    for variant in result.tables() {
+        let _ = writeln!(
+            out,
+            "### Physics sweep{} — {} runs a cell, seed {}{}\n",
+            variant.map_or(String::new(), |v| format!(", variant `{v}`")),
+            h.runs,
+            h.seed,
+            h.params
+                .max_laps
+                .map_or(String::new(), |l| format!(", lap limit {l}"))
+        );
+        table(&mut out, result, variant);
+    }
+    if !h.variants.is_empty() {
+        out.push_str("### Variants side by side\n\n");
+        out.push_str(
+            "| variant | % correct (95 % CI) | % false alarm | not made | undecided |\n\
+             |---|---:|---:|---:|---:|\n",
+        );
+        for t in &result.variant_totals {
+            let s = &t.stats;
+            let _ = writeln!(
+                out,
+                "| `{}` | {:.2} ({:.2}–{:.2}) | {:.2} | {} | {} |",
+                t.name,
+                s.percent_correct,
+                s.percent_correct_ci95.0,
+                s.percent_correct_ci95.1,
+                s.percent_false_alarm,
+                s.counts.not_made,
+                s.counts.undecided
+            );
+        }
+        out.push('\n');
+    }
+    out.push_str(STATS_COLUMNS);
+    out
+}
+
+/// One table of [`markdown`] after its title: the grid of `variant`'s cells (`None`: the
+/// sweep's, without variants), then its profiles' physical scores.
+fn table(out: &mut String, result: &PhysicsSweepResult, variant: Option<Variant>) {
+    let h = &result.header;
     if let Some(line) = mapper_settings_line(h) {
         let _ = writeln!(out, "{line}\n");
     }
@@ -836,10 +1020,15 @@ pub fn markdown(result: &PhysicsSweepResult) -> String {
         out.push_str(":---:|");
     }
     out.push_str(":---:|\n");
-    for (noise, total) in h.noises.iter().zip(&result.noise_totals) {
+    let noise_totals: Vec<&PhysicsTotal> = result
+        .noise_totals
+        .iter()
+        .filter(|t| t.variant == variant)
+        .collect();
+    for (noise, total) in h.noises.iter().zip(&noise_totals) {
         let _ = write!(out, "| {noise} |");
         for s in &h.scenarios {
-            let cell = result.cell(&s.name, noise);
+            let cell = result.variant_cell(variant, &s.name, noise);
             let _ = write!(
                 out,
                 " {} |",
@@ -854,7 +1043,11 @@ pub fn markdown(result: &PhysicsSweepResult) -> String {
         );
     }
     out.push_str("| **all** |");
-    for t in &result.scenario_totals {
+    for t in result
+        .scenario_totals
+        .iter()
+        .filter(|t| t.variant == variant)
+    {
         let _ = write!(
             out,
             " {} ({:.1} %) |",
@@ -862,26 +1055,24 @@ pub fn markdown(result: &PhysicsSweepResult) -> String {
             t.stats.percent_correct
         );
     }
+    let overall = result.overall_of(variant);
     let _ = writeln!(
         out,
         " {} ({:.1} %) |\n",
-        result.overall.counts.cell(),
-        result.overall.percent_correct
+        overall.counts.cell(),
+        overall.percent_correct
     );
     out.push_str(
         "Cells: correct / incorrect accepted / correct never made[ / undecided at the limit].\n\n",
     );
     out.push_str(&stats_table(
         "noise",
-        result
-            .noise_totals
+        noise_totals
             .iter()
             .map(|t| (t.name.as_str(), &t.stats))
-            .chain(std::iter::once(("**overall**", &result.overall))),
+            .chain(std::iter::once(("**overall**", overall))),
     ));
     out.push('\n');
-    out.push_str(STATS_COLUMNS);
-    out
 }
 
 /// What each column of [`stats_table`] means, printed under it (the JSON fields are those of

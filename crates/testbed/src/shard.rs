@@ -430,7 +430,8 @@ pub fn merge(parts: Vec<(String, Part)>) -> Result<Merged, MergeError> {
 fn physics_jobs(h: &PhysicsSweepHeader) -> Option<u64> {
     u64::from(h.runs)
         .checked_mul(h.scenarios.len() as u64)?
-        .checked_mul(h.noises.len() as u64)
+        .checked_mul(h.noises.len() as u64)?
+        .checked_mul(h.variants.len().max(1) as u64)
 }
 
 /// Where two parts' headers differ, for the error: the first differing setting, in
@@ -449,8 +450,19 @@ fn header_difference<H: Serialize>(here: &H, there: &H, first: &str) -> String {
             (Value::Object(x), Value::Object(y)) => {
                 // A `name` first: parts of another scenario differ in its limits and world
                 // too, which come first alphabetically but would hide what the user mixed up.
-                let named = x.iter().filter(|(key, _)| *key == "name");
-                for (key, va) in named.chain(x.iter().filter(|(key, _)| *key != "name")) {
+                // So too `variants`: another list of them changes the settings before it.
+                const FIRST: [&str; 2] = ["name", "variants"];
+                for key in FIRST {
+                    if x.contains_key(key) != y.contains_key(key) {
+                        let shown = |v: Option<&Value>| v.map_or("absent".into(), short);
+                        path.push('.');
+                        path.push_str(key);
+                        return Some((shown(x.get(key)), shown(y.get(key))));
+                    }
+                }
+                let first = FIRST.iter().filter_map(|&k| x.get_key_value(k));
+                let rest = x.iter().filter(|(key, _)| !FIRST.contains(&key.as_str()));
+                for (key, va) in first.chain(rest) {
                     let at = path.len();
                     path.push('.');
                     path.push_str(key);

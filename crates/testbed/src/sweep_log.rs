@@ -7,7 +7,9 @@
 //! Run `r` of scenario `S` under profile `P` is written to
 //! `DIR/<S>_<P>_run<r>.mcap` ([`SweepLogs::path`]): names with anything but ASCII letters,
 //! digits, `.`, `-` and `+` have it replaced by `-` (`paper:8` → `paper-8`), and `r` has as many
-//! digits as the largest run number (at least two), so the files sort in run order. The name
+//! digits as the largest run number (at least two), so the files sort in run order. A sweep of
+//! several mapper variants names the variant `V` too, `DIR/<S>_<P>_<V>_run<r>.mcap`
+//! ([`SweepLogs::variant_path`]). The name
 //! depends only on the run, never on the thread that ran it or the shard it fell in, so
 //! sharded sweeps write the same files as the unsharded one. Each log is byte-identical for the
 //! same scenario, seed and command line (the command line is recorded in it).
@@ -74,6 +76,26 @@ impl SweepLogs {
             "{}_{}_run{run:0width$}.mcap",
             file_part(scenario),
             file_part(noise)
+        ))
+    }
+
+    /// The log of run `run` of scenario `scenario` under profile `noise` and the mapper
+    /// variant `variant`, in a sweep of several variants: `DIR/<S>_<P>_<V>_run<r>.mcap`.
+    #[must_use]
+    pub fn variant_path(
+        &self,
+        scenario: &str,
+        noise: &str,
+        variant: &str,
+        run: u32,
+        runs: u32,
+    ) -> PathBuf {
+        let width = runs.saturating_sub(1).to_string().len().max(2);
+        self.dir.join(format!(
+            "{}_{}_{}_run{run:0width$}.mcap",
+            file_part(scenario),
+            file_part(noise),
+            file_part(variant)
         ))
     }
 

@@ -53,6 +53,7 @@ fn physics_parts() -> [String; 2] {
             ..PhysicsRunParams::default()
         },
         logs: None,
+        variants: Vec::new(),
     };
     let part = run_physics_sweep_shard(&cfg, Shard::new(0, 2).unwrap(), &|| {}).unwrap();
     [

@@ -114,6 +114,7 @@ fn the_own_row_keeps_each_scenario_files_noise() {
             ..PhysicsRunParams::default()
         },
         logs: None,
+        variants: Vec::new(),
     };
     let r = run_physics_sweep(&cfg, &|| {}).unwrap();
     assert_eq!(r.header.noises, ["own", "ideal"]);

@@ -683,6 +683,7 @@ fn part_files() -> &'static [(String, String, String)] {
                 ..PhysicsRunParams::default()
             },
             logs: None,
+            variants: Vec::new(),
         };
         let json = |p: &Part| serde_json::to_string_pretty(p).unwrap();
         let mut out = Vec::new();

@@ -41,6 +41,7 @@ fn sweep(scenarios: Vec<Scenario>) -> PhysicsSweepConfig {
         seed: 1,
         params: PhysicsRunParams::default(),
         logs: None,
+        variants: Vec::new(),
     }
 }
 

@@ -108,6 +108,7 @@ fn physics_config() -> PhysicsSweepConfig {
             ..PhysicsRunParams::default()
         },
         logs: None,
+        variants: Vec::new(),
     }
 }
 

@@ -46,6 +46,7 @@ fn config(dir: &Path, names: &[&str], files: usize) -> PhysicsSweepConfig {
             compression: Compression::None,
             command_line: vec!["test".into()],
         }),
+        variants: Vec::new(),
     }
 }
 

@@ -251,7 +251,8 @@ pub struct SweepArgs {
     pub seed: u64,
     /// Mapper variants to run side by side: paper, renormalised, n-minus-1,
     /// renormalised-n-minus-1, printed-bpa, printed-bpa-n-minus-1 (comma separated) [default:
-    /// paper]. With --physics, one variant, over each scenario's `mapper` section.
+    /// paper]. With --physics, over each scenario's `mapper` section: two or more run the
+    /// whole table once each, with the same seeds.
     #[arg(long, value_delimiter = ',')]
     pub variant: Vec<String>,
     /// Laps after which a run with nothing accepted ends (undecided or correct never made), 1 to

@@ -55,7 +55,7 @@ pub fn run(args: MergeArgs) -> Result<()> {
         Merged::PhysicsSweep(r) => (
             physics_sweep::markdown(r),
             physics_sweep::csv(r),
-            vec![grid_svg::physics_grid(r)],
+            grid_svg::physics_grids(r),
         ),
         Merged::Compare(r) => (
             compare::markdown(r),
@@ -98,7 +98,7 @@ fn whole_result(text: &str) -> &'static str {
     let has = |k: &str| top.contains_key(k);
     if has("kind") {
         ""
-    } else if has("cells") && has("variant_totals") {
+    } else if has("cells") && has("variant_totals") && !has("overall") {
         ": it is the whole result of an unsharded `sweep --json`, which needs no merge"
     } else if has("cells") && has("overall") {
         ": it is the whole result of an unsharded `sweep --physics --json`, which needs no merge"

@@ -3,7 +3,7 @@
 
 use std::path::{Path, PathBuf};
 
-use anyhow::{bail, Context, Result};
+use anyhow::{bail, ensure, Context, Result};
 use testbed::hal::source::shown;
 use testbed::physics_run::PhysicsRunParams;
 use testbed::physics_sweep::{
@@ -12,7 +12,7 @@ use testbed::physics_sweep::{
 use testbed::scenario::Scenario;
 use testbed::shard::{run_physics_sweep_shard, Part, Shard};
 use testbed::sweep_log::SweepLogs;
-use testbed::world_files;
+use testbed::{world_files, Variant};
 
 use crate::cli::{LogCompression, LogDirArgs, SweepArgs};
 use crate::files::MadeFolders;
@@ -42,7 +42,7 @@ pub fn run(args: SweepArgs) -> Result<()> {
     } else {
         world_files::expand(&args.worlds, &world_files::bundled(PHYSICS_SCENARIOS))?
     };
-    let overrides = mapper_flags(&args)?;
+    let (overrides, variants) = mapper_flags(&args)?;
     let scenarios = with_mapper_overrides(load_scenarios(&files)?, &files, &overrides)?;
     let outputs = [
         ("--json", args.batch.json.as_deref()),
@@ -76,6 +76,7 @@ pub fn run(args: SweepArgs) -> Result<()> {
             ..PhysicsRunParams::default()
         },
         logs: None,
+        variants,
     };
     crate::sweep::check_runs(args.runs, config.total_runs())?;
     let (logs, _log_dir) = sweep_logs(&args.logs, &config, &files, args.batch.shard, &outputs)?;
@@ -115,7 +116,9 @@ pub fn run(args: SweepArgs) -> Result<()> {
         out.write(&testbed::physics_sweep::csv(&result))?;
     }
     if let Some(out) = svg {
-        out.write(&testbed::grid_svg::physics_grid(&result).to_svg())?;
+        out.write(&testbed::grid_svg::grids_svg(
+            &testbed::grid_svg::physics_grids(&result),
+        ))?;
     }
     Ok(())
 }
@@ -224,7 +227,10 @@ pub fn scenario_inputs<'a>(
 
 /// The mapper overrides of `sweep --physics`: `--beta`, `--alpha` and one `--variant` as
 /// `key=value`, then each `--mapper`; a key given both ways is refused (by `apply_overrides`).
-fn mapper_flags(args: &SweepArgs) -> Result<Vec<String>> {
+/// Two or more `--variant`s are the variants to run side by side (the second value), and a
+/// `--mapper` key one of them sets (`eta`, `dof`, `bpa`, `variant`) is refused: it would make
+/// them alike. One variant stays an override, so that its outputs are as they always were.
+fn mapper_flags(args: &SweepArgs) -> Result<(Vec<String>, Vec<Variant>)> {
     let mut overrides = Vec::new();
     for (flag, key, value) in [
         ("--beta", "beta", args.model.beta),
@@ -239,16 +245,36 @@ fn mapper_flags(args: &SweepArgs) -> Result<Vec<String>> {
             overrides.push(format!("{key}={v}"));
         }
     }
+    let mut variants = Vec::new();
     match args.variant.as_slice() {
         [] => {}
         [v] => overrides.push(format!("variant={v}")),
-        _ => bail!(
-            "--variant with --physics takes one variant (the physics table has no variant \
-             columns); run one sweep per variant"
-        ),
+        several => {
+            for (i, name) in several.iter().enumerate() {
+                ensure!(
+                    !name.trim().is_empty(),
+                    "--variant: entry {} of {} is empty (a doubled or trailing comma?)",
+                    i + 1,
+                    several.len()
+                );
+                let v = Variant::parse(name.trim())?;
+                ensure!(!variants.contains(&v), "--variant: `{v}` is given twice");
+                variants.push(v);
+            }
+            for given in &args.model.mapper {
+                let key = given.split_once('=').map_or("", |(k, _)| k);
+                let key = testbed::replay::resolve_key(key);
+                if matches!(key, "eta" | "dof" | "bpa" | "variant") {
+                    bail!(
+                        "--mapper {given}: {key} is set by each --variant when several are run \
+                         side by side; give the variants by --variant"
+                    );
+                }
+            }
+        }
     }
     overrides.extend(args.model.mapper.iter().cloned());
-    Ok(overrides)
+    Ok((overrides, variants))
 }
 
 /// Each scenario with `overrides` applied over its `mapper` section
@@ -361,6 +387,7 @@ pub fn sweep_logs(
         .sum::<f64>()
         * f64::from(config.runs)
         * config.noises.len() as f64
+        * config.variants.len().max(1) as f64
         * shard.len(total) as f64
         / total as f64;
     if bytes > crate::run::BIG_LOG_BYTES && args.log_compression == LogCompression::None {

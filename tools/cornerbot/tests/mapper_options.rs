@@ -216,9 +216,9 @@ fn settings_that_cannot_apply_are_refused_with_the_reason() {
     // A key given twice, by its flag and by --mapper.
     let err = sweep_fails(&["--beta", "0.999", "--mapper", "beta=0.9"]);
     assert!(err.contains("`beta` is already given"), "{err}");
-    // One variant only: the physics table has no variant columns.
-    let err = sweep_fails(&["--variant", "paper,printed-bpa"]);
-    assert!(err.contains("takes one variant"), "{err}");
+    // Variants side by side each set η, dof and the b.p.a. reading: not --mapper too.
+    let err = sweep_fails(&["--variant", "paper,printed-bpa", "--mapper", "eta=paper"]);
+    assert!(err.contains("is set by each --variant"), "{err}");
     // An unknown key or a bad value, on compare.
     let err = fails(&[
         "compare", "w1-room", "--noise", "ideal", "--runs", "1", "--mapper", "beta=1.5",
