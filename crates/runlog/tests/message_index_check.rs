@@ -94,7 +94,10 @@ fn a_wrong_entry_is_reported_at_its_index_even_with_a_matching_crc() {
     recrc(&mut b);
     let (offset, problem) = damage_of(b);
     assert_eq!(offset, index_at as u64, "{problem}");
-    assert!(problem.contains("entry 1 "), "{problem}");
+    assert!(
+        problem.contains("entry 1 ") && problem.contains("an earlier entry named"),
+        "{problem}"
+    );
 }
 
 #[test]

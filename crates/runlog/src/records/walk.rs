@@ -776,13 +776,20 @@ fn check_message_index(
         let hit = of_channel
             .binary_search_by(|m| m.1.cmp(&offset))
             .ok()
-            .filter(|&i| of_channel[i].2 == log_time && !found[i]);
+            .filter(|&i| of_channel[i].2 == log_time);
         match hit {
-            Some(i) => found[i] = true,
+            Some(i) if !found[i] => found[i] = true,
+            Some(_) => {
+                return Err(bad(format!(
+                    "entry {k} (log time {log_time}, offset {offset}) names a message of \
+                     channel {channel} an earlier entry named, in the chunk at byte {}",
+                    chunk.at
+                )))
+            }
             None => {
                 return Err(bad(format!(
                     "entry {k} (log time {log_time}, offset {offset}) names no message of \
-                     channel {channel} in the chunk at byte {} (or names one twice)",
+                     channel {channel} in the chunk at byte {}",
                     chunk.at
                 )))
             }
