@@ -1,6 +1,8 @@
 //! The robot description: chassis, wheels, motors, ADC and the five rangers' mounts and
 //! calibrations, loaded from `assets/robots/*.ron` and validated.
 //!
+//! Describing another robot, and what the behaviours need of it: `docs/own-robot.md`.
+//!
 //! Frames: the robot frame has its origin at the midpoint of the wheel axle, +x forward, +y to the
 //! left. The chassis footprint is a `length × width` rectangle centred on that origin.
 
@@ -201,9 +203,21 @@ pub struct RobotSpec {
     /// Beam model shared by the rangers.
     #[serde(default)]
     pub beam: Beam,
-    /// The rangers, in the order of [`SensorFrame::ranges`]. Exactly [`NUM_RANGERS`].
+    /// The rangers, in the order of [`SensorFrame::ranges`]. Exactly [`NUM_RANGERS`], each
+    /// looking the way its role ([`ROLES`]) needs: 0 to the left, 1 forward-left, 2 forward,
+    /// 3 forward-right, 4 to the right.
     pub sensors: Vec<SensorMount>,
 }
+
+/// What each ranger of [`RobotSpec::sensors`] is, by its place in the list (the behaviours use
+/// 0 and 1 for a wall on the left, 3 and 4 for one on the right, 2 for the wall ahead).
+pub const ROLES: [&str; NUM_RANGERS] = [
+    "left side ranger",
+    "front-left diagonal ranger",
+    "front ranger",
+    "front-right diagonal ranger",
+    "right side ranger",
+];
 
 /// The largest heading of a ranger mount, degrees either way (a turn and more is a slip).
 pub const MAX_HEADING_DEG: f64 = 360.0;
@@ -392,6 +406,37 @@ impl RobotSpec {
                     ),
                 ));
             }
+            // The behaviours take each ranger's role from its place in the list (`ROLES`): a
+            // list written right to left, or a side ranger turned to the other side, loads and
+            // then drives along the wall with the wrong ranger (160 contacts in an L-room lap).
+            let (sin, cos) = s.heading().sin_cos();
+            let (looks, ok) = match i {
+                0 => ("to the left (heading between 0° and 180°)", sin > 1e-9),
+                1 => (
+                    "forward and to the left (heading 0°–90°)",
+                    sin >= 0.0 && cos > 1e-9,
+                ),
+                2 => ("forward (heading between −90° and 90°)", cos > 1e-9),
+                3 => (
+                    "forward and to the right (heading −90°–0°)",
+                    sin <= 0.0 && cos > 1e-9,
+                ),
+                _ => ("to the right (heading between −180° and 0°)", sin < -1e-9),
+            };
+            if !ok {
+                return Err((
+                    vec![F("sensors"), I(i), F("heading_deg")],
+                    format!(
+                        "sensor `{}` is sensor {i}, the {}, which must look {looks}, but its \
+                         heading_deg is {}; the order of `sensors` says which ranger is which \
+                         (left side, front-left diagonal, front, front-right diagonal, right \
+                         side), whatever their names",
+                        s.name,
+                        ROLES[i.min(NUM_RANGERS - 1)],
+                        crate::source::num(s.heading_deg)
+                    ),
+                ));
+            }
             if !self.chassis.contains(s.x, s.y) {
                 return Err((
                     vec![F("sensors"), I(i), F("x")],
@@ -404,14 +449,28 @@ impl RobotSpec {
             if let Err(e) = s.calibration.validate() {
                 let mut path = vec![F("sensors"), I(i), F("calibration")];
                 path.extend(e.point().map(I));
-                return Err((path, format!("sensor `{}` calibration: {e}", s.name)));
+                // A table measured in centimetres "covers 10–80 m": say which unit is wanted.
+                let hint = match e {
+                    gp2d12::CalibrationError::DoesNotCover(_, hi) if hi >= 8.0 => {
+                        " (distances are in metres: 10 cm is 0.10)"
+                    }
+                    _ => "",
+                };
+                return Err((path, format!("sensor `{}` calibration: {e}{hint}", s.name)));
             }
             let v10 = s.calibration.voltage_at_min_range();
             if v10 >= self.adc.reference_voltage {
+                // Ranger tables are often measured as ADC counts or millivolts.
+                let hint = if v10 > 20.0 {
+                    "; a table's voltages are in volts, not millivolts or ADC counts (a count c \
+                     of the 10-bit ADC is (c + 0.5) · reference / 1024 V)"
+                } else {
+                    ""
+                };
                 return Err((
                     vec![F("sensors"), I(i), F("calibration")],
                     format!(
-                        "sensor `{}`: 10 cm voltage {v10} V is not below the ADC reference {} V",
+                        "sensor `{}`: 10 cm voltage {v10} V is not below the ADC reference {} V{hint}",
                         s.name, self.adc.reference_voltage
                     ),
                 ));
