@@ -339,6 +339,65 @@ impl BehaviorParams {
     }
 }
 
+impl BehaviorParams {
+    /// What these settings will do badly on the robot `spec`, beyond what
+    /// [`check_for_robot`](Self::check_for_robot) refuses: the defaults are absolute distances
+    /// tuned on the paper's 20 cm robot, and a robot of another size or ranger layout can load
+    /// and then run poorly. One sentence each, naming the setting, the geometry and the value
+    /// that clears it; empty when there is nothing to say (the paper robot at the defaults).
+    /// - The side ranger, parallel to the wall at `follow_distance`, would read it nearer than
+    ///   its 10 cm band: it reads "too close" (fold-back) all along the wall, so the robot can
+    ///   never see the distance it is asked to keep (the 30 cm robot of
+    ///   `docs/own-robot.md`, side rangers 13 cm out: 28 wall contacts and a false alarm in an
+    ///   L-room lap).
+    /// - The chassis turning in place sweeps a circle of half its diagonal: at an interior
+    ///   corner the robot turns `follow_distance` from the wall it followed, so a chassis whose
+    ///   half-diagonal reaches that far strikes it (a 40 × 36 cm chassis: 42 contacts).
+    #[must_use]
+    pub fn robot_warnings(&self, spec: &hal::RobotSpec) -> Vec<String> {
+        let mut out = Vec::new();
+        let g = crate::wall::Geometry::new(spec, self.side);
+        let fd = hal::source::num(self.follow_distance);
+        // Canonical frame: the wall on the right, the line y = -follow_distance.
+        let toward_wall = -g.side.heading.sin();
+        if toward_wall > 0.0 {
+            let reading = (self.follow_distance + g.side.y) / toward_wall;
+            if reading < hal::gp2d12::MIN_RANGE {
+                let needed = hal::gp2d12::MIN_RANGE * toward_wall - g.side.y;
+                out.push(format!(
+                    "follow_distance {fd} m: the {} ranger reads the followed wall at {:.3} m, \
+                     inside the GP2D12's 10 cm fold-back, so it reads \"too close\" all along \
+                     the wall and the robot cannot keep that distance (expect wall contacts and \
+                     mis-measured corners); give this robot `behavior: (follow_distance: {:.2}, \
+                     interior_distance: {:.2})` or more (docs/own-robot.md)",
+                    match self.side {
+                        Side::Left => "left side",
+                        Side::Right => "right side",
+                    },
+                    reading.max(0.0),
+                    (needed * 100.0).ceil() / 100.0,
+                    (needed * 100.0).ceil() / 100.0 + 0.02,
+                ));
+            }
+        }
+        let sweep = 0.5 * spec.chassis.length.hypot(spec.chassis.width);
+        if sweep >= self.follow_distance {
+            let needed = (sweep * 100.0).floor() / 100.0 + 0.01;
+            out.push(format!(
+                "follow_distance {fd} m: the {} × {} m chassis turning in place sweeps a circle \
+                 of radius {:.3} m (half its diagonal), so it strikes the followed wall at each \
+                 interior corner; give this robot `behavior: (follow_distance: {needed:.2}, \
+                 interior_distance: {:.2})` or more (docs/own-robot.md)",
+                hal::source::num(spec.chassis.length),
+                hal::source::num(spec.chassis.width),
+                sweep,
+                needed + 0.02,
+            ));
+        }
+        out
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -97,7 +97,9 @@
 //! # What a world asks of the robot
 //! A scenario that loads may still ask what the physics robot cannot do: corners outside the
 //! angles its behaviours detect (a hexagon's 120°, a 30° wedge), or a lap longer than
-//! `max_time_s` allows. [`crate::world_check::scenario_warnings`] says so, and the `cornerbot`
+//! `max_time_s` allows, or a robot the behaviour settings do not suit (side rangers reading the
+//! wall inside their fold-back, a chassis that strikes it turning in place: `docs/own-robot.md`).
+//! [`crate::world_check::scenario_warnings`] says so, and the `cornerbot`
 //! commands print it when they load the scenario, before any run.
 //!
 //! Unless `Auto` gives its own `follow_distance`, the robot starts at the distance its
@@ -901,6 +903,22 @@ fn auto_start_hint(
         hal::CornerKind::Exterior => 180.0 + turn,
     };
     let num = hal::source::num;
+    // A chassis wider than twice the follow distance overlaps the followed wall wherever it
+    // starts: no setback or corner helps, only a larger follow distance.
+    let half_width = 0.5 * robot.chassis.width;
+    if half_width >= follow_distance {
+        let clear = (half_width * 100.0).floor() / 100.0 + 0.01;
+        return format!(
+            "; the robot `{}` is {} m wide, so {} m from the wall (axle to wall) its side is \
+             past the wall wherever it starts: follow farther, e.g. `behavior: \
+             (follow_distance: {clear:.2}, interior_distance: {:.2})` or more \
+             (docs/own-robot.md)",
+            robot.name,
+            num(robot.chassis.width),
+            num(follow_distance),
+            clear + 0.02,
+        );
+    }
     let mut s = format!(
         "; the automatic start is {} m along the wall from vertex {} to vertex {} ({:.2} m \
          long), {} m from it, and the corner at vertex {} is {angle:.0}°",

@@ -1,7 +1,8 @@
 //! Checks of a scenario's world against what the physics robot can do, made before its runs,
 //! so that a world of one's own is told at once what a run would otherwise show only at its end
 //! (a low recall, "no corner was detected", a run out of time before its first lap):
-//! [`scenario_warnings`].
+//! [`scenario_warnings`]. It also says when the behaviour settings will run poorly on the
+//! scenario's robot ([`robot_warnings`]: a robot of another size than the paper's).
 //!
 //! # Corner angles
 //! The behaviours ([`behaviors::WallFollower`]) are tuned for the paper's right-angled worlds.
@@ -130,11 +131,38 @@ pub fn time_limit_warning(circuit: &Circuit, speed: f64, max_time_s: f64) -> Opt
     })
 }
 
-/// Every warning for the circuit a scenario follows: [`warning`], then [`time_limit_warning`].
+/// The warnings for the scenario's behaviour settings on its robot
+/// ([`behaviors::BehaviorParams::robot_warnings`], the wall on the circuit's side), each
+/// naming the robot file.
+#[must_use]
+pub fn robot_warnings(scenario: &Scenario) -> Vec<String> {
+    let side = match scenario.circuit.side {
+        world::Side::Left => behaviors::Side::Left,
+        world::Side::Right => behaviors::Side::Right,
+    };
+    let behavior = behaviors::BehaviorParams {
+        side,
+        ..scenario.behavior.unwrap_or_default()
+    };
+    behavior
+        .robot_warnings(&scenario.robot)
+        .into_iter()
+        .map(|w| {
+            format!(
+                "robot `{}` ({}): {w}",
+                scenario.robot.name,
+                hal::source::shown(&scenario.robot_path)
+            )
+        })
+        .collect()
+}
+
+/// Every warning for the circuit a scenario follows: [`warning`], then [`time_limit_warning`],
+/// then [`robot_warnings`].
 #[must_use]
 pub fn scenario_warnings(scenario: &Scenario) -> Vec<String> {
     let Ok(circuit) = scenario.world.circuit(&scenario.circuit) else {
-        return Vec::new();
+        return robot_warnings(scenario);
     };
     let speed = scenario.behavior.unwrap_or_default().speed;
     warning(
@@ -148,5 +176,6 @@ pub fn scenario_warnings(scenario: &Scenario) -> Vec<String> {
         speed,
         scenario.limits.max_time_s,
     ))
+    .chain(robot_warnings(scenario))
     .collect()
 }

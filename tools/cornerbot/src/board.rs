@@ -138,6 +138,10 @@ pub fn run(args: BoardArgs) -> Result<()> {
             shown(&robot_file)
         )
     })?;
+    // Settings that load but run poorly on this robot, said before the board is connected.
+    for w in behavior.robot_warnings(&spec) {
+        eprintln!("warning: --robot {}: {w}", shown(&robot_file));
+    }
     let mut mapper = MapperParams {
         odometry: OdometryModel::paper(args.sigma),
         ..MapperParams::default()
