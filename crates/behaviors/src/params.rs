@@ -350,6 +350,9 @@ impl BehaviorParams {
     ///   never see the distance it is asked to keep (the 30 cm robot of
     ///   `docs/own-robot.md`, side rangers 13 cm out: 28 wall contacts and a false alarm in an
     ///   L-room lap).
+    /// - The diagonal ranger meets the followed wall farther ahead than `interior_distance`: a
+    ///   wall ahead is then in its beam before the corner is detected, and the robot rounds
+    ///   interior corners as one wall (diagonals at ±35° on the paper robot).
     /// - The chassis turning in place sweeps a circle of half its diagonal: at an interior
     ///   corner the robot turns `follow_distance` from the wall it followed, so a chassis whose
     ///   half-diagonal reaches that far strikes it (a 40 × 36 cm chassis: 42 contacts).
@@ -377,6 +380,32 @@ impl BehaviorParams {
                     reading.max(0.0),
                     (needed * 100.0).ceil() / 100.0,
                     (needed * 100.0).ceil() / 100.0 + 0.02,
+                ));
+            }
+        }
+        // Where the diagonal's beam meets the followed wall, ahead of the axle: a wall ahead
+        // nearer than that is in the beam before the front ranger puts it within
+        // interior_distance, the wall estimate bends towards it and the robot follows the
+        // corner round as one wall (diagonals at ±35° on the paper robot: no corner of the
+        // w1 room detected in 400 s; with interior_distance 0.29 m every one). The centimetre
+        // of slack keeps the paper's 45°, which meets the wall exactly at 0.22 m, quiet.
+        let (sin, cos) = g.diag.heading.sin_cos();
+        if -sin > 0.0 && cos > 0.0 {
+            let ahead = g.diag.x + (self.follow_distance + g.diag.y) / -sin * cos;
+            if ahead > self.interior_distance + 0.01 {
+                out.push(format!(
+                    "interior_distance {} m: the {} diagonal ranger meets the followed wall \
+                     {ahead:.3} m ahead of the axle, so a wall ahead enters its beam before the \
+                     front ranger puts it within interior_distance, and the robot follows \
+                     interior corners round without detecting them; give this robot \
+                     `behavior: (interior_distance: {:.2})` or more, or turn that ranger \
+                     farther from straight ahead (docs/own-robot.md)",
+                    hal::source::num(self.interior_distance),
+                    match self.side {
+                        Side::Left => "front-left",
+                        Side::Right => "front-right",
+                    },
+                    (ahead * 100.0).ceil() / 100.0,
                 ));
             }
         }

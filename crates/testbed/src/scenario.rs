@@ -98,7 +98,8 @@
 //! A scenario that loads may still ask what the physics robot cannot do: corners outside the
 //! angles its behaviours detect (a hexagon's 120°, a 30° wedge), or a lap longer than
 //! `max_time_s` allows, or a robot the behaviour settings do not suit (side rangers reading the
-//! wall inside their fold-back, a chassis that strikes it turning in place: `docs/own-robot.md`).
+//! wall inside their fold-back, a chassis that strikes it turning in place, diagonals that see
+//! the wall ahead before the corner is detected: `docs/own-robot.md`).
 //! [`crate::world_check::scenario_warnings`] says so, and the `cornerbot`
 //! commands print it when they load the scenario, before any run.
 //!

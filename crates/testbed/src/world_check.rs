@@ -2,7 +2,8 @@
 //! so that a world of one's own is told at once what a run would otherwise show only at its end
 //! (a low recall, "no corner was detected", a run out of time before its first lap):
 //! [`scenario_warnings`]. It also says when the behaviour settings will run poorly on the
-//! scenario's robot ([`robot_warnings`]: a robot of another size than the paper's).
+//! scenario's robot ([`robot_warnings`]: a robot of another size or ranger layout than the
+//! paper's).
 //!
 //! # Corner angles
 //! The behaviours ([`behaviors::WallFollower`]) are tuned for the paper's right-angled worlds.

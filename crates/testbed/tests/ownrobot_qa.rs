@@ -195,3 +195,37 @@ fn a_robot_wider_than_twice_the_follow_distance_is_told_to_follow_farther() {
         robot_warnings(&s)
     );
 }
+
+#[test]
+fn diagonals_turned_towards_the_front_are_told_the_interior_distance_they_need() {
+    // Before: no word; with the diagonals at ±35° the robot drove round the w1 room for 400 s
+    // (hard floor, seed 1) and detected no corner, each followed round as one wall. With the
+    // suggested interior_distance 0.29 m it detects all 7 and closes the loop.
+    let mut spec = RobotSpec::paper();
+    spec.sensors[1].heading_deg = 35.0;
+    spec.sensors[3].heading_deg = -35.0;
+    let w = BehaviorParams::default().robot_warnings(&spec);
+    assert_eq!(w.len(), 1, "{w:?}");
+    assert!(
+        w[0].starts_with("interior_distance 0.22 m: the front-right diagonal ranger meets the followed wall 0.284 m ahead of the axle"),
+        "{w:?}"
+    );
+    assert!(
+        w[0].contains("`behavior: (interior_distance: 0.29)` or more"),
+        "{w:?}"
+    );
+    let suggested = BehaviorParams {
+        interior_distance: 0.29,
+        ..BehaviorParams::default()
+    };
+    assert!(suggested.robot_warnings(&spec).is_empty());
+    // ±40° (0.249 m ahead, a few missed corners) is warned about; ±45° (0.22 m) and ±50° not.
+    for (deg, warned) in [(40.0, true), (45.0, false), (50.0, false)] {
+        spec.sensors[3].heading_deg = -deg;
+        assert_eq!(
+            !BehaviorParams::default().robot_warnings(&spec).is_empty(),
+            warned,
+            "{deg}"
+        );
+    }
+}
