@@ -4,6 +4,9 @@
 //! is told so before its runs, with the follow distance that clears it
 //! (`testbed::world_check::robot_warnings`); the paper robot and a 12 cm robot hear nothing.
 
+#[path = "common/own_robots.rs"]
+mod own_robots;
+
 use std::path::{Path, PathBuf};
 
 use cornerbot_testbed as testbed;
@@ -38,26 +41,14 @@ impl Drop for Scratch {
 
 /// The paper robot with each `(from, to)` replaced.
 fn robot_text(pairs: &[(&str, &str)]) -> String {
-    let mut text = PAPER_RON.to_owned();
-    for (from, to) in pairs {
-        assert!(text.contains(from), "{from}");
-        text = text.replacen(from, to, 1);
-    }
-    text
+    own_robots::edited(PAPER_RON, pairs)
 }
 
 /// A 30 cm robot: 30 × 27 cm chassis, rangers at its edges (side ones 13 cm out).
 fn big30() -> String {
-    robot_text(&[
-        ("name: \"paper\"", "name: \"big30\""),
-        ("length: 0.20, width: 0.18", "length: 0.30, width: 0.27"),
-        ("radius: 0.02, base: 0.15", "radius: 0.03, base: 0.23"),
-        ("x: 0.02, y:  0.06", "x: 0.03, y:  0.13"),
-        ("x: 0.07, y:  0.05", "x: 0.11, y:  0.10"),
-        ("x: 0.09, y:  0.00", "x: 0.14, y:  0.00"),
-        ("x: 0.07, y: -0.05", "x: 0.11, y: -0.10"),
-        ("x: 0.02, y: -0.06", "x: 0.03, y: -0.13"),
-    ])
+    let mut pairs = vec![("name: \"paper\"", "name: \"big30\"")];
+    pairs.extend_from_slice(own_robots::BIG30);
+    robot_text(&pairs)
 }
 
 /// The L-room with the robot file `robot` and the `behavior` section `behavior` (may be empty).

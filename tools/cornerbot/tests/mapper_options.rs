@@ -7,7 +7,7 @@ mod common;
 
 use std::path::{Path, PathBuf};
 
-use common::{cornerbot, cornerbot_in, fresh_dir, root, text};
+use common::{cornerbot, cornerbot_in, fails, fresh_dir, physics_sweep_fails, root, text};
 
 fn s(p: &Path) -> &str {
     p.to_str().unwrap()
@@ -18,29 +18,6 @@ fn ok_in(dir: &Path, args: &[&str]) -> String {
     let (out, err) = text(&o);
     assert!(o.status.success(), "cornerbot {args:?}: {err}");
     out
-}
-
-fn fails(args: &[&str]) -> String {
-    let o = cornerbot(args);
-    let (_, err) = text(&o);
-    assert_eq!(o.status.code(), Some(1), "cornerbot {args:?}: {err}");
-    assert!(!err.contains("panicked"), "{err}");
-    err
-}
-
-/// `cornerbot sweep --physics w1 --noise ideal --runs 1 EXTRA…`, which must fail.
-fn sweep_fails(extra: &[&str]) -> String {
-    let mut args = vec![
-        "sweep",
-        "--physics",
-        "w1",
-        "--noise",
-        "ideal",
-        "--runs",
-        "1",
-    ];
-    args.extend(extra);
-    fails(&args)
 }
 
 fn json(path: &Path) -> serde_json::Value {
@@ -214,10 +191,10 @@ fn settings_that_cannot_apply_are_refused_with_the_reason() {
         "{err}"
     );
     // A key given twice, by its flag and by --mapper.
-    let err = sweep_fails(&["--beta", "0.999", "--mapper", "beta=0.9"]);
+    let err = physics_sweep_fails(&["--beta", "0.999", "--mapper", "beta=0.9"]);
     assert!(err.contains("`beta` is already given"), "{err}");
     // Variants side by side each set η, dof and the b.p.a. reading: not --mapper too.
-    let err = sweep_fails(&["--variant", "paper,printed-bpa", "--mapper", "eta=paper"]);
+    let err = physics_sweep_fails(&["--variant", "paper,printed-bpa", "--mapper", "eta=paper"]);
     assert!(err.contains("is set by each --variant"), "{err}");
     // An unknown key or a bad value, on compare.
     let err = fails(&[
@@ -228,7 +205,7 @@ fn settings_that_cannot_apply_are_refused_with_the_reason() {
         "{err}"
     );
     // r* by its idealised flag: say how to fix it with --physics.
-    let err = sweep_fails(&["--r-star", "0.5"]);
+    let err = physics_sweep_fails(&["--r-star", "0.5"]);
     assert!(err.contains("--mapper r_star=M"), "{err}");
 }
 
@@ -367,7 +344,7 @@ fn tables_name_the_settings_they_were_run_with() {
 #[test]
 fn bad_beta_and_alpha_name_their_flag() {
     for (flag, value) in [("--beta", "nan"), ("--beta", "1"), ("--alpha", "inf")] {
-        let err = sweep_fails(&[flag, value]);
+        let err = physics_sweep_fails(&[flag, value]);
         assert!(
             err.contains(&format!("{flag} ")) && err.contains("expected a number with 0 <"),
             "{err}"

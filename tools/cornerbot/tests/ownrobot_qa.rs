@@ -4,16 +4,14 @@
 //! about by `run` and `board` before they start, with the follow distance it needs.
 
 mod common;
+#[path = "../../../crates/testbed/tests/common/own_robots.rs"]
+mod own_robots;
 
 use common::{paper_robot, run_in, Scratch};
 
 /// The paper robot with each `(from, to)` replaced, written to `dir/name`.
 fn write_robot(dir: &Scratch, name: &str, pairs: &[(&str, &str)]) -> String {
-    let mut text = std::fs::read_to_string(paper_robot()).unwrap();
-    for (from, to) in pairs {
-        assert!(text.contains(from), "{from}");
-        text = text.replacen(from, to, 1);
-    }
+    let text = own_robots::edited(&std::fs::read_to_string(paper_robot()).unwrap(), pairs);
     std::fs::write(dir.join(name), text).unwrap();
     dir.path(name)
 }
@@ -60,19 +58,7 @@ fn rangers_listed_right_to_left_are_refused_before_the_run() {
 #[test]
 fn a_30_cm_robot_is_warned_about_by_run_and_board_before_they_start() {
     let dir = Scratch::new("ownrobot", "big30");
-    let robot = write_robot(
-        &dir,
-        "big30.ron",
-        &[
-            ("length: 0.20, width: 0.18", "length: 0.30, width: 0.27"),
-            ("radius: 0.02, base: 0.15", "radius: 0.03, base: 0.23"),
-            ("x: 0.02, y:  0.06", "x: 0.03, y:  0.13"),
-            ("x: 0.07, y:  0.05", "x: 0.11, y:  0.10"),
-            ("x: 0.09, y:  0.00", "x: 0.14, y:  0.00"),
-            ("x: 0.07, y: -0.05", "x: 0.11, y: -0.10"),
-            ("x: 0.02, y: -0.06", "x: 0.03, y: -0.13"),
-        ],
-    );
+    let robot = write_robot(&dir, "big30.ron", own_robots::BIG30);
     let scenario = write_scenario(&dir, "mine.ron", &robot);
     let (code, out, err) = run_in(&dir, &["run", &scenario, "--no-log", "--out", "o"]);
     assert_eq!(code, Some(0), "{out}{err}");

@@ -5,7 +5,7 @@
 
 mod common;
 
-use common::{cornerbot, text, Scratch};
+use common::{cornerbot, physics_sweep_fails, text, Scratch};
 use serde_json::Value;
 
 /// `sweep --physics w1 w2 --noise ideal --runs 1 --max-laps 1 -q` and `extra`; it must succeed.
@@ -193,33 +193,18 @@ fn shards_of_variants_merge_to_the_unsharded_sweep() {
 
 #[test]
 fn variants_are_refused_when_they_cannot_differ() {
-    let fails = |extra: &[&str]| {
-        let mut args = vec![
-            "sweep",
-            "--physics",
-            "w1",
-            "--noise",
-            "ideal",
-            "--runs",
-            "1",
-        ];
-        args.extend(extra);
-        let o = cornerbot(&args);
-        assert!(!o.status.success(), "{args:?}");
-        text(&o).1
-    };
-    let err = fails(&["--variant", "paper,n-minus-1,n-minus-one"]);
+    let err = physics_sweep_fails(&["--variant", "paper,n-minus-1,n-minus-one"]);
     assert!(
         err.contains("--variant: `n-minus-1` is given twice"),
         "{err}"
     );
-    let err = fails(&["--variant", "paper,renormalised", "--mapper", "dof=n"]);
+    let err = physics_sweep_fails(&["--variant", "paper,renormalised", "--mapper", "dof=n"]);
     assert!(
         err.contains("--mapper dof=n: dof is set by each --variant"),
         "{err}"
     );
-    let err = fails(&["--variant", "paper,"]);
+    let err = physics_sweep_fails(&["--variant", "paper,"]);
     assert!(err.contains("--variant: entry 2 of 2 is empty"), "{err}");
-    let err = fails(&["--variant", "paper,fancy"]);
+    let err = physics_sweep_fails(&["--variant", "paper,fancy"]);
     assert!(err.contains("fancy"), "{err}");
 }

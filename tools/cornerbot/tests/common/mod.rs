@@ -44,6 +44,32 @@ pub fn cornerbot(args: &[&str]) -> Output {
     cornerbot_in(&root(), args)
 }
 
+/// `cornerbot ARGS` in the repository root, which must fail (exit code 1, no panic): its
+/// standard error.
+pub fn fails(args: &[&str]) -> String {
+    let o = cornerbot(args);
+    let (_, err) = text(&o);
+    assert_eq!(o.status.code(), Some(1), "cornerbot {args:?}: {err}");
+    assert!(!err.contains("panicked"), "{err}");
+    err
+}
+
+/// `cornerbot sweep --physics w1 --noise ideal --runs 1 EXTRA…`, which must fail: its standard
+/// error.
+pub fn physics_sweep_fails(extra: &[&str]) -> String {
+    let mut args = vec![
+        "sweep",
+        "--physics",
+        "w1",
+        "--noise",
+        "ideal",
+        "--runs",
+        "1",
+    ];
+    args.extend(extra);
+    fails(&args)
+}
+
 /// Standard output and standard error as text.
 pub fn text(o: &Output) -> (String, String) {
     (
