@@ -26,8 +26,8 @@ pub(super) struct Staged {
     pub(super) compression: String,
     /// A compressed chunk's records, decompressed (its messages' data are ranges in it).
     pub(super) inflated: Option<Vec<u8>>,
-    /// Each message of a chunk as its message index names it: (channel, log time, offset in
-    /// the chunk's uncompressed records), in record order.
+    /// Each message of a chunk as its message index names it: (channel, offset in the chunk's
+    /// uncompressed records, log time), in record order.
     pub(super) indexed: Vec<(u16, u64, u64)>,
 }
 
@@ -320,7 +320,7 @@ impl<'a> Walker<'a> {
                     .map(|()| {
                         if let Some(m) = staged.messages.last() {
                             let at = (p - range.start) as u64;
-                            staged.indexed.push((m.channel_id, m.log_time, at));
+                            staged.indexed.push((m.channel_id, at, m.log_time));
                         }
                     }),
                 o if o >= 0x80 => Ok(()),
@@ -445,10 +445,7 @@ impl<'a> Walker<'a> {
                 }
                 op::CHUNK => {
                     let mut staged = self.chunk(pos, fr.body.clone())?;
-                    let mut messages: Vec<_> = std::mem::take(&mut staged.indexed)
-                        .into_iter()
-                        .map(|(channel, log_time, offset)| (channel, offset, log_time))
-                        .collect();
+                    let mut messages = std::mem::take(&mut staged.indexed);
                     messages.sort_unstable();
                     self.commit_chunk(staged, pos);
                     self.after_chunk = Some(ChunkMessages {
