@@ -21,10 +21,10 @@
 //!   again with no detection under way: the next corners in order. So a run that follows
 //!   shallow corners round as one wall (a hexagon's) scores the corners it passed as missed
 //!   instead of recall 1 with nothing detected. A step of `a` corners (0 ≤ a < n, n corners
-//!   round the circuit) after `p` passes is `a + n·⌊max(0, p + 1 − a)/n⌋`: whole laps of passes make
-//!   it longer, so in a room whose only detectable corner is met once a lap, each lap's
-//!   detection is correct (not the same corner twice) and the others are missed, while a pose
-//!   that leaves a corner's disc and swings back into it (one pass too many) makes no lap of it.
+//!   round the circuit) after `p` passes is `a + n·⌊max(0, p + 1 − a)/n⌋`: whole laps of
+//!   passes make it longer, so in a room whose only detectable corner is met once a lap, each
+//!   lap's detection is correct (not the same corner twice) and the others are missed, while a
+//!   pose that leaves a corner's disc and swings back into it (one pass too many) makes no lap.
 //!   The corners passed after the last match are missed too.
 //!   Precision = correct detections / detections; recall = correct detections / (correct + missed).
 //! - Odometry error per edge: the event's `path_length` against the robot's true travel between
