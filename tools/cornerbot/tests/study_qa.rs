@@ -5,7 +5,7 @@ mod common;
 
 use std::path::{Path, PathBuf};
 
-use common::{cornerbot, root, text};
+use common::{cornerbot, fails, physics_sweep_fails, root, text};
 
 fn tmp(name: &str) -> PathBuf {
     common::tmp_in("study_qa", name)
@@ -40,14 +40,6 @@ fn ok(args: &[&str]) -> String {
     let (out, err) = text(&o);
     assert!(o.status.success(), "cornerbot {args:?}: {err}");
     out
-}
-
-fn fails(args: &[&str]) -> String {
-    let o = cornerbot(args);
-    let (_, err) = text(&o);
-    assert_eq!(o.status.code(), Some(1), "cornerbot {args:?}: {err}");
-    assert!(!err.contains("panicked"), "{err}");
-    err
 }
 
 fn json(path: &Path) -> serde_json::Value {
@@ -326,33 +318,13 @@ fn physics_sweep_header_records_each_scenarios_behavior_and_mapper_sections() {
 /// `--mapper` now apply over each scenario's mapper section, tests/mapper_options.rs.)
 #[test]
 fn idealised_only_flags_with_physics_say_what_to_use_instead() {
-    let err = fails(&[
-        "sweep",
-        "--physics",
-        "w1",
-        "--noise",
-        "ideal",
-        "--runs",
-        "1",
-        "--r-star",
-        "0.5",
-    ]);
+    let err = physics_sweep_fails(&["--r-star", "0.5"]);
     assert!(
         err.contains("--r-star applies to the idealised sweep only")
             && err.contains("`mapper: (…)` section"),
         "{err}"
     );
-    let err = fails(&[
-        "sweep",
-        "--physics",
-        "w1",
-        "--noise",
-        "ideal",
-        "--runs",
-        "1",
-        "--turn-scale",
-        "0",
-    ]);
+    let err = physics_sweep_fails(&["--turn-scale", "0"]);
     assert!(
         err.contains("error model follows each noise profile"),
         "{err}"

@@ -8,7 +8,7 @@ mod common;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-use common::{cornerbot, cornerbot_in, root, s, text, Scratch};
+use common::{cornerbot, cornerbot_in, fails, root, s, text, Scratch};
 
 /// A scratch folder of this test file (in the system's temporary directory), removed when
 /// the test ends.
@@ -20,14 +20,6 @@ fn scratch(name: &str) -> Scratch {
 const NO_PORT: &str = "/dev/cornerbot-walk3-no-such-port";
 
 /// `cornerbot ARGS` fails; its standard error.
-fn fails(args: &[&str]) -> String {
-    let o = cornerbot(args);
-    let (out, err) = text(&o);
-    assert_eq!(o.status.code(), Some(1), "{args:?}: {out}{err}");
-    assert!(!err.contains("panicked"), "{err}");
-    err
-}
-
 #[test]
 fn a_board_log_folder_that_is_a_file_is_refused_before_the_port_is_opened() {
     let tmp = scratch("out-file");
