@@ -140,6 +140,23 @@ pub enum TestbedError {
     /// A folder given as worlds holds no `.ron` file.
     #[error("{}: no .ron world files in this folder", hal::source::shown(.0))]
     NoWorlds(PathBuf),
+    /// A folder given holds only files of kinds the command does not take.
+    #[error("{}: {}", hal::source::shown(.dir), if *.skipped == 1 {
+        format!("the one .ron file in this folder is {kinds}, not {want}")
+    } else {
+        format!("none of the {skipped} .ron files in this folder is {want} (they are {kinds})")
+    })]
+    OnlyOtherKinds {
+        /// The folder.
+        dir: PathBuf,
+        /// The kind wanted, in words (`a scenario file`).
+        want: &'static str,
+        /// How many files it holds, all of other kinds.
+        skipped: usize,
+        /// Their kinds, in words (`world files and robot descriptions`; for one file
+        /// `a world file`).
+        kinds: String,
+    },
     /// Neither a file nor a bundled world (or scenario) name.
     #[error("{}: no such file, and nothing of that name bundled in {}{hint}", hal::source::shown(.name), hal::source::shown(.bundled))]
     WorldNotFound {

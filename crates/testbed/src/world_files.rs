@@ -56,10 +56,126 @@ pub(crate) fn lexically_clean(path: &Path) -> PathBuf {
 /// Expand paths into world files: folders become their `*.ron` files in name order; a
 /// non-existent path without a separator is looked up as a world name in `bundled`.
 pub fn expand(paths: &[PathBuf], bundled: &Path) -> Result<Vec<PathBuf>, TestbedError> {
+    expand_folders(paths, bundled, ron_files)
+}
+
+/// The kinds of project file a command may be given, which look alike (`.ron`, comments, a
+/// struct): a world, a scenario (which names a world, a robot and noise) and a robot description.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FileKind {
+    /// A world file ([`world::World`]).
+    World,
+    /// A scenario file ([`crate::scenario::Scenario`]).
+    Scenario,
+    /// A robot description ([`hal::RobotSpec`]).
+    Robot,
+}
+
+impl FileKind {
+    /// The kind in words, with its article: `a world file`.
+    #[must_use]
+    pub fn described(self) -> &'static str {
+        match self {
+            Self::World => "a world file",
+            Self::Scenario => "a scenario file",
+            Self::Robot => "a robot description",
+        }
+    }
+
+    /// The kind in words, plural: `world files`.
+    #[must_use]
+    pub fn plural(self) -> &'static str {
+        match self {
+            Self::World => "world files",
+            Self::Scenario => "scenario files",
+            Self::Robot => "robot descriptions",
+        }
+    }
+
+    /// Whether `path` loads as this kind.
+    fn loads(self, path: &Path) -> bool {
+        match self {
+            Self::World => world::World::load(path).is_ok(),
+            Self::Scenario => crate::scenario::Scenario::load(path).is_ok(),
+            Self::Robot => hal::RobotSpec::load(path).is_ok(),
+        }
+    }
+
+    /// The other kind `path` is, when it does not load as `self` but loads as another.
+    fn other_of(self, path: &Path) -> Option<FileKind> {
+        if self.loads(path) {
+            return None;
+        }
+        [Self::World, Self::Scenario, Self::Robot]
+            .into_iter()
+            .filter(|&k| k != self)
+            .find(|k| k.loads(path))
+    }
+}
+
+/// What [`expand_taking`] found.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct Expanded {
+    /// The files to load, in order.
+    pub files: Vec<PathBuf>,
+    /// Files of a folder given that are of another kind, in order, each with its kind.
+    pub skipped: Vec<(PathBuf, FileKind)>,
+}
+
+/// [`expand`] for a command that takes files of kind `want`: a folder's files of another kind
+/// are skipped, since a researcher keeps a scenario beside its world and robot files. A file
+/// named on its own is always kept (loading it says what it is), and so is a folder's file that
+/// loads as no kind, so that its own error is reported. A folder left with nothing is refused.
+pub fn expand_taking(
+    paths: &[PathBuf],
+    bundled: &Path,
+    want: FileKind,
+) -> Result<Expanded, TestbedError> {
+    let mut skipped = Vec::new();
+    let files = expand_folders(paths, bundled, |dir| {
+        let mut kept = Vec::new();
+        let mut here = Vec::new();
+        for f in ron_files(dir)? {
+            match want.other_of(&f) {
+                Some(kind) => here.push((f, kind)),
+                None => kept.push(f),
+            }
+        }
+        if kept.is_empty() && !here.is_empty() {
+            let mut kinds: Vec<&str> = Vec::new();
+            for (_, k) in &here {
+                let words = if here.len() == 1 {
+                    k.described()
+                } else {
+                    k.plural()
+                };
+                if !kinds.contains(&words) {
+                    kinds.push(words);
+                }
+            }
+            return Err(TestbedError::OnlyOtherKinds {
+                dir: dir.to_path_buf(),
+                want: want.described(),
+                skipped: here.len(),
+                kinds: kinds.join(" and "),
+            });
+        }
+        skipped.append(&mut here);
+        Ok(kept)
+    })?;
+    Ok(Expanded { files, skipped })
+}
+
+/// [`expand`], with `in_folder` listing the files a folder contributes.
+fn expand_folders(
+    paths: &[PathBuf],
+    bundled: &Path,
+    mut in_folder: impl FnMut(&Path) -> Result<Vec<PathBuf>, TestbedError>,
+) -> Result<Vec<PathBuf>, TestbedError> {
     let mut files = Vec::new();
     for p in paths {
         if p.is_dir() {
-            let mut in_dir = ron_files(p)?;
+            let mut in_dir = in_folder(p)?;
             if in_dir.is_empty() {
                 return Err(TestbedError::NoWorlds(p.clone()));
             }

@@ -40,7 +40,12 @@ pub fn run(args: SweepArgs) -> Result<()> {
     let files = if args.worlds.is_empty() {
         default_scenarios()?
     } else {
-        world_files::expand(&args.worlds, &world_files::bundled(PHYSICS_SCENARIOS))?
+        crate::sweep::input_files(
+            &args.worlds,
+            &world_files::bundled(PHYSICS_SCENARIOS),
+            world_files::FileKind::Scenario,
+            "sweep --physics",
+        )?
     };
     let (overrides, variants) = mapper_flags(&args)?;
     let scenarios = with_mapper_overrides(load_scenarios(&files)?, &files, &overrides)?;
@@ -188,9 +193,11 @@ pub fn load_scenario(file: &std::path::Path, doing: &str) -> Result<Scenario> {
 /// The one scenario file `given` names for `command`: a file, or a bundled scenario's name
 /// (`corridor`, `w1-room`, …).
 pub fn one_scenario(given: &std::path::Path, command: &str) -> Result<PathBuf> {
-    let files = testbed::world_files::expand(
+    let files = crate::sweep::input_files(
         &[given.to_path_buf()],
-        &testbed::world_files::bundled(testbed::physics_sweep::PHYSICS_SCENARIOS),
+        &world_files::bundled(PHYSICS_SCENARIOS),
+        world_files::FileKind::Scenario,
+        command,
     )?;
     let n = files.len();
     let [file]: [PathBuf; 1] = files.try_into().map_err(|_| {

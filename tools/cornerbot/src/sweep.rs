@@ -7,6 +7,7 @@ use testbed::hal::source::shown;
 use testbed::ideal_run::RunLimits;
 use testbed::shard::run_sweep_shard;
 use testbed::sweep::{run_sweep, SweepConfig, MAX_TOTAL_RUNS};
+use testbed::world_files::FileKind;
 use testbed::{report, world_files, Variant};
 
 use crate::cli::SweepArgs;
@@ -28,7 +29,7 @@ pub fn run(args: SweepArgs) -> Result<()> {
     } else {
         args.worlds.clone()
     };
-    let files = world_files::expand(&paths, &bundled)?;
+    let files = input_files(&paths, &bundled, FileKind::World, "sweep")?;
     let worlds = load_worlds(&files)?;
     let inputs: Vec<_> = files
         .iter()
@@ -289,6 +290,47 @@ pub(crate) fn unique_names<'a>(
 /// [`world_files::load`]; a scenario file given as a world (a first-day mistake: the two look
 /// alike) says so and names the commands that take each, instead of only the parser's
 /// "expected `World`, found `Scenario`".
+/// The files of kind `want` that `paths` name for `command` ([`world_files::expand_taking`]):
+/// each file a folder holds of another kind is skipped with a note on standard error, so that a
+/// folder keeping scenarios beside their worlds serves `sweep` and `sweep --physics` alike.
+pub fn input_files(
+    paths: &[PathBuf],
+    bundled: &std::path::Path,
+    want: FileKind,
+    command: &str,
+) -> Result<Vec<PathBuf>> {
+    let found = world_files::expand_taking(paths, bundled, want).map_err(|e| {
+        // A folder of the other kind is a first-day mistake (the bundled folders look alike):
+        // say which commands take which.
+        let hint = match (&e, want) {
+            (testbed::TestbedError::OnlyOtherKinds { .. }, FileKind::Scenario) => Some(
+                "`run`, `compare`, `sweep --physics` and `virtual-board` take scenario files \
+                 (scenarios/physics/, or a bundled name such as w1-room); world files are for \
+                 the idealised `sweep` and `trace`",
+            ),
+            (testbed::TestbedError::OnlyOtherKinds { .. }, FileKind::World) => Some(
+                "the idealised `sweep` and `trace` take world files (scenarios/paper/, or a \
+                 bundled name such as w1); scenario files are for `sweep --physics`, `compare` \
+                 and `run`",
+            ),
+            _ => None,
+        };
+        match hint {
+            Some(hint) => anyhow::anyhow!("{e}; {hint}"),
+            None => anyhow::Error::new(e),
+        }
+    })?;
+    for (file, kind) in &found.skipped {
+        eprintln!(
+            "note: {}: skipped, {} ({command} takes {})",
+            shown(file),
+            kind.described(),
+            want.plural()
+        );
+    }
+    Ok(found.files)
+}
+
 pub fn load_worlds(files: &[PathBuf]) -> Result<Vec<testbed::sweep::SweepWorld>> {
     world_files::load(files).map_err(|e| {
         let e = anyhow::Error::new(e);

@@ -11,9 +11,11 @@ use testbed::{world_files, Outcome, Variant};
 use crate::cli::TraceArgs;
 
 pub fn run(args: TraceArgs) -> Result<()> {
-    let files = world_files::expand(
+    let files = crate::sweep::input_files(
         std::slice::from_ref(&args.world),
         &world_files::bundled(world_files::PAPER_WORLDS),
+        world_files::FileKind::World,
+        "trace",
     )?;
     // A folder of several worlds would trace its last one, unasked.
     if files.len() != 1 {

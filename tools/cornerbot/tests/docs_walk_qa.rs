@@ -48,7 +48,13 @@ fn a_world_file_given_where_a_scenario_goes_says_so_and_what_takes_it() {
     for args in [
         vec!["run", "scenarios/paper/w1-room.ron", "--no-log"],
         vec!["compare", "scenarios/paper/w1-room.ron", "--runs", "1"],
-        vec!["sweep", "--physics", "scenarios/paper", "--runs", "1"],
+        vec![
+            "sweep",
+            "--physics",
+            "scenarios/paper/w1-room.ron",
+            "--runs",
+            "1",
+        ],
     ] {
         let err = failure(&cornerbot(&args));
         assert!(
@@ -68,13 +74,60 @@ fn a_world_file_given_where_a_scenario_goes_says_so_and_what_takes_it() {
     }
 }
 
-/// `cornerbot sweep scenarios/physics` (or `trace` of a scenario): the idealised commands take
+/// A folder of world files where scenarios go, and one of scenarios where worlds go: what the
+/// folder holds, and which commands take it.
+#[test]
+fn a_folder_of_the_other_kind_says_what_it_holds_and_what_takes_it() {
+    let err = failure(&cornerbot(&[
+        "sweep",
+        "--physics",
+        "scenarios/paper",
+        "--runs",
+        "1",
+    ]));
+    assert!(
+        err.contains(
+            "scenarios/paper: none of the 7 .ron files in this folder is a scenario file (they \
+             are world files)"
+        ),
+        "{err}"
+    );
+    assert!(
+        err.contains("world files are for the idealised `sweep` and `trace`"),
+        "{err}"
+    );
+    assert!(err.contains("scenarios/physics/"), "{err}");
+    let n = std::fs::read_dir(common::root().join("scenarios/physics"))
+        .unwrap()
+        .filter(|e| {
+            e.as_ref()
+                .unwrap()
+                .path()
+                .extension()
+                .is_some_and(|x| x == "ron")
+        })
+        .count();
+    let err = failure(&cornerbot(&["sweep", "scenarios/physics", "-q"]));
+    assert!(
+        err.contains(&format!(
+            "scenarios/physics: none of the {n} .ron files in this folder is a world file (they \
+             are scenario files)"
+        )),
+        "{err}"
+    );
+    assert!(
+        err.contains("scenario files are for `sweep --physics`, `compare` and `run`"),
+        "{err}"
+    );
+}
+
+/// `cornerbot sweep scenarios/physics/corridor.ron` (or `trace` of a scenario): the idealised commands take
 /// world files, and the error says so and names `sweep --physics`.
 #[test]
 fn a_scenario_given_where_a_world_goes_says_so_and_what_takes_it() {
     for (args, file) in [
         (
-            vec!["sweep", "scenarios/physics", "-q"],
+            vec!["sweep", "scenarios/physics/corridor.ron", "-q"],
             "scenarios/physics/corridor.ron",
         ),
         (
