@@ -26,21 +26,26 @@ fn mixed(name: &str) -> Scratch {
     dir
 }
 
-#[test]
-fn physics_sweep_takes_the_scenarios_of_a_mixed_folder() {
-    let dir = mixed("physics");
-    let (code, out, err) = run_in(
-        &dir,
+/// `cornerbot sweep --physics PATH --noise ideal --runs 1` in `dir`.
+fn physics_sweep(dir: &std::path::Path, path: &str) -> (Option<i32>, String, String) {
+    run_in(
+        dir,
         &[
             "sweep",
             "--physics",
-            s(&dir),
+            path,
             "--noise",
             "ideal",
             "--runs",
             "1",
         ],
-    );
+    )
+}
+
+#[test]
+fn physics_sweep_takes_the_scenarios_of_a_mixed_folder() {
+    let dir = mixed("physics");
+    let (code, out, err) = physics_sweep(&dir, s(&dir));
     assert_eq!(code, Some(0), "{err}");
     // The table has the one scenario's column (named after its world).
     assert!(out.contains("w1-room"), "{out}");
@@ -108,18 +113,7 @@ fn run_takes_the_one_scenario_of_a_mixed_folder() {
 fn a_folder_without_the_kind_wanted_is_refused_saying_what_it_holds() {
     let dir = mixed("refused");
     std::fs::remove_file(dir.join("scenario.ron")).unwrap();
-    let (code, _, err) = run_in(
-        &dir,
-        &[
-            "sweep",
-            "--physics",
-            s(&dir),
-            "--noise",
-            "ideal",
-            "--runs",
-            "1",
-        ],
-    );
+    let (code, _, err) = physics_sweep(&dir, s(&dir));
     assert_eq!(code, Some(1), "{err}");
     assert!(
         err.contains(&format!(
@@ -141,18 +135,7 @@ fn a_folder_without_the_kind_wanted_is_refused_saying_what_it_holds() {
 #[test]
 fn a_file_named_alone_is_still_refused_by_what_it_is() {
     let dir = mixed("named");
-    let (code, _, err) = run_in(
-        &dir,
-        &[
-            "sweep",
-            "--physics",
-            s(&dir.join("room.ron")),
-            "--noise",
-            "ideal",
-            "--runs",
-            "1",
-        ],
-    );
+    let (code, _, err) = physics_sweep(&dir, s(&dir.join("room.ron")));
     assert_eq!(code, Some(1), "{err}");
     assert!(
         err.contains("this is a world file, not a scenario"),
@@ -168,18 +151,7 @@ fn a_broken_file_in_a_folder_is_reported_not_skipped() {
         "Scenario(world: File(\"room.ron\"), nois: Ideal)\n",
     )
     .unwrap();
-    let (code, _, err) = run_in(
-        &dir,
-        &[
-            "sweep",
-            "--physics",
-            s(&dir),
-            "--noise",
-            "ideal",
-            "--runs",
-            "1",
-        ],
-    );
+    let (code, _, err) = physics_sweep(&dir, s(&dir));
     assert_eq!(code, Some(1), "{err}");
     assert!(err.contains("typo.ron"), "{err}");
     assert!(!err.contains("typo.ron: skipped"), "{err}");
