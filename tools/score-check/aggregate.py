@@ -232,8 +232,15 @@ def main(argv=None):
         groups += 1
     else:
         for row in table["rows"]:
-            p = noises.index(row["noise"])
-            bad += compare_stats(f"row {row['noise']}", stats(cell(0, p)), row["stats"], out)
+            (v, label), p = of(row), noises.index(row["noise"])
+            bad += compare_stats(f"row {label}{row['noise']}", stats(cell(0, p, v)),
+                                 row["stats"], out)
+            groups += 1
+    if kind == "compare":
+        for t in table.get("variant_totals", []):
+            v, _ = of(t)
+            runs = [jobs[j] for j in range(v * block, (v + 1) * block)]
+            bad += compare_stats(f"variant {t['name']}", stats(runs), t["stats"], out)
             groups += 1
     runs_checked = 0
     if args.runs_dir:
