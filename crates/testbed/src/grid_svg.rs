@@ -392,9 +392,52 @@ fn variant_grid(result: &PhysicsSweepResult, variant: Option<crate::Variant>) ->
     }
 }
 
-/// A comparison: one column (the scenario), a row per profile.
+/// A comparison: one column (the scenario), a row per profile. With variants, one column per
+/// variant instead, its totals in the row `all`: the variants side by side, profile by profile
+/// (no overall in the title, as a total over variants is no one's result).
 #[must_use]
 pub fn compare_grid(result: &CompareResult) -> OutcomeGrid {
+    let h = &result.header;
+    if !h.variants.is_empty() {
+        return OutcomeGrid {
+            title: format!(
+                "{}: {} runs a profile and variant, seed {}",
+                result.scenario, h.runs, h.seed
+            ),
+            settings: crate::physics_sweep::mapper_settings_line(h),
+            row_heading: "noise".into(),
+            rows: h.noises.clone(),
+            columns: h.variants.iter().map(|v| v.name().to_string()).collect(),
+            cells: h
+                .noises
+                .iter()
+                .map(|n| {
+                    h.variants
+                        .iter()
+                        .map(|&v| {
+                            result
+                                .rows
+                                .iter()
+                                .find(|r| r.variant == Some(v) && &r.noise == n)
+                                .map(|r| r.stats.counts)
+                        })
+                        .collect()
+                })
+                .collect(),
+            column_totals: h
+                .variants
+                .iter()
+                .map(|&v| {
+                    result
+                        .variant_totals
+                        .iter()
+                        .find(|t| t.variant == Some(v))
+                        .map(|t| t.stats.counts)
+                })
+                .collect(),
+            overall: None,
+        };
+    }
     let mut all = OutcomeCounts::default();
     for r in &result.rows {
         all.merge(&r.stats.counts);

@@ -933,21 +933,36 @@ pub fn csv_row(scenario: &str, noise: &str, stats: &PhysicsStats) -> String {
 /// such column.
 #[must_use]
 pub fn csv(result: &PhysicsSweepResult) -> String {
-    let h = &result.header;
+    csv_of(
+        &result.header,
+        result
+            .cells
+            .iter()
+            .map(|c| (c.variant, c.scenario.as_str(), c.noise.as_str(), &c.stats)),
+    )
+}
+
+/// The CSV of [`csv`] from its rows, `(variant, scenario, noise, stats)`: shared with
+/// `compare::csv`, so that a comparison's file is that of its one-scenario sweep, with or
+/// without variants.
+pub(crate) fn csv_of<'a>(
+    h: &PhysicsSweepHeader,
+    rows: impl IntoIterator<Item = (Option<Variant>, &'a str, &'a str, &'a PhysicsStats)>,
+) -> String {
     let settings = csv_mapper_settings(h);
     let labelled = !h.variants.is_empty();
     let mut out = csv_header(settings.as_deref());
     if labelled {
         out.insert_str(0, "variant,");
     }
-    for c in &result.cells {
-        if let (true, Some(v)) = (labelled, c.variant) {
+    for (variant, scenario, noise, stats) in rows {
+        if let (true, Some(v)) = (labelled, variant) {
             out.push_str(v.name());
             out.push(',');
         }
-        out.push_str(&csv_row(&c.scenario, &c.noise, &c.stats));
+        out.push_str(&csv_row(scenario, noise, stats));
         if let Some(each) = &settings {
-            let of = h.scenarios.iter().position(|s| s.name == c.scenario);
+            let of = h.scenarios.iter().position(|s| s.name == scenario);
             out.push(',');
             out.push_str(&crate::report::csv_field(
                 of.map_or("", |i| each[i].as_str()),
@@ -979,28 +994,37 @@ pub fn markdown(result: &PhysicsSweepResult) -> String {
         table(&mut out, result, variant);
     }
     if !h.variants.is_empty() {
-        out.push_str("### Variants side by side\n\n");
-        out.push_str(
-            "| variant | % correct (95 % CI) | % false alarm | not made | undecided |\n\
-             |---|---:|---:|---:|---:|\n",
-        );
-        for t in &result.variant_totals {
-            let s = &t.stats;
-            let _ = writeln!(
-                out,
-                "| `{}` | {:.2} ({:.2}–{:.2}) | {:.2} | {} | {} |",
-                t.name,
-                s.percent_correct,
-                s.percent_correct_ci95.0,
-                s.percent_correct_ci95.1,
-                s.percent_false_alarm,
-                s.counts.not_made,
-                s.counts.undecided
-            );
-        }
-        out.push('\n');
+        out.push_str(&variants_side_by_side(&result.variant_totals));
     }
     out.push_str(STATS_COLUMNS);
+    out
+}
+
+/// The variants side by side, one row per variant total (% correct with its 95 % CI, % false
+/// alarm, not made, undecided), under its heading: the end of [`markdown`] and of
+/// `compare::markdown` for a run of several variants.
+#[must_use]
+pub fn variants_side_by_side(totals: &[PhysicsTotal]) -> String {
+    let mut out = String::from("### Variants side by side\n\n");
+    out.push_str(
+        "| variant | % correct (95 % CI) | % false alarm | not made | undecided |\n\
+         |---|---:|---:|---:|---:|\n",
+    );
+    for t in totals {
+        let s = &t.stats;
+        let _ = writeln!(
+            out,
+            "| `{}` | {:.2} ({:.2}–{:.2}) | {:.2} | {} | {} |",
+            t.name,
+            s.percent_correct,
+            s.percent_correct_ci95.0,
+            s.percent_correct_ci95.1,
+            s.percent_false_alarm,
+            s.counts.not_made,
+            s.counts.undecided
+        );
+    }
+    out.push('\n');
     out
 }
 
@@ -1091,17 +1115,37 @@ pub fn stats_table<'a>(
     label: &str,
     rows: impl IntoIterator<Item = (&'a str, &'a PhysicsStats)>,
 ) -> String {
-    let mut out = format!(
-        "| {label} | runs | c/i/n/u | % correct (95 % CI) | precision | recall | odometry error (% per m) | bias (% per m) | turn error (° rms) | drift (% per m) | time to close (s) | distance to close (m) | wall contacts/run | sim time/run (s) |\n"
+    stats_table_labelled(&[label], rows.into_iter().map(|(l, s)| ([l], s)))
+}
+
+/// A table of [`PhysicsStats`] with several label columns (`noise`, `variant`), one row per
+/// `(labels, stats)`, each row giving one label per column.
+#[must_use]
+pub fn stats_table_labelled<'a, L: AsRef<[&'a str]>>(
+    labels: &[&str],
+    rows: impl IntoIterator<Item = (L, &'a PhysicsStats)>,
+) -> String {
+    let mut out = String::new();
+    for label in labels {
+        let _ = write!(out, "| {label} ");
+    }
+    out.push_str(
+        "| runs | c/i/n/u | % correct (95 % CI) | precision | recall | odometry error (% per m) | bias (% per m) | turn error (° rms) | drift (% per m) | time to close (s) | distance to close (m) | wall contacts/run | sim time/run (s) |\n",
     );
-    out.push_str("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
+    for _ in labels {
+        out.push_str("|---");
+    }
+    out.push_str("|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
     let opt = |x: Option<f64>, scale: f64, digits: usize| {
         x.map_or("–".to_string(), |v| format!("{:.*}", digits, v * scale))
     };
-    for (name, s) in rows {
+    for (names, s) in rows {
+        for name in names.as_ref() {
+            let _ = write!(out, "| {name} ");
+        }
         let _ = writeln!(
             out,
-            "| {name} | {} | {} | {:.1} ({:.1}–{:.1}) | {:.3} | {:.3} | {:.2} | {:+.2} | {:.2} | {} | {} | {} | {:.2} | {:.0} |",
+            "| {} | {} | {:.1} ({:.1}–{:.1}) | {:.3} | {:.3} | {:.2} | {:+.2} | {:.2} | {} | {} | {} | {:.2} | {:.0} |",
             s.runs,
             s.counts.cell(),
             s.percent_correct,

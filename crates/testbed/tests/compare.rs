@@ -25,6 +25,7 @@ fn two_profiles_side_by_side() {
             ..PhysicsRunParams::default()
         },
         logs: None,
+        variants: Vec::new(),
     };
     let r = run_compare(&cfg, &|| {}).unwrap();
     assert_eq!(r.scenario, "w2-l-room");

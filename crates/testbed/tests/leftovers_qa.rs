@@ -150,6 +150,7 @@ fn a_comparisons_csv_names_its_mapper_settings_and_none_at_the_defaults() {
             seed: 1,
             params: PhysicsRunParams::default(),
             logs: None,
+            variants: Vec::new(),
         };
         let result = CompareResult::from_sweep(table(&config.as_sweep()));
         testbed::compare::csv(&result)

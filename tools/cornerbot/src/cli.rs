@@ -21,7 +21,8 @@ pub enum Command {
     /// Regenerate the paper's Fig. 3: worlds × σ% × runs of the idealised traversal simulator
     /// (or, with --physics, scenarios × noise profiles × runs of the physics pipeline).
     Sweep(SweepArgs),
-    /// One physics scenario under several noise profiles, side by side.
+    /// One physics scenario under several noise profiles (and mapper variants, with
+    /// --variant A,B), side by side.
     Compare(CompareArgs),
     /// Combine the part files of a sharded sweep or comparison (--shard K/N) into one table.
     Merge(MergeArgs),
@@ -353,8 +354,15 @@ pub struct CompareArgs {
     /// (repeatable), as for `run --mapper`.
     #[arg(long = "mapper", value_name = "KEY=VALUE")]
     pub mapper: Vec<String>,
-    /// Write one CSV row per profile to this file: every statistic of its runs (columns in the
-    /// README's "File formats"). Not with --shard.
+    /// Mapper variants to run side by side (comma separated or repeated): paper, renormalised,
+    /// n-minus-1, renormalised-n-minus-1, printed-bpa, printed-bpa-n-minus-1, over the
+    /// scenario's `mapper` section. Two or more run every profile once each, on the same seeds
+    /// (--mapper may then not set eta, dof or bpa); one is --mapper variant=NAME.
+    #[arg(long, value_delimiter = ',')]
+    pub variant: Vec<String>,
+    /// Write one CSV row per profile (per variant and profile with several --variant) to this
+    /// file: every statistic of its runs (columns in the README's "File formats"). Not with
+    /// --shard.
     #[arg(long)]
     pub csv: Option<PathBuf>,
     /// Output, sharding, threads and progress.

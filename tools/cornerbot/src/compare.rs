@@ -1,4 +1,5 @@
-//! `cornerbot compare`: one physics scenario under several noise profiles, side by side.
+//! `cornerbot compare`: one physics scenario under several noise profiles, side by side (and
+//! under several mapper variants, each on the same seeds, with `--variant A,B`).
 
 use anyhow::Result;
 use testbed::compare::{markdown, run_compare, CompareConfig};
@@ -13,10 +14,13 @@ use crate::sweep::{check_max_laps, check_runs};
 pub fn run(args: CompareArgs) -> Result<()> {
     let file = one_scenario(&args.scenario, "compare")?;
     check_max_laps(args.max_laps)?;
+    // As `sweep --physics` takes them: one variant is an override, so its outputs are those of
+    // `--mapper variant=NAME`; several run side by side.
+    let (overrides, variants) = crate::physics_sweep::variant_flags(&args.variant, &args.mapper)?;
     let scenario = crate::physics_sweep::with_mapper_overrides(
         load_scenarios(std::slice::from_ref(&file))?,
         std::slice::from_ref(&file),
-        &args.mapper,
+        &overrides,
     )?
     .remove(0);
     let outputs = [
@@ -43,6 +47,7 @@ pub fn run(args: CompareArgs) -> Result<()> {
             ..PhysicsRunParams::default()
         },
         logs: None,
+        variants,
     };
     let total = config.as_sweep().total_runs();
     check_runs(args.runs, total)?;

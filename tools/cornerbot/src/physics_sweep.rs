@@ -227,9 +227,7 @@ pub fn scenario_inputs<'a>(
 
 /// The mapper overrides of `sweep --physics`: `--beta`, `--alpha` and one `--variant` as
 /// `key=value`, then each `--mapper`; a key given both ways is refused (by `apply_overrides`).
-/// Two or more `--variant`s are the variants to run side by side (the second value), and a
-/// `--mapper` key one of them sets (`eta`, `dof`, `bpa`, `variant`) is refused: it would make
-/// them alike. One variant stays an override, so that its outputs are as they always were.
+/// Two or more `--variant`s are the variants to run side by side ([`variant_flags`]).
 fn mapper_flags(args: &SweepArgs) -> Result<(Vec<String>, Vec<Variant>)> {
     let mut overrides = Vec::new();
     for (flag, key, value) in [
@@ -245,8 +243,20 @@ fn mapper_flags(args: &SweepArgs) -> Result<(Vec<String>, Vec<Variant>)> {
             overrides.push(format!("{key}={v}"));
         }
     }
+    let (more, variants) = variant_flags(&args.variant, &args.model.mapper)?;
+    overrides.extend(more);
+    Ok((overrides, variants))
+}
+
+/// `--variant` and `--mapper` of `sweep --physics` and `compare`: the mapper overrides (one
+/// variant as `variant=NAME`, then each `--mapper`) and the variants to run side by side (the
+/// second value). Two or more `--variant`s are those variants, and a `--mapper` key one of
+/// them sets (`eta`, `dof`, `bpa`, `variant`) is refused: it would make them alike. One variant
+/// stays an override, so that its outputs are as they always were.
+pub fn variant_flags(given: &[String], mapper: &[String]) -> Result<(Vec<String>, Vec<Variant>)> {
+    let mut overrides = Vec::new();
     let mut variants = Vec::new();
-    match args.variant.as_slice() {
+    match given {
         [] => {}
         [v] => overrides.push(format!("variant={v}")),
         several => {
@@ -261,19 +271,19 @@ fn mapper_flags(args: &SweepArgs) -> Result<(Vec<String>, Vec<Variant>)> {
                 ensure!(!variants.contains(&v), "--variant: `{v}` is given twice");
                 variants.push(v);
             }
-            for given in &args.model.mapper {
-                let key = given.split_once('=').map_or("", |(k, _)| k);
+            for setting in mapper {
+                let key = setting.split_once('=').map_or("", |(k, _)| k);
                 let key = testbed::replay::resolve_key(key);
                 if matches!(key, "eta" | "dof" | "bpa" | "variant") {
                     bail!(
-                        "--mapper {given}: {key} is set by each --variant when several are run \
+                        "--mapper {setting}: {key} is set by each --variant when several are run \
                          side by side; give the variants by --variant"
                     );
                 }
             }
         }
     }
-    overrides.extend(args.model.mapper.iter().cloned());
+    overrides.extend(mapper.iter().cloned());
     Ok((overrides, variants))
 }
 
