@@ -1,9 +1,14 @@
-//! The summary's index records checked against the data section they index, so that damage in
-//! one of them is reported at that record: the summary CRC, checked at the footer, says only
-//! that something in the summary changed. A chunk index must point at a chunk record of its
-//! length whose fields it repeats, and at message index records of its channels after it; an
-//! attachment or metadata index at such a record with its length and the fields it repeats; a
-//! summary offset at a group of records of its opcode that ends where it says.
+//! The index records checked against the records they index, so that damage in one of them is
+//! reported at that record.
+//!
+//! The summary's ([`check`]): the summary CRC, checked at the footer, says only that something
+//! in the summary changed. A chunk index must point at a chunk record of its length whose fields
+//! it repeats, and at message index records of its channels after it; an attachment or metadata
+//! index at such a record with its length and the fields it repeats; a summary offset at a group
+//! of records of its opcode that ends where it says.
+//!
+//! The data section's ([`check_message_index`]): each message index after a chunk against the
+//! chunk's messages ([`ChunkMessages`]), as the walk reads them.
 
 use super::fields::{frame, Fields};
 use super::{op, Problem};
@@ -164,6 +169,75 @@ fn summary_offset(bytes: &[u8], body: &[u8], data_end: usize) -> Result<(), Prob
     if !whole {
         return Err(f.bad(format!(
             "bytes {start}..+{length} are not a group of records of opcode {opcode:#04x}"
+        )));
+    }
+    Ok(())
+}
+
+/// A chunk's messages, for checking the message indexes after it.
+pub(super) struct ChunkMessages {
+    /// The chunk record's file offset.
+    pub(super) at: usize,
+    /// (channel, offset in the uncompressed records, log time), sorted.
+    pub(super) messages: Vec<(u16, u64, u64)>,
+    /// The message index of each channel seen so far.
+    pub(super) seen: Vec<u16>,
+}
+
+/// A message index after the chunk `chunk` against it: every entry names a message of its
+/// channel at that offset with that log time, each message of the channel once, and no channel
+/// has two indexes. Indexed readers (Foxglove's) find messages by these entries alone, so a
+/// wrong one is damage at this record, not only the data-section CRC's mismatch further on.
+pub(super) fn check_message_index(
+    chunk: &mut ChunkMessages,
+    channel: u16,
+    records: &[u8],
+) -> Result<(), Problem> {
+    let bad = |reason: String| Problem::Malformed {
+        record: "message index",
+        reason,
+    };
+    if chunk.seen.contains(&channel) {
+        return Err(bad(format!(
+            "a second message index of channel {channel} after the chunk at byte {}",
+            chunk.at
+        )));
+    }
+    chunk.seen.push(channel);
+    let from = chunk.messages.partition_point(|m| m.0 < channel);
+    let of_channel = &chunk.messages[from..chunk.messages.partition_point(|m| m.0 <= channel)];
+    let mut found = vec![false; of_channel.len()];
+    for (k, entry) in records.chunks_exact(16).enumerate() {
+        let word = |i: usize| u64::from_le_bytes(entry[i..i + 8].try_into().unwrap_or([0; 8]));
+        let (log_time, offset) = (word(0), word(8));
+        let hit = of_channel
+            .binary_search_by(|m| m.1.cmp(&offset))
+            .ok()
+            .filter(|&i| of_channel[i].2 == log_time);
+        match hit {
+            Some(i) if !found[i] => found[i] = true,
+            Some(_) => {
+                return Err(bad(format!(
+                    "entry {k} (log time {log_time}, offset {offset}) names a message of \
+                     channel {channel} an earlier entry named, in the chunk at byte {}",
+                    chunk.at
+                )))
+            }
+            None => {
+                return Err(bad(format!(
+                    "entry {k} (log time {log_time}, offset {offset}) names no message of \
+                     channel {channel} in the chunk at byte {}",
+                    chunk.at
+                )))
+            }
+        }
+    }
+    let listed = records.len() / 16;
+    if listed != of_channel.len() {
+        return Err(bad(format!(
+            "lists {listed} of the {} messages of channel {channel} in the chunk at byte {}",
+            of_channel.len(),
+            chunk.at
         )));
     }
     Ok(())

@@ -31,6 +31,7 @@ mod damage;
 mod fields;
 mod index_check;
 mod indexed;
+mod resync;
 mod walk;
 
 pub(crate) use compressed::decompress;
@@ -40,7 +41,8 @@ pub(crate) use indexed::{
     chunk_messages, index, indexed_header, indexed_record, scan_indexed, summary_start,
     ChunkMessage, Index, IndexedRecord, Piece, FOOTER_LEN,
 };
-pub(crate) use walk::{count, kept_messages, kept_source, resync, scan, Rewalk};
+pub(crate) use resync::resync;
+pub(crate) use walk::{count, kept_messages, kept_source, scan, Rewalk};
 
 pub(crate) const MAGIC: &[u8; 8] = b"\x89MCAP0\r\n";
 
