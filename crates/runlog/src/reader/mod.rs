@@ -5,8 +5,11 @@
 //! any damage is an error naming the byte offset. [`LogReader::open_partial`] keeps what was
 //! readable — whole chunks before the damage — and returns the error beside it, which is what
 //! `inspect` and `replay` of a crashed run want. Nothing here panics on bad input.
+//!
+//! [`LogReader::open_channels`] reads only the chunks of the wanted channels, through the
+//! summary (`indexed`); [`PartialWalk`] walks a log in memory that does not grow with the file
+//! (`partial`).
 
-use std::io::{Read, Seek, SeekFrom};
 use std::path::{Path, PathBuf};
 
 use hal::{CornerEvent, MotorCommand, SensorFrame};
@@ -15,10 +18,16 @@ use serde::{Deserialize, Serialize};
 
 use crate::decode;
 use crate::metadata::{FileAttachment, MetadataRecord, RunMetadata, EXTRA_RECORD, RUN_RECORD};
-use crate::records::{self, scan, MessageRef, Scan};
+use crate::records::{scan, MessageRef, Scan};
 pub use crate::records::{Damage, Problem};
 use crate::schema::{self, MESSAGE_ENCODING};
 use crate::topic;
+
+mod indexed;
+mod partial;
+
+use indexed::read_indexed;
+pub use partial::PartialWalk;
 
 /// Why a log could not be read (completely).
 #[derive(Debug, thiserror::Error)]
@@ -620,210 +629,6 @@ fn decode_as<T: DeserializeOwned>(
     }
 }
 
-/// A log walked and checked as [`LogReader::open_partial`] walks it — the same damage at the same
-/// offset, the same definitions, counts and metadata — with the file mapped and the messages only
-/// counted; its accepted messages can then be read again one chunk (or lone message record) at
-/// a time, in file order ([`Self::source`]). For a reader whose memory must not grow with the
-/// file (`replay` of a damaged log). While it lives, the map's shared lock keeps a recorder
-/// from replacing the file.
-#[derive(Debug)]
-pub struct PartialWalk {
-    path: PathBuf,
-    bytes: crate::mapped::LogBytes,
-    scan: Scan,
-    /// Channel topics by id (a copy: the rewalk borrows the scan).
-    topics: std::collections::BTreeMap<u16, String>,
-}
-
-impl PartialWalk {
-    /// Map and walk the log at `path`. `Err` only when the file cannot be read or is not MCAP
-    /// at all (as [`LogReader::open_partial`]).
-    pub fn open(path: impl AsRef<Path>) -> Result<Self, ReadError> {
-        let path = path.as_ref();
-        let bytes = crate::mapped::load(path).map_err(|source| ReadError::Io {
-            path: path.to_owned(),
-            source,
-        })?;
-        let scan = records::count(&bytes);
-        not_mcap(path, &scan)?;
-        let topics = scan
-            .channels
-            .iter()
-            .map(|(&id, c)| (id, c.topic.clone()))
-            .collect();
-        Ok(Self {
-            path: path.to_owned(),
-            bytes,
-            scan,
-            topics,
-        })
-    }
-
-    /// The file.
-    pub fn path(&self) -> &Path {
-        &self.path
-    }
-
-    /// Where reading stopped, as [`PartialLog::error`] says it; `None` if the file is good.
-    pub fn error(&self) -> Option<ReadError> {
-        self.scan.damage.clone().map(|damage| ReadError::Damaged {
-            path: self.path.clone(),
-            damage,
-        })
-    }
-
-    /// Whether every message the writer wrote was read.
-    pub fn is_data_complete(&self) -> bool {
-        self.scan.data_complete
-    }
-
-    /// Every metadata record, in file order.
-    pub fn metadata(&self) -> &[MetadataRecord] {
-        &self.scan.metadata
-    }
-
-    /// The ids of the channels on `topic` (checked or not).
-    pub fn channel_ids(&self, topic: &str) -> Vec<u16> {
-        channel_ids(&self.scan, topic)
-    }
-
-    /// The ids of the channels on `topic`, checked as [`LogReader::json`] checks them (the
-    /// same error).
-    pub fn checked_channels(
-        &mut self,
-        topic: &str,
-        schema_name: Option<&str>,
-    ) -> Result<Vec<u16>, ReadError> {
-        // Only an error needs the channel's first message: found by reading on.
-        let failed = std::cell::Cell::new(None);
-        let checked = checked_channels(&self.path, &self.scan, topic, schema_name, |id| {
-            failed.set(Some(id));
-            0
-        });
-        let (Err(ReadError::Decode { reason, .. }), Some(id)) = (&checked, failed.get()) else {
-            return checked;
-        };
-        let reason = reason.clone();
-        let mut offset = None;
-        for i in 0..self.source_count() {
-            self.source(i, |m| {
-                if m.channel_id == id && offset.is_none() {
-                    offset = Some(m.offset);
-                }
-            })?;
-            if offset.is_some() {
-                break;
-            }
-        }
-        Err(ReadError::Decode {
-            path: self.path.clone(),
-            offset: offset.unwrap_or(0),
-            topic: topic.to_owned(),
-            reason,
-        })
-    }
-
-    /// Chunks (and lone message records) holding accepted messages.
-    pub fn source_count(&self) -> usize {
-        self.scan.sources.len()
-    }
-
-    /// Give the messages of source `i` (see [`Self::source_count`]), in file order, to `each`.
-    /// `Err` only if the file changed since it was walked.
-    pub fn source(
-        &mut self,
-        i: usize,
-        mut each: impl FnMut(RawMessage<'_>),
-    ) -> Result<(), ReadError> {
-        let Self {
-            path,
-            bytes,
-            scan,
-            topics,
-        } = self;
-        records::kept_source(bytes, scan, i, |m, data| {
-            each(RawMessage {
-                channel_id: m.channel_id,
-                topic: topics.get(&m.channel_id).map_or("", String::as_str),
-                sequence: m.sequence,
-                log_time_ns: m.log_time,
-                publish_time_ns: m.publish_time,
-                offset: m.offset,
-                data,
-            });
-            Ok::<(), std::convert::Infallible>(())
-        })
-        .map_err(|e| changed(path, e))
-    }
-
-    /// A sensor frame decoded from `m`, a message of the log at `path`, as
-    /// [`LogReader::frames`] decodes it (the same error).
-    pub fn frame(path: &Path, m: &RawMessage<'_>) -> Result<Stamped<SensorFrame>, ReadError> {
-        decode_as(
-            path,
-            topic::FRAMES,
-            decode::sensor_frame,
-            (m.log_time_ns, m.offset, m.data),
-        )
-    }
-
-    /// A [`LogReader`] of the walk holding the messages of the channels whose topic `wanted`
-    /// accepts (payloads copied), and the damage (see [`LogReader::open_partial_channels`]).
-    pub fn reader(&mut self, wanted: impl Fn(&str) -> bool) -> Result<PartialLog, ReadError> {
-        let ids: Vec<u16> = self
-            .scan
-            .channels
-            .iter()
-            .filter(|(_, c)| wanted(&c.topic))
-            .map(|(&id, _)| id)
-            .collect();
-        let mut kept = Vec::new();
-        let mut messages = Vec::new();
-        // (`MessageRef::chunk` is then the rewalk's numbering, which only `recover` uses.)
-        records::kept_messages(&self.bytes, &mut self.scan, |m, data| {
-            if ids.contains(&m.channel_id) {
-                let at = kept.len();
-                kept.extend_from_slice(data);
-                messages.push(MessageRef {
-                    data: at..kept.len(),
-                    inflated: None,
-                    ..m.clone()
-                });
-            }
-            Ok::<(), std::convert::Infallible>(())
-        })
-        .map_err(|e| changed(&self.path, e))?;
-        let sources = std::mem::take(&mut self.scan.sources);
-        let mut scan = self.scan.clone();
-        self.scan.sources = sources;
-        for a in &mut scan.attachments {
-            let at = kept.len();
-            kept.extend_from_slice(&self.bytes[a.data.clone()]);
-            a.data = at..kept.len();
-        }
-        scan.messages = messages;
-        scan.count_only = false;
-        Ok(PartialLog {
-            log: LogReader::from_scan(self.path.clone(), kept, scan),
-            error: self.error(),
-        })
-    }
-}
-
-/// The error of a rewalk that found the file changed.
-fn changed(path: &Path, e: records::Rewalk<std::convert::Infallible>) -> ReadError {
-    match e {
-        records::Rewalk::Changed(offset) => ReadError::Io {
-            path: path.to_owned(),
-            source: std::io::Error::new(
-                std::io::ErrorKind::InvalidData,
-                format!("byte {offset}: the file changed while it was being read"),
-            ),
-        },
-        records::Rewalk::Stopped(never) => match never {},
-    }
-}
-
 /// Every channel of `scan`, by id, with counts and rates of the messages read (from the walk's
 /// tallies, so the same whether it kept the messages or counted them).
 pub(crate) fn channel_infos(scan: &Scan) -> Vec<ChannelInfo> {
@@ -863,86 +668,6 @@ pub(crate) fn start_time_ns(scan: &Scan) -> Option<u64> {
 /// Log time of the last message `scan` read, nanoseconds.
 pub(crate) fn end_time_ns(scan: &Scan) -> Option<u64> {
     scan.tally.values().map(|t| t.last).max()
-}
-
-/// The indexed read of [`LogReader::open_channels`]: the parts of the file read, one after the
-/// other, and what they hold. `Ok(None)`: the file cannot be read through its summary.
-fn read_indexed<R: Read + Seek>(
-    file: &mut R,
-    len: u64,
-    wanted: &dyn Fn(&str) -> bool,
-) -> std::io::Result<Option<(Vec<u8>, Scan)>> {
-    let Ok(len) = usize::try_from(len) else {
-        return Ok(None);
-    };
-    let magic = records::MAGIC.len();
-    if len < magic + records::FOOTER_LEN {
-        return Ok(None);
-    }
-    let mut read = |start: usize, end: usize, out: &mut Vec<u8>| -> std::io::Result<()> {
-        file.seek(SeekFrom::Start(start as u64))?;
-        let at = out.len();
-        out.resize(at + (end - start), 0);
-        file.read_exact(&mut out[at..])
-    };
-    let mut tail = Vec::new();
-    read(len - records::FOOTER_LEN, len, &mut tail)?;
-    let Some(start) = records::summary_start(&tail, len) else {
-        return Ok(None);
-    };
-    // The data end record, the summary, the footer and the magic.
-    tail.clear();
-    read(start - 13, len, &mut tail)?;
-    let Some(index) = records::index(&tail, start, len) else {
-        return Ok(None);
-    };
-    drop(tail);
-
-    let ids = index.channels(wanted);
-    let mut wanted_parts: Vec<(usize, usize)> = index
-        .chunks
-        .iter()
-        .filter(|(_, _, has)| has.is_empty() || has.iter().any(|c| ids.contains(c)))
-        .map(|&(offset, length, _)| (offset, length))
-        .chain(index.records.iter().copied())
-        .collect();
-    wanted_parts.sort_unstable();
-    // Parts must not overlap (a corrupt index could say so): then they fit in the file.
-    if wanted_parts.windows(2).any(|w| w[0].0 + w[0].1 > w[1].0) {
-        return Ok(None);
-    }
-    let total: usize = wanted_parts.iter().map(|p| p.1).sum();
-    // Magic and header first: 9 bytes of the header record tell its length.
-    let mut bytes = Vec::with_capacity(total + 4096);
-    let head = (magic + 9).min(start);
-    read(0, head, &mut bytes)?;
-    let mut n = [0u8; 8];
-    n.copy_from_slice(&bytes[head - 8..head]);
-    let Some(head_end) = usize::try_from(u64::from_le_bytes(n))
-        .ok()
-        .and_then(|n| head.checked_add(n))
-        .filter(|&e| e <= start)
-    else {
-        return Ok(None);
-    };
-    read(head, head_end, &mut bytes)?;
-    let mut pieces = vec![records::Piece {
-        file: 0,
-        at: 0,
-        len: head_end,
-    }];
-    for (offset, length) in wanted_parts {
-        if offset < head_end {
-            return Ok(None);
-        }
-        pieces.push(records::Piece {
-            file: offset,
-            at: bytes.len(),
-            len: length,
-        });
-        read(offset, offset + length, &mut bytes)?;
-    }
-    Ok(records::scan_indexed(&bytes, len, &index, &pieces, &ids).map(|scan| (bytes, scan)))
 }
 
 impl PartialLog {
@@ -988,133 +713,5 @@ impl<T: DeserializeOwned> Iterator for Decoded<'_, T> {
             ));
         }
         None
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::recorder::{Recorder, RecorderConfig};
-    use crate::{ChunkPolicy, SensorMount};
-    use hal::{CornerEvent, CornerKind, MotorCommand, Pose2, SensorFrame};
-    use std::io::Cursor;
-
-    fn project(topic: &str) -> bool {
-        topic.starts_with("/cornerbot/")
-    }
-
-    /// A small log: 2 s of frames, commands, views and a few events, a chunk per 200 ms.
-    fn small_log() -> Vec<u8> {
-        let config = RecorderConfig {
-            sensors: vec![SensorMount {
-                name: "front".into(),
-                pose: Pose2::new(0.1, 0.0, 0.0),
-            }],
-            chunk_policy: ChunkPolicy {
-                flush_period_ns: 200_000_000,
-                ..ChunkPolicy::default()
-            },
-            ..RecorderConfig::default()
-        };
-        let mut rec = Recorder::new(Cursor::new(Vec::new()), config).unwrap();
-        for i in 0..100u32 {
-            let t = u64::from(i) * 20_000_000;
-            let frame = SensorFrame {
-                seq: i,
-                board_time_us: t / 1000,
-                ranges: [i as u16; 5],
-                encoders: [i as i32, -(i as i32)],
-            };
-            rec.record_frame(t, &frame).unwrap();
-            let wheels = [i as f32 * 0.01, -0.5];
-            rec.record_command(t, &MotorCommand { seq: i, wheels })
-                .unwrap();
-            let pose = Pose2::new(f64::from(i) * 0.01, 0.0, 0.1);
-            rec.record_odometry(t, &pose).unwrap();
-            rec.record_transforms(t, &pose, None).unwrap();
-            rec.record_ranges(t, &[Some(0.3)]).unwrap();
-            if i % 30 == 29 {
-                let e = CornerEvent {
-                    kind: CornerKind::Interior,
-                    path_length: 1.0,
-                    heading_change: 1.5,
-                    time: t as f64 * 1e-9,
-                };
-                rec.record_corner(t, &e).unwrap();
-                rec.record_mapper(t, &serde_json::json!({"vertex": i}))
-                    .unwrap();
-            }
-        }
-        rec.finish().unwrap().into_inner()
-    }
-
-    type Keys = Vec<(u16, u64, Vec<u8>)>;
-
-    fn keys(log: &LogReader, wanted: impl Fn(&str) -> bool) -> Keys {
-        log.messages()
-            .filter(|m| wanted(m.topic))
-            .map(|m| (m.channel_id, m.log_time_ns, m.data.to_vec()))
-            .collect()
-    }
-
-    fn indexed(bytes: &[u8]) -> Option<LogReader> {
-        let (bytes, scan) =
-            read_indexed(&mut Cursor::new(bytes), bytes.len() as u64, &project).unwrap()?;
-        Some(LogReader::from_scan("mem.mcap".into(), bytes, scan))
-    }
-
-    #[test]
-    fn reads_the_project_chunks_only_and_the_same_messages() {
-        let bytes = small_log();
-        let full = LogReader::from_bytes("mem.mcap", bytes.clone()).unwrap();
-        let log = indexed(&bytes).expect("read through the summary");
-        assert_eq!(keys(&log, project), keys(&full, project));
-        assert_eq!(keys(&log, |t| !project(t)), Vec::new(), "views not read");
-        assert!(log.chunk_count() * 2 <= full.chunk_count() + 1);
-        assert_eq!(log.metadata(), full.metadata());
-        assert_eq!(log.library(), full.library());
-        let frames: Vec<_> = log.frames().map(|f| f.unwrap().value).collect();
-        assert_eq!(frames.len(), 100);
-    }
-
-    #[test]
-    fn any_damage_it_reads_makes_it_read_the_file_whole() {
-        // Every bit flip is either seen (so `open_channels` falls back to the whole, strict read)
-        // or outside what it reads (so what it reads is what was written) — but for the values
-        // of metadata records, which MCAP does not checksum (only the data-section CRC covers
-        // them, and that needs the whole file).
-        let bytes = small_log();
-        let full = LogReader::from_bytes("mem.mcap", bytes.clone()).unwrap();
-        let want = keys(&full, project);
-        let metadata_values: Vec<std::ops::Range<usize>> = full
-            .metadata()
-            .iter()
-            .map(|m| {
-                let at = m.offset as usize;
-                let mut n = [0u8; 8];
-                n.copy_from_slice(&bytes[at + 1..at + 9]);
-                // After opcode, length and the name (u32 length + text).
-                at + 9 + 4 + m.name.len()..at + 9 + u64::from_le_bytes(n) as usize
-            })
-            .collect();
-        let mut fell_back = 0;
-        for i in 0..bytes.len() {
-            let mut bad = bytes.clone();
-            bad[i] ^= 1 << (i % 8);
-            match indexed(&bad) {
-                None => fell_back += 1,
-                Some(log) => {
-                    assert_eq!(keys(&log, project), want, "flip at {i}");
-                    if !metadata_values.iter().any(|r| r.contains(&i)) {
-                        assert_eq!(log.metadata(), full.metadata(), "flip at {i}");
-                    }
-                }
-            }
-        }
-        assert!(fell_back > 0);
-        // Cut anywhere: no summary to use.
-        for k in (0..bytes.len()).step_by(7) {
-            assert!(indexed(&bytes[..k]).is_none(), "cut at {k}");
-        }
     }
 }
