@@ -24,7 +24,7 @@ pub(crate) fn resync(bytes: &[u8], scan: &mut Scan) -> Resynced {
     let mut done = Resynced::default();
     let mut w = Walker::new(bytes, std::mem::take(scan));
     let summary = summary_index(bytes);
-    done.definitions_from_summary = summary
+    let taken = summary
         .as_ref()
         .map_or(0, |index| adopt_summary_definitions(&mut w, index));
     let indexed = summary.as_ref().map(indexed_offsets).unwrap_or_default();
@@ -32,7 +32,7 @@ pub(crate) fn resync(bytes: &[u8], scan: &mut Scan) -> Resynced {
     // With definitions just taken from the summary, the record that failed for want of them is
     // tried again first; after that the search starts past both the last record accepted and
     // the last place tried.
-    let mut retry = done.definitions_from_summary > 0;
+    let mut retry = taken > 0;
     let mut tried = 0;
     while !w.out.data_complete && w.out.damage.is_some() {
         let from = w.out.good_end as usize;
@@ -58,6 +58,8 @@ pub(crate) fn resync(bytes: &[u8], scan: &mut Scan) -> Resynced {
             break;
         }
     }
+    // Only the definitions no record after the damage gave again were the damage's to take.
+    done.definitions_from_summary = w.adopted.len() as u32;
     // Messages were lost all the same: the first damage is the one to report.
     w.out.damage = first_damage;
     *scan = w.out;
@@ -72,7 +74,7 @@ pub(crate) struct Resynced {
     /// The data end record was reached after the last stretch.
     pub reached_end: bool,
     /// Channels whose definitions were taken from the summary section (see
-    /// [`adopt_summary_definitions`]).
+    /// [`adopt_summary_definitions`]) and that no record read after the damage defines.
     pub definitions_from_summary: u32,
 }
 
@@ -165,6 +167,7 @@ fn adopt_summary_definitions(w: &mut Walker<'_>, index: &super::indexed::Index) 
     for (id, d) in &defs.channels {
         if let std::collections::btree_map::Entry::Vacant(e) = w.out.channels.entry(*id) {
             e.insert(d.clone());
+            w.adopted.insert(*id);
             taken += 1;
         }
     }

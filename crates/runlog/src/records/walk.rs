@@ -30,6 +30,8 @@ pub(super) struct Staged {
     /// Each message of a chunk as its message index names it: (channel, offset in the chunk's
     /// uncompressed records, log time), in record order.
     pub(super) indexed: Vec<(u16, u64, u64)>,
+    /// Channels the chunk defines again, as already known: for [`Walker::adopted`].
+    pub(super) redefined: Vec<u16>,
 }
 
 impl Staged {
@@ -49,6 +51,9 @@ pub(super) struct Walker<'a> {
     pub(super) out: Scan,
     /// The chunk the message indexes being read belong to (`None` once another record came).
     after_chunk: Option<ChunkMessages>,
+    /// Channels whose definitions were taken from the summary and that no record accepted since
+    /// has defined (`resync`): the definitions the damage took.
+    pub(super) adopted: std::collections::BTreeSet<u16>,
 }
 
 impl<'a> Walker<'a> {
@@ -57,6 +62,7 @@ impl<'a> Walker<'a> {
             bytes,
             out,
             after_chunk: None,
+            adopted: std::collections::BTreeSet::new(),
         }
     }
     fn schema(&self, staged: &Staged, id: u16) -> bool {
@@ -110,7 +116,12 @@ impl<'a> Walker<'a> {
         };
         match self.out.channels.get(&id).or(staged.channels.get(&id)) {
             Some(old) if *old != def => Err(f.bad(format!("channel {id} redefined differently"))),
-            Some(_) => Ok(()),
+            Some(_) => {
+                if self.adopted.contains(&id) {
+                    staged.redefined.push(id);
+                }
+                Ok(())
+            }
             None => {
                 staged.channels.insert(id, def);
                 Ok(())
@@ -155,6 +166,9 @@ impl<'a> Walker<'a> {
 
     /// Accept `staged`, read from the record at file offset `pos`.
     fn commit(&mut self, mut staged: Staged, pos: usize) {
+        for id in &staged.redefined {
+            self.adopted.remove(id);
+        }
         self.out.schemas.extend(staged.schemas);
         self.out.channels.extend(staged.channels);
         for m in &staged.messages {
