@@ -7,30 +7,14 @@
 
 mod common;
 
+use common::layout::{records, MAGIC_LEN};
 use common::synthetic;
 use cornerbot_runlog::recover::recover_bytes;
 use cornerbot_runlog::Recorder;
 
-const MAGIC_LEN: usize = 8;
 const CHANNEL: u8 = 0x04;
 const CHUNK: u8 = 0x06;
 const MESSAGE_INDEX: u8 = 0x07;
-const DATA_END: u8 = 0x0F;
-
-/// `(offset, opcode, body range)` of the records from `from` to `end` (or the data end).
-fn records(b: &[u8], from: usize, end: usize) -> Vec<(usize, u8, std::ops::Range<usize>)> {
-    let mut out = Vec::new();
-    let mut p = from;
-    while p < end {
-        let len = u64::from_le_bytes(b[p + 1..p + 9].try_into().unwrap()) as usize;
-        out.push((p, b[p], p + 9..p + 9 + len));
-        if b[p] == DATA_END {
-            break;
-        }
-        p += 9 + len;
-    }
-    out
-}
 
 /// Channel records inside an uncompressed chunk's body.
 fn channels_in(b: &[u8], body: &std::ops::Range<usize>) -> usize {

@@ -6,26 +6,14 @@
 
 mod common;
 
+use common::layout::{records, MAGIC_LEN};
 use common::synthetic;
 use cornerbot_runlog::recover::{recover_bytes, RecoverError};
 use cornerbot_runlog::LogReader;
 
-const MAGIC_LEN: usize = 8;
 const CHUNK: u8 = 0x06;
 const CHANNEL: u8 = 0x04;
 const MESSAGE: u8 = 0x05;
-
-/// `(offset, opcode, body range)` of the records from `from` up to `end`.
-fn records(b: &[u8], from: usize, end: usize) -> Vec<(usize, u8, std::ops::Range<usize>)> {
-    let mut out = Vec::new();
-    let mut p = from;
-    while p < end {
-        let len = u64::from_le_bytes(b[p + 1..p + 9].try_into().unwrap()) as usize;
-        out.push((p, b[p], p + 9..p + 9 + len));
-        p += 9 + len;
-    }
-    out
-}
 
 /// Where the summary starts (the footer's `summary_start`).
 fn summary_start(b: &[u8]) -> usize {

@@ -6,32 +6,17 @@
 
 mod common;
 
+use common::layout::{records, MAGIC_LEN};
 use common::synthetic;
 use cornerbot_runlog::recover::recover_bytes;
 use cornerbot_runlog::{LogReader, ReadError};
 
-const MAGIC_LEN: usize = 8;
 const MESSAGE_INDEX: u8 = 0x07;
-const DATA_END: u8 = 0x0F;
-
-/// `(offset, opcode, body range)` of the data section's records.
-fn records(b: &[u8]) -> Vec<(usize, u8, std::ops::Range<usize>)> {
-    let mut out = Vec::new();
-    let mut p = MAGIC_LEN;
-    loop {
-        let len = u64::from_le_bytes(b[p + 1..p + 9].try_into().unwrap()) as usize;
-        out.push((p, b[p], p + 9..p + 9 + len));
-        if b[p] == DATA_END {
-            return out;
-        }
-        p += 9 + len;
-    }
-}
 
 /// The data end's CRC made to match the data section again (as a writer with a wrong index
 /// would write it).
 fn recrc(b: &mut [u8]) {
-    let (at, _, body) = records(b).pop().unwrap();
+    let (at, _, body) = records(b, MAGIC_LEN, b.len()).pop().unwrap();
     let crc = crc32fast::hash(&b[..at]);
     b[body.start..body.start + 4].copy_from_slice(&crc.to_le_bytes());
 }
@@ -39,7 +24,7 @@ fn recrc(b: &mut [u8]) {
 /// The first message index with at least two entries: its offset and the offset of its first
 /// entry's (log time, offset) pair.
 fn an_index(b: &[u8]) -> (usize, usize) {
-    records(b)
+    records(b, MAGIC_LEN, b.len())
         .into_iter()
         .find(|(_, op, body)| {
             *op == MESSAGE_INDEX

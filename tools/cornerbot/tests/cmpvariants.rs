@@ -125,11 +125,7 @@ fn variants_side_by_side_through_every_output() {
     );
     assert!(svg.contains(">renormalised</text>"), "{svg}");
 
-    let mut logs: Vec<String> = std::fs::read_dir(dir.join("logs"))
-        .unwrap()
-        .map(|e| e.unwrap().file_name().into_string().unwrap())
-        .collect();
-    logs.sort();
+    let logs = common::names_in(&dir.join("logs"));
     assert_eq!(
         logs,
         [

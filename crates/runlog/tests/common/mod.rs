@@ -2,6 +2,7 @@
 #![allow(dead_code)]
 
 pub mod killed;
+pub mod layout;
 pub mod python;
 pub mod read_back;
 pub mod schema_check;

@@ -161,7 +161,12 @@ pub fn run_in(dir: &Path, args: &[&str]) -> (Option<i32>, String, String) {
 
 /// The folders in `dir/out` (what `run` names by default), sorted.
 pub fn out_folders(dir: &Path) -> Vec<String> {
-    let mut names: Vec<String> = std::fs::read_dir(dir.join("out"))
+    names_in(&dir.join("out"))
+}
+
+/// The names in the folder `dir`, sorted (none when it does not exist).
+pub fn names_in(dir: &Path) -> Vec<String> {
+    let mut names: Vec<String> = std::fs::read_dir(dir)
         .map(|d| {
             d.map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
                 .collect()
