@@ -310,6 +310,9 @@ def recompute(topics, metadata, attachments, log_path):
     spec = field(scenario, "circuit") or field(world, "start") or ron.Node(None)
     corners_true, _ = circuit(world, spec)
     n = len(corners_true)
+    perimeter = sum(math.hypot(corners_true[i][1][0] - corners_true[i - 1][1][0],
+                               corners_true[i][1][1] - corners_true[i - 1][1][1])
+                    for i in range(n))
     # testbed::scored_run::match_tolerance: the given tolerance, or the behaviour's detection
     # reach (axle to vertex when an interior corner is detected) plus 0.15 m if that is farther.
     behavior = params["_behavior"]
@@ -400,6 +403,12 @@ def recompute(topics, metadata, attachments, log_path):
                 p = passes(last, last_match_ns, ns) if n else 0
                 if p > 0 and p + 1 >= advance:
                     advance += n * ((p + 1 - advance) // n)
+                # Half the perimeter or more of true path since the last match (the start) is
+                # a lap, whatever the passes (scored_run.rs module docs); rounded half up.
+                travelled = truth.path_at(ns) - (
+                    truth.path_at(last_match_ns) if last_match_ns is not None else 0.0)
+                if advance == 0 and perimeter > 0 and travelled >= 0.5 * perimeter:
+                    advance = n * max(1, math.floor(travelled / perimeter + 0.5))
                 if advance == 0:
                     dup = True
                 else:

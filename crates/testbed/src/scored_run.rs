@@ -25,7 +25,12 @@
 //!   passes make it longer, so in a room whose only detectable corner is met once a lap, each
 //!   lap's detection is correct (not the same corner twice) and the others are missed, while a
 //!   pose that leaves a corner's disc and swings back into it (one pass too many) makes no lap.
-//!   The corners passed after the last match are missed too.
+//!   A step of 0 after the robot's true path has gone half the circuit's perimeter or more
+//!   since the last match (from the start, when nothing matched yet) is no duplicate either but
+//!   `n·max(1, round(path / perimeter))`: passes are counted only of the next corner, so one
+//!   whose disc the path never enters (an acute vertex, followed farther off than the
+//!   tolerance) would hide every pass after it, and the same corner met a lap later would be
+//!   "the same corner twice". The corners passed after the last match are missed too.
 //!   Precision = correct detections / detections; recall = correct detections / (correct + missed).
 //! - Odometry error per edge: the event's `path_length` against the robot's true travel between
 //!   the same two frames (`Truth::path_length`); the heading change against the true turn of the
@@ -289,14 +294,20 @@ struct Matcher<'a> {
     inside_next: bool,
     /// A corner was detected and its event has not come yet.
     pending: bool,
+    /// The circuit's perimeter, metres.
+    perimeter: f64,
+    /// The robot's true path length at the last match's event (0: the start), metres.
+    matched_path: f64,
 }
 
 impl Matcher<'_> {
-    /// (true corner, distance, duplicate, missed before).
+    /// (true corner, distance, duplicate, missed before); `path` is the robot's true path
+    /// length at the event.
     fn matched(
         &mut self,
         kind: CornerKind,
         pose: Pose2,
+        path: f64,
     ) -> (Option<usize>, Option<f64>, bool, u32) {
         self.score.detected += 1;
         self.pending = false;
@@ -329,6 +340,13 @@ impl Matcher<'_> {
                 if self.passed > 0 && self.passed + 1 >= advance {
                     advance += n * ((self.passed + 1 - advance) / n);
                 }
+                // Half a circuit or more since the last match is a lap, whatever the passes
+                // (module docs): a right triangle's 45° corners, followed 0.47 m off, hid the
+                // lap to its one square corner, scored a duplicate every lap.
+                let travelled = path - self.matched_path;
+                if advance == 0 && self.perimeter > 0.0 && travelled >= 0.5 * self.perimeter {
+                    advance = n * ((travelled / self.perimeter).round() as u64).max(1);
+                }
                 if advance == 0 {
                     (true, 0)
                 } else {
@@ -341,6 +359,7 @@ impl Matcher<'_> {
             // Misses up to this corner are its step's; counting passes starts again from it.
             self.passed = 0;
             self.inside_next = false;
+            self.matched_path = path;
         }
         if duplicate {
             self.score.spurious += 1;
@@ -409,7 +428,8 @@ impl<R: GroundTruth + ?Sized> Referee<R> for Scorer<'_> {
         let (detected_at_s, true_pose) =
             self.detection.take().unwrap_or((truth.time_s, truth.pose));
         let (true_corner, match_distance, duplicate, missed_before) =
-            self.matcher.matched(event.kind, true_pose);
+            self.matcher
+                .matched(event.kind, true_pose, truth.path_length);
         let vertex = self.corners.len() as u32;
         self.corners.push(DetectedCorner {
             event: *event,
@@ -538,6 +558,8 @@ pub fn run_scored<R: Robot + GroundTruth + ?Sized>(
             passed: 0,
             inside_next: false,
             pending: false,
+            perimeter: circuit.perimeter(),
+            matched_path: 0.0,
         },
         circuit,
         n,
