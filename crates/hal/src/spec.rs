@@ -409,17 +409,19 @@ impl RobotSpec {
             // The behaviours take each ranger's role from its place in the list (`ROLES`): a
             // list written right to left, or a side ranger turned to the other side, loads and
             // then drives along the wall with the wrong ranger (160 contacts in an L-room lap).
+            // Straight ahead suits a diagonal whichever way round it is written: sin(±360°)
+            // is ±2e-16, so the diagonals' sign tests allow as much as the others.
             let (sin, cos) = s.heading().sin_cos();
             let (looks, ok) = match i {
                 0 => ("to the left (heading between 0° and 180°)", sin > 1e-9),
                 1 => (
-                    "forward and to the left (heading 0°–90°)",
-                    sin >= 0.0 && cos > 1e-9,
+                    "forward and to the left (heading from 0° up to, not including, 90°)",
+                    sin >= -1e-9 && cos > 1e-9,
                 ),
                 2 => ("forward (heading between −90° and 90°)", cos > 1e-9),
                 3 => (
-                    "forward and to the right (heading −90°–0°)",
-                    sin <= 0.0 && cos > 1e-9,
+                    "forward and to the right (heading from 0° down to, not including, −90°)",
+                    sin <= 1e-9 && cos > 1e-9,
                 ),
                 _ => ("to the right (heading between −180° and 0°)", sin < -1e-9),
             };
