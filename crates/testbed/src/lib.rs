@@ -125,6 +125,10 @@ pub enum TestbedError {
     /// columns, so the two would be indistinguishable).
     #[error("two worlds are named `{0}`; world names must differ")]
     DuplicateWorld(String),
+    /// A variant given twice (`n-minus-1,n-minus-one` spell one): its table and totals would
+    /// be counted as the other's, each total over both.
+    #[error("the variant `{0}` is given twice")]
+    DuplicateVariant(Variant),
     /// A σ% that is not a finite number > 0.
     #[error("σ% must be a finite number > 0, got {0}")]
     BadSigma(f64),

@@ -72,6 +72,24 @@ const VALUE_ALIASES: [(&str, &str); 4] = [
     ("renormalized", "renormalised"),
 ];
 
+/// The variant `name` names as `variant=NAME` takes it: blanks trimmed, and the spellings of
+/// [`VALUE_ALIASES`] (`renormalized`, `n_minus_1`) accepted besides [`Variant::parse`]'s, so
+/// that a list of variants takes every name one variant does.
+///
+/// [`Variant::parse`]: crate::variant::Variant::parse
+pub fn variant_named(
+    name: &str,
+) -> Result<crate::variant::Variant, crate::variant::UnknownVariant> {
+    let value = name.trim();
+    let value = VALUE_ALIASES
+        .iter()
+        .find(|(a, _)| *a == value)
+        .map_or(value, |(_, k)| k);
+    crate::variant::Variant::parse(value).map_err(|_| crate::variant::UnknownVariant {
+        given: name.to_owned(),
+    })
+}
+
 /// Dotted paths of every leaf of a JSON object, for error messages.
 fn leaves(v: &Value, prefix: &str, out: &mut Vec<String>) {
     if let Value::Object(m) = v {

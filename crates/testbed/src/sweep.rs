@@ -343,6 +343,12 @@ impl SweepConfig {
                 return Err(TestbedError::DuplicateWorld(w.name.clone()));
             }
         }
+        for (i, &v) in self.variants.iter().enumerate() {
+            // A variant's totals are found by its name, so a second one would double them.
+            if self.variants[..i].contains(&v) {
+                return Err(TestbedError::DuplicateVariant(v));
+            }
+        }
         // The job list is allocated whole: a total past the cap would abort the process.
         if self.total_runs() > MAX_TOTAL_RUNS {
             return Err(TestbedError::TooManyRuns(self.total_runs()));

@@ -200,9 +200,16 @@ pub fn one_scenario(given: &std::path::Path, command: &str) -> Result<PathBuf> {
         command,
     )?;
     let n = files.len();
+    // Named, as `trace` names a folder's worlds: a file of the folder that loads as no kind
+    // is kept (its own error is reported when loaded), so the count may include it.
+    let names = files
+        .iter()
+        .map(|f| shown(f).to_string())
+        .collect::<Vec<_>>()
+        .join(", ");
     let [file]: [PathBuf; 1] = files.try_into().map_err(|_| {
         anyhow::anyhow!(
-            "{}: {command} takes one scenario, this names {n}",
+            "{}: {command} takes one scenario, this names {n} ({names}); name one of them",
             shown(&given)
         )
     })?;
@@ -274,7 +281,8 @@ pub fn variant_flags(given: &[String], mapper: &[String]) -> Result<(Vec<String>
                     i + 1,
                     several.len()
                 );
-                let v = Variant::parse(name.trim())?;
+                // As one variant's `variant=NAME` takes it (`renormalized` too).
+                let v = testbed::mapper_overrides::variant_named(name)?;
                 ensure!(!variants.contains(&v), "--variant: `{v}` is given twice");
                 variants.push(v);
             }

@@ -56,7 +56,7 @@ pub fn run(args: SweepArgs) -> Result<()> {
     } else {
         args.variant
             .iter()
-            .map(|v| Variant::parse(v))
+            .map(|v| testbed::mapper_overrides::variant_named(v))
             .collect::<Result<Vec<_>, _>>()?
     };
     let mut base_params = mapper_overrides(

@@ -6,7 +6,7 @@ use anyhow::{Context, Result};
 use testbed::hal::source::shown;
 use testbed::ideal_run::RunLimits;
 use testbed::trace::{trace_ideal_to, TraceError, TraceSpec};
-use testbed::{world_files, Outcome, Variant};
+use testbed::{world_files, Outcome};
 
 use crate::cli::TraceArgs;
 
@@ -33,7 +33,7 @@ pub fn run(args: TraceArgs) -> Result<()> {
     let world = crate::sweep::load_worlds(&files)?
         .pop()
         .context("no world loaded")?;
-    let variant = Variant::parse(&args.variant)?;
+    let variant = testbed::mapper_overrides::variant_named(&args.variant)?;
     crate::sweep::check_sigma(args.sigma)?;
     crate::sweep::check_max_laps(Some(args.max_laps))?;
     let mut params = crate::sweep::mapper_overrides(

@@ -1,0 +1,109 @@
+//! Review of sessions 19–20 (variants, mixed folders) from the command line: each test failed
+//! before its fix.
+
+mod common;
+
+use common::{fails, paper_robot, root, run_in, s, Scratch};
+
+#[test]
+fn the_idealised_sweep_refuses_a_variant_given_twice() {
+    // Before: `n-minus-1,n-minus-one` (one variant, two spellings) ran two tables of it, each
+    // of whose world and overall totals counted both tables' runs (a cell of 1 run beside a
+    // total of 2), with `variants: ["n-minus-1", "n-minus-1"]` in the JSON.
+    for list in ["paper,paper", "n-minus-1,n-minus-one"] {
+        let err = fails(&[
+            "sweep",
+            "w1",
+            "--sigma",
+            "8",
+            "--runs",
+            "1",
+            "--variant",
+            list,
+        ]);
+        assert!(err.contains("is given twice"), "{list}: {err}");
+    }
+}
+
+#[test]
+fn run_of_a_folder_names_the_files_it_found() {
+    // Before: "DIR: run takes one scenario, this names 2", with one scenario and a file that
+    // loads as nothing, neither named.
+    let dir = Scratch::outside("cornerbot-review20", "folder");
+    std::fs::copy(
+        root().join("scenarios/paper/w1-room.ron"),
+        dir.join("room.ron"),
+    )
+    .unwrap();
+    std::fs::write(
+        dir.join("s.ron"),
+        format!(
+            "Scenario(world: File(\"room.ron\"), robot: {:?}, noise: Ideal, seed: 1)\n",
+            paper_robot()
+        ),
+    )
+    .unwrap();
+    std::fs::write(dir.join("z.ron"), "garbage\n").unwrap();
+    let (code, _, err) = run_in(&root(), &["run", s(&dir), "--no-log"]);
+    assert_eq!(code, Some(1), "{err}");
+    assert!(err.contains("this names 2 ("), "{err}");
+    assert!(err.contains("s.ron, ") && err.contains("z.ron)"), "{err}");
+}
+
+#[test]
+fn a_list_of_variants_takes_the_spellings_one_variant_takes() {
+    // Before: `--variant renormalized` ran (as `--mapper variant=renormalized`), but
+    // `--variant paper,renormalized` was refused, "unknown variant", and so was the idealised
+    // sweep's and trace's `--variant renormalized`.
+    let (code, _, err) = run_in(
+        &root(),
+        &[
+            "sweep",
+            "--physics",
+            "w1",
+            "--noise",
+            "ideal",
+            "--runs",
+            "1",
+            "--variant",
+            "paper,renormalized",
+            "--max-laps",
+            "1",
+            "-q",
+            "--json",
+            "-",
+        ],
+    );
+    assert_eq!(code, Some(0), "{err}");
+    let (code, out, err) = run_in(
+        &root(),
+        &[
+            "sweep",
+            "w1",
+            "--sigma",
+            "8",
+            "--runs",
+            "1",
+            "--variant",
+            "paper,renormalized",
+            "-q",
+            "--json",
+            "-",
+        ],
+    );
+    assert_eq!(code, Some(0), "{err}");
+    assert!(out.contains("\"renormalised\""), "{out}");
+    // The two spellings of one variant are one variant given twice.
+    let err = fails(&[
+        "sweep",
+        "--physics",
+        "w1",
+        "--noise",
+        "ideal",
+        "--runs",
+        "1",
+        "--variant",
+        "renormalised,renormalized",
+    ]);
+    assert!(err.contains("`renormalised` is given twice"), "{err}");
+}
