@@ -287,9 +287,6 @@ pub(crate) fn unique_names<'a>(
     Ok(())
 }
 
-/// [`world_files::load`]; a scenario file given as a world (a first-day mistake: the two look
-/// alike) says so and names the commands that take each, instead of only the parser's
-/// "expected `World`, found `Scenario`".
 /// The files of kind `want` that `paths` name for `command` ([`world_files::expand_taking`]):
 /// each file a folder holds of another kind is skipped with a note on standard error, so that a
 /// folder keeping scenarios beside their worlds serves `sweep` and `sweep --physics` alike.
@@ -331,6 +328,9 @@ pub fn input_files(
     Ok(found.files)
 }
 
+/// [`world_files::load`]; a scenario file given as a world (a first-day mistake: the two look
+/// alike) says so and names the commands that take each, instead of only the parser's
+/// "expected `World`, found `Scenario`".
 pub fn load_worlds(files: &[PathBuf]) -> Result<Vec<testbed::sweep::SweepWorld>> {
     world_files::load(files).map_err(|e| {
         let e = anyhow::Error::new(e);
