@@ -2,6 +2,8 @@
 //! before its fix.
 
 mod common;
+#[path = "../../../crates/runlog/tests/common/python.rs"]
+mod python;
 
 use common::{fails, paper_robot, root, run_in, s, Scratch};
 
@@ -106,4 +108,39 @@ fn a_list_of_variants_takes_the_spellings_one_variant_takes() {
         "renormalised,renormalized",
     ]);
     assert!(err.contains("`renormalised` is given twice"), "{err}");
+}
+
+#[test]
+fn check_py_scores_a_lap_past_unreached_corners_as_the_run_does() {
+    // The right triangle of crates/testbed/tests/review20.rs: each lap's detection of its
+    // square corner is correct (2 missed before it), in result.json and in check.py's
+    // recomputation from the log alike. Before, both called it the same corner twice.
+    if !python::require_python(&["mcap"]) {
+        return;
+    }
+    let dir = Scratch::outside("cornerbot-review20", "rtri");
+    std::fs::write(
+        dir.join("rtri.ron"),
+        format!(
+            "Scenario(world: Inline(World(name: \"rtri\", boundary: [(0, 0), (5, 0), (0, 5)])), \
+             robot: {:?}, noise: Ideal, seed: 1, start: Auto(setback: 0.5), \
+             mapper: (beta: 0.9999999), limits: (max_time_s: 300.0, max_laps: 3))\n",
+            paper_robot()
+        ),
+    )
+    .unwrap();
+    let (code, out, err) = run_in(&dir, &["run", "rtri.ron", "--out", "out", "-q"]);
+    assert_eq!(code, Some(0), "{err}");
+    let result = std::fs::read_to_string(dir.join("out/result.json")).unwrap();
+    let v: serde_json::Value = serde_json::from_str(&result).unwrap();
+    let correct = v["detection"]["correct"].as_u64().unwrap();
+    assert!(correct >= 2, "{out}{err}: {}", v["detection"]);
+    let o = std::process::Command::new("python3")
+        .arg(root().join("tools/score-check/check.py"))
+        .arg(dir.join("out"))
+        .output()
+        .expect("python3 runs");
+    let (pout, perr) = common::text(&o);
+    assert!(o.status.success(), "check.py: {pout}{perr}");
+    assert!(pout.contains(&format!("{correct} correct")), "{pout}{perr}");
 }
