@@ -5,7 +5,7 @@ mod common;
 #[path = "../../../crates/runlog/tests/common/python.rs"]
 mod python;
 
-use common::{fails, paper_robot, root, run_in, s, Scratch};
+use common::{fails, paper_robot, physics_sweep_fails, root, run_in, s, Scratch};
 
 #[test]
 fn the_idealised_sweep_refuses_a_variant_given_twice() {
@@ -96,17 +96,7 @@ fn a_list_of_variants_takes_the_spellings_one_variant_takes() {
     assert_eq!(code, Some(0), "{err}");
     assert!(out.contains("\"renormalised\""), "{out}");
     // The two spellings of one variant are one variant given twice.
-    let err = fails(&[
-        "sweep",
-        "--physics",
-        "w1",
-        "--noise",
-        "ideal",
-        "--runs",
-        "1",
-        "--variant",
-        "renormalised,renormalized",
-    ]);
+    let err = physics_sweep_fails(&["--variant", "renormalised,renormalized"]);
     assert!(err.contains("`renormalised` is given twice"), "{err}");
 }
 
