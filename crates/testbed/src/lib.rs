@@ -129,6 +129,9 @@ pub enum TestbedError {
     /// be counted as the other's, each total over both.
     #[error("the variant `{0}` is given twice")]
     DuplicateVariant(Variant),
+    /// A σ% given twice (its row would repeat the other's runs, counted twice in the totals).
+    #[error("σ% {0} is given twice")]
+    DuplicateSigma(f64),
     /// A σ% that is not a finite number > 0.
     #[error("σ% must be a finite number > 0, got {0}")]
     BadSigma(f64),

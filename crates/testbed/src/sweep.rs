@@ -349,6 +349,13 @@ impl SweepConfig {
                 return Err(TestbedError::DuplicateVariant(v));
             }
         }
+        for (i, &s) in self.sigmas.iter().enumerate() {
+            // A σ% given twice runs the same seeds again: a repeated row, counted twice in
+            // every total (as the physics sweep refuses a profile given twice).
+            if self.sigmas[..i].contains(&s) {
+                return Err(TestbedError::DuplicateSigma(s));
+            }
+        }
         // The job list is allocated whole: a total past the cap would abort the process.
         if self.total_runs() > MAX_TOTAL_RUNS {
             return Err(TestbedError::TooManyRuns(self.total_runs()));

@@ -134,3 +134,12 @@ fn check_py_scores_a_lap_past_unreached_corners_as_the_run_does() {
     assert!(o.status.success(), "check.py: {pout}{perr}");
     assert!(pout.contains(&format!("{correct} correct")), "{pout}{perr}");
 }
+
+#[test]
+fn a_sigma_given_twice_is_refused() {
+    // Before: `sweep --sigma 8,8` printed the σ% 8 row twice, on the same seeds, and every
+    // world's and the overall total counted its runs twice (the physics sweep refuses a profile
+    // given twice).
+    let err = fails(&["sweep", "w1", "--sigma", "8,8.0", "--runs", "1"]);
+    assert!(err.contains("σ% 8 is given twice"), "{err}");
+}
